@@ -1,0 +1,1 @@
+"""dog package (grows in later issues)."""
