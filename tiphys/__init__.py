@@ -1,0 +1,16 @@
+"""tiphys: a batched articulated rigid-body engine written as Taichi kernels.
+
+    import tiphys
+    tiphys.init("cpu")
+    model = tiphys.load_mjcf("robot.xml")
+    sim = tiphys.Simulator(model, n_worlds=256)
+    sim.step(500)
+"""
+
+from .backend import init
+from .builder import ModelBuilder, ModelError
+from .config import SolverOptions
+from .model import Model
+from .simulator import Simulator
+
+__all__ = ["init", "ModelBuilder", "ModelError", "Model", "Simulator", "SolverOptions"]

@@ -1,0 +1,516 @@
+"""ModelBuilder: collect bodies, joints, geoms and actuators in Python, then ``finalize()``.
+
+Angles are radians here (the MJCF loader converts degrees). Example::
+
+    b = ModelBuilder(timestep=0.002)
+    b.add_ground(friction=1.0)
+    box = b.add_body(pos=(0, 0, 0.5))
+    b.add_free_joint(box)
+    b.add_geom(box, "box", size=(0.1, 0.1, 0.1), density=500)
+    model = b.finalize()
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+import trimesh
+
+from . import geometry as geo
+from .layout import (
+    ACT_MOTOR,
+    ACT_POSITION,
+    GEOM_BOX,
+    GEOM_CAPSULE,
+    GEOM_CYLINDER,
+    GEOM_ELLIPSOID,
+    GEOM_MESH,
+    GEOM_NAMES,
+    GEOM_PLANE,
+    GEOM_SPHERE,
+    JNT_BALL,
+    JNT_FREE,
+    JNT_HINGE,
+    JNT_NQ,
+    JNT_NV,
+    JNT_SLIDE,
+    PAIR_BOX_BOX,
+    PAIR_BOX_CAPSULE,
+    PAIR_BOX_SPHERE,
+    PAIR_CAPSULE_CAPSULE,
+    PAIR_PLANE_BOX,
+    PAIR_PLANE_CAPSULE,
+    PAIR_PLANE_CYLINDER,
+    PAIR_PLANE_ELLIPSOID,
+    PAIR_PLANE_MESH,
+    PAIR_PLANE_SPHERE,
+    PAIR_SLOTS,
+    PAIR_SPHERE_CAPSULE,
+    PAIR_SPHERE_SPHERE,
+)
+from .model import Model
+from .rotations import quat_normalize, quat_to_mat
+
+JOINT_TYPES = {"free": JNT_FREE, "ball": JNT_BALL, "slide": JNT_SLIDE, "hinge": JNT_HINGE}
+
+_PLANE_PAIR = {GEOM_SPHERE: PAIR_PLANE_SPHERE, GEOM_CAPSULE: PAIR_PLANE_CAPSULE,
+               GEOM_ELLIPSOID: PAIR_PLANE_ELLIPSOID, GEOM_CYLINDER: PAIR_PLANE_CYLINDER,
+               GEOM_BOX: PAIR_PLANE_BOX, GEOM_MESH: PAIR_PLANE_MESH}
+# (type a, type b) with a <= b in this order -> pair kind, and whether the kernel wants them swapped
+_GEOM_PAIR = {(GEOM_SPHERE, GEOM_SPHERE): (PAIR_SPHERE_SPHERE, False),
+              (GEOM_SPHERE, GEOM_CAPSULE): (PAIR_SPHERE_CAPSULE, False),
+              (GEOM_CAPSULE, GEOM_CAPSULE): (PAIR_CAPSULE_CAPSULE, False),
+              (GEOM_SPHERE, GEOM_BOX): (PAIR_BOX_SPHERE, True),
+              (GEOM_CAPSULE, GEOM_BOX): (PAIR_BOX_CAPSULE, True),
+              (GEOM_BOX, GEOM_BOX): (PAIR_BOX_BOX, False)}
+
+
+class ModelError(ValueError):
+    """A model description that cannot be compiled."""
+
+
+@dataclass
+class _Body:
+    name: str
+    parent: int
+    pos: np.ndarray
+    quat: np.ndarray
+    mass: float | None = None
+    com: np.ndarray | None = None
+    inertia: np.ndarray | None = None
+
+
+@dataclass
+class _Joint:
+    name: str
+    body: int
+    type: int
+    pos: np.ndarray
+    axis: np.ndarray
+    limited: bool
+    range: tuple
+    damping: float
+    armature: float
+    order: int = 0
+
+
+@dataclass
+class _Geom:
+    name: str
+    body: int
+    type: int
+    size: np.ndarray
+    pos: np.ndarray
+    quat: np.ndarray
+    mesh: trimesh.Trimesh | None
+    density: float
+    mass: float | None
+    friction: float
+    contype: int
+    conaffinity: int
+    rgba: np.ndarray
+    props: geo.MassProps | None = None
+
+
+@dataclass
+class _Actuator:
+    name: str
+    type: int
+    joint: int
+    gear: float
+    kp: float
+    kv: float
+    ctrlrange: tuple | None
+    forcerange: tuple | None
+
+
+@dataclass
+class ModelBuilder:
+    """Collects a model description; ``finalize()`` compiles it into an immutable ``Model``."""
+
+    timestep: float = 0.002
+    gravity: tuple = (0.0, 0.0, -9.81)
+    source: str = "<builder>"
+    _bodies: list = field(default_factory=list)
+    _joints: list = field(default_factory=list)
+    _geoms: list = field(default_factory=list)
+    _acts: list = field(default_factory=list)
+    _keys: dict = field(default_factory=dict)
+    _exclude: set = field(default_factory=set)
+
+    def __post_init__(self):
+        self._bodies.append(_Body("world", -1, np.zeros(3), np.array([1.0, 0, 0, 0])))
+
+    # ---- bodies -------------------------------------------------------------------------
+    def add_body(self, parent: int = 0, pos=(0, 0, 0), quat=(1, 0, 0, 0), name: str | None = None,
+                 mass: float | None = None, com=None, inertia=None) -> int:
+        """Add a body attached to ``parent``; returns its index. Without ``mass`` its mass,
+        centre of mass and inertia come from its geoms. ``inertia`` is (3,) diagonal or (3, 3),
+        about ``com``, in the body frame."""
+        if not 0 <= parent < len(self._bodies):
+            raise ModelError(f"add_body: parent {parent} does not exist")
+        name = name or f"body{len(self._bodies)}"
+        if any(b.name == name for b in self._bodies):
+            raise ModelError(f"add_body: a body called {name!r} exists already")
+        b = _Body(name, parent, np.asarray(pos, float), quat_normalize(quat))
+        if mass is not None:
+            if not (np.isfinite(mass) and mass > 0):
+                raise ModelError(f"body {name!r}: mass must be positive, got {mass}")
+            inertia = np.asarray(inertia if inertia is not None else np.zeros(3), float)
+            b.mass, b.com = float(mass), np.asarray(com if com is not None else np.zeros(3), float)
+            b.inertia = np.diag(inertia) if inertia.shape == (3,) else inertia.reshape(3, 3)
+        self._bodies.append(b)
+        return len(self._bodies) - 1
+
+    # ---- joints -------------------------------------------------------------------------
+    def add_joint(self, body: int, type: str = "hinge", axis=(0, 0, 1), pos=(0, 0, 0), range=None,
+                  damping: float = 0.0, armature: float = 0.0, name: str | None = None) -> int:
+        """Add a joint to ``body`` (between it and its parent). ``range`` in radians (hinge) or
+        metres (slide); None means unlimited. Several hinges on one body make a multi-axis
+        joint, applied in the order they are added (MuJoCo's rule)."""
+        if not 0 < body < len(self._bodies):
+            raise ModelError(f"add_joint: body {body} does not exist or is the world")
+        if type not in JOINT_TYPES:
+            raise ModelError(f"add_joint: unknown joint type {type!r}; use {sorted(JOINT_TYPES)}")
+        jt = JOINT_TYPES[type]
+        name = name or f"joint{len(self._joints)}"
+        axis = np.asarray(axis, float)
+        if jt in (JNT_HINGE, JNT_SLIDE):
+            n = np.linalg.norm(axis)
+            if not np.isfinite(n) or n < 1e-9:
+                raise ModelError(f"joint {name!r}: axis {list(axis)} has no direction")
+            axis = axis / n
+        if jt == JNT_FREE and self._bodies[body].parent != 0:
+            raise ModelError(f"joint {name!r}: a free joint needs a body whose parent is the world")
+        limited = range is not None
+        if limited:
+            if jt in (JNT_FREE, JNT_BALL):
+                raise ModelError(f"joint {name!r}: ranges on {type} joints are not supported")
+            lo, hi = float(range[0]), float(range[1])
+            if not lo < hi:
+                raise ModelError(f"joint {name!r}: range lower {lo} must be below upper {hi}")
+            range = (lo, hi)
+        j = _Joint(name, body, jt, np.asarray(pos, float), axis, limited, range or (0.0, 0.0),
+                   float(damping), float(armature), order=len(self._joints))
+        self._joints.append(j)
+        return len(self._joints) - 1
+
+    def add_hinge(self, body, axis=(0, 0, 1), **kw) -> int:
+        return self.add_joint(body, "hinge", axis=axis, **kw)
+
+    def add_slide(self, body, axis=(0, 0, 1), **kw) -> int:
+        return self.add_joint(body, "slide", axis=axis, **kw)
+
+    def add_ball(self, body, **kw) -> int:
+        return self.add_joint(body, "ball", **kw)
+
+    def add_free_joint(self, body, name: str | None = None) -> int:
+        return self.add_joint(body, "free", name=name)
+
+    # ---- geoms --------------------------------------------------------------------------
+    def add_geom(self, body: int, type: str, size=None, pos=(0, 0, 0), quat=(1, 0, 0, 0),
+                 mesh: trimesh.Trimesh | None = None, density: float = 1000.0, mass: float | None = None,
+                 friction: float = 1.0, contype: int = 1, conaffinity: int = 1,
+                 name: str | None = None, rgba=(0.7, 0.7, 0.7, 1.0)) -> int:
+        """Add a geom to ``body``. ``type`` is plane, sphere, capsule, cylinder, box, ellipsoid or
+        mesh (then ``mesh`` is a closed trimesh in the geom frame). Mass from ``mass`` or else
+        ``density`` times the enclosed volume."""
+        if not 0 <= body < len(self._bodies):
+            raise ModelError(f"add_geom: body {body} does not exist")
+        if type not in GEOM_NAMES:
+            raise ModelError(f"add_geom: unknown geom type {type!r}; use {sorted(GEOM_NAMES)}")
+        gt = GEOM_NAMES[type]
+        name = name or f"geom{len(self._geoms)}"
+        if gt == GEOM_PLANE and body != 0:
+            raise ModelError(f"geom {name!r}: planes are only supported on the world body")
+        sz = np.zeros(3)
+        props = None
+        try:
+            if gt == GEOM_MESH:
+                if mesh is None:
+                    raise ModelError(f"geom {name!r}: a mesh geom needs a mesh")
+                props = geo.mesh_mass_props(mesh, where=f"geom {name!r}")
+            elif gt != GEOM_PLANE:
+                s = np.asarray(size, float).ravel()
+                sz[: s.size] = s[:3]
+                props = geo.primitive_mass_props(gt, sz)
+        except geo.GeometryError as e:
+            raise ModelError(str(e)) from None
+        if mass is not None and not (np.isfinite(mass) and mass >= 0):
+            raise ModelError(f"geom {name!r}: mass must be non-negative, got {mass}")
+        if not (np.isfinite(density) and density >= 0):
+            raise ModelError(f"geom {name!r}: density must be non-negative, got {density}")
+        self._geoms.append(_Geom(name, body, gt, sz, np.asarray(pos, float), quat_normalize(quat), mesh,
+                                 float(density), mass, float(friction), int(contype), int(conaffinity),
+                                 np.asarray(rgba, float), props))
+        return len(self._geoms) - 1
+
+    def add_ground(self, friction: float = 1.0, pos=(0, 0, 0), quat=(1, 0, 0, 0), name="ground") -> int:
+        """An infinite plane through ``pos`` with normal along its local z."""
+        return self.add_geom(0, "plane", pos=pos, quat=quat, friction=friction, name=name,
+                             rgba=(0.8, 0.8, 0.8, 1.0))
+
+    # ---- actuators ----------------------------------------------------------------------
+    def add_position_actuator(self, joint: int, kp: float, kv: float = 0.0, ctrlrange=None,
+                              forcerange=None, gear: float = 1.0, name: str | None = None) -> int:
+        """PD servo: force = kp (ctrl - gear q) - kv gear qdot, clipped to ``forcerange``."""
+        return self._add_act(ACT_POSITION, joint, gear, kp, kv, ctrlrange, forcerange, name)
+
+    def add_motor(self, joint: int, gear: float = 1.0, ctrlrange=None, forcerange=None,
+                  name: str | None = None) -> int:
+        """Torque (or force) motor: joint force = gear * ctrl."""
+        return self._add_act(ACT_MOTOR, joint, gear, 0.0, 0.0, ctrlrange, forcerange, name)
+
+    def _add_act(self, kind, joint, gear, kp, kv, ctrlrange, forcerange, name):
+        if not 0 <= joint < len(self._joints):
+            raise ModelError(f"actuator: joint {joint} does not exist")
+        if self._joints[joint].type not in (JNT_HINGE, JNT_SLIDE):
+            raise ModelError(f"actuator on joint {self._joints[joint].name!r}: only hinge and slide "
+                             "joints can be actuated")
+        for label, r in (("ctrlrange", ctrlrange), ("forcerange", forcerange)):
+            if r is not None and not float(r[0]) <= float(r[1]):
+                raise ModelError(f"actuator {name!r}: {label} lower bound above upper: {r}")
+        if kp < 0 or kv < 0:
+            raise ModelError(f"actuator {name!r}: kp and kv must be non-negative")
+        name = name or f"actuator{len(self._acts)}"
+        self._acts.append(_Actuator(name, kind, joint, float(gear), float(kp), float(kv),
+                                    None if ctrlrange is None else tuple(map(float, ctrlrange)),
+                                    None if forcerange is None else tuple(map(float, forcerange))))
+        return len(self._acts) - 1
+
+    # ---- misc ---------------------------------------------------------------------------
+    def add_keyframe(self, name: str, qpos=None, qvel=None, ctrl=None) -> None:
+        self._keys[name] = {"qpos": qpos, "qvel": qvel, "ctrl": ctrl}
+
+    def exclude_contact(self, body1: int, body2: int) -> None:
+        """Never collide these two bodies with each other."""
+        self._exclude.add((min(body1, body2), max(body1, body2)))
+
+    # ---- compile ------------------------------------------------------------------------
+    def finalize(self, self_collision: bool = True, hull_vertices: int = 64) -> Model:
+        """Compile into a ``Model``. ``self_collision`` adds contact pairs between geoms of
+        non-adjacent bodies; ``hull_vertices`` caps contact candidates per mesh geom."""
+        nb = len(self._bodies)
+        if not np.isfinite(self.timestep) or self.timestep <= 0:
+            raise ModelError(f"timestep must be positive, got {self.timestep}")
+        # joints ordered by body (stable), like MuJoCo
+        order = sorted(range(len(self._joints)), key=lambda i: (self._joints[i].body, i))
+        remap = {old: new for new, old in enumerate(order)}
+        joints = [self._joints[i] for i in order]
+        for j in joints:
+            if j.type == JNT_FREE and sum(k.body == j.body for k in joints) > 1:
+                raise ModelError(f"joint {j.name!r}: a free joint must be the only joint of its body")
+            if j.type == JNT_BALL and sum(k.body == j.body for k in joints) > 1:
+                raise ModelError(f"joint {j.name!r}: a ball joint must be the only joint of its body")
+        body_jntadr = np.full(nb, -1, int)
+        body_jntnum = np.zeros(nb, int)
+        body_dofadr = np.full(nb, -1, int)
+        body_dofnum = np.zeros(nb, int)
+        jnt_qposadr, jnt_dofadr, dof_body, dof_jnt, dof_damp, dof_arm = [], [], [], [], [], []
+        qpos0 = []
+        nq = nv = 0
+        for ji, j in enumerate(joints):
+            if body_jntadr[j.body] < 0:
+                body_jntadr[j.body] = ji
+                body_dofadr[j.body] = nv
+            body_jntnum[j.body] += 1
+            body_dofnum[j.body] += JNT_NV[j.type]
+            jnt_qposadr.append(nq)
+            jnt_dofadr.append(nv)
+            if j.type == JNT_FREE:
+                b = self._bodies[j.body]
+                qpos0 += list(b.pos) + list(b.quat)
+            elif j.type == JNT_BALL:
+                qpos0 += [1.0, 0.0, 0.0, 0.0]
+            else:
+                qpos0 += [0.0]
+            nq += JNT_NQ[j.type]
+            for _ in range(JNT_NV[j.type]):
+                dof_body.append(j.body)
+                dof_jnt.append(ji)
+                dof_damp.append(j.damping)
+                dof_arm.append(j.armature)
+            nv += JNT_NV[j.type]
+        body_lastdof = np.full(nb, -1, int)
+        dof_parent = np.full(nv, -1, int)
+        for bi in range(1, nb):
+            p = self._bodies[bi].parent
+            prev = body_lastdof[p]
+            for d in range(body_dofadr[bi], body_dofadr[bi] + body_dofnum[bi]):
+                dof_parent[d] = prev
+                prev = d
+            body_lastdof[bi] = prev
+        mass, ipos, inertia = self._mass_properties()
+        for bi in range(1, nb):
+            if body_dofnum[bi] > 0 and self._subtree_mass(bi, mass) <= 0:
+                raise ModelError(f"body {self._bodies[bi].name!r} moves but has no mass")
+        geoms = self._geoms
+        hulls, hulladr, hullnum, rbound, volume = [], [], [], [], []
+        nh = 0
+        for g in geoms:
+            h = geo.convex_hull_vertices(g.mesh, hull_vertices) if g.type == GEOM_MESH else None
+            hulladr.append(nh)
+            hullnum.append(0 if h is None else len(h))
+            if h is not None:
+                hulls.append(h)
+                nh += len(h)
+            rbound.append(geo.bounding_radius(g.type, g.size, h))
+            volume.append(g.props.volume if g.props is not None else 0.0)
+        pairs = self._pairs(self_collision, hullnum)
+        acts = self._acts
+        keyframes = {k: self._keyframe(k, v, nq, nv, len(acts), qpos0) for k, v in self._keys.items()}
+
+        def arr(x, dt=float, shape=None):
+            a = np.asarray(x, dtype=dt)
+            if shape is not None:
+                a = a.reshape(shape)
+            a.setflags(write=False)
+            return a
+
+        return Model(
+            timestep=float(self.timestep), gravity=arr(self.gravity),
+            body_names=tuple(b.name for b in self._bodies),
+            body_parent=arr([b.parent for b in self._bodies], int),
+            body_pos=arr([b.pos for b in self._bodies]), body_quat=arr([b.quat for b in self._bodies]),
+            body_mass=arr(mass), body_ipos=arr(ipos), body_inertia=arr(inertia),
+            body_jntadr=arr(body_jntadr, int), body_jntnum=arr(body_jntnum, int),
+            body_dofadr=arr(body_dofadr, int), body_dofnum=arr(body_dofnum, int),
+            body_lastdof=arr(body_lastdof, int),
+            jnt_names=tuple(j.name for j in joints), jnt_type=arr([j.type for j in joints], int),
+            jnt_body=arr([j.body for j in joints], int), jnt_qposadr=arr(jnt_qposadr, int),
+            jnt_dofadr=arr(jnt_dofadr, int), jnt_pos=arr([j.pos for j in joints], shape=(-1, 3)),
+            jnt_axis=arr([j.axis for j in joints], shape=(-1, 3)),
+            jnt_limited=arr([j.limited for j in joints], int),
+            jnt_range=arr([j.range for j in joints], shape=(-1, 2)),
+            dof_body=arr(dof_body, int), dof_jnt=arr(dof_jnt, int), dof_parent=arr(dof_parent, int),
+            dof_damping=arr(dof_damp), dof_armature=arr(dof_arm),
+            geom_names=tuple(g.name for g in geoms), geom_type=arr([g.type for g in geoms], int),
+            geom_body=arr([g.body for g in geoms], int), geom_pos=arr([g.pos for g in geoms], shape=(-1, 3)),
+            geom_quat=arr([g.quat for g in geoms], shape=(-1, 4)),
+            geom_size=arr([g.size for g in geoms], shape=(-1, 3)),
+            geom_friction=arr([g.friction for g in geoms]),
+            geom_contype=arr([g.contype for g in geoms], int),
+            geom_conaffinity=arr([g.conaffinity for g in geoms], int),
+            geom_rbound=arr(rbound), geom_hulladr=arr(hulladr, int), geom_hullnum=arr(hullnum, int),
+            geom_rgba=arr([g.rgba for g in geoms], shape=(-1, 4)), geom_volume=arr(volume),
+            hull_vert=arr(np.concatenate(hulls) if hulls else np.zeros((0, 3))),
+            geom_mesh=tuple(g.mesh for g in geoms),
+            pair_kind=arr([p[0] for p in pairs], int), pair_geom1=arr([p[1] for p in pairs], int),
+            pair_geom2=arr([p[2] for p in pairs], int), pair_slotadr=arr([p[3] for p in pairs], int),
+            pair_slotnum=arr([p[4] for p in pairs], int),
+            act_names=tuple(a.name for a in acts), act_type=arr([a.type for a in acts], int),
+            act_jnt=arr([remap[a.joint] for a in acts], int), act_gear=arr([a.gear for a in acts]),
+            act_kp=arr([a.kp for a in acts]), act_kv=arr([a.kv for a in acts]),
+            act_ctrllimited=arr([a.ctrlrange is not None for a in acts], int),
+            act_ctrlrange=arr([a.ctrlrange or (0.0, 0.0) for a in acts], shape=(-1, 2)),
+            act_forcelimited=arr([a.forcerange is not None for a in acts], int),
+            act_forcerange=arr([a.forcerange or (0.0, 0.0) for a in acts], shape=(-1, 2)),
+            qpos0=arr(qpos0), keyframes=keyframes, source=self.source)
+
+    def _subtree_mass(self, b, mass) -> float:
+        tot = mass[b]
+        for c in range(b + 1, len(self._bodies)):
+            p = self._bodies[c].parent
+            while p > b:
+                p = self._bodies[p].parent
+            if p == b:
+                tot += mass[c]
+        return tot
+
+    def _mass_properties(self):
+        nb = len(self._bodies)
+        mass = np.zeros(nb)
+        ipos = np.zeros((nb, 3))
+        inertia = np.zeros((nb, 3, 3))
+        for bi in range(1, nb):
+            b = self._bodies[bi]
+            if b.mass is not None:
+                mass[bi], ipos[bi], inertia[bi] = b.mass, b.com, b.inertia
+                continue
+            ms, cs, Is = [], [], []
+            for g in self._geoms:
+                if g.body != bi or g.props is None:
+                    continue
+                m = g.mass if g.mass is not None else g.density * g.props.volume
+                if m <= 0:
+                    continue
+                R = quat_to_mat(g.quat)
+                scale = m / g.props.volume
+                ms.append(m)
+                cs.append(g.pos + R @ g.props.center)
+                Is.append(R @ (g.props.inertia * scale) @ R.T)
+            if not ms:
+                continue
+            M = float(sum(ms))
+            c = sum(m * x for m, x in zip(ms, cs)) / M
+            I = np.zeros((3, 3))
+            for m, x, Ig in zip(ms, cs, Is):
+                d = x - c
+                I += Ig + m * (d @ d * np.eye(3) - np.outer(d, d))
+            mass[bi], ipos[bi], inertia[bi] = M, c, I
+        return mass, ipos, inertia
+
+    def _pairs(self, self_collision: bool, hullnum):
+        geoms = self._geoms
+        pairs, skipped = [], set()
+        slot = 0
+
+        def compatible(a, b):
+            return (a.contype & b.conaffinity) or (b.contype & a.conaffinity)
+
+        def add(kind, g1, g2, nslot):
+            nonlocal slot
+            pairs.append((kind, g1, g2, slot, nslot))
+            slot += nslot
+
+        for i, gi in enumerate(geoms):
+            for k in range(i + 1, len(geoms)):
+                gk = geoms[k]
+                if gi.body == gk.body or not compatible(gi, gk):
+                    continue
+                if gi.type == GEOM_PLANE or gk.type == GEOM_PLANE:
+                    p, o = (i, k) if gi.type == GEOM_PLANE else (k, i)
+                    if geoms[o].type == GEOM_PLANE:
+                        continue
+                    kind = _PLANE_PAIR[geoms[o].type]
+                    n = hullnum[o] if kind == PAIR_PLANE_MESH else PAIR_SLOTS[kind]
+                    add(kind, p, o, n)
+                    continue
+                bi, bk = sorted((gi.body, gk.body))
+                if bi == 0 and bk == 0:
+                    continue
+                if bi != 0 and not self_collision:
+                    continue
+                if self._bodies[bk].parent == bi or (bi, bk) in self._exclude:
+                    continue
+                key = tuple(sorted((gi.type, gk.type)))
+                if key not in _GEOM_PAIR:
+                    skipped.add(key)
+                    continue
+                kind, swap = _GEOM_PAIR[key]
+                g1, g2 = (i, k) if gi.type == key[0] else (k, i)
+                if swap:
+                    g1, g2 = g2, g1
+                add(kind, g1, g2, PAIR_SLOTS[kind])
+        if skipped:
+            names = {v: k for k, v in GEOM_NAMES.items()}
+            kinds = ", ".join(f"{names[a]}-{names[b]}" for a, b in sorted(skipped))
+            warnings.warn(f"{self.source}: no collision between geom pairs of type {kinds} "
+                          "(tiphys collides planes with everything, and spheres, capsules and boxes "
+                          "with each other)", stacklevel=3)
+        return pairs
+
+    def _keyframe(self, name, key, nq, nv, nu, qpos0):
+        out = {}
+        for label, n, default in (("qpos", nq, qpos0), ("qvel", nv, np.zeros(nv)), ("ctrl", nu, np.zeros(nu))):
+            v = key.get(label)
+            v = np.asarray(default if v is None else v, float).ravel()
+            if v.size != n:
+                raise ModelError(f"keyframe {name!r}: {label} has {v.size} values, the model needs {n}")
+            out[label] = v
+        return out
+
+
+__all__ = ["ModelBuilder", "ModelError", "JOINT_TYPES"]

@@ -1,0 +1,46 @@
+"""Frozen solver options (compile-time constants are not needed: all are kernel arguments)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields, replace
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """Constraint-solver settings. Lengths in metres, angles in radians.
+
+    iterations: projected Gauss-Seidel sweeps per step.
+    erp: fraction of a penetration (beyond ``slop``) removed per step (Baumgarte).
+    slop: penetration (m, or rad at joint limits) left uncorrected, so resting contact does not jitter.
+    margin: contacts are created when closer than this (speculative contacts).
+    angle_margin: the same for joint limits.
+    warmstart: scale of last step's impulses used as the starting guess (0 disables).
+    max_contacts: capacity of active contacts per world (None: all candidates, at most 64).
+    max_speed: a world whose generalized velocity exceeds this is marked failed and frozen.
+    """
+
+    iterations: int = 30
+    erp: float = 0.2
+    slop: float = 2e-4
+    margin: float = 0.01
+    angle_margin: float = 0.1
+    warmstart: float = 1.0
+    max_contacts: int | None = None
+    max_speed: float = 1e3
+
+    def __post_init__(self):
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if v is None:
+                continue
+            if not (v == v) or v < 0:
+                raise ValueError(f"SolverOptions.{f.name} must be a non-negative number, got {v!r}")
+        if self.iterations < 1:
+            raise ValueError("SolverOptions.iterations must be at least 1")
+
+    def with_(self, **kw) -> SolverOptions:
+        known = {f.name for f in fields(self)}
+        bad = sorted(set(kw) - known)
+        if bad:
+            raise TypeError(f"unknown solver option(s) {bad}; known: {sorted(known)}")
+        return replace(self, **kw)

@@ -1,0 +1,258 @@
+"""Narrow-phase collision of one world: candidate contact points ("slots") of every pair.
+
+Each pair kind yields a fixed number of candidate points (layout.PAIR_SLOTS); a candidate whose
+separation is below the contact margin becomes an active contact. Normals point from geom1 to
+geom2; the separation is negative when the geoms overlap.
+"""
+
+import taichi as ti
+
+from ..layout import (
+    CF_MU,
+    CF_NORMAL,
+    CF_POINT,
+    CF_SEP,
+    CI_BODY1,
+    CI_BODY2,
+    CI_GEOM1,
+    CI_GEOM2,
+    CI_SLOT,
+    GF_FRICTION,
+    GF_POS,
+    GF_QUAT,
+    GF_RBOUND,
+    GF_SIZE,
+    GI_BODY,
+    GI_HULLADR,
+    PAIR_BOX_BOX,
+    PAIR_BOX_CAPSULE,
+    PAIR_BOX_SPHERE,
+    PAIR_CAPSULE_CAPSULE,
+    PAIR_PLANE_BOX,
+    PAIR_PLANE_CAPSULE,
+    PAIR_PLANE_CYLINDER,
+    PAIR_PLANE_ELLIPSOID,
+    PAIR_PLANE_MESH,
+    PAIR_PLANE_SPHERE,
+    PAIR_SPHERE_CAPSULE,
+    PAIR_SPHERE_SPHERE,
+    PI_GEOM1,
+    PI_GEOM2,
+    PI_KIND,
+    PI_SLOTADR,
+    PI_SLOTNUM,
+    WP_FRICTION,
+    WP_SELFCOLL,
+)
+from .spatial import func_quat_mat, func_vec3_at, func_vec4_at, vec3
+
+BIG = 1e6
+
+
+@ti.func
+def func_geom_pose(w, g, geom_i: ti.template(), geom_f: ti.template(), xpos: ti.template(),
+                   xmat: ti.template()):
+    b = geom_i[g, GI_BODY]
+    R = xmat[w, b]
+    return xpos[w, b] + R @ func_vec3_at(geom_f, g, GF_POS), R @ func_quat_mat(func_vec4_at(geom_f, g, GF_QUAT))
+
+
+@ti.func
+def func_sphere_sphere(c1, r1, c2, r2):
+    d = c2 - c1
+    dist = d.norm()
+    n = vec3(0.0, 0.0, 1.0)
+    if dist > 1e-9:
+        n = d / dist
+    sep = dist - r1 - r2
+    return sep, c1 + n * (r1 + 0.5 * sep), n
+
+
+@ti.func
+def func_closest_on_segment(a, b, p):
+    ab = b - a
+    t = 0.0
+    L2 = ab.dot(ab)
+    if L2 > 1e-12:
+        t = ti.min(ti.max((p - a).dot(ab) / L2, 0.0), 1.0)
+    return a + t * ab
+
+
+@ti.func
+def func_segment_segment(p1, q1, p2, q2):
+    """Closest points of segments p1q1 and p2q2 (Ericson, Real-Time Collision Detection 5.1.9)."""
+    d1 = q1 - p1
+    d2 = q2 - p2
+    r = p1 - p2
+    a = d1.dot(d1)
+    e = d2.dot(d2)
+    f = d2.dot(r)
+    s = 0.0
+    t = 0.0
+    if a <= 1e-12 and e <= 1e-12:
+        s = 0.0
+        t = 0.0
+    elif a <= 1e-12:
+        t = ti.min(ti.max(f / e, 0.0), 1.0)
+    else:
+        c = d1.dot(r)
+        if e <= 1e-12:
+            s = ti.min(ti.max(-c / a, 0.0), 1.0)
+        else:
+            bb = d1.dot(d2)
+            den = a * e - bb * bb
+            if den > 1e-12:
+                s = ti.min(ti.max((bb * f - c * e) / den, 0.0), 1.0)
+            t = (bb * s + f) / e
+            if t < 0.0:
+                t = 0.0
+                s = ti.min(ti.max(-c / a, 0.0), 1.0)
+            elif t > 1.0:
+                t = 1.0
+                s = ti.min(ti.max((bb - c) / a, 0.0), 1.0)
+    return p1 + d1 * s, p2 + d2 * t
+
+
+@ti.func
+def func_box_point(bpos, bR, size, p):
+    """Separation of point p from a box, the box's outward normal there and the nearest surface point."""
+    pl = bR.transpose() @ (p - bpos)
+    q = ti.min(ti.max(pl, -size), size)
+    d = pl - q
+    dist = d.norm()
+    sep = dist
+    nl = vec3(0.0, 0.0, 1.0)
+    if dist > 1e-9:
+        nl = d / dist
+    else:
+        # inside: leave through the nearest face
+        best = BIG
+        for k in ti.static(range(3)):
+            pen = size[k] - ti.abs(pl[k])
+            if pen < best:
+                best = pen
+                nl = vec3(0.0)
+                nl[k] = 1.0 if pl[k] >= 0 else -1.0
+        sep = -best
+        q = pl + nl * best
+    return sep, bR @ nl, bpos + bR @ q
+
+
+@ti.func
+def func_slot(kind, k, g1, g2, w, geom_i: ti.template(), geom_f: ti.template(), hull: ti.template(),
+              xpos: ti.template(), xmat: ti.template()):
+    """Candidate k of the pair (g1, g2): separation, contact point and normal (g1 -> g2)."""
+    p1, R1 = func_geom_pose(w, g1, geom_i, geom_f, xpos, xmat)
+    p2, R2 = func_geom_pose(w, g2, geom_i, geom_f, xpos, xmat)
+    s1 = func_vec3_at(geom_f, g1, GF_SIZE)
+    s2 = func_vec3_at(geom_f, g2, GF_SIZE)
+    sep = BIG
+    point = p2
+    n = vec3(R1[0, 2], R1[1, 2], R1[2, 2])  # plane normal; replaced for geom-geom kinds
+    ax2 = vec3(R2[0, 2], R2[1, 2], R2[2, 2])
+    if kind == PAIR_PLANE_SPHERE or kind == PAIR_PLANE_CAPSULE:
+        c = p2
+        if kind == PAIR_PLANE_CAPSULE:
+            c = p2 + ax2 * (s2[1] if k == 0 else -s2[1])
+        sep = n.dot(c - p1) - s2[0]
+        point = c - n * (s2[0] + 0.5 * sep)
+    elif kind == PAIR_PLANE_ELLIPSOID:
+        nl = R2.transpose() @ n
+        dn = vec3(s2[0] * nl[0], s2[1] * nl[1], s2[2] * nl[2])
+        pl = -vec3(s2[0] * dn[0], s2[1] * dn[1], s2[2] * dn[2]) / ti.max(dn.norm(), 1e-12)
+        point = p2 + R2 @ pl
+        sep = n.dot(point - p1)
+    elif kind == PAIR_PLANE_CYLINDER:
+        u = -n + n.dot(ax2) * ax2
+        if u.norm() < 1e-6:
+            u = vec3(R2[0, 0], R2[1, 0], R2[2, 0])
+        u = u.normalized()
+        v = ax2.cross(u)
+        cap = p2 + ax2 * (s2[1] if k < 4 else -s2[1])
+        th = (k % 4) * 1.5707963267948966
+        point = cap + s2[0] * (ti.cos(th) * u + ti.sin(th) * v)
+        sep = n.dot(point - p1)
+    elif kind == PAIR_PLANE_BOX:
+        corner = vec3(s2[0] if (k & 1) else -s2[0], s2[1] if (k & 2) else -s2[1], s2[2] if (k & 4) else -s2[2])
+        point = p2 + R2 @ corner
+        sep = n.dot(point - p1)
+    elif kind == PAIR_PLANE_MESH:
+        point = p2 + R2 @ func_vec3_at(hull, geom_i[g2, GI_HULLADR] + k, 0)
+        sep = n.dot(point - p1)
+    elif kind == PAIR_SPHERE_SPHERE:
+        sep, point, n = func_sphere_sphere(p1, s1[0], p2, s2[0])
+    elif kind == PAIR_SPHERE_CAPSULE:
+        c = func_closest_on_segment(p2 - ax2 * s2[1], p2 + ax2 * s2[1], p1)
+        sep, point, n = func_sphere_sphere(p1, s1[0], c, s2[0])
+    elif kind == PAIR_CAPSULE_CAPSULE:
+        ax1 = vec3(R1[0, 2], R1[1, 2], R1[2, 2])
+        a1, b1 = p1 - ax1 * s1[1], p1 + ax1 * s1[1]
+        a2, b2 = p2 - ax2 * s2[1], p2 + ax2 * s2[1]
+        c1, c2 = func_segment_segment(a1, b1, a2, b2)
+        if k == 1:
+            # the end of segment 1 farther from the closest point: a second point for parallel capsules
+            if (c1 - a1).norm() > (c1 - b1).norm():
+                c1 = a1
+            else:
+                c1 = b1
+            c2 = func_closest_on_segment(a2, b2, c1)
+        sep, point, n = func_sphere_sphere(c1, s1[0], c2, s2[0])
+    elif kind == PAIR_BOX_SPHERE or kind == PAIR_BOX_CAPSULE:
+        c = p2
+        if kind == PAIR_BOX_CAPSULE:
+            c = p2 + ax2 * s2[1] * (k - 1.0)
+        d, nn, q = func_box_point(p1, R1, s1, c)
+        sep = d - s2[0]
+        n = nn
+        point = q + n * 0.5 * sep
+    elif kind == PAIR_BOX_BOX:
+        kk = k % 8
+        if k < 8:  # corner of box 2 against box 1
+            corner = vec3(s2[0] if (kk & 1) else -s2[0], s2[1] if (kk & 2) else -s2[1],
+                          s2[2] if (kk & 4) else -s2[2])
+            sep, n, point = func_box_point(p1, R1, s1, p2 + R2 @ corner)
+        else:  # corner of box 1 against box 2: flip the normal to keep it from geom1 to geom2
+            corner = vec3(s1[0] if (kk & 1) else -s1[0], s1[1] if (kk & 2) else -s1[1],
+                          s1[2] if (kk & 4) else -s1[2])
+            sep, n, point = func_box_point(p2, R2, s2, p1 + R1 @ corner)
+            n = -n
+    return sep, point, n
+
+
+@ti.func
+def func_detect(w, margin, max_con, pair_i: ti.template(), geom_i: ti.template(), geom_f: ti.template(),
+                hull: ti.template(), world_f: ti.template(), xpos: ti.template(), xmat: ti.template(),
+                con_f: ti.template(), con_i: ti.template()) -> int:
+    """Fill the active-contact list of world w; returns how many (at most max_con)."""
+    ncon = 0
+    selfcoll = world_f[w, WP_SELFCOLL] > 0.5
+    for pr in range(pair_i.shape[0]):
+        g1 = pair_i[pr, PI_GEOM1]
+        g2 = pair_i[pr, PI_GEOM2]
+        b1 = geom_i[g1, GI_BODY]
+        b2 = geom_i[g2, GI_BODY]
+        kind = pair_i[pr, PI_KIND]
+        if pair_i[pr, PI_SLOTNUM] == 0 or (b1 > 0 and b2 > 0 and not selfcoll):
+            continue
+        if kind >= PAIR_SPHERE_SPHERE:
+            # broad phase on bounding spheres
+            d = (xpos[w, b1] + xmat[w, b1] @ func_vec3_at(geom_f, g1, GF_POS)) - (
+                xpos[w, b2] + xmat[w, b2] @ func_vec3_at(geom_f, g2, GF_POS))
+            if d.norm() > geom_f[g1, GF_RBOUND] + geom_f[g2, GF_RBOUND] + margin:
+                continue
+        mu = ti.max(geom_f[g1, GF_FRICTION], geom_f[g2, GF_FRICTION]) * world_f[w, WP_FRICTION]
+        for k in range(pair_i[pr, PI_SLOTNUM]):
+            sep, point, n = func_slot(kind, k, g1, g2, w, geom_i, geom_f, hull, xpos, xmat)
+            if sep < margin and ncon < max_con:
+                for a in ti.static(range(3)):
+                    con_f[w, ncon, CF_POINT + a] = point[a]
+                    con_f[w, ncon, CF_NORMAL + a] = n[a]
+                con_f[w, ncon, CF_SEP] = sep
+                con_f[w, ncon, CF_MU] = mu
+                con_i[w, ncon, CI_SLOT] = pair_i[pr, PI_SLOTADR] + k
+                con_i[w, ncon, CI_BODY1] = b1
+                con_i[w, ncon, CI_BODY2] = b2
+                con_i[w, ncon, CI_GEOM1] = g1
+                con_i[w, ncon, CI_GEOM2] = g2
+                ncon += 1
+    return ncon

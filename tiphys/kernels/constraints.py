@@ -1,0 +1,184 @@
+"""Constraint rows of one world and their projected Gauss-Seidel solution.
+
+Rows are velocity-level: contact normals (J v >= target, impulse >= 0), two friction rows per
+contact (impulse inside the Coulomb disk mu * normal impulse) and joint limits (one-sided).
+For each row r we keep J_r and Y_r = M^-1 J_r^T, so an impulse change dl updates the velocity
+as v += Y_r dl in O(nv). Penetration is corrected by a Baumgarte bias beyond a small slop;
+separated but close contacts are speculative (they allow the gap to close, not to overlap).
+"""
+
+import taichi as ti
+
+from ..layout import (
+    BI_LASTDOF,
+    CF_MU,
+    CF_NORMAL,
+    CF_POINT,
+    CF_SEP,
+    CI_BODY1,
+    CI_BODY2,
+    CI_SLOT,
+    DI_PARENT,
+    JF_HI,
+    JF_LO,
+    JI_DOFADR,
+    JI_LIMITED,
+    JI_QPOSADR,
+    RF_DIAG,
+    RF_LAMBDA,
+    RF_MU,
+    RF_TARGET,
+    WP_LIMITS,
+)
+from .dynamics import func_solve
+from .spatial import func_ang, func_lin, func_tangents
+
+
+@ti.func
+def func_point_jacobian(w, r, body, p, dirn, sign, body_i: ti.template(), dof_i: ti.template(),
+                        cdof: ti.template(), J: ti.template()):
+    """J[w, r, :] += sign * dirn . (d p_body / d qdot) for the point p fixed to ``body``."""
+    d = body_i[body, BI_LASTDOF]
+    while d >= 0:
+        s = cdof[w, d]
+        J[w, r, d] += sign * dirn.dot(func_lin(s) + func_ang(s).cross(p))
+        d = dof_i[d, DI_PARENT]
+
+
+@ti.func
+def func_target(sep, h, erp, slop):
+    """Required separating velocity: close at most the gap, push out a fraction of the overlap."""
+    t = -sep / h
+    if sep < 0:
+        t = erp * ti.max(-sep - slop, 0.0) / h
+    return t
+
+
+@ti.func
+def func_finish_row(w, r, dof_i: ti.template(), M: ti.template(), J: ti.template(), Y: ti.template(),
+                    row_f: ti.template()):
+    nv = dof_i.shape[0]
+    for d in range(nv):
+        Y[w, r, d] = J[w, r, d]
+    func_solve(w, r, dof_i, M, Y)
+    a = 0.0
+    for d in range(nv):
+        a += J[w, r, d] * Y[w, r, d]
+    row_f[w, r, RF_DIAG] = ti.max(a, 1e-12)
+
+
+@ti.func
+def func_build_rows(w, ncon, h, erp, slop, ang_margin, warm, body_i: ti.template(), dof_i: ti.template(),
+                    jnt_i: ti.template(), jnt_f: ti.template(), world_f: ti.template(), qpos: ti.template(),
+                    cdof: ti.template(), M: ti.template(), con_f: ti.template(), con_i: ti.template(),
+                    slot_lam: ti.template(), J: ti.template(), Y: ti.template(), row_f: ti.template(),
+                    lim_dof: ti.template()) -> int:
+    """Rows 0..3*ncon-1 for contacts, then one row per joint near a limit; returns the row count."""
+    nv = dof_i.shape[0]
+    for c in range(ncon):
+        p = ti.Vector([con_f[w, c, CF_POINT], con_f[w, c, CF_POINT + 1], con_f[w, c, CF_POINT + 2]])
+        n = ti.Vector([con_f[w, c, CF_NORMAL], con_f[w, c, CF_NORMAL + 1], con_f[w, c, CF_NORMAL + 2]])
+        t1, t2 = func_tangents(n)
+        b1 = con_i[w, c, CI_BODY1]
+        b2 = con_i[w, c, CI_BODY2]
+        slot = con_i[w, c, CI_SLOT]
+        for k in ti.static(range(3)):
+            r = 3 * c + k
+            dirn = n
+            if k == 1:
+                dirn = t1
+            elif k == 2:
+                dirn = t2
+            for d in range(nv):
+                J[w, r, d] = 0.0
+            func_point_jacobian(w, r, b2, p, dirn, 1.0, body_i, dof_i, cdof, J)
+            func_point_jacobian(w, r, b1, p, dirn, -1.0, body_i, dof_i, cdof, J)
+            func_finish_row(w, r, dof_i, M, J, Y, row_f)
+            row_f[w, r, RF_LAMBDA] = warm * slot_lam[w, slot, k]
+            row_f[w, r, RF_MU] = con_f[w, c, CF_MU]
+            row_f[w, r, RF_TARGET] = 0.0
+            if k == 0:
+                row_f[w, r, RF_TARGET] = func_target(con_f[w, c, CF_SEP], h, erp, slop)
+    nrow = 3 * ncon
+    if world_f[w, WP_LIMITS] > 0.5:
+        for j in range(jnt_i.shape[0]):
+            if jnt_i[j, JI_LIMITED] != 0 and nrow < J.shape[1]:
+                q = qpos[w, jnt_i[j, JI_QPOSADR]]
+                lo = q - jnt_f[j, JF_LO]
+                hi = jnt_f[j, JF_HI] - q
+                sep = lo
+                sign = 1.0
+                if hi < lo:
+                    sep = hi
+                    sign = -1.0
+                if sep < ang_margin:
+                    d0 = jnt_i[j, JI_DOFADR]
+                    for d in range(nv):
+                        J[w, nrow, d] = 0.0
+                    J[w, nrow, d0] = sign
+                    func_finish_row(w, nrow, dof_i, M, J, Y, row_f)
+                    row_f[w, nrow, RF_LAMBDA] = 0.0
+                    row_f[w, nrow, RF_MU] = 0.0
+                    row_f[w, nrow, RF_TARGET] = func_target(sep, h, erp, slop)
+                    lim_dof[w, nrow - 3 * ncon] = d0
+                    nrow += 1
+    return nrow
+
+
+@ti.func
+def func_row_velocity(w, r, nv, J: ti.template(), vnew: ti.template()):
+    s = 0.0
+    for d in range(nv):
+        s += J[w, r, d] * vnew[w, 0, d]
+    return s
+
+
+@ti.func
+def func_apply(w, r, nv, dl, Y: ti.template(), vnew: ti.template()):
+    for d in range(nv):
+        vnew[w, 0, d] += Y[w, r, d] * dl
+
+
+@ti.func
+def func_pgs(w, ncon, nrow, iterations, dof_i: ti.template(), J: ti.template(), Y: ti.template(),
+             row_f: ti.template(), vnew: ti.template()):
+    """Projected Gauss-Seidel on the rows; vnew (W, 1, nv) becomes the constrained velocity."""
+    nv = dof_i.shape[0]
+    for r in range(nrow):
+        func_apply(w, r, nv, row_f[w, r, RF_LAMBDA], Y, vnew)
+    for _ in range(iterations):
+        for c in range(ncon):
+            r = 3 * c
+            ln = row_f[w, r, RF_LAMBDA]
+            new = ti.max(ln + (row_f[w, r, RF_TARGET] - func_row_velocity(w, r, nv, J, vnew)) / row_f[w, r, RF_DIAG], 0.0)
+            func_apply(w, r, nv, new - ln, Y, vnew)
+            row_f[w, r, RF_LAMBDA] = new
+            l1 = row_f[w, r + 1, RF_LAMBDA]
+            l2 = row_f[w, r + 2, RF_LAMBDA]
+            n1 = l1 - func_row_velocity(w, r + 1, nv, J, vnew) / row_f[w, r + 1, RF_DIAG]
+            n2 = l2 - func_row_velocity(w, r + 2, nv, J, vnew) / row_f[w, r + 2, RF_DIAG]
+            lim = row_f[w, r, RF_MU] * new
+            norm = ti.sqrt(n1 * n1 + n2 * n2)
+            if norm > lim:
+                n1 *= lim / norm
+                n2 *= lim / norm
+            func_apply(w, r + 1, nv, n1 - l1, Y, vnew)
+            func_apply(w, r + 2, nv, n2 - l2, Y, vnew)
+            row_f[w, r + 1, RF_LAMBDA] = n1
+            row_f[w, r + 2, RF_LAMBDA] = n2
+        for r in range(3 * ncon, nrow):
+            ln = row_f[w, r, RF_LAMBDA]
+            new = ti.max(ln + (row_f[w, r, RF_TARGET] - func_row_velocity(w, r, nv, J, vnew)) / row_f[w, r, RF_DIAG], 0.0)
+            func_apply(w, r, nv, new - ln, Y, vnew)
+            row_f[w, r, RF_LAMBDA] = new
+
+
+@ti.func
+def func_store_warmstart(w, ncon, con_i: ti.template(), row_f: ti.template(), slot_lam: ti.template()):
+    """Keep this step's contact impulses per slot, for warm-starting the next step."""
+    for s in range(slot_lam.shape[1]):
+        for k in ti.static(range(3)):
+            slot_lam[w, s, k] = 0.0
+    for c in range(ncon):
+        for k in ti.static(range(3)):
+            slot_lam[w, con_i[w, c, CI_SLOT], k] = row_f[w, 3 * c + k, RF_LAMBDA]

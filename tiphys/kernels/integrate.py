@@ -1,0 +1,43 @@
+"""Position integration and the divergence guard of one world."""
+
+import taichi as ti
+
+from ..layout import JI_DOFADR, JI_QPOSADR, JI_TYPE, JNT_BALL, JNT_FREE
+from .spatial import func_quat_integrate, vec3, vec4
+
+
+@ti.func
+def func_velocity_ok(w, nv, max_speed, vnew: ti.template()) -> int:
+    """1 when every component of the new velocity is finite and below max_speed."""
+    ok = 1
+    for d in range(nv):
+        if not (ti.abs(vnew[w, 0, d]) <= max_speed):  # false for NaN and inf too
+            ok = 0
+    return ok
+
+
+@ti.func
+def func_integrate(w, h, jnt_i: ti.template(), qpos: ti.template(), qvel: ti.template(),
+                   vnew: ti.template()):
+    """qvel <- vnew; qpos <- qpos (+) h qvel, on the quaternion manifold for free and ball joints."""
+    nv = qvel.shape[1]
+    for d in range(nv):
+        qvel[w, d] = vnew[w, 0, d]
+    for j in range(jnt_i.shape[0]):
+        jt = jnt_i[j, JI_TYPE]
+        qa = jnt_i[j, JI_QPOSADR]
+        da = jnt_i[j, JI_DOFADR]
+        if jt == JNT_FREE:
+            for k in ti.static(range(3)):
+                qpos[w, qa + k] += h * qvel[w, da + k]
+            q = vec4(qpos[w, qa + 3], qpos[w, qa + 4], qpos[w, qa + 5], qpos[w, qa + 6])
+            q = func_quat_integrate(q, vec3(qvel[w, da + 3], qvel[w, da + 4], qvel[w, da + 5]), h)
+            for k in ti.static(range(4)):
+                qpos[w, qa + 3 + k] = q[k]
+        elif jt == JNT_BALL:
+            q = vec4(qpos[w, qa], qpos[w, qa + 1], qpos[w, qa + 2], qpos[w, qa + 3])
+            q = func_quat_integrate(q, vec3(qvel[w, da], qvel[w, da + 1], qvel[w, da + 2]), h)
+            for k in ti.static(range(4)):
+                qpos[w, qa + k] = q[k]
+        else:
+            qpos[w, qa] += h * qvel[w, da]

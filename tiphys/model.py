@@ -1,0 +1,149 @@
+"""The immutable model: flat arrays that describe bodies, joints, geoms and actuators.
+
+Built by ``ModelBuilder.finalize()`` (or ``load_mjcf``). Layout and indexing follow MuJoCo's
+mjModel: body 0 is the world, bodies are in topological order (parent before child), joints
+are ordered by body, and ``qpos``/``qvel`` addresses (``jnt_qposadr``, ``jnt_dofadr``) are
+MuJoCo's. Everything that changes during a simulation lives in the ``Simulator``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Model:
+    """Shapes use nbody, njnt, nq, nv, ngeom, nu, npair, nslot (contact candidate points)."""
+
+    timestep: float
+    gravity: np.ndarray  # (3,)
+    # bodies
+    body_names: tuple
+    body_parent: np.ndarray  # (nbody,) int
+    body_pos: np.ndarray  # (nbody, 3) offset in the parent frame
+    body_quat: np.ndarray  # (nbody, 4) wxyz, orientation in the parent frame
+    body_mass: np.ndarray  # (nbody,)
+    body_ipos: np.ndarray  # (nbody, 3) centre of mass in the body frame
+    body_inertia: np.ndarray  # (nbody, 3, 3) about the centre of mass, body frame
+    body_jntadr: np.ndarray
+    body_jntnum: np.ndarray
+    body_dofadr: np.ndarray
+    body_dofnum: np.ndarray
+    body_lastdof: np.ndarray  # (nbody,) last dof of the body or of its nearest ancestor, -1 if none
+    # joints
+    jnt_names: tuple
+    jnt_type: np.ndarray
+    jnt_body: np.ndarray
+    jnt_qposadr: np.ndarray
+    jnt_dofadr: np.ndarray
+    jnt_pos: np.ndarray  # (njnt, 3) anchor in the body frame
+    jnt_axis: np.ndarray  # (njnt, 3) unit axis in the body frame
+    jnt_limited: np.ndarray
+    jnt_range: np.ndarray  # (njnt, 2) radians (hinge) or metres (slide)
+    # dofs
+    dof_body: np.ndarray
+    dof_jnt: np.ndarray
+    dof_parent: np.ndarray  # (nv,) previous dof on the path to the root, -1 at the root
+    dof_damping: np.ndarray
+    dof_armature: np.ndarray
+    # geoms
+    geom_names: tuple
+    geom_type: np.ndarray
+    geom_body: np.ndarray
+    geom_pos: np.ndarray
+    geom_quat: np.ndarray
+    geom_size: np.ndarray  # (ngeom, 3)
+    geom_friction: np.ndarray  # (ngeom,) sliding friction coefficient
+    geom_contype: np.ndarray
+    geom_conaffinity: np.ndarray
+    geom_rbound: np.ndarray
+    geom_hulladr: np.ndarray
+    geom_hullnum: np.ndarray
+    geom_rgba: np.ndarray  # (ngeom, 4)
+    geom_volume: np.ndarray  # (ngeom,) enclosed volume (0 for planes)
+    hull_vert: np.ndarray  # (nhull, 3) convex-hull vertices of mesh geoms, geom frame
+    geom_mesh: tuple  # per geom: a trimesh.Trimesh for mesh geoms, else None
+    # contact pairs
+    pair_kind: np.ndarray
+    pair_geom1: np.ndarray
+    pair_geom2: np.ndarray
+    pair_slotadr: np.ndarray
+    pair_slotnum: np.ndarray
+    # actuators
+    act_names: tuple
+    act_type: np.ndarray
+    act_jnt: np.ndarray
+    act_gear: np.ndarray
+    act_kp: np.ndarray
+    act_kv: np.ndarray
+    act_ctrllimited: np.ndarray
+    act_ctrlrange: np.ndarray
+    act_forcelimited: np.ndarray
+    act_forcerange: np.ndarray
+    # defaults and postures
+    qpos0: np.ndarray  # (nq,)
+    keyframes: dict = field(default_factory=dict)  # name -> {"qpos", "qvel", "ctrl"}
+    source: str = "<builder>"
+
+    @property
+    def nbody(self) -> int:
+        return len(self.body_parent)
+
+    @property
+    def njnt(self) -> int:
+        return len(self.jnt_type)
+
+    @property
+    def nq(self) -> int:
+        return len(self.qpos0)
+
+    @property
+    def nv(self) -> int:
+        return len(self.dof_body)
+
+    @property
+    def ngeom(self) -> int:
+        return len(self.geom_type)
+
+    @property
+    def nu(self) -> int:
+        return len(self.act_type)
+
+    @property
+    def npair(self) -> int:
+        return len(self.pair_kind)
+
+    @property
+    def nslot(self) -> int:
+        return int(self.pair_slotnum.sum()) if len(self.pair_slotnum) else 0
+
+    @property
+    def total_mass(self) -> float:
+        return float(self.body_mass.sum())
+
+    def body(self, name: str) -> int:
+        """Index of the body called ``name``."""
+        return _index(self.body_names, name, "body")
+
+    def joint(self, name: str) -> int:
+        return _index(self.jnt_names, name, "joint")
+
+    def actuator(self, name: str) -> int:
+        return _index(self.act_names, name, "actuator")
+
+    def geom(self, name: str) -> int:
+        return _index(self.geom_names, name, "geom")
+
+    def keyframe(self, name: str) -> dict:
+        if name not in self.keyframes:
+            raise KeyError(f"no keyframe {name!r}; the model has {sorted(self.keyframes)}")
+        return self.keyframes[name]
+
+
+def _index(names, name, what) -> int:
+    try:
+        return names.index(name)
+    except ValueError:
+        raise KeyError(f"no {what} named {name!r}") from None

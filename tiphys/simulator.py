@@ -1,0 +1,357 @@
+"""Simulator: the state of ``n_worlds`` independent copies of one model, stepped in parallel.
+
+The numpy-facing methods follow MuJoCo's conventions (``qpos`` with wxyz quaternions, free-joint
+``qvel`` as world linear velocity then body-frame angular velocity), so that tiphys and MuJoCo
+states can be compared directly. Every array has the world axis first.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import taichi as ti
+
+from . import backend
+from . import layout as L
+from .config import SolverOptions
+from .model import Model
+from .pipeline import kernel_forward, kernel_step
+
+
+def _pack_model(m: Model) -> dict:
+    """Model arrays in the packed column layouts of ``layout`` (numpy, float64 / int32)."""
+    nb = m.nbody
+    body_i = np.stack([m.body_parent, m.body_jntadr, m.body_jntnum, m.body_dofadr, m.body_dofnum,
+                       m.body_lastdof], axis=1)
+    body_f = np.concatenate([m.body_pos, m.body_quat, m.body_ipos, m.body_inertia.reshape(nb, 9),
+                             m.body_mass[:, None]], axis=1)
+    jnt_i = np.stack([m.jnt_type, m.jnt_body, m.jnt_qposadr, m.jnt_dofadr, m.jnt_limited], axis=1)
+    jnt_f = np.concatenate([m.jnt_pos, m.jnt_axis, m.jnt_range], axis=1)
+    dof_q = np.full(m.nv, -1)
+    for j in range(m.njnt):
+        if m.jnt_type[j] in (L.JNT_HINGE, L.JNT_SLIDE):
+            dof_q[m.jnt_dofadr[j]] = m.jnt_qposadr[j]
+    dof_i = np.stack([m.dof_body, m.dof_jnt, m.dof_parent, dof_q], axis=1)
+    dof_f = np.stack([m.dof_damping, m.dof_armature], axis=1)
+    geom_i = np.stack([m.geom_type, m.geom_body, m.geom_contype, m.geom_conaffinity, m.geom_hulladr,
+                       m.geom_hullnum], axis=1)
+    geom_f = np.concatenate([m.geom_pos, m.geom_quat, m.geom_size, m.geom_friction[:, None],
+                             m.geom_rbound[:, None]], axis=1)
+    pair_i = np.stack([m.pair_kind, m.pair_geom1, m.pair_geom2, m.pair_slotadr, m.pair_slotnum], axis=1) \
+        if m.npair else np.zeros((1, L.PI_N))
+    if m.nu:
+        act_dof = m.jnt_dofadr[m.act_jnt]
+        act_i = np.stack([m.act_type, act_dof, m.act_ctrllimited, m.act_forcelimited], axis=1)
+        act_f = np.concatenate([m.act_gear[:, None], m.act_ctrlrange, m.act_forcerange], axis=1)
+    else:
+        act_i = np.array([[0, -1, 0, 0]])
+        act_f = np.zeros((1, L.AF_N))
+    hull = m.hull_vert if len(m.hull_vert) else np.zeros((1, 3))
+    return dict(body_i=body_i, body_f=body_f, jnt_i=jnt_i, jnt_f=jnt_f, dof_i=dof_i, dof_f=dof_f,
+                geom_i=geom_i, geom_f=geom_f, hull=hull, pair_i=pair_i, act_i=act_i, act_f=act_f)
+
+
+class Simulator:
+    """``n_worlds`` copies of ``model``; allocate once, then step, reset and refill.
+
+    Options: ``timestep`` (default: the model's), ``solver`` (a ``SolverOptions``) or its fields
+    as keyword arguments (``iterations=40``).
+    """
+
+    def __init__(self, model: Model, n_worlds: int = 1, timestep: float | None = None,
+                 solver: SolverOptions | None = None, **solver_kw):
+        backend.ensure_init()
+        if not isinstance(model, Model):
+            raise TypeError("Simulator needs a tiphys.Model (from ModelBuilder.finalize or load_mjcf)")
+        if int(n_worlds) < 1:
+            raise ValueError(f"n_worlds must be at least 1, got {n_worlds}")
+        if model.nv == 0:
+            raise ValueError(f"{model.source}: the model has no degrees of freedom; nothing to simulate")
+        self.model = model
+        self.n_worlds = W = int(n_worlds)
+        self.timestep = float(timestep if timestep is not None else model.timestep)
+        if not self.timestep > 0:
+            raise ValueError(f"timestep must be positive, got {timestep}")
+        self.options = (solver or SolverOptions()).with_(**solver_kw)
+        self.real = real = backend.real_dtype()
+        self._np_real = np.float32 if real == ti.f32 else np.float64
+        nb, nq, nv, nu = model.nbody, model.nq, model.nv, max(model.nu, 1)
+        nslot = max(model.nslot, 1)
+        cap = self.options.max_contacts
+        self.max_contacts = C = max(1, min(model.nslot, 64) if cap is None else int(cap))
+        nlim = max(int(model.jnt_limited.sum()), 1)
+        R = 3 * C + nlim
+        vec3 = ti.types.vector(3, real)
+        vec4 = ti.types.vector(4, real)
+        vec6 = ti.types.vector(6, real)
+        mat3 = ti.types.matrix(3, 3, real)
+
+        def nd(shape, dtype=real):
+            return ti.ndarray(dtype, shape)
+
+        self._m = {}
+        for k, v in _pack_model(model).items():
+            dt = ti.i32 if k.endswith("_i") else real
+            a = nd(v.shape, dt)
+            a.from_numpy(np.ascontiguousarray(v, dtype=np.int32 if dt == ti.i32 else self._np_real))
+            self._m[k] = a
+        s = self._s = {}
+        s["world_f"] = nd((W, L.WP_N))
+        s["act_w"] = nd((W, nu, L.AW_N))
+        for k, shape in (("qpos", (W, nq)), ("qvel", (W, nv)), ("ctrl", (W, nu)),
+                         ("qfrc_applied", (W, nv)), ("xfrc", (W, nb, 6)), ("qfrc", (W, nv)),
+                         ("vnew", (W, 1, nv)), ("act_force", (W, nu)), ("M", (W, nv, nv)),
+                         ("crb_m", (W, nb)), ("con_f", (W, C, L.CF_N)), ("J", (W, R, nv)),
+                         ("Y", (W, R, nv)), ("row_f", (W, R, L.RF_N)), ("slot_lam", (W, nslot, 3))):
+            s[k] = nd(shape)
+        s["failed"] = nd((W,), ti.i32)
+        s["ncon"] = nd((W,), ti.i32)
+        s["con_i"] = nd((W, C, L.CI_N), ti.i32)
+        s["lim_dof"] = nd((W, nlim), ti.i32)
+        for k, dt in (("xpos", vec3), ("xquat", vec4), ("xmat", mat3), ("xipos", vec3), ("cvel", vec6),
+                      ("cacc", vec6), ("cfrc", vec6), ("crb_h", vec3), ("crb_J", mat3)):
+            s[k] = nd((W, nb), dt)
+        s["cdof"] = nd((W, nv), vec6)
+        s["cdofdot"] = nd((W, nv), vec6)
+        self._time = 0.0
+        self.set_world_params()
+        self.reset()
+
+    # ---- internal -----------------------------------------------------------------------
+    def _get(self, name) -> np.ndarray:
+        return self._s[name].to_numpy().astype(np.float64 if name not in ("failed", "ncon") else np.int32)
+
+    def _put(self, name, value: np.ndarray) -> None:
+        a = self._s[name]
+        dt = np.int32 if a.dtype == ti.i32 else self._np_real
+        a.from_numpy(np.ascontiguousarray(value, dtype=dt))
+
+    def _rows(self, what: str, a, n: int, worlds=None) -> np.ndarray:
+        """Broadcast one row or one row per world to (n_worlds, n); reject bad shapes and NaN."""
+        a = np.asarray(a, dtype=np.float64)
+        count = self.n_worlds if worlds is None else len(worlds)
+        if a.ndim == 1:
+            a = a[None, :]
+        if a.ndim != 2 or a.shape[1] != n or a.shape[0] not in (1, count):
+            raise ValueError(f"{what}: expected shape ({n},) or ({count}, {n}), got {np.shape(a)}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"{what}: contains NaN or inf")
+        return np.broadcast_to(a, (count, n))
+
+    def _world_index(self, worlds):
+        if worlds is None:
+            return None
+        idx = np.atleast_1d(np.asarray(worlds, dtype=int))
+        if idx.size and (idx.min() < 0 or idx.max() >= self.n_worlds):
+            raise IndexError(f"worlds {idx.tolist()} out of range 0..{self.n_worlds - 1}")
+        return idx
+
+    def _set_rows(self, name, what, a, n, worlds=None):
+        idx = self._world_index(worlds)
+        rows = self._rows(what, a, n, idx)
+        if idx is None:
+            full = np.array(rows)
+        else:
+            full = self._get(name)
+            full[idx] = rows
+        if name == "qpos":
+            full = self._normalize_quats(full)
+        self._put(name, full)
+
+    def _normalize_quats(self, q: np.ndarray) -> np.ndarray:
+        q = np.array(q)
+        m = self.model
+        for j in range(m.njnt):
+            t = m.jnt_type[j]
+            if t in (L.JNT_FREE, L.JNT_BALL):
+                a = m.jnt_qposadr[j] + (3 if t == L.JNT_FREE else 0)
+                n = np.linalg.norm(q[:, a:a + 4], axis=1, keepdims=True)
+                if np.any(n < 1e-12):
+                    raise ValueError(f"set_qpos: joint {m.jnt_names[j]!r} has a zero quaternion")
+                q[:, a:a + 4] /= n
+        return q
+
+    # ---- state --------------------------------------------------------------------------
+    def qpos(self) -> np.ndarray:
+        """Joint positions, (n_worlds, nq), MuJoCo layout."""
+        return self._get("qpos")[:, : self.model.nq]
+
+    def qvel(self) -> np.ndarray:
+        """Joint velocities, (n_worlds, nv), MuJoCo layout and frames."""
+        return self._get("qvel")
+
+    def ctrl(self) -> np.ndarray:
+        """Actuator controls, (n_worlds, nu)."""
+        return self._get("ctrl")[:, : self.model.nu]
+
+    def set_qpos(self, a, worlds=None) -> None:
+        """Set qpos from (nq,) (broadcast) or (n_worlds, nq) / (len(worlds), nq)."""
+        self._set_rows("qpos", "set_qpos", a, self.model.nq, worlds)
+        self.forward()
+
+    def set_qvel(self, a, worlds=None) -> None:
+        self._set_rows("qvel", "set_qvel", a, self.model.nv, worlds)
+        self.forward()
+
+    def set_ctrl(self, a, worlds=None) -> None:
+        if self.model.nu == 0:
+            raise ValueError("set_ctrl: the model has no actuators")
+        self._set_rows("ctrl", "set_ctrl", a, self.model.nu, worlds)
+
+    def set_qfrc_applied(self, a, worlds=None) -> None:
+        """Generalized forces added every step, (n_worlds, nv)."""
+        self._set_rows("qfrc_applied", "set_qfrc_applied", a, self.model.nv, worlds)
+
+    def set_xfrc_applied(self, a) -> None:
+        """World-frame force and torque at each body's centre of mass, (n_worlds, nbody, 6)."""
+        a = np.asarray(a, float)
+        shape = (self.n_worlds, self.model.nbody, 6)
+        a = np.broadcast_to(a, shape) if a.shape in ((6,), (self.model.nbody, 6)) else a
+        if a.shape != shape or not np.all(np.isfinite(a)):
+            raise ValueError(f"set_xfrc_applied: expected finite values of shape {shape}, got {np.shape(a)}")
+        self._put("xfrc", a)
+
+    def set_keyframe(self, name: str, worlds=None) -> None:
+        """Load a keyframe's qpos, qvel and ctrl."""
+        k = self.model.keyframe(name)
+        self.set_qpos(k["qpos"], worlds)
+        self.set_qvel(k["qvel"], worlds)
+        if self.model.nu:
+            self.set_ctrl(k["ctrl"], worlds)
+
+    def set_world_params(self, gravity=None, friction=None, mass_scale=None, damping_scale=None,
+                         limits=None, self_collision=None, actuator_kp=None, actuator_kv=None,
+                         actuator_force_scale=None) -> None:
+        """Per-world physics. Each argument is a scalar (or a 3-vector for gravity) for all worlds,
+        or one value per world; ``actuator_*`` also take (nu,) or (n_worlds, nu). Called with no
+        argument it restores the model's own physics. ``friction`` and ``mass_scale`` scale the
+        model's values; ``limits`` and ``self_collision`` switch those features (1/0)."""
+        W, m = self.n_worlds, self.model
+        if not hasattr(self, "_wf"):
+            self._wf = np.zeros((W, L.WP_N))
+            self._aw = np.zeros((W, max(m.nu, 1), L.AW_N))
+        fresh = all(v is None for v in (gravity, friction, mass_scale, damping_scale, limits,
+                                        self_collision, actuator_kp, actuator_kv, actuator_force_scale))
+        if fresh:
+            self._wf[:] = 0
+            self._wf[:, L.WP_GRAVITY:L.WP_GRAVITY + 3] = m.gravity
+            self._wf[:, [L.WP_FRICTION, L.WP_MASS, L.WP_DAMPING, L.WP_LIMITS, L.WP_SELFCOLL]] = 1.0
+            self._aw[:, : m.nu, L.AW_KP] = m.act_kp
+            self._aw[:, : m.nu, L.AW_KV] = m.act_kv
+            self._aw[:, :, L.AW_FSCALE] = 1.0
+        if gravity is not None:
+            self._wf[:, L.WP_GRAVITY:L.WP_GRAVITY + 3] = self._rows("gravity", gravity, 3)
+        for val, col, what in ((friction, L.WP_FRICTION, "friction"), (mass_scale, L.WP_MASS, "mass_scale"),
+                               (damping_scale, L.WP_DAMPING, "damping_scale"), (limits, L.WP_LIMITS, "limits"),
+                               (self_collision, L.WP_SELFCOLL, "self_collision")):
+            if val is not None:
+                v = np.broadcast_to(np.asarray(val, float).reshape(-1), (W,)) if np.size(val) in (1, W) else None
+                if v is None or not np.all(np.isfinite(v)) or np.any(v < 0):
+                    raise ValueError(f"set_world_params: {what} needs one non-negative value or {W}")
+                self._wf[:, col] = v
+        for val, col, what in ((actuator_kp, L.AW_KP, "actuator_kp"), (actuator_kv, L.AW_KV, "actuator_kv"),
+                               (actuator_force_scale, L.AW_FSCALE, "actuator_force_scale")):
+            if val is not None:
+                v = np.asarray(val, float)
+                v = np.broadcast_to(v.reshape(-1, 1) if v.ndim == 1 and v.size == W and W != m.nu else v, (W, m.nu))
+                if not np.all(np.isfinite(v)) or np.any(v < 0):
+                    raise ValueError(f"set_world_params: {what} must be finite and non-negative")
+                self._aw[:, : m.nu, col] = v
+        self._put("world_f", self._wf)
+        self._put("act_w", self._aw)
+
+    def reset(self, worlds=None) -> None:
+        """Back to the model's qpos0, zero velocity, control and applied forces; clears ``failed``."""
+        m = self.model
+        idx = self._world_index(worlds)
+        if idx is None:
+            self._time = 0.0
+            for k in ("qvel", "ctrl", "qfrc_applied", "xfrc", "slot_lam"):
+                self._s[k].fill(0)
+            self._s["failed"].fill(0)
+            self._s["ncon"].fill(0)
+            self._put("qpos", np.broadcast_to(m.qpos0, (self.n_worlds, m.nq)))
+        else:
+            for k in ("qvel", "ctrl", "qfrc_applied", "xfrc", "slot_lam", "failed"):
+                a = self._get(k)
+                a[idx] = 0
+                self._put(k, a)
+            q = self._get("qpos")
+            q[idx] = m.qpos0
+            self._put("qpos", q)
+        self.forward()
+
+    @property
+    def time(self) -> float:
+        """Simulated time since the last full reset (s)."""
+        return self._time
+
+    def failed(self) -> np.ndarray:
+        """(n_worlds,) bool: worlds that diverged and are frozen until reset."""
+        return self._s["failed"].to_numpy().astype(bool)
+
+    # ---- derived quantities -------------------------------------------------------------
+    def body_pos(self) -> np.ndarray:
+        """Body frame origins, (n_worlds, nbody, 3), world frame (body 0 is the world)."""
+        return self._get("xpos")
+
+    def body_quat(self) -> np.ndarray:
+        """Body orientations, (n_worlds, nbody, 4) wxyz."""
+        return self._get("xquat")
+
+    def body_xmat(self) -> np.ndarray:
+        """Body rotation matrices, (n_worlds, nbody, 3, 3)."""
+        return self._get("xmat")
+
+    def body_com(self) -> np.ndarray:
+        """Body centres of mass, (n_worlds, nbody, 3)."""
+        return self._get("xipos")
+
+    def actuator_force(self) -> np.ndarray:
+        """Actuator forces of the last step (after clipping), (n_worlds, nu)."""
+        return self._get("act_force")[:, : self.model.nu]
+
+    def ncon(self) -> np.ndarray:
+        """Active contacts of the last step, (n_worlds,)."""
+        return self._s["ncon"].to_numpy()
+
+    def contacts(self, world: int = 0) -> list:
+        """Active contacts of the last step in one world: dicts with point, normal, separation,
+        bodies, geoms and the normal impulse (N s)."""
+        n = int(self.ncon()[world])
+        cf = self._s["con_f"].to_numpy()[world, :n]
+        ci = self._s["con_i"].to_numpy()[world, :n]
+        rf = self._s["row_f"].to_numpy()[world]
+        return [dict(point=cf[c, 0:3], normal=cf[c, 3:6], separation=float(cf[c, 6]),
+                     body1=int(ci[c, 1]), body2=int(ci[c, 2]), geom1=int(ci[c, 3]), geom2=int(ci[c, 4]),
+                     normal_impulse=float(rf[3 * c, L.RF_LAMBDA])) for c in range(n)]
+
+    def mass_matrix(self, world: int = 0) -> np.ndarray:
+        """Joint-space inertia M(q) of one world (nv, nv), from a fresh kinematics pass.
+
+        Provided for checks against references; not used while stepping."""
+        raise NotImplementedError
+
+    # ---- stepping -----------------------------------------------------------------------
+    def forward(self) -> None:
+        """Recompute body poses and velocities from qpos and qvel."""
+        m, s = self._m, self._s
+        kernel_forward(m["body_i"], m["body_f"], m["jnt_i"], m["jnt_f"], s["qpos"], s["qvel"], s["xpos"],
+                       s["xquat"], s["xmat"], s["xipos"], s["cdof"], s["cdofdot"], s["cvel"])
+
+    def step(self, n: int = 1) -> None:
+        """Advance every world by ``n`` steps of ``timestep`` with the current controls."""
+        n = int(n)
+        if n <= 0:
+            return
+        o, m, s = self.options, self._m, self._s
+        kernel_step(n, self.timestep, o.margin, o.angle_margin, o.erp, o.slop, o.warmstart, o.iterations,
+                    o.max_speed,
+                    m["body_i"], m["body_f"], m["jnt_i"], m["jnt_f"], m["dof_i"], m["dof_f"], m["geom_i"],
+                    m["geom_f"], m["hull"], m["pair_i"], m["act_i"], m["act_f"], s["world_f"], s["act_w"],
+                    s["qpos"], s["qvel"], s["ctrl"], s["qfrc_applied"], s["xfrc"], s["failed"],
+                    s["xpos"], s["xquat"], s["xmat"], s["xipos"], s["cdof"], s["cdofdot"], s["cvel"],
+                    s["cacc"], s["cfrc"], s["crb_m"], s["crb_h"], s["crb_J"], s["M"], s["qfrc"], s["vnew"],
+                    s["act_force"], s["con_f"], s["con_i"], s["ncon"], s["J"], s["Y"], s["row_f"],
+                    s["lim_dof"], s["slot_lam"])
+        self._time += n * self.timestep
+        self.forward()
