@@ -306,6 +306,13 @@ class Simulator:
         """Body centres of mass, (n_worlds, nbody, 3)."""
         return self._get("xipos")
 
+    def body_velocity(self) -> np.ndarray:
+        """Body velocities, (n_worlds, nbody, 6): world angular velocity, then the world linear
+        velocity of the body's centre of mass."""
+        cv = self._get("cvel")
+        w, v0 = cv[..., :3], cv[..., 3:]
+        return np.concatenate([w, v0 + np.cross(w, self.body_com())], axis=-1)
+
     def actuator_force(self) -> np.ndarray:
         """Actuator forces of the last step (after clipping), (n_worlds, nu)."""
         return self._get("act_force")[:, : self.model.nu]
@@ -324,12 +331,6 @@ class Simulator:
         return [dict(point=cf[c, 0:3], normal=cf[c, 3:6], separation=float(cf[c, 6]),
                      body1=int(ci[c, 1]), body2=int(ci[c, 2]), geom1=int(ci[c, 3]), geom2=int(ci[c, 4]),
                      normal_impulse=float(rf[3 * c, L.RF_LAMBDA])) for c in range(n)]
-
-    def mass_matrix(self, world: int = 0) -> np.ndarray:
-        """Joint-space inertia M(q) of one world (nv, nv), from a fresh kinematics pass.
-
-        Provided for checks against references; not used while stepping."""
-        raise NotImplementedError
 
     # ---- stepping -----------------------------------------------------------------------
     def forward(self) -> None:

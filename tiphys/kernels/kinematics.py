@@ -48,6 +48,24 @@ def func_add_dof(w, d, s, vel, qvel: ti.template(), cdof: ti.template(), cdofdot
 
 
 @ti.func
+def func_add_rotation_dofs(w, d0, R, center, vel, qvel: ti.template(), cdof: ti.template(),
+                           cdofdot: ti.template()):
+    """The three rotational dofs of a ball or free joint: body-frame axes R[:, k] through center.
+
+    All three axes are fixed in the final body frame, so each moves with the velocity the body has
+    before any of them is added (adding them one by one would be right only for sequential hinges).
+    """
+    total = vel
+    for k in ti.static(range(3)):
+        a = vec3(R[0, k], R[1, k], R[2, k])
+        s = func_sv(a, center.cross(a))
+        cdof[w, d0 + k] = s
+        cdofdot[w, d0 + k] = func_cross_motion(vel, s)
+        total += s * qvel[w, d0 + k]
+    return total
+
+
+@ti.func
 def func_kinematics(w, body_i: ti.template(), body_f: ti.template(), jnt_i: ti.template(),
                     jnt_f: ti.template(), qpos: ti.template(), qvel: ti.template(), xpos: ti.template(),
                     xquat: ti.template(), xmat: ti.template(), xipos: ti.template(), cdof: ti.template(),
@@ -77,18 +95,14 @@ def func_kinematics(w, body_i: ti.template(), body_f: ti.template(), jnt_i: ti.t
                     e = vec3(0.0)
                     e[k] = 1.0
                     vel = func_add_dof(w, da + k, func_sv(vec3(0.0), e), vel, qvel, cdof, cdofdot)
-                for k in ti.static(range(3)):
-                    a = vec3(R[0, k], R[1, k], R[2, k])
-                    vel = func_add_dof(w, da + 3 + k, func_sv(a, pos.cross(a)), vel, qvel, cdof, cdofdot)
+                vel = func_add_rotation_dofs(w, da + 3, R, pos, vel, qvel, cdof, cdofdot)
             elif jt == JNT_BALL:
                 anchor = pos + func_quat_mat(q) @ jpos
                 q = func_quat_normalize(func_quat_mul(
                     q, func_quat_normalize(vec4(qpos[w, qa], qpos[w, qa + 1], qpos[w, qa + 2], qpos[w, qa + 3]))))
                 R = func_quat_mat(q)
                 pos = anchor - R @ jpos
-                for k in ti.static(range(3)):
-                    a = vec3(R[0, k], R[1, k], R[2, k])
-                    vel = func_add_dof(w, da + k, func_sv(a, anchor.cross(a)), vel, qvel, cdof, cdofdot)
+                vel = func_add_rotation_dofs(w, da, R, anchor, vel, qvel, cdof, cdofdot)
             elif jt == JNT_HINGE:
                 R = func_quat_mat(q)
                 anchor = pos + R @ jpos

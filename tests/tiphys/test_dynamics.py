@@ -1,0 +1,156 @@
+"""Smooth dynamics against exact solutions, conservation laws and MuJoCo."""
+
+import numpy as np
+import pytest
+
+import tiphys
+from tests.tiphys.scenes import CHAIN_XML, kinetic_potential
+
+
+def _free_box(pos=(0, 0, 1.0), size=(0.1, 0.2, 0.3), ground=False):
+    b = tiphys.ModelBuilder(timestep=0.002)
+    if ground:
+        b.add_ground()
+    body = b.add_body(pos=pos)
+    b.add_free_joint(body)
+    b.add_geom(body, "box", size=size, density=500)
+    return b.finalize()
+
+
+def test_free_fall_matches_exact_solution():
+    """A free body under gravity: velocity is exactly g t; position is the exact parabola up to the
+    first-order term of semi-implicit Euler (z_n = z0 + v0 t - g t^2/2 - g h t/2)."""
+    m = _free_box()
+    sim = tiphys.Simulator(m, 1)
+    sim.set_qvel([0.3, 0, 2.0, 0, 0, 0])
+    n, h, g = 400, m.timestep, 9.81
+    sim.step(n)
+    t = n * h
+    q, v = sim.qpos()[0], sim.qvel()[0]
+    assert v[2] == pytest.approx(2.0 - g * t, abs=1e-4)
+    assert v[0] == pytest.approx(0.3, abs=1e-6)
+    assert q[2] == pytest.approx(1.0 + 2.0 * t - 0.5 * g * t * t - 0.5 * g * h * t, abs=1e-4)
+    assert q[0] == pytest.approx(0.3 * t, abs=1e-5)
+    assert abs(q[2] - (1.0 + 2.0 * t - 0.5 * g * t * t)) <= 0.5 * g * h * t + 1e-4
+
+
+def test_torque_free_tumbling_conserves_angular_momentum():
+    """An asymmetric body spinning near its intermediate axis tumbles (Dzhanibekov), while its
+    world-frame angular momentum stays constant within 1% over 3 s (24 rad of spin)."""
+    m = tiphys.ModelBuilder(timestep=0.001, gravity=(0, 0, 0))
+    body = m.add_body(pos=(0, 0, 0))
+    m.add_free_joint(body)
+    m.add_geom(body, "box", size=(0.05, 0.15, 0.3), density=1000)
+    model = m.finalize()
+    sim = tiphys.Simulator(model, 1)
+    sim.set_qvel([0, 0, 0, 0.01, 8.0, 0.01])
+
+    def momentum():
+        v = sim.body_velocity()[0, 1]
+        R = sim.body_xmat()[0, 1]
+        I = R @ model.body_inertia[1] @ R.T
+        return I @ v[:3], 0.5 * v[:3] @ I @ v[:3]
+
+    L0, E0 = momentum()
+    omega_body0 = sim.qvel()[0, 3:].copy()
+    sim.step(3000)
+    L1, E1 = momentum()
+    assert np.linalg.norm(L1 - L0) < 0.01 * np.linalg.norm(L0)
+    # it really tumbled: the body-frame spin axis has moved away from its start
+    assert np.linalg.norm(sim.qvel()[0, 3:] - omega_body0) > 1.0
+
+
+def test_free_tumbling_matches_mujoco_euler():
+    """Same equations, same integrator: a tumbling free body in tiphys follows MuJoCo's semi-implicit
+    Euler step for step (angular velocity within 1e-3 rad/s after 1 s, f32 round-off included)."""
+    mujoco = pytest.importorskip("mujoco")
+    xml = """<mujoco><option timestep="0.001" gravity="0 0 -9.81"/><worldbody><body pos="0 0 0"><freejoint/>
+        <geom type="box" size="0.05 0.15 0.3" density="1000"/></body></worldbody></mujoco>"""
+    mm = mujoco.MjModel.from_xml_string(xml)
+    md = mujoco.MjData(mm)
+    v0 = [0.5, 0, 1.0, 0.01, 8.0, 0.01]
+    md.qvel[:] = v0
+    sim = tiphys.Simulator(tiphys.load_mjcf(xml), 1)
+    sim.set_qvel(v0)
+    for _ in range(1000):
+        mujoco.mj_step(mm, md)
+    sim.step(1000)
+    np.testing.assert_allclose(sim.qvel()[0], md.qvel, atol=1e-3)
+    np.testing.assert_allclose(sim.qpos()[0], md.qpos, atol=1e-4)
+
+
+def _pendulum(length=1.0, r=0.02, timestep=0.002):
+    b = tiphys.ModelBuilder(timestep=timestep)
+    arm = b.add_body(pos=(0, 0, 2.0))
+    b.add_hinge(arm, axis=(0, 1, 0))
+    b.add_geom(arm, "sphere", size=(r,), pos=(0, 0, -length), density=7800)
+    return b.finalize()
+
+
+def test_pendulum_small_angle_period():
+    """Small-angle period of a physical pendulum equals 2 pi sqrt(I_pivot / (m g d)) within 0.5%."""
+    m = _pendulum()
+    sim = tiphys.Simulator(m, 1)
+    sim.set_qpos([np.deg2rad(2.0)])
+    mass, d = m.body_mass[1], 1.0
+    I_pivot = m.body_inertia[1][0, 0] + mass * d * d
+    T_exact = 2 * np.pi * np.sqrt(I_pivot / (mass * 9.81 * d))
+    angles = []
+    for _ in range(int(3 * T_exact / m.timestep)):
+        sim.step()
+        angles.append(sim.qpos()[0, 0])
+    a = np.array(angles)
+    t = (np.arange(len(a)) + 1) * m.timestep
+    # downward zero crossings, linearly interpolated
+    idx = np.where((a[:-1] > 0) & (a[1:] <= 0))[0]
+    tc = t[idx] + (t[idx + 1] - t[idx]) * a[idx] / (a[idx] - a[idx + 1])
+    T = np.mean(np.diff(tc))
+    assert T == pytest.approx(T_exact, rel=0.005)
+
+
+def test_double_pendulum_energy_drift():
+    """An undamped double pendulum (chaotic, large swings) keeps its total energy within 1% of the
+    energy it started with over 10 s at the default 2 ms timestep."""
+    b = tiphys.ModelBuilder(timestep=0.002)
+    l1 = b.add_body(pos=(0, 0, 2.0))
+    b.add_hinge(l1, axis=(0, 1, 0))
+    b.add_geom(l1, "capsule", size=(0.03, 0.25), pos=(0, 0, -0.25), density=1000)
+    l2 = b.add_body(l1, pos=(0, 0, -0.5))
+    b.add_hinge(l2, axis=(0, 1, 0))
+    b.add_geom(l2, "capsule", size=(0.03, 0.25), pos=(0, 0, -0.25), density=1000)
+    m = b.finalize()
+    sim = tiphys.Simulator(m, 1)
+    sim.set_qpos([np.deg2rad(100), np.deg2rad(-40)])
+    ke, pe = kinetic_potential(sim)
+    E0 = ke + pe
+    lowest = pe - (m.body_mass[1:] * 9.81 * 2.0).sum()  # energy scale: relative to hanging still
+    scale = E0 - lowest
+    errs = []
+    for _ in range(50):
+        sim.step(100)
+        ke, pe = kinetic_potential(sim)
+        errs.append(ke + pe - E0)
+    assert np.max(np.abs(errs)) < 0.01 * scale
+
+
+def test_hinge_chain_matches_mujoco_rk4():
+    """A three-link hinge chain (one skewed axis) loaded from one MJCF file in tiphys and in MuJoCo
+    (RK4, 0.1 ms) gives the same joint angles within 1 degree over the first 0.5 s."""
+    mujoco = pytest.importorskip("mujoco")
+    mm = mujoco.MjModel.from_xml_string(CHAIN_XML)
+    mm.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    mm.opt.timestep = 1e-4
+    md = mujoco.MjData(mm)
+    q0 = np.array([0.3, -0.5, 0.8])
+    md.qpos[:] = q0
+    model = tiphys.load_mjcf(CHAIN_XML)
+    np.testing.assert_allclose(model.body_mass, mm.body_mass, rtol=1e-9)
+    sim = tiphys.Simulator(model, 1)
+    sim.set_qpos(q0)
+    worst = 0.0
+    for _ in range(50):
+        sim.step(10)
+        for _ in range(100):
+            mujoco.mj_step(mm, md)
+        worst = max(worst, np.max(np.abs(sim.qpos()[0] - md.qpos)))
+    assert np.rad2deg(worst) < 1.0
