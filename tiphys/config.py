@@ -17,6 +17,8 @@ class SolverOptions:
     warmstart: scale of last step's impulses used as the starting guess (0 disables).
     max_contacts: capacity of active contacts per world (None: all candidates, at most 64).
     max_speed: a world whose generalized velocity exceeds this is marked failed and frozen.
+    sweeps: fixed-point sweeps that make the step symplectic (1 gives a plain explicit treatment of
+        centrifugal and Coriolis forces; 3 keeps the energy error bounded).
     """
 
     iterations: int = 30
@@ -27,6 +29,7 @@ class SolverOptions:
     warmstart: float = 1.0
     max_contacts: int | None = None
     max_speed: float = 1e3
+    sweeps: int = 3
 
     def __post_init__(self):
         for f in fields(self):
@@ -35,8 +38,8 @@ class SolverOptions:
                 continue
             if not (v == v) or v < 0:
                 raise ValueError(f"SolverOptions.{f.name} must be a non-negative number, got {v!r}")
-        if self.iterations < 1:
-            raise ValueError("SolverOptions.iterations must be at least 1")
+        if self.iterations < 1 or self.sweeps < 1:
+            raise ValueError("SolverOptions.iterations and sweeps must be at least 1")
 
     def with_(self, **kw) -> SolverOptions:
         known = {f.name for f in fields(self)}

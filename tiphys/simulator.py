@@ -84,6 +84,7 @@ class Simulator:
         vec4 = ti.types.vector(4, real)
         vec6 = ti.types.vector(6, real)
         mat3 = ti.types.matrix(3, 3, real)
+        vec13 = ti.types.vector(13, real)
 
         def nd(shape, dtype=real):
             return ti.ndarray(dtype, shape)
@@ -99,19 +100,27 @@ class Simulator:
         s["act_w"] = nd((W, nu, L.AW_N))
         for k, shape in (("qpos", (W, nq)), ("qvel", (W, nv)), ("ctrl", (W, nu)),
                          ("qfrc_applied", (W, nv)), ("xfrc", (W, nb, 6)), ("qfrc", (W, nv)),
-                         ("vnew", (W, 1, nv)), ("act_force", (W, nu)), ("M", (W, nv, nv)),
-                         ("crb_m", (W, nb)), ("con_f", (W, C, L.CF_N)), ("J", (W, R, nv)),
+                         ("vnew", (W, 1, nv)), ("vaux", (W, 1, nv)), ("act_force", (W, nu)),
+                         ("M", (W, nv, nv)), ("mom", (W, nv)), ("rhs", (W, nv)), ("adiag", (W, nv)),
+                         ("con_f", (W, C, L.CF_N)), ("J", (W, R, nv)),
                          ("Y", (W, R, nv)), ("row_f", (W, R, L.RF_N)), ("slot_lam", (W, nslot, 3))):
             s[k] = nd(shape)
         s["failed"] = nd((W,), ti.i32)
+        s["momvalid"] = nd((W,), ti.i32)
         s["ncon"] = nd((W,), ti.i32)
         s["con_i"] = nd((W, C, L.CI_N), ti.i32)
         s["lim_dof"] = nd((W, nlim), ti.i32)
         for k, dt in (("xpos", vec3), ("xquat", vec4), ("xmat", mat3), ("xipos", vec3), ("cvel", vec6),
-                      ("cacc", vec6), ("cfrc", vec6), ("crb_h", vec3), ("crb_J", mat3)):
+                      ("cfrc", vec6), ("binert", vec13), ("crb", vec13)):
             s[k] = nd((W, nb), dt)
         s["cdof"] = nd((W, nv), vec6)
-        s["cdofdot"] = nd((W, nv), vec6)
+        s["sdot"] = nd((W, nv), vec6)
+        o = self.options
+        self._opt_f = nd((7,))
+        self._opt_f.from_numpy(np.array([self.timestep, o.margin, o.angle_margin, o.erp, o.slop, o.warmstart,
+                                         o.max_speed], dtype=self._np_real))
+        self._opt_i = nd((2,), ti.i32)
+        self._opt_i.from_numpy(np.array([o.iterations, o.sweeps], dtype=np.int32))
         self._time = 0.0
         self.set_world_params()
         self.reset()
@@ -156,6 +165,8 @@ class Simulator:
         if name == "qpos":
             full = self._normalize_quats(full)
         self._put(name, full)
+        if name in ("qpos", "qvel"):
+            self._s["momvalid"].fill(0)
 
     def _normalize_quats(self, q: np.ndarray) -> np.ndarray:
         q = np.array(q)
@@ -258,6 +269,7 @@ class Simulator:
                 self._aw[:, : m.nu, col] = v
         self._put("world_f", self._wf)
         self._put("act_w", self._aw)
+        self._s["momvalid"].fill(0)
 
     def reset(self, worlds=None) -> None:
         """Back to the model's qpos0, zero velocity, control and applied forces; clears ``failed``."""
@@ -278,6 +290,7 @@ class Simulator:
             q = self._get("qpos")
             q[idx] = m.qpos0
             self._put("qpos", q)
+        self._s["momvalid"].fill(0)
         self.forward()
 
     @property
@@ -337,22 +350,21 @@ class Simulator:
         """Recompute body poses and velocities from qpos and qvel."""
         m, s = self._m, self._s
         kernel_forward(m["body_i"], m["body_f"], m["jnt_i"], m["jnt_f"], s["qpos"], s["qvel"], s["xpos"],
-                       s["xquat"], s["xmat"], s["xipos"], s["cdof"], s["cdofdot"], s["cvel"])
+                       s["xquat"], s["xmat"], s["xipos"], s["cdof"], s["cvel"])
 
     def step(self, n: int = 1) -> None:
         """Advance every world by ``n`` steps of ``timestep`` with the current controls."""
         n = int(n)
         if n <= 0:
             return
-        o, m, s = self.options, self._m, self._s
-        kernel_step(n, self.timestep, o.margin, o.angle_margin, o.erp, o.slop, o.warmstart, o.iterations,
-                    o.max_speed,
+        m, s = self._m, self._s
+        kernel_step(n, self._opt_f, self._opt_i,
                     m["body_i"], m["body_f"], m["jnt_i"], m["jnt_f"], m["dof_i"], m["dof_f"], m["geom_i"],
                     m["geom_f"], m["hull"], m["pair_i"], m["act_i"], m["act_f"], s["world_f"], s["act_w"],
-                    s["qpos"], s["qvel"], s["ctrl"], s["qfrc_applied"], s["xfrc"], s["failed"],
-                    s["xpos"], s["xquat"], s["xmat"], s["xipos"], s["cdof"], s["cdofdot"], s["cvel"],
-                    s["cacc"], s["cfrc"], s["crb_m"], s["crb_h"], s["crb_J"], s["M"], s["qfrc"], s["vnew"],
-                    s["act_force"], s["con_f"], s["con_i"], s["ncon"], s["J"], s["Y"], s["row_f"],
-                    s["lim_dof"], s["slot_lam"])
+                    s["qpos"], s["qvel"], s["mom"], s["momvalid"], s["ctrl"], s["qfrc_applied"], s["xfrc"],
+                    s["failed"], s["xpos"], s["xquat"], s["xmat"], s["xipos"], s["cdof"], s["cvel"], s["sdot"],
+                    s["cfrc"], s["binert"], s["crb"], s["M"], s["qfrc"], s["rhs"], s["adiag"], s["vnew"], s["vaux"],
+                    s["act_force"], s["con_f"], s["con_i"], s["ncon"], s["J"], s["Y"], s["row_f"], s["lim_dof"],
+                    s["slot_lam"])
         self._time += n * self.timestep
         self.forward()

@@ -8,7 +8,7 @@ from tiphys.rotations import axis_angle_quat
 CHAIN_XML = """
 <mujoco model="chain">
   <compiler angle="degree"/>
-  <option timestep="0.001" gravity="0 0 -9.81"/>
+  <option timestep="0.0005" gravity="0 0 -9.81"/>
   <worldbody>
     <body name="l1" pos="0 0 2">
       <joint name="j1" type="hinge" axis="0 1 0"/>

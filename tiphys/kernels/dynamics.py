@@ -1,10 +1,17 @@
-"""Smooth dynamics of one world in generalized coordinates.
+"""Smooth dynamics of one world in generalized coordinates: symplectic Euler in momentum form.
 
-RNEA gives the bias forces (gravity, Coriolis, centrifugal, external body forces); the
-composite-rigid-body algorithm gives the joint-space inertia M; actuators and joint damping
-are integrated implicitly (their stiffness and damping are added to M), so stiff PD servos are
-stable at the model's timestep. M is factored as L^T D L with the sparsity of the kinematic
-tree (Featherstone, RBDA Table 6.3) and the unconstrained velocity follows.
+With p = M(q) v the generalized momentum, a step solves
+
+    (M(q_n) + h D + h^2 K) v' = p_n + h (f_act + D v_n) + h Q(q_n, v')        (1)
+    p_{n+1} = M(q_n) v'   (plus constraint impulses),   q_{n+1} = q_n (+) h v'
+
+where Q = dp/dt from the motion of the joint axes (Q_d = Sdot_d . H_subtree) plus gravity and
+external forces. Evaluating Q at the new velocity (a few fixed-point sweeps, reusing one
+factorization) makes it the symplectic Euler method, whose energy error stays bounded instead
+of drifting as the plain semi-implicit Euler of MuJoCo does. D and K are the damping and
+stiffness of joints and position servos, integrated implicitly so stiff PD gains are stable.
+M comes from the composite-rigid-body algorithm and is factored as L^T D L along the tree
+(Featherstone, RBDA Table 6.3).
 """
 
 import taichi as ti
@@ -25,95 +32,76 @@ from ..layout import (
     AW_KV,
     BF_INERTIA,
     BF_MASS,
-    BI_DOFADR,
-    BI_DOFNUM,
+    BI_JNTADR,
+    BI_JNTNUM,
     BI_PARENT,
     DF_ARMATURE,
     DF_DAMPING,
     DI_BODY,
     DI_PARENT,
     DI_QPOSADR,
+    JI_DOFADR,
+    JI_TYPE,
+    JNT_BALL,
+    JNT_FREE,
     WP_DAMPING,
     WP_GRAVITY,
     WP_MASS,
 )
-from .spatial import (
-    func_ang,
-    func_cross_force,
-    func_inertia_mul,
-    func_lin,
-    func_sv,
-    func_vec3_at,
-    mat3,
-    vec3,
-)
+from .spatial import func_cross_motion, func_sv, func_vec3_at, mat3, vec3
+
+inert13 = ti.types.vector(13, float)
 
 
 @ti.func
-def func_body_inertia(w, b, body_f: ti.template(), world_f: ti.template(), xipos: ti.template(),
-                      xmat: ti.template()):
-    """Spatial inertia (m, h, J about the world origin) of body b alone."""
+def func_pack_inertia(m, h, J):
+    return inert13(m, h[0], h[1], h[2], J[0, 0], J[0, 1], J[0, 2], J[1, 0], J[1, 1], J[1, 2],
+                   J[2, 0], J[2, 1], J[2, 2])
+
+
+@ti.func
+def func_inertia_times(I, s):
+    """Spatial inertia I (packed m, h = m c, J about the origin) times motion s."""
+    m = I[0]
+    h = vec3(I[1], I[2], I[3])
+    J = mat3([[I[4], I[5], I[6]], [I[7], I[8], I[9]], [I[10], I[11], I[12]]])
+    w = vec3(s[0], s[1], s[2])
+    v = vec3(s[3], s[4], s[5])
+    return func_sv(J @ w + h.cross(v), m * v - h.cross(w))
+
+
+@ti.func
+def func_body_inertias(w, body_i: ti.template(), body_f: ti.template(), world_f: ti.template(),
+                       xipos: ti.template(), xmat: ti.template(), binert: ti.template(), crb: ti.template()):
+    """binert <- each body's spatial inertia about the world origin; crb <- composite inertias."""
     s = world_f[w, WP_MASS]
-    m = body_f[b, BF_MASS] * s
-    Ib = mat3(0.0)
-    for r in ti.static(range(3)):
-        for c in ti.static(range(3)):
-            Ib[r, c] = body_f[b, BF_INERTIA + 3 * r + c] * s
-    R = xmat[w, b]
-    c = xipos[w, b]
-    J = R @ Ib @ R.transpose() + m * (c.dot(c) * ti.Matrix.identity(float, 3) - c.outer_product(c))
-    return m, m * c, J
-
-
-@ti.func
-def func_rnea_bias(w, body_i: ti.template(), body_f: ti.template(), dof_i: ti.template(),
-                   world_f: ti.template(), qvel: ti.template(), xipos: ti.template(), xmat: ti.template(),
-                   xfrc: ti.template(), cdof: ti.template(), cdofdot: ti.template(), cvel: ti.template(),
-                   cacc: ti.template(), cfrc: ti.template(), crb_m: ti.template(), crb_h: ti.template(),
-                   crb_J: ti.template(), qfrc: ti.template()):
-    """qfrc <- -(C(q, qdot) + g(q)) + J^T f_ext; also fills the single-body inertias crb_*."""
-    g = func_vec3_at(world_f, w, WP_GRAVITY)
-    cacc[w, 0] = func_sv(vec3(0.0), -g)  # gravity enters as an upward acceleration of the world
     nb = body_i.shape[0]
+    binert[w, 0] = inert13(0.0)
+    crb[w, 0] = inert13(0.0)
     for b in range(1, nb):
-        a = cacc[w, body_i[b, BI_PARENT]]
-        da = body_i[b, BI_DOFADR]
-        for d in range(da, da + body_i[b, BI_DOFNUM]):
-            a += cdofdot[w, d] * qvel[w, d]
-        cacc[w, b] = a
-        m, h, J = func_body_inertia(w, b, body_f, world_f, xipos, xmat)
-        crb_m[w, b] = m
-        crb_h[w, b] = h
-        crb_J[w, b] = J
-        v = cvel[w, b]
-        f = func_inertia_mul(m, h, J, a) + func_cross_force(v, func_inertia_mul(m, h, J, v))
-        F = vec3(xfrc[w, b, 0], xfrc[w, b, 1], xfrc[w, b, 2])
-        T = vec3(xfrc[w, b, 3], xfrc[w, b, 4], xfrc[w, b, 5])
-        cfrc[w, b] = f - func_sv(T + xipos[w, b].cross(F), F)
+        m = body_f[b, BF_MASS] * s
+        Ib = mat3(0.0)
+        for r in ti.static(range(3)):
+            for c in ti.static(range(3)):
+                Ib[r, c] = body_f[b, BF_INERTIA + 3 * r + c] * s
+        R = xmat[w, b]
+        c = xipos[w, b]
+        J = R @ Ib @ R.transpose() + m * (c.dot(c) * ti.Matrix.identity(float, 3) - c.outer_product(c))
+        binert[w, b] = func_pack_inertia(m, m * c, J)
+        crb[w, b] = binert[w, b]
     for k in range(nb - 1):
         b = nb - 1 - k
         p = body_i[b, BI_PARENT]
         if p > 0:
-            cfrc[w, p] += cfrc[w, b]
-    for d in range(dof_i.shape[0]):
-        qfrc[w, d] = -cdof[w, d].dot(cfrc[w, dof_i[d, DI_BODY]])
+            crb[w, p] += crb[w, b]
 
 
 @ti.func
-def func_crba(w, body_i: ti.template(), dof_i: ti.template(), dof_f: ti.template(), cdof: ti.template(),
-              crb_m: ti.template(), crb_h: ti.template(), crb_J: ti.template(), M: ti.template()):
-    """M <- joint-space inertia (lower triangle on the tree's sparsity) plus armature."""
-    nb = body_i.shape[0]
-    for k in range(nb - 1):
-        b = nb - 1 - k
-        p = body_i[b, BI_PARENT]
-        if p > 0:
-            crb_m[w, p] += crb_m[w, b]
-            crb_h[w, p] += crb_h[w, b]
-            crb_J[w, p] += crb_J[w, b]
+def func_crba(w, dof_i: ti.template(), dof_f: ti.template(), cdof: ti.template(), crb: ti.template(),
+              M: ti.template()):
+    """M <- joint-space inertia (lower triangle, tree sparsity) plus armature."""
     for i in range(dof_i.shape[0]):
-        b = dof_i[i, DI_BODY]
-        F = func_inertia_mul(crb_m[w, b], crb_h[w, b], crb_J[w, b], cdof[w, i])
+        F = func_inertia_times(crb[w, dof_i[i, DI_BODY]], cdof[w, i])
         j = i
         while j >= 0:
             M[w, i, j] = cdof[w, j].dot(F)
@@ -122,17 +110,90 @@ def func_crba(w, body_i: ti.template(), dof_i: ti.template(), dof_f: ti.template
 
 
 @ti.func
+def func_momentum(w, dof_i: ti.template(), M: ti.template(), qvel: ti.template(), mom: ti.template()):
+    """mom <- M qvel (used when the velocity was set from outside, so no momentum is known)."""
+    nv = dof_i.shape[0]
+    for i in range(nv):
+        mom[w, i] = M[w, i, i] * qvel[w, i]
+    for i in range(nv):
+        j = dof_i[i, DI_PARENT]
+        while j >= 0:
+            mom[w, i] += M[w, i, j] * qvel[w, j]
+            mom[w, j] += M[w, i, j] * qvel[w, i]
+            j = dof_i[j, DI_PARENT]
+
+
+@ti.func
+def func_gravity_forces(w, body_i: ti.template(), dof_i: ti.template(), world_f: ti.template(),
+                        xipos: ti.template(), xfrc: ti.template(), cdof: ti.template(), binert: ti.template(),
+                        cfrc: ti.template(), qfrc: ti.template()):
+    """qfrc <- generalized gravity and external body forces (constant during the step)."""
+    g = func_vec3_at(world_f, w, WP_GRAVITY)
+    nb = body_i.shape[0]
+    for b in range(1, nb):
+        m = binert[w, b][0]
+        F = vec3(xfrc[w, b, 0], xfrc[w, b, 1], xfrc[w, b, 2]) + m * g
+        T = vec3(xfrc[w, b, 3], xfrc[w, b, 4], xfrc[w, b, 5])
+        cfrc[w, b] = func_sv(T + xipos[w, b].cross(F), F)
+    for k in range(nb - 1):
+        b = nb - 1 - k
+        p = body_i[b, BI_PARENT]
+        if p > 0:
+            cfrc[w, p] += cfrc[w, b]
+    for d in range(dof_i.shape[0]):
+        qfrc[w, d] = cdof[w, d].dot(cfrc[w, dof_i[d, DI_BODY]])
+
+
+@ti.func
+def func_axis_forces(w, body_i: ti.template(), jnt_i: ti.template(), dof_i: ti.template(), cdof: ti.template(),
+                     binert: ti.template(), vel: ti.template(), sdot: ti.template(), cfrc: ti.template(),
+                     v: ti.template(), out: ti.template()):
+    """out[w, 0, d] <- Sdot_d . H_subtree(d) for the velocity v[w, 0, :]: the rate of change of the
+    momentum p_d caused by the motion of the joint axes (centrifugal and Coriolis effects).
+
+    Sdot = (velocity of the frame carrying the axis) x axis: the frame before the joint for
+    hinges and slides, the body itself for the body-frame axes of ball and free joints."""
+    nb = body_i.shape[0]
+    for b in range(1, nb):
+        vb = vel[w, body_i[b, BI_PARENT]]
+        ja = body_i[b, BI_JNTADR]
+        for j in range(ja, ja + body_i[b, BI_JNTNUM]):
+            jt = jnt_i[j, JI_TYPE]
+            da = jnt_i[j, JI_DOFADR]
+            if jt == JNT_FREE or jt == JNT_BALL:
+                n = 6 if jt == JNT_FREE else 3
+                r0 = n - 3  # the translational axes of a free joint are fixed in the parent frame
+                for k in range(r0):
+                    sdot[w, da + k] = func_cross_motion(vb, cdof[w, da + k])
+                for k in range(n):
+                    vb += cdof[w, da + k] * v[w, 0, da + k]
+                for k in range(r0, n):
+                    sdot[w, da + k] = func_cross_motion(vb, cdof[w, da + k])
+            else:
+                sdot[w, da] = func_cross_motion(vb, cdof[w, da])
+                vb += cdof[w, da] * v[w, 0, da]
+        vel[w, b] = vb
+        cfrc[w, b] = func_inertia_times(binert[w, b], vb)
+    for k in range(nb - 1):
+        b = nb - 1 - k
+        p = body_i[b, BI_PARENT]
+        if p > 0:
+            cfrc[w, p] += cfrc[w, b]
+    for d in range(dof_i.shape[0]):
+        out[w, 0, d] = sdot[w, d].dot(cfrc[w, dof_i[d, DI_BODY]])
+
+
+@ti.func
 def func_actuation(w, h, dof_i: ti.template(), dof_f: ti.template(), act_i: ti.template(),
-                   act_f: ti.template(), act_w: ti.template(), world_f: ti.template(),
-                   qpos: ti.template(), qvel: ti.template(), ctrl: ti.template(), qfrc_applied: ti.template(),
-                   qfrc: ti.template(), M: ti.template(), act_force: ti.template()):
-    """Add joint damping, actuator and applied forces to qfrc; their stiffness and damping go
-    into M (implicit Euler: (M + h D + h^2 K) dv = h (f - h K v))."""
+                   act_f: ti.template(), act_w: ti.template(), world_f: ti.template(), qpos: ti.template(),
+                   qvel: ti.template(), ctrl: ti.template(), qfrc_applied: ti.template(), rhs: ti.template(),
+                   adiag: ti.template(), act_force: ti.template()):
+    """rhs <- h (actuator + applied forces at (q, v) + D v), adiag <- h D + h^2 K: the implicit
+    part of (1). A servo that saturates gives a constant force and nothing implicit."""
     dscale = world_f[w, WP_DAMPING]
     for d in range(dof_i.shape[0]):
-        damp = dof_f[d, DF_DAMPING] * dscale
-        qfrc[w, d] += qfrc_applied[w, d] - damp * qvel[w, d]
-        M[w, d, d] += h * damp
+        rhs[w, d] = h * qfrc_applied[w, d]
+        adiag[w, d] = h * dof_f[d, DF_DAMPING] * dscale
     for u in range(act_i.shape[0]):
         d = act_i[u, AI_DOF]
         if d >= 0:
@@ -147,19 +208,19 @@ def func_actuation(w, h, dof_i: ti.template(), dof_f: ti.template(), act_i: ti.t
             if act_i[u, AI_TYPE] == ACT_MOTOR:
                 if limited:
                     f = ti.min(ti.max(f, lo), hi)
-                qfrc[w, d] += g * f
+                rhs[w, d] += h * g * f
             else:
                 kp = act_w[w, u, AW_KP]
                 kv = act_w[w, u, AW_KV]
                 qd = qvel[w, d]
                 f = kp * (c - g * qpos[w, dof_i[d, DI_QPOSADR]]) - kv * g * qd
                 if limited and (f < lo or f > hi):
-                    # saturated: a constant force, nothing to integrate implicitly
                     f = ti.min(ti.max(f, lo), hi)
-                    qfrc[w, d] += g * f
+                    rhs[w, d] += h * g * f
                 else:
-                    qfrc[w, d] += g * f - h * kp * g * g * qd
-                    M[w, d, d] += (h * kv + h * h * kp) * g * g
+                    # the -kv qd in f and the +h kv qd from "D v_n" cancel: only the spring remains
+                    rhs[w, d] += h * g * kp * (c - g * qpos[w, dof_i[d, DI_QPOSADR]])
+                    adiag[w, d] += (h * kv + h * h * kp) * g * g
             act_force[w, u] = f
 
 
@@ -197,18 +258,3 @@ def func_solve(w, r, dof_i: ti.template(), M: ti.template(), x: ti.template()):
         while i >= 0:
             x[w, r, k] -= M[w, k, i] * x[w, r, i]
             i = dof_i[i, DI_PARENT]
-
-
-@ti.func
-def func_unconstrained_velocity(w, h, dof_i: ti.template(), qvel: ti.template(), qfrc: ti.template(),
-                                M: ti.template(), vnew: ti.template()):
-    """vnew <- qvel + h M^-1 qfrc (vnew is (W, 1, nv) so that func_solve can work on it)."""
-    for d in range(dof_i.shape[0]):
-        vnew[w, 0, d] = h * qfrc[w, d]
-    func_solve(w, 0, dof_i, M, vnew)
-    for d in range(dof_i.shape[0]):
-        vnew[w, 0, d] += qvel[w, d]
-
-
-__all__ = ["func_rnea_bias", "func_crba", "func_actuation", "func_factor", "func_solve",
-           "func_unconstrained_velocity", "func_ang", "func_lin"]

@@ -2,7 +2,7 @@
 
 import taichi as ti
 
-from ..layout import JI_DOFADR, JI_QPOSADR, JI_TYPE, JNT_BALL, JNT_FREE
+from ..layout import JI_DOFADR, JI_QPOSADR, JI_TYPE, JNT_BALL, JNT_FREE, RF_LAMBDA
 from .spatial import func_quat_integrate, vec3, vec4
 
 
@@ -41,3 +41,16 @@ def func_integrate(w, h, jnt_i: ti.template(), qpos: ti.template(), qvel: ti.tem
                 qpos[w, qa + k] = q[k]
         else:
             qpos[w, qa] += h * qvel[w, da]
+
+
+@ti.func
+def func_new_momentum(w, h, nrow, rhs: ti.template(), vaux: ti.template(), adiag: ti.template(),
+                      J: ti.template(), row_f: ti.template(), vnew: ti.template(), mom: ti.template()):
+    """p_{n+1} = M(q_n) v' = rhs + h Q + J^T lambda - (h D + h^2 K) v'."""
+    nv = mom.shape[1]
+    for d in range(nv):
+        mom[w, d] = rhs[w, d] + h * vaux[w, 0, d] - adiag[w, d] * vnew[w, 0, d]
+    for r in range(nrow):
+        lam = row_f[w, r, RF_LAMBDA]
+        for d in range(nv):
+            mom[w, d] += J[w, r, d] * lam

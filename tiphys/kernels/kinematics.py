@@ -1,8 +1,8 @@
 """Forward kinematics and velocities of one world.
 
 Walks the bodies in topological order and composes each body's joints in order (MuJoCo's rule),
-producing body poses, centres of mass, the motion subspace of every dof (``cdof``), its time
-derivative (``cdofdot``) and the body velocities (``cvel``), all as world-frame spatial vectors.
+producing body poses, centres of mass, the motion subspace of every dof (``cdof``) and the body
+velocities (``cvel``), all as world-frame spatial vectors.
 """
 
 import taichi as ti
@@ -26,7 +26,6 @@ from ..layout import (
 )
 from .spatial import (
     func_axis_quat,
-    func_cross_motion,
     func_quat_mat,
     func_quat_mul,
     func_quat_normalize,
@@ -40,36 +39,28 @@ from .spatial import (
 
 
 @ti.func
-def func_add_dof(w, d, s, vel, qvel: ti.template(), cdof: ti.template(), cdofdot: ti.template()):
+def func_add_dof(w, d, s, vel, qvel: ti.template(), cdof: ti.template()):
     """Record dof d's motion subspace s and return the velocity with its contribution added."""
     cdof[w, d] = s
-    cdofdot[w, d] = func_cross_motion(vel, s)
     return vel + s * qvel[w, d]
 
 
 @ti.func
-def func_add_rotation_dofs(w, d0, R, center, vel, qvel: ti.template(), cdof: ti.template(),
-                           cdofdot: ti.template()):
-    """The three rotational dofs of a ball or free joint: body-frame axes R[:, k] through center.
-
-    All three axes are fixed in the final body frame, so each moves with the velocity the body has
-    before any of them is added (adding them one by one would be right only for sequential hinges).
-    """
-    total = vel
+def func_add_rotation_dofs(w, d0, R, center, vel, qvel: ti.template(), cdof: ti.template()):
+    """The three rotational dofs of a ball or free joint: body-frame axes R[:, k] through center."""
     for k in ti.static(range(3)):
         a = vec3(R[0, k], R[1, k], R[2, k])
         s = func_sv(a, center.cross(a))
         cdof[w, d0 + k] = s
-        cdofdot[w, d0 + k] = func_cross_motion(vel, s)
-        total += s * qvel[w, d0 + k]
-    return total
+        vel += s * qvel[w, d0 + k]
+    return vel
 
 
 @ti.func
 def func_kinematics(w, body_i: ti.template(), body_f: ti.template(), jnt_i: ti.template(),
                     jnt_f: ti.template(), qpos: ti.template(), qvel: ti.template(), xpos: ti.template(),
                     xquat: ti.template(), xmat: ti.template(), xipos: ti.template(), cdof: ti.template(),
-                    cdofdot: ti.template(), cvel: ti.template()):
+                    cvel: ti.template()):
     xpos[w, 0] = vec3(0.0)
     xquat[w, 0] = vec4(1.0, 0.0, 0.0, 0.0)
     xmat[w, 0] = ti.Matrix.identity(float, 3)
@@ -94,25 +85,25 @@ def func_kinematics(w, body_i: ti.template(), body_f: ti.template(), jnt_i: ti.t
                 for k in ti.static(range(3)):
                     e = vec3(0.0)
                     e[k] = 1.0
-                    vel = func_add_dof(w, da + k, func_sv(vec3(0.0), e), vel, qvel, cdof, cdofdot)
-                vel = func_add_rotation_dofs(w, da + 3, R, pos, vel, qvel, cdof, cdofdot)
+                    vel = func_add_dof(w, da + k, func_sv(vec3(0.0), e), vel, qvel, cdof)
+                vel = func_add_rotation_dofs(w, da + 3, R, pos, vel, qvel, cdof)
             elif jt == JNT_BALL:
                 anchor = pos + func_quat_mat(q) @ jpos
                 q = func_quat_normalize(func_quat_mul(
                     q, func_quat_normalize(vec4(qpos[w, qa], qpos[w, qa + 1], qpos[w, qa + 2], qpos[w, qa + 3]))))
                 R = func_quat_mat(q)
                 pos = anchor - R @ jpos
-                vel = func_add_rotation_dofs(w, da, R, anchor, vel, qvel, cdof, cdofdot)
+                vel = func_add_rotation_dofs(w, da, R, anchor, vel, qvel, cdof)
             elif jt == JNT_HINGE:
                 R = func_quat_mat(q)
                 anchor = pos + R @ jpos
                 a = R @ axis
-                vel = func_add_dof(w, da, func_sv(a, anchor.cross(a)), vel, qvel, cdof, cdofdot)
+                vel = func_add_dof(w, da, func_sv(a, anchor.cross(a)), vel, qvel, cdof)
                 q = func_quat_normalize(func_quat_mul(q, func_axis_quat(axis, qpos[w, qa])))
                 pos = anchor - func_quat_mat(q) @ jpos
             elif jt == JNT_SLIDE:
                 a = func_quat_mat(q) @ axis
-                vel = func_add_dof(w, da, func_sv(vec3(0.0), a), vel, qvel, cdof, cdofdot)
+                vel = func_add_dof(w, da, func_sv(vec3(0.0), a), vel, qvel, cdof)
                 pos = pos + a * qpos[w, qa]
         q = func_quat_normalize(q)
         R = func_quat_mat(q)
