@@ -1,0 +1,113 @@
+"""Ground contact, Coulomb friction, self-collision."""
+
+import numpy as np
+import pytest
+import trimesh
+
+import tiphys
+from tests.tiphys.scenes import box_on_plane
+
+
+def _slope_run(mu, angle, seconds):
+    m, q0 = box_on_plane(mu, angle)
+    sim = tiphys.Simulator(m, 1)
+    sim.set_qpos(q0)
+    sim.step(round(0.2 / m.timestep))  # settle
+    x0, v0 = sim.qpos()[0, :3].copy(), sim.qvel()[0, :3].copy()
+    sim.step(round(seconds / m.timestep))
+    return x0, v0, sim.qpos()[0, :3], sim.qvel()[0, :3]
+
+
+def test_box_holds_on_slope_below_angle_of_repose():
+    """mu = 0.5 on a 20 degree slope (tan 20 = 0.36 < 0.5): static friction holds the box; it creeps
+    less than 1 mm in 2 s."""
+    x0, _, x1, v1 = _slope_run(0.5, 20.0, 2.0)
+    assert np.linalg.norm(x1 - x0) < 1e-3
+    assert np.linalg.norm(v1) < 1e-3
+
+
+def test_box_slides_with_coulomb_acceleration():
+    """mu = 0.2 on a 30 degree slope: the box slides down with a = g (sin 30 - mu cos 30) within 3%."""
+    t = 1.0
+    _, v0, _, v1 = _slope_run(0.2, 30.0, t)
+    a = np.linalg.norm(v1 - v0) / t
+    th = np.deg2rad(30.0)
+    assert a == pytest.approx(9.81 * (np.sin(th) - 0.2 * np.cos(th)), rel=0.03)
+    # and it slides straight down the slope (the plane is tilted about +y, so downhill is +x)
+    assert v1[0] > 0 and abs(v1[1]) < 1e-3
+
+
+def test_resting_box_neither_sinks_nor_jitters():
+    """A box placed on the ground sinks less than 1 mm and moves slower than 1 mm/s after 1 s."""
+    m, q0 = box_on_plane(1.0, 0.0)
+    sim = tiphys.Simulator(m, 1)
+    sim.set_qpos(q0)
+    sim.step(500)
+    q, v = sim.qpos()[0], sim.qvel()[0]
+    assert 0.1 - q[2] < 1e-3
+    assert np.linalg.norm(v[:3]) < 1e-3 and np.linalg.norm(v[3:]) < 1e-2
+
+
+def _resting_height(gtype, size, quat=(1, 0, 0, 0), mesh=None):
+    b = tiphys.ModelBuilder(timestep=0.002)
+    b.add_ground()
+    body = b.add_body(pos=(0, 0, 0.5), quat=quat)
+    b.add_free_joint(body)
+    b.add_geom(body, gtype, size=size, mesh=mesh, density=600)
+    sim = tiphys.Simulator(b.finalize(), 1)
+    sim.step(1000)
+    return sim.qpos()[0, 2], np.linalg.norm(sim.qvel()[0])
+
+
+@pytest.mark.parametrize("gtype,size,quat,height", [
+    ("sphere", (0.1,), (1, 0, 0, 0), 0.1),
+    ("capsule", (0.05, 0.2), (np.cos(np.pi / 4), np.sin(np.pi / 4), 0, 0), 0.05),  # lying on its side
+    ("cylinder", (0.08, 0.1), (1, 0, 0, 0), 0.1),  # standing on its base
+    ("box", (0.1, 0.2, 0.05), (1, 0, 0, 0), 0.05),
+    ("ellipsoid", (0.2, 0.1, 0.06), (1, 0, 0, 0), 0.06),
+])
+def test_every_primitive_rests_on_the_ground(gtype, size, quat, height):
+    """Each primitive dropped on the ground comes to rest with its lowest point on the plane (1 mm)."""
+    z, speed = _resting_height(gtype, size, quat)
+    assert z == pytest.approx(height, abs=1e-3)
+    assert speed < 0.01
+
+
+def test_mesh_rests_on_the_ground():
+    """A mesh geom (an icosphere of radius 0.1 m) collides through its convex hull and rests at the
+    height of its lowest vertex."""
+    mesh = trimesh.creation.icosphere(subdivisions=2, radius=0.1)
+    z, speed = _resting_height("mesh", None, mesh=mesh)
+    assert z == pytest.approx(-mesh.vertices[:, 2].min(), abs=1.5e-3)
+    assert speed < 0.01
+
+
+def test_capsule_self_collision_stacks():
+    """A capsule dropped across another (both free) comes to rest on it: centre distance equals the
+    sum of radii within 1 mm; with self-collision switched off in that world it falls through."""
+    b = tiphys.ModelBuilder(timestep=0.002)
+    b.add_ground()
+    lower = b.add_body(pos=(0, 0, 0.05))
+    b.add_free_joint(lower)
+    b.add_geom(lower, "capsule", size=(0.05, 0.3), quat=(np.cos(np.pi / 4), 0, np.sin(np.pi / 4), 0))
+    upper = b.add_body(pos=(0, 0, 0.3))
+    b.add_free_joint(upper)
+    b.add_geom(upper, "capsule", size=(0.04, 0.2), quat=(np.cos(np.pi / 4), np.sin(np.pi / 4), 0, 0))
+    sim = tiphys.Simulator(b.finalize(), 2)
+    sim.set_world_params(self_collision=[1, 0])
+    sim.step(1000)
+    z = sim.qpos()[:, 9]
+    assert z[0] == pytest.approx(0.05 + 0.05 + 0.04, abs=1e-3)
+    assert z[1] == pytest.approx(0.04, abs=1e-3)
+
+
+def test_friction_scales_per_world():
+    """Per-world friction on a 30 degree slope (tan 30 = 0.58): in the same batch the box holds at
+    mu = 0.7 and slides at 0.7 * 0.3 = 0.21."""
+    m, q0 = box_on_plane(0.7, 30.0)
+    sim = tiphys.Simulator(m, 2)
+    sim.set_qpos(q0)
+    sim.set_world_params(friction=[1.0, 0.3])
+    sim.step(500)
+    v = np.linalg.norm(sim.qvel()[:, :3], axis=1)
+    assert v[0] < 1e-3 and v[1] > 0.5
