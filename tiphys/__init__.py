@@ -10,8 +10,8 @@
 from .backend import init
 from .builder import ModelBuilder, ModelError
 from .config import SolverOptions
-from .model import Model
 from .mjcf import MJCFError, load_mjcf
+from .model import Model
 from .simulator import Simulator
 
 __all__ = ["init", "load_mjcf", "MJCFError", "ModelBuilder", "ModelError", "Model", "Simulator", "SolverOptions"]

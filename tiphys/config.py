@@ -17,6 +17,7 @@ class SolverOptions:
     warmstart: scale of last step's impulses used as the starting guess (0 disables).
     max_contacts: capacity of active contacts per world (None: all candidates, at most 64).
     max_speed: a world whose generalized velocity exceeds this is marked failed and frozen.
+    max_push: fastest push-out of an overlap (m/s at contacts, rad/s at joint limits).
     sweeps: fixed-point sweeps that make the step symplectic (1 gives a plain explicit treatment of
         centrifugal and Coriolis forces; 3 keeps the energy error bounded).
     """
@@ -29,6 +30,7 @@ class SolverOptions:
     warmstart: float = 1.0
     max_contacts: int | None = None
     max_speed: float = 1e3
+    max_push: float = 1.0
     sweeps: int = 3
 
     def __post_init__(self):

@@ -422,7 +422,7 @@ def _quat_mat(q):
     return quat_to_mat(q)
 
 
-def load_mjcf(source: str) -> "Model":  # noqa: F821
+def load_mjcf(source: str) -> Model:  # noqa: F821
     """Load an MJCF file (a path) or an MJCF string (starting with '<')."""
     if source.lstrip().startswith("<"):
         path, text, base = "<string>", source, os.getcwd()
@@ -435,7 +435,7 @@ def load_mjcf(source: str) -> "Model":  # noqa: F821
         base = os.path.dirname(os.path.abspath(path))
     loader = _Loader(path, text, base)
     model = loader.load()
-    for name, key in loader.builder._keys.items():
+    for key in loader.builder._keys.values():
         del key["line"]
     return model
 

@@ -3,7 +3,7 @@
 One fused kernel advances every world by ``nsteps`` steps: the world index is the outer
 parallel loop, so each world's working set stays in cache through all stages and the launch
 cost is paid once per call, not once per stage. Each stage is a ``func_*`` in ``tiphys/kernels``.
-``opt_f`` = (h, margin, angle_margin, erp, slop, warmstart, max_speed); ``opt_i`` =
+``opt_f`` = (h, margin, angle_margin, erp, slop, warmstart, max_speed, max_push); ``opt_i`` =
 (PGS iterations, fixed-point sweeps of the symplectic step).
 """
 
@@ -28,7 +28,7 @@ nd = ti.types.ndarray()
 
 
 @ti.kernel
-def kernel_step(nsteps: int, opt_f: nd, opt_i: nd,
+def kernel_step(nsteps: int, spread: int, opt_f: nd, opt_i: nd,
                 body_i: nd, body_f: nd, jnt_i: nd, jnt_f: nd, dof_i: nd, dof_f: nd, geom_i: nd, geom_f: nd,
                 hull: nd, pair_i: nd, act_i: nd, act_f: nd, world_f: nd, act_w: nd,
                 qpos: nd, qvel: nd, mom: nd, momvalid: nd, ctrl: nd, qfrc_applied: nd, xfrc: nd, failed: nd,
@@ -36,48 +36,56 @@ def kernel_step(nsteps: int, opt_f: nd, opt_i: nd,
                 binert: nd, crb: nd, M: nd, qfrc: nd, rhs: nd, adiag: nd, vnew: nd, vaux: nd, act_force: nd,
                 con_f: nd, con_i: nd, ncon_out: nd, J: nd, Y: nd, row_f: nd, lim_dof: nd, slot_lam: nd):
     h = opt_f[0]
-    for w in range(qpos.shape[0]):
-        nv = qvel.shape[1]
-        for _ in range(nsteps):
-            if failed[w] == 0:
-                # kinematics: body poses, dof axes, body velocities
-                func_kinematics(w, body_i, body_f, jnt_i, jnt_f, qpos, qvel, xpos, xquat, xmat, xipos, cdof, cvel)
-                # inertia: body and composite inertias, joint-space M (CRBA), momentum if unknown
-                func_body_inertias(w, body_i, body_f, world_f, xipos, xmat, binert, crb)
-                func_crba(w, dof_i, dof_f, cdof, crb, M)
-                if momvalid[w] == 0:
-                    func_momentum(w, dof_i, M, qvel, mom)
-                    momvalid[w] = 1
-                # forces: gravity and external, actuators and damping (implicit part into M)
-                func_gravity_forces(w, body_i, dof_i, world_f, xipos, xfrc, cdof, binert, cfrc, qfrc)
-                func_actuation(w, h, dof_i, dof_f, act_i, act_f, act_w, world_f, qpos, qvel, ctrl,
-                               qfrc_applied, rhs, adiag, act_force)
-                for d in range(nv):
-                    rhs[w, d] += mom[w, d] + h * qfrc[w, d]
-                    M[w, d, d] += adiag[w, d]
-                func_factor(w, dof_i, M)
-                # symplectic Euler: fixed-point sweeps for the axis-motion forces at the new velocity
-                for d in range(nv):
-                    vnew[w, 0, d] = qvel[w, d]
-                for _sweep in range(opt_i[1]):
-                    func_axis_forces(w, body_i, jnt_i, dof_i, cdof, binert, cvel, sdot, cfrc, vnew, vaux)
+    # Taichi's CPU backend hands out a range loop in blocks of up to 512 iterations (block_dim is
+    # ignored there), so a population of a few hundred heavy worlds would run on one core. The
+    # loop therefore runs over n_worlds * spread iterations, of which every spread-th does a world.
+    # Since w is then not the loop index, Taichi cannot prove that a[w, ...] += x is private to
+    # the iteration and would make it atomic (3x slower): the kernels write a = a + x instead.
+    for t in range(qpos.shape[0] * spread):
+        if t % spread == 0:
+            w = t // spread
+            nv = qvel.shape[1]
+            for _ in range(nsteps):
+                if failed[w] == 0:
+                    # kinematics: body poses, dof axes, body velocities
+                    func_kinematics(w, body_i, body_f, jnt_i, jnt_f, qpos, qvel, xpos, xquat, xmat, xipos, cdof, cvel)
+                    # inertia: body and composite inertias, joint-space M (CRBA), momentum if unknown
+                    func_body_inertias(w, body_i, body_f, world_f, xipos, xmat, binert, crb)
+                    func_crba(w, dof_i, dof_f, cdof, crb, M)
+                    if momvalid[w] == 0:
+                        func_momentum(w, dof_i, M, qvel, mom)
+                        momvalid[w] = 1
+                    # forces: gravity and external, actuators and damping (implicit part into M)
+                    func_gravity_forces(w, body_i, dof_i, world_f, xipos, xfrc, cdof, binert, cfrc, qfrc)
+                    func_actuation(w, h, dof_i, dof_f, act_i, act_f, act_w, world_f, qpos, qvel, ctrl,
+                                   qfrc_applied, rhs, adiag, act_force)
                     for d in range(nv):
-                        vnew[w, 0, d] = rhs[w, d] + h * vaux[w, 0, d]
-                    func_solve(w, 0, dof_i, M, vnew)
-                # contacts and joint limits: detect, build rows, projected Gauss-Seidel
-                ncon = func_detect(w, opt_f[1], con_f.shape[1], pair_i, geom_i, geom_f, hull, world_f, xpos,
-                                   xmat, con_f, con_i)
-                nrow = func_build_rows(w, ncon, h, opt_f[3], opt_f[4], opt_f[2], opt_f[5], body_i, dof_i, jnt_i,
-                                       jnt_f, world_f, qpos, cdof, M, con_f, con_i, slot_lam, J, Y, row_f, lim_dof)
-                func_pgs(w, ncon, nrow, opt_i[0], dof_i, J, Y, row_f, vnew)
-                func_store_warmstart(w, ncon, con_i, row_f, slot_lam)
-                ncon_out[w] = ncon
-                # integrate, unless this world diverged: then it is marked and frozen
-                if func_velocity_ok(w, nv, opt_f[6], vnew) == 1:
-                    func_new_momentum(w, h, nrow, rhs, vaux, adiag, J, row_f, vnew, mom)
-                    func_integrate(w, h, jnt_i, qpos, qvel, vnew)
-                else:
-                    failed[w] = 1
+                        rhs[w, d] = rhs[w, d] + (mom[w, d] + h * qfrc[w, d])
+                        M[w, d, d] = M[w, d, d] + adiag[w, d]
+                    func_factor(w, dof_i, M)
+                    # symplectic Euler: fixed-point sweeps for the axis-motion forces at the new velocity
+                    for d in range(nv):
+                        vnew[w, 0, d] = qvel[w, d]
+                    for _sweep in range(opt_i[1]):
+                        func_axis_forces(w, body_i, jnt_i, dof_i, cdof, binert, cvel, sdot, cfrc, vnew, vaux)
+                        for d in range(nv):
+                            vnew[w, 0, d] = rhs[w, d] + h * vaux[w, 0, d]
+                        func_solve(w, 0, dof_i, M, vnew)
+                    # contacts and joint limits: detect, build rows, projected Gauss-Seidel
+                    ncon = func_detect(w, opt_f[1], con_f.shape[1], pair_i, geom_i, geom_f, hull, world_f, xpos,
+                                       xmat, con_f, con_i)
+                    nrow = func_build_rows(w, ncon, h, opt_f[3], opt_f[4], opt_f[2], opt_f[5], opt_f[7], body_i,
+                                           dof_i, jnt_i, jnt_f, world_f, qpos, cdof, M, con_f, con_i, slot_lam,
+                                           J, Y, row_f, lim_dof)
+                    func_pgs(w, ncon, nrow, opt_i[0], dof_i, J, Y, row_f, vnew)
+                    func_store_warmstart(w, ncon, con_i, row_f, slot_lam)
+                    ncon_out[w] = ncon
+                    # integrate, unless this world diverged: then it is marked and frozen
+                    if func_velocity_ok(w, nv, opt_f[6], vnew) == 1:
+                        func_new_momentum(w, h, nrow, rhs, vaux, adiag, J, row_f, vnew, mom)
+                        func_integrate(w, h, jnt_i, qpos, qvel, vnew)
+                    else:
+                        failed[w] = 1
 
 
 @ti.kernel

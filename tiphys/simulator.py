@@ -116,11 +116,13 @@ class Simulator:
         s["cdof"] = nd((W, nv), vec6)
         s["sdot"] = nd((W, nv), vec6)
         o = self.options
-        self._opt_f = nd((7,))
+        self._opt_f = nd((8,))
         self._opt_f.from_numpy(np.array([self.timestep, o.margin, o.angle_margin, o.erp, o.slop, o.warmstart,
-                                         o.max_speed], dtype=self._np_real))
+                                         o.max_speed, o.max_push], dtype=self._np_real))
         self._opt_i = nd((2,), ti.i32)
         self._opt_i.from_numpy(np.array([o.iterations, o.sweeps], dtype=np.int32))
+        # see pipeline.kernel_step: on the CPU, spread the world loop over >= 4096 iterations
+        self._spread = max(1, -(-4096 // W)) if backend.current_arch() == "cpu" else 1
         self._time = 0.0
         self.set_world_params()
         self.reset()
@@ -358,7 +360,7 @@ class Simulator:
         if n <= 0:
             return
         m, s = self._m, self._s
-        kernel_step(n, self._opt_f, self._opt_i,
+        kernel_step(n, self._spread, self._opt_f, self._opt_i,
                     m["body_i"], m["body_f"], m["jnt_i"], m["jnt_f"], m["dof_i"], m["dof_f"], m["geom_i"],
                     m["geom_f"], m["hull"], m["pair_i"], m["act_i"], m["act_f"], s["world_f"], s["act_w"],
                     s["qpos"], s["qvel"], s["mom"], s["momvalid"], s["ctrl"], s["qfrc_applied"], s["xfrc"],

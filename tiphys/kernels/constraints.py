@@ -41,16 +41,17 @@ def func_point_jacobian(w, r, body, p, dirn, sign, body_i: ti.template(), dof_i:
     d = body_i[body, BI_LASTDOF]
     while d >= 0:
         s = cdof[w, d]
-        J[w, r, d] += sign * dirn.dot(func_lin(s) + func_ang(s).cross(p))
+        J[w, r, d] = J[w, r, d] + sign * dirn.dot(func_lin(s) + func_ang(s).cross(p))
         d = dof_i[d, DI_PARENT]
 
 
 @ti.func
-def func_target(sep, h, erp, slop):
-    """Required separating velocity: close at most the gap, push out a fraction of the overlap."""
+def func_target(sep, h, erp, slop, max_push):
+    """Required separating velocity: close at most the gap, push out a fraction of the overlap
+    (no faster than max_push, so a deep initial overlap does not launch the body)."""
     t = -sep / h
     if sep < 0:
-        t = erp * ti.max(-sep - slop, 0.0) / h
+        t = ti.min(erp * ti.max(-sep - slop, 0.0) / h, max_push)
     return t
 
 
@@ -68,7 +69,7 @@ def func_finish_row(w, r, dof_i: ti.template(), M: ti.template(), J: ti.template
 
 
 @ti.func
-def func_build_rows(w, ncon, h, erp, slop, ang_margin, warm, body_i: ti.template(), dof_i: ti.template(),
+def func_build_rows(w, ncon, h, erp, slop, ang_margin, warm, max_push, body_i: ti.template(), dof_i: ti.template(),
                     jnt_i: ti.template(), jnt_f: ti.template(), world_f: ti.template(), qpos: ti.template(),
                     cdof: ti.template(), M: ti.template(), con_f: ti.template(), con_i: ti.template(),
                     slot_lam: ti.template(), J: ti.template(), Y: ti.template(), row_f: ti.template(),
@@ -98,7 +99,7 @@ def func_build_rows(w, ncon, h, erp, slop, ang_margin, warm, body_i: ti.template
             row_f[w, r, RF_MU] = con_f[w, c, CF_MU]
             row_f[w, r, RF_TARGET] = 0.0
             if k == 0:
-                row_f[w, r, RF_TARGET] = func_target(con_f[w, c, CF_SEP], h, erp, slop)
+                row_f[w, r, RF_TARGET] = func_target(con_f[w, c, CF_SEP], h, erp, slop, max_push)
     nrow = 3 * ncon
     if world_f[w, WP_LIMITS] > 0.5:
         for j in range(jnt_i.shape[0]):
@@ -119,7 +120,7 @@ def func_build_rows(w, ncon, h, erp, slop, ang_margin, warm, body_i: ti.template
                     func_finish_row(w, nrow, dof_i, M, J, Y, row_f)
                     row_f[w, nrow, RF_LAMBDA] = 0.0
                     row_f[w, nrow, RF_MU] = 0.0
-                    row_f[w, nrow, RF_TARGET] = func_target(sep, h, erp, slop)
+                    row_f[w, nrow, RF_TARGET] = func_target(sep, h, erp, slop, max_push)
                     lim_dof[w, nrow - 3 * ncon] = d0
                     nrow += 1
     return nrow
@@ -136,7 +137,7 @@ def func_row_velocity(w, r, nv, J: ti.template(), vnew: ti.template()):
 @ti.func
 def func_apply(w, r, nv, dl, Y: ti.template(), vnew: ti.template()):
     for d in range(nv):
-        vnew[w, 0, d] += Y[w, r, d] * dl
+        vnew[w, 0, d] = vnew[w, 0, d] + Y[w, r, d] * dl
 
 
 @ti.func
@@ -150,7 +151,8 @@ def func_pgs(w, ncon, nrow, iterations, dof_i: ti.template(), J: ti.template(), 
         for c in range(ncon):
             r = 3 * c
             ln = row_f[w, r, RF_LAMBDA]
-            new = ti.max(ln + (row_f[w, r, RF_TARGET] - func_row_velocity(w, r, nv, J, vnew)) / row_f[w, r, RF_DIAG], 0.0)
+            gap = row_f[w, r, RF_TARGET] - func_row_velocity(w, r, nv, J, vnew)
+            new = ti.max(ln + gap / row_f[w, r, RF_DIAG], 0.0)
             func_apply(w, r, nv, new - ln, Y, vnew)
             row_f[w, r, RF_LAMBDA] = new
             l1 = row_f[w, r + 1, RF_LAMBDA]
@@ -168,7 +170,8 @@ def func_pgs(w, ncon, nrow, iterations, dof_i: ti.template(), J: ti.template(), 
             row_f[w, r + 2, RF_LAMBDA] = n2
         for r in range(3 * ncon, nrow):
             ln = row_f[w, r, RF_LAMBDA]
-            new = ti.max(ln + (row_f[w, r, RF_TARGET] - func_row_velocity(w, r, nv, J, vnew)) / row_f[w, r, RF_DIAG], 0.0)
+            gap = row_f[w, r, RF_TARGET] - func_row_velocity(w, r, nv, J, vnew)
+            new = ti.max(ln + gap / row_f[w, r, RF_DIAG], 0.0)
             func_apply(w, r, nv, new - ln, Y, vnew)
             row_f[w, r, RF_LAMBDA] = new
 

@@ -93,7 +93,7 @@ def func_body_inertias(w, body_i: ti.template(), body_f: ti.template(), world_f:
         b = nb - 1 - k
         p = body_i[b, BI_PARENT]
         if p > 0:
-            crb[w, p] += crb[w, b]
+            crb[w, p] = crb[w, p] + crb[w, b]
 
 
 @ti.func
@@ -106,7 +106,7 @@ def func_crba(w, dof_i: ti.template(), dof_f: ti.template(), cdof: ti.template()
         while j >= 0:
             M[w, i, j] = cdof[w, j].dot(F)
             j = dof_i[j, DI_PARENT]
-        M[w, i, i] += dof_f[i, DF_ARMATURE]
+        M[w, i, i] = M[w, i, i] + dof_f[i, DF_ARMATURE]
 
 
 @ti.func
@@ -118,8 +118,8 @@ def func_momentum(w, dof_i: ti.template(), M: ti.template(), qvel: ti.template()
     for i in range(nv):
         j = dof_i[i, DI_PARENT]
         while j >= 0:
-            mom[w, i] += M[w, i, j] * qvel[w, j]
-            mom[w, j] += M[w, i, j] * qvel[w, i]
+            mom[w, i] = mom[w, i] + M[w, i, j] * qvel[w, j]
+            mom[w, j] = mom[w, j] + M[w, i, j] * qvel[w, i]
             j = dof_i[j, DI_PARENT]
 
 
@@ -139,7 +139,7 @@ def func_gravity_forces(w, body_i: ti.template(), dof_i: ti.template(), world_f:
         b = nb - 1 - k
         p = body_i[b, BI_PARENT]
         if p > 0:
-            cfrc[w, p] += cfrc[w, b]
+            cfrc[w, p] = cfrc[w, p] + cfrc[w, b]
     for d in range(dof_i.shape[0]):
         qfrc[w, d] = cdof[w, d].dot(cfrc[w, dof_i[d, DI_BODY]])
 
@@ -178,7 +178,7 @@ def func_axis_forces(w, body_i: ti.template(), jnt_i: ti.template(), dof_i: ti.t
         b = nb - 1 - k
         p = body_i[b, BI_PARENT]
         if p > 0:
-            cfrc[w, p] += cfrc[w, b]
+            cfrc[w, p] = cfrc[w, p] + cfrc[w, b]
     for d in range(dof_i.shape[0]):
         out[w, 0, d] = sdot[w, d].dot(cfrc[w, dof_i[d, DI_BODY]])
 
@@ -208,7 +208,7 @@ def func_actuation(w, h, dof_i: ti.template(), dof_f: ti.template(), act_i: ti.t
             if act_i[u, AI_TYPE] == ACT_MOTOR:
                 if limited:
                     f = ti.min(ti.max(f, lo), hi)
-                rhs[w, d] += h * g * f
+                rhs[w, d] = rhs[w, d] + h * g * f
             else:
                 kp = act_w[w, u, AW_KP]
                 kv = act_w[w, u, AW_KV]
@@ -216,11 +216,11 @@ def func_actuation(w, h, dof_i: ti.template(), dof_f: ti.template(), act_i: ti.t
                 f = kp * (c - g * qpos[w, dof_i[d, DI_QPOSADR]]) - kv * g * qd
                 if limited and (f < lo or f > hi):
                     f = ti.min(ti.max(f, lo), hi)
-                    rhs[w, d] += h * g * f
+                    rhs[w, d] = rhs[w, d] + h * g * f
                 else:
                     # the -kv qd in f and the +h kv qd from "D v_n" cancel: only the spring remains
-                    rhs[w, d] += h * g * kp * (c - g * qpos[w, dof_i[d, DI_QPOSADR]])
-                    adiag[w, d] += (h * kv + h * h * kp) * g * g
+                    rhs[w, d] = rhs[w, d] + h * g * kp * (c - g * qpos[w, dof_i[d, DI_QPOSADR]])
+                    adiag[w, d] = adiag[w, d] + (h * kv + h * h * kp) * g * g
             act_force[w, u] = f
 
 
@@ -235,7 +235,7 @@ def func_factor(w, dof_i: ti.template(), M: ti.template()):
             a = M[w, k, i] / M[w, k, k]
             j = i
             while j >= 0:
-                M[w, i, j] -= M[w, k, j] * a
+                M[w, i, j] = M[w, i, j] - M[w, k, j] * a
                 j = dof_i[j, DI_PARENT]
             M[w, k, i] = a
             i = dof_i[i, DI_PARENT]
@@ -249,12 +249,12 @@ def func_solve(w, r, dof_i: ti.template(), M: ti.template(), x: ti.template()):
         k = nv - 1 - kk
         i = dof_i[k, DI_PARENT]
         while i >= 0:
-            x[w, r, i] -= M[w, k, i] * x[w, r, k]
+            x[w, r, i] = x[w, r, i] - M[w, k, i] * x[w, r, k]
             i = dof_i[i, DI_PARENT]
     for k in range(nv):
-        x[w, r, k] /= M[w, k, k]
+        x[w, r, k] = x[w, r, k] / M[w, k, k]
     for k in range(nv):
         i = dof_i[k, DI_PARENT]
         while i >= 0:
-            x[w, r, k] -= M[w, k, i] * x[w, r, i]
+            x[w, r, k] = x[w, r, k] - M[w, k, i] * x[w, r, i]
             i = dof_i[i, DI_PARENT]

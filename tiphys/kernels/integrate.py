@@ -29,7 +29,7 @@ def func_integrate(w, h, jnt_i: ti.template(), qpos: ti.template(), qvel: ti.tem
         da = jnt_i[j, JI_DOFADR]
         if jt == JNT_FREE:
             for k in ti.static(range(3)):
-                qpos[w, qa + k] += h * qvel[w, da + k]
+                qpos[w, qa + k] = qpos[w, qa + k] + h * qvel[w, da + k]
             q = vec4(qpos[w, qa + 3], qpos[w, qa + 4], qpos[w, qa + 5], qpos[w, qa + 6])
             q = func_quat_integrate(q, vec3(qvel[w, da + 3], qvel[w, da + 4], qvel[w, da + 5]), h)
             for k in ti.static(range(4)):
@@ -40,7 +40,7 @@ def func_integrate(w, h, jnt_i: ti.template(), qpos: ti.template(), qvel: ti.tem
             for k in ti.static(range(4)):
                 qpos[w, qa + k] = q[k]
         else:
-            qpos[w, qa] += h * qvel[w, da]
+            qpos[w, qa] = qpos[w, qa] + h * qvel[w, da]
 
 
 @ti.func
@@ -53,4 +53,4 @@ def func_new_momentum(w, h, nrow, rhs: ti.template(), vaux: ti.template(), adiag
     for r in range(nrow):
         lam = row_f[w, r, RF_LAMBDA]
         for d in range(nv):
-            mom[w, d] += J[w, r, d] * lam
+            mom[w, d] = mom[w, d] + J[w, r, d] * lam

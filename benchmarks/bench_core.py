@@ -1,0 +1,92 @@
+"""Land benchmark: the 15-body, 22-hinge quadruped in tiphys and in MuJoCo, same file, same controls.
+
+Prints one JSON object: dog-steps per second for tiphys at several n_worlds, for MuJoCo's
+``rollout`` with the same number of threads, and their ratio at each size.
+
+    python benchmarks/bench_core.py [--worlds 1,64,256,1024] [--steps 500] [--threads 2] [--model FILE]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+
+import numpy as np
+
+import tiphys
+
+DEFAULT_MODEL = os.path.join(os.path.dirname(tiphys.__file__), "assets", "quadruped.xml")
+
+
+def controls(model, n_worlds, n_steps, dt):
+    """The same open-loop controls for both engines: a slow sinusoid around zero on every servo."""
+    t = np.arange(n_steps) * dt
+    phase = np.linspace(0, np.pi, model.nu)
+    u = 0.2 * np.sin(2 * np.pi * 1.5 * t[:, None] + phase[None, :])
+    return np.broadcast_to(u, (n_worlds, n_steps, model.nu))
+
+
+def bench_tiphys(path, n_worlds, n_steps, chunk=10):
+    model = tiphys.load_mjcf(path)
+    sim = tiphys.Simulator(model, n_worlds)
+    u = controls(model, n_worlds, n_steps, model.timestep)
+    sim.set_ctrl(u[:, 0])
+    sim.step(chunk)  # compile and warm up
+    sim.reset()
+    t0 = time.perf_counter()
+    for k in range(0, n_steps, chunk):
+        sim.set_ctrl(u[:, k])
+        sim.step(chunk)
+    sim.qpos()  # synchronise
+    dt = time.perf_counter() - t0
+    return n_worlds * n_steps / dt, int(sim.failed().sum())
+
+
+def bench_mujoco(path, n_worlds, n_steps, threads, chunk=10):
+    import mujoco
+    from mujoco import rollout
+
+    mm = mujoco.MjModel.from_xml_path(path)
+    datas = [mujoco.MjData(mm) for _ in range(threads)]
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state0 = np.zeros((n_worlds, mujoco.mj_stateSize(mm, spec)))
+    mujoco.mj_getState(mm, datas[0], state0[0], spec)
+    state0[:] = state0[0]
+    # controls held for ``chunk`` steps, as tiphys gets them
+    u = np.repeat(controls(mm, n_worlds, n_steps, mm.opt.timestep)[:, ::chunk], chunk, axis=1)[:, :n_steps]
+    u = np.ascontiguousarray(u)
+    rollout.rollout(mm, datas, state0, u[:, :chunk], nstep=chunk)
+    t0 = time.perf_counter()
+    rollout.rollout(mm, datas, state0, u, nstep=n_steps)
+    return n_worlds * n_steps / (time.perf_counter() - t0)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--worlds", default="1,64,256,1024")
+    ap.add_argument("--steps", type=int, default=500)
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--arch", default="cpu")
+    ap.add_argument("--model", default=DEFAULT_MODEL)
+    a = ap.parse_args(argv)
+    arch = tiphys.init(a.arch, threads=a.threads)
+    out = {"benchmark": "land quadruped", "model": os.path.basename(a.model), "arch": arch,
+           "threads": a.threads, "steps": a.steps, "results": []}
+    for n in (int(x) for x in a.worlds.split(",")):
+        tp, failed = bench_tiphys(a.model, n, a.steps)
+        try:
+            mj = bench_mujoco(a.model, n, a.steps, a.threads)
+        except ImportError:
+            mj = None
+        out["results"].append({"n_worlds": n, "tiphys_steps_per_s": round(tp), "tiphys_failed": failed,
+                               "mujoco_steps_per_s": None if mj is None else round(mj),
+                               "ratio_tiphys_over_mujoco": None if mj is None else round(tp / mj, 3)})
+        print(json.dumps(out["results"][-1]), file=sys.stderr)
+    print(json.dumps(out, indent=1))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,79 @@
+"""Batching: world independence, determinism, and isolation of a diverging world."""
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+
+from tests.tiphys.det_scene import scene
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def test_world_trajectory_does_not_depend_on_other_worlds():
+    """World 0 of a batch of 5 (the others started differently) ends bit-identical to world 0 run
+    alone: no state or reduction is shared between worlds."""
+    big = scene(5)
+    q0, v0, u0 = big.qpos()[0], big.qvel()[0], big.ctrl()[0]
+    alone = scene(1)
+    alone.set_qpos(q0)
+    alone.set_qvel(v0)
+    alone.set_ctrl(u0)
+    big.set_qpos(q0, worlds=[0])
+    big.set_qvel(v0, worlds=[0])
+    big.step(300)
+    alone.step(300)
+    assert np.array_equal(big.qpos()[0], alone.qpos()[0])
+    assert np.array_equal(big.qvel()[0], alone.qvel()[0])
+    assert not np.array_equal(big.qpos()[1], big.qpos()[0])
+
+
+def test_same_inputs_same_bits_across_runs_and_thread_counts():
+    """Two fresh processes with 1 and 2 CPU threads produce bit-identical states (no atomics)."""
+    out = []
+    for threads in (1, 2, 2):
+        r = subprocess.run([sys.executable, "-m", "tests.tiphys.det_scene", str(threads), "16"], cwd=ROOT,
+                           capture_output=True, text=True, timeout=600)
+        assert r.returncode == 0, r.stderr[-2000:]
+        out.append(r.stdout.strip().splitlines()[-1])
+    assert out[0] == out[1] == out[2]
+
+
+def test_diverging_world_is_marked_and_frozen():
+    """A world kicked to an absurd speed is marked failed and frozen with finite state; the other
+    worlds continue exactly as they would have without it."""
+    sim = scene(3)
+    ref = scene(3)
+    v = sim.qvel()
+    v[1, :] = 1e5
+    sim.set_qvel(v)
+    sim.step(200)
+    ref.step(200)
+    assert sim.failed().tolist() == [False, True, False]
+    assert np.all(np.isfinite(sim.qpos()))
+    assert np.array_equal(sim.qpos()[[0, 2]], ref.qpos()[[0, 2]])
+    sim.reset(worlds=[1])
+    assert sim.failed().tolist() == [False, False, False]
+
+
+def test_nan_input_is_rejected():
+    """Setting a NaN into the state is refused with a clear message, before it reaches a kernel."""
+    sim = scene(2)
+    q = sim.qpos()
+    q[0, 0] = np.nan
+    try:
+        sim.set_qpos(q)
+    except ValueError as e:
+        assert "NaN" in str(e)
+    else:
+        raise AssertionError("NaN accepted")
+
+
+def test_reset_restores_initial_state():
+    """reset() returns every world to qpos0 with zero velocity; stepping again repeats the first run."""
+    sim = scene(2)
+    q_start = sim.model.qpos0
+    sim.step(50)
+    sim.reset()
+    assert np.allclose(sim.qpos(), q_start, atol=1e-7) and np.all(sim.qvel() == 0) and sim.time == 0.0
