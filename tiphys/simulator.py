@@ -354,11 +354,15 @@ class Simulator:
         kernel_forward(m["body_i"], m["body_f"], m["jnt_i"], m["jnt_f"], s["qpos"], s["qvel"], s["xpos"],
                        s["xquat"], s["xmat"], s["xipos"], s["cdof"], s["cvel"])
 
+    def compile(self) -> None:
+        """Compile (or load from Taichi's cache) the step kernel now, without changing the state."""
+        self.step(0)
+
     def step(self, n: int = 1) -> None:
         """Advance every world by ``n`` steps of ``timestep`` with the current controls."""
         n = int(n)
-        if n <= 0:
-            return
+        if n < 0:
+            raise ValueError(f"step: n must be non-negative, got {n}")
         m, s = self._m, self._s
         kernel_step(n, self._spread, self._opt_f, self._opt_i,
                     m["body_i"], m["body_f"], m["jnt_i"], m["jnt_f"], m["dof_i"], m["dof_f"], m["geom_i"],

@@ -1,0 +1,109 @@
+"""dogevo: the command line of the dog-evolution laboratory.
+
+Subcommands grow with the project; each is a function registered in ``COMMANDS``.
+Bad input gives one line on stderr naming the file and the problem, and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+
+import numpy as np
+
+
+def _atomic_write(path: str, text: str) -> None:
+    tmp = f"{path}.tmp{os.getpid()}"
+    with open(tmp, "w", encoding="utf-8") as f:
+        f.write(text)
+    os.replace(tmp, path)
+
+
+def cmd_demo(a) -> int:
+    """Drop a quadruped (or your MJCF model) in several worlds at once and report what happened."""
+    import tiphys
+
+    arch = tiphys.init(a.arch)
+    path = a.model or os.path.join(os.path.dirname(tiphys.__file__), "assets", "quadruped.xml")
+    model = tiphys.load_mjcf(path)
+    W = a.worlds
+    sim = tiphys.Simulator(model, W)
+    friction = np.linspace(1.0, 0.05, W) if W > 1 else np.ones(1)
+    sim.set_world_params(friction=friction)
+    free = [j for j in range(model.njnt) if model.jnt_type[j] == 0]
+    q = sim.qpos()
+    if free:
+        q[:, model.jnt_qposadr[free[0]] + 2] += a.drop  # start above the ground
+    sim.set_qpos(q)
+    t = np.arange(round(a.seconds / model.timestep)) * model.timestep
+    chunk = 10
+    start = sim.body_com()[:, 1].copy()
+    sim.compile()
+    t0 = time.perf_counter()
+    for k in range(0, len(t), chunk):
+        if model.nu:
+            # a trotting-like rhythm on the servos: every actuator gets a phase-shifted sinusoid
+            phase = np.linspace(0, 2 * np.pi, model.nu, endpoint=False)
+            sim.set_ctrl(a.amplitude * np.sin(2 * np.pi * 2.0 * t[k] + phase))
+        sim.step(chunk)
+    wall = time.perf_counter() - t0
+    end = sim.body_com()[:, 1]
+    rows = []
+    for w in range(W):
+        rows.append({"world": w, "ground_friction_scale": round(float(friction[w]), 3),
+                     "root_height_m": round(float(end[w, 2]), 4),
+                     "root_travel_m": round(float(np.linalg.norm(end[w, :2] - start[w, :2])), 4),
+                     "contacts": int(sim.ncon()[w]), "failed": bool(sim.failed()[w])})
+    summary = {"model": path, "arch": arch, "n_worlds": W, "simulated_s": round(sim.time, 4),
+               "wall_s": round(wall, 3), "steps_per_s": round(W * len(t) / wall), "worlds": rows}
+    print(f"{os.path.basename(path)}: {W} worlds x {sim.time:.2f} s simulated in {wall:.2f} s "
+          f"({summary['steps_per_s']} world-steps/s on {arch})")
+    print(f"{'world':>5} {'friction':>8} {'height m':>9} {'travel m':>9} {'contacts':>8}")
+    for r in rows:
+        print(f"{r['world']:>5} {r['ground_friction_scale']:>8} {r['root_height_m']:>9} {r['root_travel_m']:>9} "
+              f"{r['contacts']:>8}{'  FAILED' if r['failed'] else ''}")
+    up = [r["world"] for r in rows if r["root_height_m"] > 0.5 * float(start[r["world"], 2])]
+    print(f"still standing (root above half its start height): worlds {up}")
+    if a.out:
+        _atomic_write(a.out, json.dumps(summary, indent=1))
+        print(f"wrote {a.out}")
+    return 0
+
+
+COMMANDS = {"demo": cmd_demo}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="dogevo", description="Neuro-evolution of simulated dogs on the tiphys engine.")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+    d = sub.add_parser("demo", help=cmd_demo.__doc__)
+    d.add_argument("--model", help="an MJCF file (default: the built-in quadruped)")
+    d.add_argument("--worlds", type=int, default=4, help="worlds simulated at once (ground friction varies)")
+    d.add_argument("--seconds", type=float, default=3.0)
+    d.add_argument("--drop", type=float, default=0.05, help="start this far above the model's own pose (m)")
+    d.add_argument("--amplitude", type=float, default=0.04, help="servo rhythm amplitude (rad)")
+    d.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
+    d.add_argument("--out", help="write the summary as JSON here")
+    return p
+
+
+def main(argv=None) -> int:
+    p = build_parser()
+    a = p.parse_args(argv)
+    if a.command is None:
+        p.print_help()
+        return 0
+    from tiphys import MJCFError, ModelError
+
+    try:
+        return COMMANDS[a.command](a)
+    except (MJCFError, ModelError, ValueError, OSError) as e:
+        print(f"dogevo {a.command}: error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
