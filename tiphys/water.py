@@ -1,0 +1,124 @@
+"""A body of water (and the air above it) acting on the surface triangles of every body.
+
+    water = tiphys.Water(level=0.0, density=1000.0)
+    sim = tiphys.Simulator(model, n_worlds, water=water)
+    sim.set_fluid_params(buoyancy=[1, 0], pressure_drag=[1, 2])   # per world, for ablations
+
+The law (exactly as in ``kernels/fluid.py``; see docs/physics.md): hydrostatic pressure
+``rho g depth`` integrated exactly over the part of each triangle below the surface (clipped at
+the waterline), pressure drag ``-1/2 rho Cd A (v.n)^2 n`` on triangles facing the relative flow,
+skin friction ``-1/2 rho Cf A |v_t| v_t`` and an optional linear term ``-c_lin A v``, on the wet
+part for water and the dry part for air. Primitives are tessellated and scaled to their exact
+volume, so floating depths do not depend on the tessellation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from . import geometry as geo
+from .layout import GEOM_MESH, GEOM_PLANE
+from .rotations import quat_to_mat
+
+# fluid_f columns (per world)
+FL_LEVEL, FL_RHO, FL_BUOY, FL_CD, FL_CF, FL_LIN, FL_AIR_RHO, FL_CURRENT = 0, 1, 2, 3, 4, 5, 6, 7
+FL_AIR_CD, FL_AIR_CF = 10, 11
+FL_N = 12
+
+
+@dataclass(frozen=True)
+class Water:
+    """Water below ``level`` (m, world z) and air above it.
+
+    cd: pressure-drag coefficient per unit of facing area. With this Newtonian (impact) law a
+        sphere's overall drag coefficient is cd/2 and a flat plate's is cd: cd = 1 gives 0.5 for a
+        sphere (measured: 0.47 at Re 1e4-1e5) and 1.0 for a plate broadside (measured 1.17-1.28).
+    cf: skin-friction coefficient on the tangential flow (0.01: turbulent flat plate at Re ~1e5).
+    linear: linear viscous coefficient (N s/m^3, per unit area), 0 by default.
+    current: uniform water velocity (m/s). Air is still.
+    resolution: tessellation of primitives (1 coarse: an 80-face icosphere).
+    """
+
+    level: float = 0.0
+    density: float = 1000.0
+    buoyancy: bool = True
+    drag: bool = True
+    cd: float = 1.0
+    cf: float = 0.01
+    linear: float = 0.0
+    current: tuple = (0.0, 0.0, 0.0)
+    air: bool = True
+    air_density: float = 1.2
+    resolution: int = 1
+
+    def __post_init__(self):
+        for f in fields(self):
+            v = getattr(self, f.name)
+            vals = np.atleast_1d(np.asarray(v, dtype=float))
+            if not np.all(np.isfinite(vals)):
+                raise ValueError(f"Water.{f.name} must be finite, got {v!r}")
+        for name in ("density", "cd", "cf", "linear", "air_density"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"Water.{name} must be non-negative, got {getattr(self, name)}")
+        if len(self.current) != 3:
+            raise ValueError(f"Water.current needs 3 components, got {self.current!r}")
+        if int(self.resolution) < 1:
+            raise ValueError("Water.resolution must be at least 1")
+
+    def world_row(self) -> np.ndarray:
+        """The per-world parameter row these settings give (see FL_* columns)."""
+        r = np.zeros(FL_N)
+        drag = 1.0 if self.drag else 0.0
+        air = 1.0 if self.air else 0.0
+        r[FL_LEVEL], r[FL_RHO], r[FL_BUOY] = self.level, self.density, 1.0 if self.buoyancy else 0.0
+        r[FL_CD], r[FL_CF], r[FL_LIN] = self.cd * drag, self.cf * drag, self.linear * drag
+        r[FL_AIR_RHO] = self.air_density * air
+        r[FL_AIR_CD], r[FL_AIR_CF] = self.cd * drag, self.cf * drag
+        r[FL_CURRENT:FL_CURRENT + 3] = self.current
+        return r
+
+
+def surface_triangles(model, resolution: int = 1):
+    """Every non-world geom's closed surface, in its body's frame, grouped by body.
+
+    Returns (tri (ntri, 9) vertex coordinates, tri_body (ntri,), body_tri (nbody, 2) first
+    triangle and count, body_volume (nbody,) enclosed volume of the triangles)."""
+    per_body = [[] for _ in range(model.nbody)]
+    vol = np.zeros(model.nbody)
+    for g in range(model.ngeom):
+        b = model.geom_body[g]
+        t = model.geom_type[g]
+        if b == 0 or t == GEOM_PLANE:
+            continue
+        if t == GEOM_MESH:
+            mesh = model.geom_mesh[g]
+            v, f = np.asarray(mesh.vertices, float), np.asarray(mesh.faces)
+            if mesh.volume < 0:
+                f = f[:, ::-1]
+        else:
+            mesh = geo.primitive_mesh(t, model.geom_size[g], resolution)
+            exact = geo.primitive_mass_props(t, model.geom_size[g]).volume
+            v = np.asarray(mesh.vertices, float) * (exact / mesh.volume) ** (1.0 / 3.0)
+            f = np.asarray(mesh.faces)
+        R = quat_to_mat(model.geom_quat[g])
+        vb = v @ R.T + model.geom_pos[g]
+        tri = vb[f]  # (nf, 3, 3)
+        per_body[b].append(tri.reshape(-1, 9))
+        vol[b] += abs(_volume(tri))
+    body_tri = np.zeros((model.nbody, 2), int)
+    chunks, tri_body, n = [], [], 0
+    for b in range(model.nbody):
+        if per_body[b]:
+            t = np.concatenate(per_body[b])
+            body_tri[b] = (n, len(t))
+            chunks.append(t)
+            tri_body.append(np.full(len(t), b))
+            n += len(t)
+    tri = np.concatenate(chunks) if chunks else np.zeros((1, 9))
+    return tri, (np.concatenate(tri_body) if tri_body else np.zeros(1, int)), body_tri, vol
+
+
+def _volume(tri: np.ndarray) -> float:
+    return float(np.einsum("ij,ij->i", tri[:, 0], np.cross(tri[:, 1], tri[:, 2])).sum() / 6.0)
