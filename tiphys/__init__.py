@@ -13,5 +13,6 @@ from .config import SolverOptions
 from .mjcf import MJCFError, load_mjcf
 from .model import Model
 from .simulator import Simulator
+from .water import Water
 
-__all__ = ["init", "load_mjcf", "MJCFError", "ModelBuilder", "ModelError", "Model", "Simulator", "SolverOptions"]
+__all__ = ["init", "load_mjcf", "MJCFError", "ModelBuilder", "ModelError", "Model", "Simulator", "SolverOptions", "Water"]

@@ -4,13 +4,14 @@ One fused kernel advances every world by ``nsteps`` steps: the world index is th
 parallel loop, so each world's working set stays in cache through all stages and the launch
 cost is paid once per call, not once per stage. Each stage is a ``func_*`` in ``tiphys/kernels``.
 ``opt_f`` = (h, margin, angle_margin, erp, slop, warmstart, max_speed, max_push); ``opt_i`` =
-(PGS iterations, fixed-point sweeps of the symplectic step).
+(PGS iterations, fixed-point sweeps of the symplectic step, water on).
 """
 
 import taichi as ti
 
 from .kernels.collision import func_detect
 from .kernels.constraints import func_build_rows, func_pgs, func_store_warmstart
+from .kernels.fluid import func_fluid
 from .kernels.dynamics import (
     func_actuation,
     func_axis_forces,
@@ -34,7 +35,8 @@ def kernel_step(nsteps: int, spread: int, opt_f: nd, opt_i: nd,
                 qpos: nd, qvel: nd, mom: nd, momvalid: nd, ctrl: nd, qfrc_applied: nd, xfrc: nd, failed: nd,
                 xpos: nd, xquat: nd, xmat: nd, xipos: nd, cdof: nd, cvel: nd, sdot: nd, cfrc: nd,
                 binert: nd, crb: nd, M: nd, qfrc: nd, rhs: nd, adiag: nd, vnew: nd, vaux: nd, act_force: nd,
-                con_f: nd, con_i: nd, ncon_out: nd, J: nd, Y: nd, row_f: nd, lim_dof: nd, slot_lam: nd):
+                con_f: nd, con_i: nd, ncon_out: nd, J: nd, Y: nd, row_f: nd, lim_dof: nd, slot_lam: nd,
+                tri: nd, body_tri: nd, fluid_f: nd, xfrc_fluid: nd, subvol: nd, wet: nd):
     h = opt_f[0]
     # Taichi's CPU backend hands out a range loop in blocks of up to 512 iterations (block_dim is
     # ignored there), so a population of a few hundred heavy worlds would run on one core. The
@@ -49,6 +51,10 @@ def kernel_step(nsteps: int, spread: int, opt_f: nd, opt_i: nd,
                 if failed[w] == 0:
                     # kinematics: body poses, dof axes, body velocities
                     func_kinematics(w, body_i, body_f, jnt_i, jnt_f, qpos, qvel, xpos, xquat, xmat, xipos, cdof, cvel)
+                    # fluid: buoyancy and drag on every surface triangle (when there is water)
+                    if opt_i[2] != 0:
+                        func_fluid(w, h, body_i, body_f, world_f, xpos, xmat, xipos, cvel, tri, body_tri, fluid_f,
+                                   xfrc_fluid, subvol, wet)
                     # inertia: body and composite inertias, joint-space M (CRBA), momentum if unknown
                     func_body_inertias(w, body_i, body_f, world_f, xipos, xmat, binert, crb)
                     func_crba(w, dof_i, dof_f, cdof, crb, M)
@@ -56,7 +62,7 @@ def kernel_step(nsteps: int, spread: int, opt_f: nd, opt_i: nd,
                         func_momentum(w, dof_i, M, qvel, mom)
                         momvalid[w] = 1
                     # forces: gravity and external, actuators and damping (implicit part into M)
-                    func_gravity_forces(w, body_i, dof_i, world_f, xipos, xfrc, cdof, binert, cfrc, qfrc)
+                    func_gravity_forces(w, body_i, dof_i, world_f, xipos, xfrc, xfrc_fluid, cdof, binert, cfrc, qfrc)
                     func_actuation(w, h, dof_i, dof_f, act_i, act_f, act_w, world_f, qpos, qvel, ctrl,
                                    qfrc_applied, rhs, adiag, act_force)
                     for d in range(nv):

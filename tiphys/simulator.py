@@ -15,6 +15,7 @@ from . import layout as L
 from .config import SolverOptions
 from .model import Model
 from .pipeline import kernel_forward, kernel_step
+from .water import FL_AIR_RHO, FL_BUOY, FL_CD, FL_CF, FL_CURRENT, FL_LEVEL, FL_LIN, FL_N, FL_RHO, Water, surface_triangles
 
 
 def _pack_model(m: Model) -> dict:
@@ -58,7 +59,7 @@ class Simulator:
     """
 
     def __init__(self, model: Model, n_worlds: int = 1, timestep: float | None = None,
-                 solver: SolverOptions | None = None, **solver_kw):
+                 solver: SolverOptions | None = None, water: Water | None = None, **solver_kw):
         backend.ensure_init()
         if not isinstance(model, Model):
             raise TypeError("Simulator needs a tiphys.Model (from ModelBuilder.finalize or load_mjcf)")
@@ -119,13 +120,38 @@ class Simulator:
         self._opt_f = nd((8,))
         self._opt_f.from_numpy(np.array([self.timestep, o.margin, o.angle_margin, o.erp, o.slop, o.warmstart,
                                          o.max_speed, o.max_push], dtype=self._np_real))
-        self._opt_i = nd((2,), ti.i32)
-        self._opt_i.from_numpy(np.array([o.iterations, o.sweeps], dtype=np.int32))
+        self._opt_i = nd((3,), ti.i32)
+        self._opt_i.from_numpy(np.array([o.iterations, o.sweeps, 0 if water is None else 1], dtype=np.int32))
+        self._init_water(water, nd)
         # see pipeline.kernel_step: on the CPU, spread the world loop over >= 4096 iterations
         self._spread = max(1, -(-4096 // W)) if backend.current_arch() == "cpu" else 1
         self._time = 0.0
         self.set_world_params()
         self.reset()
+
+    def _init_water(self, water, nd) -> None:
+        """Surface triangles and per-world fluid parameters (one dummy triangle without water)."""
+        W, m = self.n_worlds, self.model
+        if water is not None and not isinstance(water, Water):
+            raise TypeError("water must be a tiphys.Water")
+        self.water = water
+        if water is None:
+            tri, body_tri, vol = np.zeros((1, 9)), np.zeros((m.nbody, 2), int), np.zeros(m.nbody)
+        else:
+            tri, _, body_tri, vol = surface_triangles(m, water.resolution)
+        self.body_volume = vol
+        self.n_triangles = int(body_tri[:, 1].sum())
+        self._m["tri"] = nd(tri.shape)
+        self._m["tri"].from_numpy(tri.astype(self._np_real))
+        self._m["body_tri"] = nd(body_tri.shape, ti.i32)
+        self._m["body_tri"].from_numpy(body_tri.astype(np.int32))
+        s = self._s
+        s["fluid_f"] = nd((W, FL_N))
+        s["xfrc_fluid"] = nd((W, m.nbody, 6))
+        s["subvol"] = nd((W, m.nbody))
+        s["wet"] = nd((W, max(self.n_triangles, 1)), ti.i32)
+        if water is not None:
+            self.set_fluid_params()
 
     # ---- internal -----------------------------------------------------------------------
     def _get(self, name) -> np.ndarray:
@@ -273,6 +299,61 @@ class Simulator:
         self._put("act_w", self._aw)
         self._s["momvalid"].fill(0)
 
+    # ---- water --------------------------------------------------------------------------
+    def set_fluid_params(self, level=None, density=None, buoyancy=None, pressure_drag=None, skin_friction=None,
+                         linear_drag=None, air_drag=None, current=None) -> None:
+        """Per-world fluid, for ablations in one batch. ``level`` (m) and ``density`` (kg/m^3) are
+        values; ``buoyancy``, ``pressure_drag``, ``skin_friction``, ``linear_drag`` and ``air_drag``
+        scale the ``Water``'s own (0 switches an effect off); ``current`` is (3,) or (n_worlds, 3)
+        m/s. Each takes one value for all worlds or one per world; no argument restores the
+        ``Water``'s settings."""
+        if self.water is None:
+            raise ValueError("set_fluid_params: this simulator has no water (pass water=tiphys.Water())")
+        W = self.n_worlds
+        if not hasattr(self, "_ff") or all(v is None for v in (level, density, buoyancy, pressure_drag,
+                                                                skin_friction, linear_drag, air_drag, current)):
+            self._ff = np.broadcast_to(self.water.world_row(), (W, FL_N)).copy()
+        base = self.water.world_row()
+
+        def per_world(v, what):
+            a = np.asarray(v, float).reshape(-1)
+            if a.size not in (1, W) or not np.all(np.isfinite(a)):
+                raise ValueError(f"set_fluid_params: {what} needs one finite value or {W}")
+            return np.broadcast_to(a, (W,))
+
+        if level is not None:
+            self._ff[:, FL_LEVEL] = per_world(level, "level")
+        if density is not None:
+            self._ff[:, FL_RHO] = per_world(density, "density")
+        for val, cols, what in ((buoyancy, [FL_BUOY], "buoyancy"), (pressure_drag, [FL_CD], "pressure_drag"),
+                                (skin_friction, [FL_CF], "skin_friction"), (linear_drag, [FL_LIN], "linear_drag"),
+                                (air_drag, [FL_AIR_RHO], "air_drag")):
+            if val is not None:
+                v = per_world(val, what)
+                if np.any(v < 0):
+                    raise ValueError(f"set_fluid_params: {what} must be non-negative")
+                for c in cols:
+                    self._ff[:, c] = base[c] * v
+        if current is not None:
+            self._ff[:, FL_CURRENT:FL_CURRENT + 3] = self._rows("current", current, 3)
+        self._put("fluid_f", self._ff)
+
+    def submerged_fraction(self) -> np.ndarray:
+        """(n_worlds, nbody): fraction of each body's volume under water at the last step (0 for the
+        world body and for bodies without geometry)."""
+        v = self._get("subvol")
+        with np.errstate(divide="ignore", invalid="ignore"):
+            f = np.where(self.body_volume > 0, v / self.body_volume, 0.0)
+        return np.clip(f, 0.0, 1.0)
+
+    def wet_triangles(self) -> np.ndarray:
+        """(n_worlds, n_triangles) bool: surface triangles at least partly under water."""
+        return self._s["wet"].to_numpy()[:, : self.n_triangles].astype(bool)
+
+    def fluid_force(self) -> np.ndarray:
+        """(n_worlds, nbody, 6): fluid force and torque (about the centre of mass) of the last step."""
+        return self._get("xfrc_fluid")
+
     def reset(self, worlds=None) -> None:
         """Back to the model's qpos0, zero velocity, control and applied forces; clears ``failed``."""
         m = self.model
@@ -371,6 +452,6 @@ class Simulator:
                     s["failed"], s["xpos"], s["xquat"], s["xmat"], s["xipos"], s["cdof"], s["cvel"], s["sdot"],
                     s["cfrc"], s["binert"], s["crb"], s["M"], s["qfrc"], s["rhs"], s["adiag"], s["vnew"], s["vaux"],
                     s["act_force"], s["con_f"], s["con_i"], s["ncon"], s["J"], s["Y"], s["row_f"], s["lim_dof"],
-                    s["slot_lam"])
+                    s["slot_lam"], m["tri"], m["body_tri"], s["fluid_f"], s["xfrc_fluid"], s["subvol"], s["wet"])
         self._time += n * self.timestep
         self.forward()

@@ -125,15 +125,17 @@ def func_momentum(w, dof_i: ti.template(), M: ti.template(), qvel: ti.template()
 
 @ti.func
 def func_gravity_forces(w, body_i: ti.template(), dof_i: ti.template(), world_f: ti.template(),
-                        xipos: ti.template(), xfrc: ti.template(), cdof: ti.template(), binert: ti.template(),
-                        cfrc: ti.template(), qfrc: ti.template()):
-    """qfrc <- generalized gravity and external body forces (constant during the step)."""
+                        xipos: ti.template(), xfrc: ti.template(), xfrc_fluid: ti.template(), cdof: ti.template(),
+                        binert: ti.template(), cfrc: ti.template(), qfrc: ti.template()):
+    """qfrc <- generalized gravity, applied and fluid body forces (constant during the step)."""
     g = func_vec3_at(world_f, w, WP_GRAVITY)
     nb = body_i.shape[0]
     for b in range(1, nb):
         m = binert[w, b][0]
-        F = vec3(xfrc[w, b, 0], xfrc[w, b, 1], xfrc[w, b, 2]) + m * g
-        T = vec3(xfrc[w, b, 3], xfrc[w, b, 4], xfrc[w, b, 5])
+        F = vec3(xfrc[w, b, 0] + xfrc_fluid[w, b, 0], xfrc[w, b, 1] + xfrc_fluid[w, b, 1],
+                 xfrc[w, b, 2] + xfrc_fluid[w, b, 2]) + m * g
+        T = vec3(xfrc[w, b, 3] + xfrc_fluid[w, b, 3], xfrc[w, b, 4] + xfrc_fluid[w, b, 4],
+                 xfrc[w, b, 5] + xfrc_fluid[w, b, 5])
         cfrc[w, b] = func_sv(T + xipos[w, b].cross(F), F)
     for k in range(nb - 1):
         b = nb - 1 - k
