@@ -15,4 +15,5 @@ from .model import Model
 from .simulator import Simulator
 from .water import Water
 
-__all__ = ["init", "load_mjcf", "MJCFError", "ModelBuilder", "ModelError", "Model", "Simulator", "SolverOptions", "Water"]
+__all__ = ["init", "load_mjcf", "MJCFError", "ModelBuilder", "ModelError", "Model", "Simulator", "SolverOptions",
+           "Water"]

@@ -11,7 +11,6 @@ import taichi as ti
 
 from .kernels.collision import func_detect
 from .kernels.constraints import func_build_rows, func_pgs, func_store_warmstart
-from .kernels.fluid import func_fluid
 from .kernels.dynamics import (
     func_actuation,
     func_axis_forces,
@@ -22,6 +21,7 @@ from .kernels.dynamics import (
     func_momentum,
     func_solve,
 )
+from .kernels.fluid import func_fluid
 from .kernels.integrate import func_integrate, func_new_momentum, func_velocity_ok
 from .kernels.kinematics import func_kinematics
 

@@ -15,7 +15,19 @@ from . import layout as L
 from .config import SolverOptions
 from .model import Model
 from .pipeline import kernel_forward, kernel_step
-from .water import FL_AIR_RHO, FL_BUOY, FL_CD, FL_CF, FL_CURRENT, FL_LEVEL, FL_LIN, FL_N, FL_RHO, Water, surface_triangles
+from .water import (
+    FL_AIR_RHO,
+    FL_BUOY,
+    FL_CD,
+    FL_CF,
+    FL_CURRENT,
+    FL_LEVEL,
+    FL_LIN,
+    FL_N,
+    FL_RHO,
+    Water,
+    surface_triangles,
+)
 
 
 def _pack_model(m: Model) -> dict:
