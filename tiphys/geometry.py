@@ -84,7 +84,8 @@ def mesh_mass_props(mesh: trimesh.Trimesh, where: str = "mesh") -> MassProps:
 def primitive_mesh(gtype: int, size, resolution: int = 1) -> trimesh.Trimesh:
     """A closed triangle mesh of a primitive (for the fluid and for rendering).
 
-    ``resolution`` 1 is coarse (an icosphere of 80 faces); each step up refines it.
+    ``resolution`` 1 is coarse (an icosphere of 80 faces, a capsule of 64, a cylinder of 32); each
+    step up refines it.
     """
     s = np.asarray(size, float)
     res = max(int(resolution), 1)
@@ -97,9 +98,9 @@ def primitive_mesh(gtype: int, size, resolution: int = 1) -> trimesh.Trimesh:
     if gtype == GEOM_BOX:
         return trimesh.creation.box(extents=2 * s[:3])
     if gtype == GEOM_CYLINDER:
-        return trimesh.creation.cylinder(radius=s[0], height=2 * s[1], sections=8 * (res + 1))
+        return trimesh.creation.cylinder(radius=s[0], height=2 * s[1], sections=8 * res)
     if gtype == GEOM_CAPSULE:
-        return trimesh.creation.capsule(height=2 * s[1], radius=s[0], count=[8 * (res + 1), 4 * (res + 1)])
+        return trimesh.creation.capsule(height=2 * s[1], radius=s[0], count=[8 * res, 4 * res])
     raise GeometryError(f"geom type {gtype} has no tessellation")
 
 

@@ -9,7 +9,7 @@ The law (exactly as in ``kernels/fluid.py``; see docs/physics.md): hydrostatic p
 the waterline), pressure drag ``-1/2 rho Cd A (v.n)^2 n`` on triangles facing the relative flow,
 skin friction ``-1/2 rho Cf A |v_t| v_t`` and an optional linear term ``-c_lin A v``, on the wet
 part for water and the dry part for air. Primitives are tessellated and scaled to their exact
-volume, so floating depths do not depend on the tessellation.
+volume (radially for capsules and cylinders), so floating depths do not depend on the tessellation.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from . import geometry as geo
-from .layout import GEOM_MESH, GEOM_PLANE
+from .layout import GEOM_CAPSULE, GEOM_CYLINDER, GEOM_MESH, GEOM_PLANE
 from .rotations import quat_to_mat
 
 # fluid_f columns (per world)
@@ -99,8 +99,12 @@ def surface_triangles(model, resolution: int = 1):
                 f = f[:, ::-1]
         else:
             mesh = geo.primitive_mesh(t, model.geom_size[g], resolution)
-            exact = geo.primitive_mass_props(t, model.geom_size[g]).volume
-            v = np.asarray(mesh.vertices, float) * (exact / mesh.volume) ** (1.0 / 3.0)
+            ratio = geo.primitive_mass_props(t, model.geom_size[g]).volume / mesh.volume
+            v = np.asarray(mesh.vertices, float)
+            if t in (GEOM_CAPSULE, GEOM_CYLINDER):
+                v = v * np.array([np.sqrt(ratio), np.sqrt(ratio), 1.0])  # keep the length, fix the section
+            else:
+                v = v * ratio ** (1.0 / 3.0)
             f = np.asarray(mesh.faces)
         R = quat_to_mat(model.geom_quat[g])
         vb = v @ R.T + model.geom_pos[g]

@@ -1,0 +1,107 @@
+"""Water benchmark: the quadruped floating with every fluid effect on, tiphys against MuJoCo.
+
+tiphys: per-triangle buoyancy, pressure drag, skin friction and air drag on every surface
+triangle. MuJoCo (same file, same timestep, same controls, ``rollout`` on the same number of
+threads): its inertia-box fluid model and its ellipsoid model (``fluidshape="ellipsoid"``), with
+density 1000 and viscosity 0.0009, each with the Euler and the implicitfast integrator. Prints
+JSON: dog-steps/s and triangles/s for tiphys, dog-steps/s for each MuJoCo setting, and the ratio
+to MuJoCo's fastest.
+
+    python benchmarks/bench_water.py [--worlds 64,256] [--steps 300] [--threads 2] [--resolution 1]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+import numpy as np
+
+import tiphys
+from benchmarks.bench_core import DEFAULT_MODEL, controls
+
+
+def bench_tiphys(path, n_worlds, n_steps, resolution, chunk=10):
+    model = tiphys.load_mjcf(path)
+    sim = tiphys.Simulator(model, n_worlds, water=tiphys.Water(level=0.2, resolution=resolution))
+    u = controls(model, n_worlds, n_steps, model.timestep)
+    sim.set_ctrl(u[:, 0])
+    sim.compile()
+    t0 = time.perf_counter()
+    for k in range(0, n_steps, chunk):
+        sim.set_ctrl(u[:, k])
+        sim.step(chunk)
+    sim.qpos()
+    dt = time.perf_counter() - t0
+    return n_worlds * n_steps / dt, sim.n_triangles, float(sim.submerged_fraction()[0, 1:].mean())
+
+
+def mujoco_variant(path, ellipsoid: bool) -> str:
+    xml = open(path).read()
+    xml = xml.replace('<option timestep="0.002" gravity="0 0 -9.81"/>',
+                      '<option timestep="0.002" gravity="0 0 -9.81" density="1000" viscosity="0.0009"/>')
+    if ellipsoid:
+        xml = xml.replace('<geom type="capsule" density="970"',
+                          '<geom type="capsule" fluidshape="ellipsoid" density="970"')
+    assert 'density="1000"' in xml
+    return xml
+
+
+def bench_mujoco(xml, n_worlds, n_steps, threads, integrator, chunk=10):
+    import mujoco
+    from mujoco import rollout
+
+    mm = mujoco.MjModel.from_xml_string(xml)
+    mm.opt.integrator = integrator
+    datas = [mujoco.MjData(mm) for _ in range(threads)]
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state0 = np.zeros((n_worlds, mujoco.mj_stateSize(mm, spec)))
+    mujoco.mj_getState(mm, datas[0], state0[0], spec)
+    state0[:] = state0[0]
+    u = np.repeat(controls(mm, n_worlds, n_steps, mm.opt.timestep)[:, ::chunk], chunk, axis=1)[:, :n_steps]
+    u = np.ascontiguousarray(u)
+    rollout.rollout(mm, datas, state0, u[:, :chunk], nstep=chunk)
+    t0 = time.perf_counter()
+    rollout.rollout(mm, datas, state0, u, nstep=n_steps)
+    return n_worlds * n_steps / (time.perf_counter() - t0)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--worlds", default="64,256")
+    ap.add_argument("--steps", type=int, default=300)
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--resolution", type=int, default=1)
+    ap.add_argument("--arch", default="cpu")
+    ap.add_argument("--model", default=DEFAULT_MODEL)
+    a = ap.parse_args(argv)
+    arch = tiphys.init(a.arch, threads=a.threads)
+    out = {"benchmark": "water quadruped", "arch": arch, "threads": a.threads, "steps": a.steps, "results": []}
+    try:
+        import mujoco
+        integrators = {"euler": mujoco.mjtIntegrator.mjINT_EULER,
+                       "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST}
+    except ImportError:
+        integrators = {}
+    for n in (int(x) for x in a.worlds.split(",")):
+        tp, ntri, frac = bench_tiphys(a.model, n, a.steps, a.resolution)
+        row = {"n_worlds": n, "triangles_per_dog": ntri, "tiphys_steps_per_s": round(tp),
+               "tiphys_triangles_per_s": round(tp * ntri), "mean_submerged_fraction": round(frac, 3)}
+        best = 0.0
+        for shape in ("inertia_box", "ellipsoid"):
+            xml = mujoco_variant(a.model, shape == "ellipsoid")
+            for name, integ in integrators.items():
+                s = bench_mujoco(xml, n, a.steps, a.threads, integ)
+                row[f"mujoco_{shape}_{name}_steps_per_s"] = round(s)
+                best = max(best, s)
+        if best:
+            row["ratio_tiphys_over_fastest_mujoco"] = round(tp / best, 3)
+        out["results"].append(row)
+        print(json.dumps(row), file=sys.stderr)
+    print(json.dumps(out, indent=1))
+
+
+if __name__ == "__main__":
+    main()
