@@ -3,7 +3,7 @@
 Prints one JSON object: dog-steps per second for tiphys at several n_worlds, for MuJoCo's
 ``rollout`` with the same number of threads, and their ratio at each size.
 
-    python benchmarks/bench_core.py [--worlds 1,64,256,1024] [--steps 500] [--threads 2] [--model FILE]
+    python -m benchmarks.bench_core [--worlds 1,64,256,1024] [--steps 500] [--threads 2] [--model FILE]
 """
 
 from __future__ import annotations
@@ -16,7 +16,10 @@ import time
 
 import numpy as np
 
-import tiphys
+from benchmarks._quiet import stdout_to_stderr
+
+with stdout_to_stderr():
+    import tiphys
 
 DEFAULT_MODEL = os.path.join(os.path.dirname(tiphys.__file__), "assets", "quadruped.xml")
 
@@ -72,7 +75,8 @@ def main(argv=None):
     ap.add_argument("--arch", default="cpu")
     ap.add_argument("--model", default=DEFAULT_MODEL)
     a = ap.parse_args(argv)
-    arch = tiphys.init(a.arch, threads=a.threads)
+    with stdout_to_stderr():
+        arch = tiphys.init(a.arch, threads=a.threads)
     out = {"benchmark": "land quadruped", "model": os.path.basename(a.model), "arch": arch,
            "threads": a.threads, "steps": a.steps, "results": []}
     for n in (int(x) for x in a.worlds.split(",")):

@@ -7,7 +7,7 @@ density 1000 and viscosity 0.0009, each with the Euler and the implicitfast inte
 JSON: dog-steps/s and triangles/s for tiphys, dog-steps/s for each MuJoCo setting, and the ratio
 to MuJoCo's fastest.
 
-    python benchmarks/bench_water.py [--worlds 64,256] [--steps 300] [--threads 2] [--resolution 1]
+    python -m benchmarks.bench_water [--worlds 64,256] [--steps 300] [--threads 2] [--resolution 1]
 """
 
 from __future__ import annotations
@@ -19,8 +19,11 @@ import time
 
 import numpy as np
 
-import tiphys
+from benchmarks._quiet import stdout_to_stderr
 from benchmarks.bench_core import DEFAULT_MODEL, controls
+
+with stdout_to_stderr():
+    import tiphys
 
 
 def bench_tiphys(path, n_worlds, n_steps, resolution, chunk=10):
@@ -77,7 +80,8 @@ def main(argv=None):
     ap.add_argument("--arch", default="cpu")
     ap.add_argument("--model", default=DEFAULT_MODEL)
     a = ap.parse_args(argv)
-    arch = tiphys.init(a.arch, threads=a.threads)
+    with stdout_to_stderr():
+        arch = tiphys.init(a.arch, threads=a.threads)
     out = {"benchmark": "water quadruped", "arch": arch, "threads": a.threads, "steps": a.steps, "results": []}
     try:
         import mujoco
