@@ -73,7 +73,23 @@ def cmd_demo(a) -> int:
     return 0
 
 
-COMMANDS = {"demo": cmd_demo}
+def cmd_export_mjcf(a) -> int:
+    """Write the report's dog as DIR/dog.xml (loads in tiphys and in MuJoCo), with posture keyframes."""
+    import warnings
+
+    from dog.build import build_dog
+    from tiphys.mjcf_export import save_mjcf
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        model = build_dog(ground=not a.no_ground)
+    path = save_mjcf(model, a.dir, "dog")
+    print(f"wrote {path}: {model.nbody - 1} bodies, {model.nu} servos, {model.total_mass:.3f} kg, "
+          f"keyframes {', '.join(model.keyframes)}")
+    return 0
+
+
+COMMANDS = {"demo": cmd_demo, "export-mjcf": cmd_export_mjcf}
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -87,6 +103,9 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--amplitude", type=float, default=0.04, help="servo rhythm amplitude (rad)")
     d.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
     d.add_argument("--out", help="write the summary as JSON here")
+    e = sub.add_parser("export-mjcf", help=cmd_export_mjcf.__doc__)
+    e.add_argument("dir", help="output folder (created if missing)")
+    e.add_argument("--no-ground", action="store_true", help="leave out the ground plane")
     return p
 
 
