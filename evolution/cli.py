@@ -89,7 +89,26 @@ def cmd_export_mjcf(a) -> int:
     return 0
 
 
-COMMANDS = {"demo": cmd_demo, "export-mjcf": cmd_export_mjcf}
+def cmd_cpg(a) -> int:
+    """Run the four coupled Hopf oscillators free and write t, x, y (LF, RF, LH, RH) to an NPZ file."""
+    from dog.cpg import phase_lags, run_free
+
+    if a.duration <= 0 or a.mu <= 0 or a.omega_stance <= 0 or a.omega_swing <= 0:
+        raise ValueError("duration, mu, omega-stance and omega-swing must be positive")
+    t, x, y = run_free(a.gait, a.duration, a.dt, a.mu, a.omega_stance, a.omega_swing, a.coupling)
+    out = a.out if a.out.endswith(".npz") else a.out + ".npz"
+    tmp = out[:-4] + f".tmp{os.getpid()}.npz"
+    np.savez(tmp, t=t, x=x, y=y, mu=a.mu, omega_stance=a.omega_stance, omega_swing=a.omega_swing, gait=a.gait)
+    os.replace(tmp, out)
+    if a.duration >= 4.0:
+        lags, period = phase_lags(t, y)
+        print(f"{a.gait}: period {period:.3f} s, phase of LF RF LH RH = "
+              + " ".join(f"{360 * v:.0f}" for v in lags) + " deg")
+    print(f"wrote {out}")
+    return 0
+
+
+COMMANDS = {"demo": cmd_demo, "export-mjcf": cmd_export_mjcf, "cpg": cmd_cpg}
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -106,6 +125,15 @@ def build_parser() -> argparse.ArgumentParser:
     e = sub.add_parser("export-mjcf", help=cmd_export_mjcf.__doc__)
     e.add_argument("dir", help="output folder (created if missing)")
     e.add_argument("--no-ground", action="store_true", help="leave out the ground plane")
+    c = sub.add_parser("cpg", help=cmd_cpg.__doc__)
+    c.add_argument("--gait", default="trot", choices=["trot", "pace", "bound", "walk", "gallop"])
+    c.add_argument("--duration", type=float, default=10.0, help="seconds")
+    c.add_argument("--out", required=True, help="FILE.npz")
+    c.add_argument("--dt", type=float, default=0.01, help="control period (s)")
+    c.add_argument("--mu", type=float, default=1.0, help="squared amplitude")
+    c.add_argument("--omega-stance", type=float, default=2 * np.pi, help="rad/s")
+    c.add_argument("--omega-swing", type=float, default=4 * np.pi, help="rad/s")
+    c.add_argument("--coupling", type=float, default=None, help="coupling strength (default 1)")
     return p
 
 

@@ -1,0 +1,153 @@
+"""Four coupled modified Hopf oscillators (SPEC section 4, eqs. 5-7; Righetti and Ijspeert 2008).
+
+    dx_i/dt = alpha (mu - r_i^2) x_i - omega_i y_i                      (+ phase coupling, gallop)
+    dy_i/dt = beta  (mu - r_i^2) y_i + omega_i x_i + sum_j k_ij y_j + u_i
+    omega_i = omega_stance / (exp(-B y_i) + 1) + omega_swing / (exp(B y_i) + 1)
+
+Order of the oscillators: LF, RF, LH, RH. y > 0 is the stance phase (half-period
+pi / omega_stance), y < 0 the swing phase (pi / omega_swing). Integration: classical RK4 with
+``substeps`` steps per call of ``step`` (the control period), accurate to O(h^4).
+
+Gaits: trot, pace, bound and walk use Righetti and Ijspeert's sign matrices K (k_ij = coupling *
+K_ij, acting on y); gallop, which that paper lacks, uses rotation coupling
+``d(x_i, y_i) += coupling * sum_j (R(phi_j - phi_i) (x_j, y_j) - (x_i, y_i))`` that imposes chosen
+phase offsets (a transverse gallop: LF 0, RF 0.1, LH 0.5, RH 0.6 of a period).
+
+The walk matrix is bistable: it holds quarter-period offsets in either order, the lateral-sequence
+walk of dogs (LF 0, RH 0.25, RF 0.5, LH 0.75) or the diagonal-sequence one, and from random states
+it takes tens of cycles to pick one. ``init="gait"`` (the default) starts the oscillators on the
+limit cycle at the gait's phases, which selects the lateral-sequence walk; trot, pace, bound and
+gallop also lock from random states (``init="random"``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+SIGN_MATRICES = {
+    "trot": [[0, -1, -1, 1], [-1, 0, 1, -1], [-1, 1, 0, -1], [1, -1, -1, 0]],
+    "pace": [[0, -1, 1, -1], [-1, 0, -1, 1], [1, -1, 0, -1], [-1, 1, -1, 0]],
+    "bound": [[0, 1, -1, -1], [1, 0, -1, -1], [-1, -1, 0, 1], [-1, -1, 1, 0]],
+    "walk": [[0, -1, 1, -1], [-1, 0, -1, 1], [-1, 1, 0, -1], [1, -1, -1, 0]],
+}
+GALLOP_PHASES = (0.0, 0.1, 0.5, 0.6)  # fractions of a period, LF RF LH RH
+# the phase of each leg relative to LF that each gait produces (fractions of a period)
+GAIT_PHASES = {"trot": (0.0, 0.5, 0.5, 0.0), "pace": (0.0, 0.5, 0.0, 0.5), "bound": (0.0, 0.0, 0.5, 0.5),
+               "walk": (0.0, 0.5, 0.75, 0.25), "gallop": GALLOP_PHASES}
+GAITS = tuple(GAIT_PHASES)
+
+
+@dataclass(frozen=True)
+class CPGParams:
+    alpha: float = 10.0
+    beta: float = 10.0
+    b: float = 100.0
+    coupling: float = 1.0
+    gait: str = "trot"
+    substeps: int = 4
+
+    def __post_init__(self):
+        if self.gait not in GAIT_PHASES:
+            raise ValueError(f"unknown gait {self.gait!r}; choose one of {', '.join(GAITS)}")
+
+
+def coupling_terms(gait: str):
+    """(K (4, 4) sign matrix or zeros, rotation matrices (4, 4, 2, 2) or None) for a gait."""
+    if gait in SIGN_MATRICES:
+        return np.asarray(SIGN_MATRICES[gait], float), None
+    # a leg that starts its stance a fraction f of a period later is 2 pi f behind: rotate z_j by
+    # phi_j - phi_i to get the state oscillator i should have
+    phi = 2 * np.pi * np.asarray(GALLOP_PHASES)
+    d = phi[None, :] - phi[:, None]
+    R = np.stack([np.stack([np.cos(d), -np.sin(d)], -1), np.stack([np.sin(d), np.cos(d)], -1)], -2)
+    return np.zeros((4, 4)), R
+
+
+def derivative(x, y, mu, w_stance, w_swing, p: CPGParams, K, R, u=0.0):
+    """dx/dt, dy/dt for states x, y (..., 4) and parameters broadcastable to them."""
+    r2 = x * x + y * y
+    by = np.clip(p.b * y, -60, 60)
+    omega = w_stance / (np.exp(-by) + 1.0) + w_swing / (np.exp(by) + 1.0)
+    dx = p.alpha * (mu - r2) * x - omega * y
+    dy = p.beta * (mu - r2) * y + omega * x + p.coupling * (y @ K.T) + u
+    if R is not None:
+        z = np.stack([x, y], -1)  # (..., 4, 2)
+        rz = np.einsum("ijab,...jb->...ia", R, z)  # sum_j R_ij z_j
+        cz = p.coupling * (rz - 3 * z)
+        dx, dy = dx + cz[..., 0], dy + cz[..., 1]
+    return dx, dy
+
+
+class CPG:
+    """A batch of CPGs: state x, y of shape (n, 4); step(dt) integrates one control period."""
+
+    def __init__(self, n: int = 1, params: CPGParams | None = None, seed: int = 0, init: str = "gait",
+                 mu: float = 1.0):
+        self.p = params or CPGParams()
+        self.K, self.R = coupling_terms(self.p.gait)
+        rng = np.random.default_rng(seed)
+        if init == "gait":
+            # on the limit cycle, a leg that lags by a fraction f of a period is 2 pi f behind
+            th = -2 * np.pi * np.asarray(GAIT_PHASES[self.p.gait]) + rng.uniform(-0.3, 0.3, (n, 4))
+            self.x, self.y = np.sqrt(mu) * np.cos(th), np.sqrt(mu) * np.sin(th)
+        elif init == "random":
+            self.x = rng.uniform(-0.1, 0.1, (n, 4))
+            self.y = rng.uniform(-0.1, 0.1, (n, 4))
+        else:
+            raise ValueError(f"init must be 'gait' or 'random', not {init!r}")
+
+    def step(self, dt, mu, w_stance, w_swing, u=0.0):
+        h = dt / self.p.substeps
+
+        def f(x, y):
+            return derivative(x, y, mu, w_stance, w_swing, self.p, self.K, self.R, u)
+
+        x, y = self.x, self.y
+        for _ in range(self.p.substeps):
+            k1 = f(x, y)
+            k2 = f(x + 0.5 * h * k1[0], y + 0.5 * h * k1[1])
+            k3 = f(x + 0.5 * h * k2[0], y + 0.5 * h * k2[1])
+            k4 = f(x + h * k3[0], y + h * k3[1])
+            x = x + h / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
+            y = y + h / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+        self.x, self.y = x, y
+        return x, y
+
+
+def run_free(gait: str, duration: float, dt: float = 0.01, mu: float = 1.0, w_stance: float = 2 * np.pi,
+             w_swing: float = 4 * np.pi, coupling: float | None = None, seed: int = 0, init: str = "gait"):
+    """Free-running oscillators: t (T,), x and y (T, 4)."""
+    params = CPGParams(gait=gait) if coupling is None else CPGParams(gait=gait, coupling=coupling)
+    cpg = CPG(1, params, seed, init, mu)
+    n = int(round(duration / dt))
+    xs, ys = np.zeros((n, 4)), np.zeros((n, 4))
+    for k in range(n):
+        x, y = cpg.step(dt, mu, w_stance, w_swing)
+        xs[k], ys[k] = x[0], y[0]
+    return (np.arange(n) + 1) * dt, xs, ys
+
+
+def stance_onsets(t, y):
+    """Times at which y crosses zero upwards (start of stance), per oscillator (linear interpolation)."""
+    out = []
+    for i in range(y.shape[1]):
+        a = y[:, i]
+        k = np.where((a[:-1] < 0) & (a[1:] >= 0))[0]
+        out.append(t[k] + (t[k + 1] - t[k]) * (-a[k]) / (a[k + 1] - a[k]))
+    return out
+
+
+def phase_lags(t, y, settle: float = 0.5):
+    """Phase of each oscillator relative to LF (fractions of a period), from the stance onsets of the
+    part after ``settle`` (fraction of the run)."""
+    on = stance_onsets(t, y)
+    ref = on[0][on[0] > t[int(settle * len(t))]]
+    period = np.mean(np.diff(ref))
+    lags = []
+    for i in range(4):
+        d = [((o - r) / period) % 1.0 for r in ref[:-1] for o in on[i][(on[i] >= r) & (on[i] < r + period)]]
+        ang = 2 * np.pi * np.asarray(d)
+        lags.append((np.angle(np.mean(np.exp(1j * ang))) / (2 * np.pi)) % 1.0)
+    return np.array(lags), period
