@@ -440,6 +440,20 @@ class Simulator:
                      body1=int(ci[c, 1]), body2=int(ci[c, 2]), geom1=int(ci[c, 3]), geom2=int(ci[c, 4]),
                      normal_impulse=float(rf[3 * c, L.RF_LAMBDA])) for c in range(n)]
 
+    # ---- for kernels of other packages ----------------------------------------------------
+    def device_arrays(self) -> dict:
+        """The state as Taichi ndarrays, for kernels that run between steps on the same device (a
+        controller reading sensors and writing ``ctrl``): qpos (W, nq), qvel (W, nv), ctrl (W, nu),
+        xpos (W, nbody) vec3, xmat (W, nbody) mat3, subvol (W, nbody), con_i (W, C, 5), ncon (W,),
+        failed (W,). A kernel that writes qpos or qvel must call ``state_changed()`` afterwards."""
+        return {k: self._s[k] for k in ("qpos", "qvel", "ctrl", "xpos", "xmat", "subvol", "con_i", "ncon",
+                                        "failed")}
+
+    def state_changed(self) -> None:
+        """Tell the simulator qpos/qvel were changed by an outside kernel (recomputes the momentum)."""
+        self._s["momvalid"].fill(0)
+        self.forward()
+
     # ---- stepping -----------------------------------------------------------------------
     def forward(self) -> None:
         """Recompute body poses and velocities from qpos and qvel."""

@@ -1,0 +1,89 @@
+"""The neural controller's layout: inputs, outputs, genome, and the CPG-to-joint mapping.
+
+Inputs (all in [-1, 1] or close; IN_* indices): light (horizontal distance / 5 m, cos and sin of the
+bearing to the light, left and right intensities), tilt (sin theta_x, sin theta_z as in eq. 9, roll
+and pitch / (pi/2)), torso height / 0.3 m, whether the torso is in water, the 16 leg joint angles
+(rad / (pi/2), legs LF RF LH RH, joints root_x root_z upper_z lower_z), 4 foot contacts, and the 4
+oscillators' y (phase information). Outputs (tanh, then mapped into safe ranges): mu for each leg
+(per-leg amplitude: turning comes from left/right differences), omega_stance, omega_swing, the
+3 torso joint targets and the 3 neck joint targets.
+
+Joint targets from the CPG, per leg i (documented in docs/dog.md):
+  root_z  = stride_offset + x_i                               (swing the leg fore and aft)
+  upper_z = flex_i * max(0, -y_i)                              (bend the middle joint in swing)
+  lower_z = -flex_i * max(0, -y_i) / 2                         (and the lower joint, opposite)
+  root_x  = 0                                                  (no abduction from the CPG)
+with x_i, y_i in radians (the limit cycle radius sqrt(mu_i) is the swing amplitude) and
+flex_i = +1 for fore legs, -1 for hind legs (their middle joints bend the other way).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+N_LIGHT, N_TILT = 5, 4
+IN_LIGHT, IN_TILT = 0, 5
+IN_HEIGHT, IN_WATER = 9, 10
+IN_JOINTS = 11  # 16 values
+IN_FEET = 27  # 4 values
+IN_CPG = 31  # 4 values
+N_IN = 35
+OUT_MU, OUT_WST, OUT_WSW, OUT_TORSO, OUT_NECK = 0, 4, 5, 6, 9
+N_OUT = 12
+
+# safe ranges of the mapped outputs
+MU_RANGE = (0.0, 0.36)  # swing amplitude up to 0.6 rad
+OMEGA_RANGE = (np.pi, 6 * np.pi)  # half-periods from 1 s down to 1/6 s
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """Sizes of the feed-forward network (tanh in every layer)."""
+
+    hidden: tuple = (16,)
+
+    @property
+    def layers(self) -> tuple:
+        return (N_IN, *self.hidden, N_OUT)
+
+    @property
+    def genome_length(self) -> int:
+        n = 0
+        for a, b in zip(self.layers[:-1], self.layers[1:]):
+            n += a * b + b
+        return n
+
+    def unpack(self, genome: np.ndarray):
+        """[(W (out, in), b (out,)), ...] from a flat genome (row-major weights, then biases)."""
+        g = np.asarray(genome, float)
+        if g.shape[-1] != self.genome_length:
+            raise ValueError(f"genome has {g.shape[-1]} values, the controller needs {self.genome_length}")
+        out, k = [], 0
+        for a, b in zip(self.layers[:-1], self.layers[1:]):
+            W = g[..., k:k + a * b].reshape(*g.shape[:-1], b, a)
+            k += a * b
+            out.append((W, g[..., k:k + b]))
+            k += b
+        return out
+
+
+def ann_forward(spec: ControllerSpec, genome, inputs):
+    """Plain numpy forward pass: genome (..., G), inputs (..., N_IN) -> raw outputs in (-1, 1)."""
+    h = np.asarray(inputs, float)
+    for W, b in spec.unpack(genome):
+        h = np.tanh(np.einsum("...oi,...i->...o", W, h) + b)
+    return h
+
+
+def map_outputs(raw):
+    """Raw tanh outputs -> mu (4,), omega_stance, omega_swing, torso (3,), neck (3,) targets (rad)."""
+    raw = np.asarray(raw, float)
+    u = 0.5 * (raw + 1.0)
+    mu = MU_RANGE[0] + (MU_RANGE[1] - MU_RANGE[0]) * u[..., OUT_MU:OUT_MU + 4]
+    wst = OMEGA_RANGE[0] + (OMEGA_RANGE[1] - OMEGA_RANGE[0]) * u[..., OUT_WST]
+    wsw = OMEGA_RANGE[0] + (OMEGA_RANGE[1] - OMEGA_RANGE[0]) * u[..., OUT_WSW]
+    torso = np.deg2rad(45.0) * raw[..., OUT_TORSO:OUT_TORSO + 3]
+    neck = np.deg2rad([5.0, 50.0, 30.0]) * raw[..., OUT_NECK:OUT_NECK + 3]
+    return mu, wst, wsw, torso, neck

@@ -1,0 +1,143 @@
+"""DogWorlds: a population of dogs stepping in one Simulator, with the controller on the device.
+
+    worlds = DogWorlds(n_worlds=64, water=None)
+    worlds.set_genomes(G)            # (64, genome_length)
+    worlds.set_lights(light.fixed(2.0, 0.0))
+    worlds.reset("stand")
+    worlds.run(250)                  # 250 control periods (5 s at 50 Hz): no numpy round trip
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import taichi as ti
+
+import tiphys
+
+from . import controller as C
+from .build import build_dog
+from .cpg import GAIT_PHASES, CPGParams, coupling_terms
+from .kernels import CF_ALPHA, CF_B, CF_BETA, CF_COUPLING, CF_K, CF_N, CF_R, CF_ROT, DM_N, kernel_control
+from .light import LIGHT_N, fixed
+from .spec import LEGS
+
+
+def dog_index_map(model) -> np.ndarray:
+    """The dmap array of dog.kernels for a dog model (indices by joint, actuator and geom names)."""
+    dm = np.zeros(DM_N, np.int32)
+    act = {model.jnt_names[model.act_jnt[u]]: u for u in range(model.nu)}
+    k = 0
+    for leg in LEGS:
+        for j in ("root_x", "root_z", "upper_z", "lower_z"):
+            name = f"{leg}_{j}"
+            dm[k] = model.jnt_qposadr[model.joint(name)]
+            dm[16 + k] = act[name]
+            k += 1
+    for i, ax in enumerate("xyz"):
+        dm[32 + i] = act[f"torso_{ax}"]
+        dm[35 + i] = act[f"neck_{ax}"]
+    for i, leg in enumerate(LEGS):
+        dm[38 + i] = model.geom(f"{leg}_paw")
+    dm[42] = model.body("torso_front")
+    return dm
+
+
+class DogWorlds:
+    """``n_worlds`` dogs, a controller per world; all arrays allocated once, refilled between runs."""
+
+    def __init__(self, n_worlds: int, spec: C.ControllerSpec | None = None, water: tiphys.Water | None = None,
+                 control_dt: float = 0.02, gait: str = "trot", cpg: CPGParams | None = None, timestep: float = 0.002):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            self.model = build_dog(ground=water is None, timestep=timestep)
+        self.spec = spec or C.ControllerSpec()
+        self.sim = tiphys.Simulator(self.model, n_worlds, water=water)
+        self.n_worlds = n_worlds
+        self.control_dt = control_dt
+        self.physics_per_control = max(1, int(round(control_dt / self.model.timestep)))
+        self.cpg_params = cpg or CPGParams(gait=gait)
+        real = tiphys.backend.real_dtype()
+        self._np = np.float32 if real == ti.f32 else np.float64
+        W, G = n_worlds, self.spec.genome_length
+
+        def nd(shape, dt=real):
+            return ti.ndarray(dt, shape)
+
+        self._a = {"genome": nd((W, G)), "act": nd((W, 2, max(self.spec.layers))), "raw": nd((W, C.N_OUT)),
+                   "sens": nd((W, C.N_IN)), "cpg": nd((W, 8)), "light_f": nd((W, LIGHT_N)),
+                   "lightpos": nd((W, 3)), "dmap": nd((DM_N,), ti.i32), "layers": nd((len(self.spec.layers),), ti.i32),
+                   "cpg_f": nd((CF_N,))}
+        self._a["dmap"].from_numpy(dog_index_map(self.model))
+        self._a["layers"].from_numpy(np.array(self.spec.layers, np.int32))
+        self._a["cpg_f"].from_numpy(self._cpg_constants().astype(self._np))
+        self.use_ann = True
+        self.time = 0.0
+        self.set_lights(fixed(2.0, 0.0))
+
+    def _cpg_constants(self) -> np.ndarray:
+        p = self.cpg_params
+        K, R = coupling_terms(p.gait)
+        f = np.zeros(CF_N)
+        f[CF_K:CF_K + 16] = K.ravel()
+        if R is not None:
+            f[CF_R:CF_R + 64] = R.reshape(4, 4, 4).reshape(-1)
+            f[CF_ROT] = 1.0
+        f[CF_ALPHA], f[CF_BETA], f[CF_B], f[CF_COUPLING] = p.alpha, p.beta, p.b, p.coupling
+        return f
+
+    def _put(self, name, a):
+        self._a[name].from_numpy(np.ascontiguousarray(np.broadcast_to(a, self._a[name].shape), dtype=self._np))
+
+    def set_genomes(self, genomes) -> None:
+        """(n_worlds, genome_length) or (genome_length,) for all."""
+        g = np.asarray(genomes, float)
+        if g.shape[-1] != self.spec.genome_length or not np.all(np.isfinite(g)):
+            raise ValueError(f"set_genomes: need finite genomes of length {self.spec.genome_length}, got {g.shape}")
+        self._put("genome", g)
+        self.use_ann = True
+
+    def set_raw_outputs(self, raw) -> None:
+        """Bypass the ANN: fixed raw outputs (n_worlds, N_OUT) in (-1, 1) (for tests and scripted checks)."""
+        self._put("raw", np.asarray(raw, float))
+        self.use_ann = False
+
+    def set_lights(self, rows) -> None:
+        """Light rows (dog.light), (LIGHT_N,) for all worlds or (n_worlds, LIGHT_N)."""
+        self._put("light_f", np.asarray(rows, float))
+
+    def reset(self, posture: str = "stand", seed: int = 0) -> None:
+        """All worlds to a posture, the CPG on its limit cycle at the gait's phases, time 0."""
+        self.sim.reset()
+        self.sim.set_keyframe(posture)
+        th = -2 * np.pi * np.asarray(GAIT_PHASES[self.cpg_params.gait])
+        r = 0.3
+        self._put("cpg", np.concatenate([r * np.cos(th), r * np.sin(th)]))
+        self.time = 0.0
+
+    def control_step(self) -> None:
+        """One control period: the control kernel, then physics_per_control physics steps."""
+        a, d = self._a, self.sim.device_arrays()
+        kernel_control(self.time, self.control_dt, self.cpg_params.substeps, int(self.use_ann), a["dmap"],
+                       a["layers"], a["cpg_f"], a["genome"], a["act"], a["raw"], a["sens"], a["cpg"], a["light_f"],
+                       a["lightpos"], d["qpos"], d["xpos"], d["xmat"], d["subvol"], d["con_i"], d["ncon"], d["ctrl"])
+        self.sim.step(self.physics_per_control)
+        self.time += self.physics_per_control * self.model.timestep
+
+    def run(self, n_control: int) -> None:
+        for _ in range(int(n_control)):
+            self.control_step()
+
+    # readouts (numpy, for tests, recordings and fitness on the host)
+    def sensors(self) -> np.ndarray:
+        return self._a["sens"].to_numpy().astype(float)
+
+    def raw_outputs(self) -> np.ndarray:
+        return self._a["raw"].to_numpy().astype(float)
+
+    def cpg_state(self) -> np.ndarray:
+        return self._a["cpg"].to_numpy().astype(float)
+
+    def light_positions(self) -> np.ndarray:
+        return self._a["lightpos"].to_numpy().astype(float)

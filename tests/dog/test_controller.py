@@ -1,0 +1,104 @@
+"""The on-device controller: ANN and CPG against numpy references, sensors against known poses."""
+
+import numpy as np
+import pytest
+
+import tiphys
+from dog import light
+from dog.controller import IN_FEET, IN_HEIGHT, IN_LIGHT, IN_TILT, IN_WATER, N_OUT, ControllerSpec, ann_forward
+from dog.cpg import CPG, CPGParams
+from dog.worlds import DogWorlds
+
+
+@pytest.fixture(scope="module")
+def worlds():
+    return DogWorlds(3)
+
+
+def test_genome_length_is_reported():
+    """The genome is one flat vector: (35*16 + 16) + (16*12 + 12) = 780 values for one hidden layer of 16."""
+    assert ControllerSpec().genome_length == 780
+    assert ControllerSpec(hidden=(8, 8)).genome_length == 35 * 8 + 8 + 8 * 8 + 8 + 8 * 12 + 12
+
+
+def test_device_ann_matches_numpy(worlds):
+    """For known genomes and the sensed inputs, the device ANN's outputs equal a plain numpy forward pass."""
+    rng = np.random.default_rng(1)
+    G = rng.normal(0, 0.5, (3, worlds.spec.genome_length))
+    worlds.set_genomes(G)
+    worlds.reset("stand")
+    worlds.run(3)
+    np.testing.assert_allclose(worlds.raw_outputs(), ann_forward(worlds.spec, G, worlds.sensors()), atol=1e-5)
+
+
+def test_device_cpg_matches_numpy_rk4(worlds):
+    """With fixed outputs (so fixed mu and frequencies), the device CPG follows the numpy RK4 CPG."""
+    raw = np.zeros((3, N_OUT))
+    raw[:, :4] = [[0.2, -0.3, 0.5, 0.0], [0.0] * 4, [-0.5, 0.5, -0.5, 0.5]]
+    raw[:, 4], raw[:, 5] = [-0.5, 0.0, 0.3], [0.2, 0.6, -0.4]
+    worlds.set_raw_outputs(raw)
+    worlds.reset("stand")
+    x0 = worlds.cpg_state()
+    ref = CPG(3, CPGParams(gait="trot"))
+    ref.x, ref.y = x0[:, :4].copy(), x0[:, 4:].copy()
+    u = 0.5 * (raw + 1)
+    mu = 0.36 * u[:, :4]
+    wst, wsw = np.pi + 5 * np.pi * u[:, 4:5], np.pi + 5 * np.pi * u[:, 5:6]
+    for _ in range(100):
+        worlds.control_step()
+        ref.step(worlds.control_dt, mu, wst, wsw)
+    np.testing.assert_allclose(worlds.cpg_state(), np.concatenate([ref.x, ref.y], axis=1), atol=1e-4)
+
+
+def test_sensors_of_a_standing_dog(worlds):
+    """Standing: upright tilt (sin theta_x = sin theta_z = 1 within 1e-3), torso height 0.23 m, four paws
+    on the ground, not in water; a light 2 m ahead is at distance 2 and bearing 0, one 2 m to the left
+    at bearing +90 degrees, one behind at 180 degrees."""
+    worlds.set_raw_outputs(np.zeros((3, N_OUT)))
+    worlds.set_lights(np.stack([light.fixed(2.0, 0.0), light.fixed(0.0, 2.0), light.fixed(-2.0, 0.0)]))
+    worlds.reset("stand")
+    worlds.run(2)
+    s = worlds.sensors()
+    assert np.allclose(s[:, IN_TILT:IN_TILT + 2], 1.0, atol=1e-3)
+    assert np.allclose(s[:, IN_HEIGHT] * 0.3, 0.23, atol=0.01)
+    assert np.all(s[:, IN_FEET:IN_FEET + 4] == 1.0) and np.all(s[:, IN_WATER] == 0)
+    bearing = np.rad2deg(np.arctan2(s[:, IN_LIGHT + 2], s[:, IN_LIGHT + 1]))
+    np.testing.assert_allclose(s[:, IN_LIGHT] * 5.0, [2.0, 2.0, 2.0], atol=0.02)
+    np.testing.assert_allclose(np.abs(bearing), [0, 90, 180], atol=2.0)
+    assert bearing[1] > 0  # to the left is positive
+    assert s[1, IN_LIGHT + 3] > s[1, IN_LIGHT + 4]  # the left intensity is the larger one
+
+
+def test_lying_on_the_right_side_is_sensed_as_rolled(worlds):
+    """On its right side the roll is +90 degrees and sin theta_x (eq. 9) is near 0."""
+    worlds.set_raw_outputs(np.zeros((3, N_OUT)))
+    worlds.reset("lie-right")
+    worlds.run(1)
+    s = worlds.sensors()
+    assert np.allclose(s[:, IN_TILT + 2], 1.0, atol=0.1)
+    assert np.all(np.abs(s[:, IN_TILT]) < 0.15)
+
+
+def test_moving_lights_follow_their_paths(worlds):
+    """Line, circle and waypoint lights are where dog.light.position puts them at the current time."""
+    rows = np.stack([light.line(1.0, -1.0, 0.2, 0.1), light.circle(0.0, 0.0, 1.5, 0.5, 0.3),
+                     light.waypoints([(0, 0), (1, 0), (1, 1)], 0.4)])
+    worlds.set_raw_outputs(np.zeros((3, N_OUT)))
+    worlds.set_lights(rows)
+    worlds.reset("stand")
+    worlds.run(150)
+    t_sensed = worlds.time - worlds.control_dt  # sensors were read at the start of the last period
+    for w in range(3):
+        np.testing.assert_allclose(worlds.light_positions()[w], light.position(rows[w], t_sensed), atol=1e-4)
+
+
+def test_water_sensor():
+    """A dog dropped in water senses that its torso is in water."""
+    w = DogWorlds(1, water=tiphys.Water())
+    w.set_raw_outputs(np.zeros((1, N_OUT)))
+    w.reset("stand")
+    q = w.sim.qpos()
+    q[0, 2] = 0.0
+    w.sim.set_qpos(q)
+    w.run(5)
+    assert w.sensors()[0, IN_WATER] == 1.0
