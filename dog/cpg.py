@@ -8,6 +8,11 @@ Order of the oscillators: LF, RF, LH, RH. y > 0 is the stance phase (half-period
 pi / omega_stance), y < 0 the swing phase (pi / omega_swing). Integration: classical RK4 with
 ``substeps`` steps per call of ``step`` (the control period), accurate to O(h^4).
 
+Sensory feedback (switchable, ``feedback`` in [0, 1], off by default): while foot i is loaded
+and its oscillator is at or past the end of stance (y_i <= 0), u_i cancels the part of dy_i/dt that
+would take it into the swing half, ``u_i = -feedback * contact_i * min(dy_i/dt, 0)``, so a loaded
+leg is held in stance until it is unloaded (after Righetti and Ijspeert's stance-holding feedback).
+
 Gaits: trot, pace, bound and walk use Righetti and Ijspeert's sign matrices K (k_ij = coupling *
 K_ij, acting on y); gallop, which that paper lacks, uses rotation coupling
 ``d(x_i, y_i) += coupling * sum_j (R(phi_j - phi_i) (x_j, y_j) - (x_i, y_i))`` that imposes chosen
@@ -47,6 +52,7 @@ class CPGParams:
     coupling: float = 1.0
     gait: str = "trot"
     substeps: int = 4
+    feedback: float = 0.0  # load feedback, 0 (off) to 1 (a loaded leg is fully held in stance)
 
     def __post_init__(self):
         if self.gait not in GAIT_PHASES:
@@ -65,18 +71,22 @@ def coupling_terms(gait: str):
     return np.zeros((4, 4)), R
 
 
-def derivative(x, y, mu, w_stance, w_swing, p: CPGParams, K, R, u=0.0):
-    """dx/dt, dy/dt for states x, y (..., 4) and parameters broadcastable to them."""
+def derivative(x, y, mu, w_stance, w_swing, p: CPGParams, K, R, contact=0.0):
+    """dx/dt, dy/dt for states x, y (..., 4) and parameters broadcastable to them; ``contact`` (..., 4)
+    drives the load feedback when ``p.feedback`` > 0."""
     r2 = x * x + y * y
     by = np.clip(p.b * y, -60, 60)
     omega = w_stance / (np.exp(-by) + 1.0) + w_swing / (np.exp(by) + 1.0)
     dx = p.alpha * (mu - r2) * x - omega * y
-    dy = p.beta * (mu - r2) * y + omega * x + p.coupling * (y @ K.T) + u
+    dy = p.beta * (mu - r2) * y + omega * x + p.coupling * (y @ K.T)
     if R is not None:
         z = np.stack([x, y], -1)  # (..., 4, 2)
         rz = np.einsum("ijab,...jb->...ia", R, z)  # sum_j R_ij z_j
         cz = p.coupling * (rz - 3 * z)
         dx, dy = dx + cz[..., 0], dy + cz[..., 1]
+    if p.feedback > 0:
+        hold = p.feedback * np.asarray(contact, float) * (y <= 0)
+        dy = dy - hold * np.minimum(dy, 0.0)
     return dx, dy
 
 
@@ -98,11 +108,12 @@ class CPG:
         else:
             raise ValueError(f"init must be 'gait' or 'random', not {init!r}")
 
-    def step(self, dt, mu, w_stance, w_swing, u=0.0):
+    def step(self, dt, mu, w_stance, w_swing, contact=0.0):
+        """Integrate one control period; ``contact`` (n, 4) feeds the load feedback if it is on."""
         h = dt / self.p.substeps
 
         def f(x, y):
-            return derivative(x, y, mu, w_stance, w_swing, self.p, self.K, self.R, u)
+            return derivative(x, y, mu, w_stance, w_swing, self.p, self.K, self.R, contact)
 
         x, y = self.x, self.y
         for _ in range(self.p.substeps):

@@ -35,9 +35,10 @@ nd = ti.types.ndarray()
 # paw geoms (4), torso body (1); legs in CPG order LF RF LH RH, joints root_x root_z upper_z lower_z
 DM_LEG_Q, DM_LEG_A, DM_TORSO_A, DM_NECK_A, DM_PAW_G, DM_BODY = 0, 16, 32, 35, 38, 42
 DM_N = 43
-# cpg_f layout: K (16, row-major), rotation matrices (64: i, j, 2x2), alpha, beta, b, coupling, use rotation
-CF_K, CF_R, CF_ALPHA, CF_BETA, CF_B, CF_COUPLING, CF_ROT = 0, 16, 80, 81, 82, 83, 84
-CF_N = 85
+# cpg_f layout: K (16, row-major), rotation matrices (64: i, j, 2x2), alpha, beta, b, coupling, use rotation,
+# feedback gain
+CF_K, CF_R, CF_ALPHA, CF_BETA, CF_B, CF_COUPLING, CF_ROT, CF_FEEDBACK = 0, 16, 80, 81, 82, 83, 84, 85
+CF_N = 86
 
 
 @ti.func
@@ -133,8 +134,8 @@ def func_ann(w, layers: ti.template(), genome: ti.template(), sens: ti.template(
 
 
 @ti.func
-def func_cpg_rate(x, y, mu, wst, wsw, cpg_f: ti.template()):
-    """dx/dt, dy/dt of the four coupled oscillators (dog/cpg.py has the equations)."""
+def func_cpg_rate(x, y, mu, wst, wsw, feet, cpg_f: ti.template()):
+    """dx/dt, dy/dt of the four coupled oscillators, load feedback included (dog/cpg.py has the equations)."""
     dx = ti.Vector([0.0, 0.0, 0.0, 0.0])
     dy = ti.Vector([0.0, 0.0, 0.0, 0.0])
     c = cpg_f[CF_COUPLING]
@@ -150,19 +151,21 @@ def func_cpg_rate(x, y, mu, wst, wsw, cpg_f: ti.template()):
                 base = CF_R + 4 * (4 * i + j)
                 dx[i] += c * (cpg_f[base] * x[j] + cpg_f[base + 1] * y[j] - x[i])
                 dy[i] += c * (cpg_f[base + 2] * x[j] + cpg_f[base + 3] * y[j] - y[i])
+        if y[i] <= 0.0:  # load feedback: a loaded leg at the end of stance is held there
+            dy[i] -= cpg_f[CF_FEEDBACK] * feet[i] * ti.min(dy[i], 0.0)
     return dx, dy
 
 
 @ti.func
-def func_cpg_step(w, dt, substeps, mu, wst, wsw, cpg_f: ti.template(), cpg: ti.template()):
+def func_cpg_step(w, dt, substeps, mu, wst, wsw, feet, cpg_f: ti.template(), cpg: ti.template()):
     x = ti.Vector([cpg[w, 0], cpg[w, 1], cpg[w, 2], cpg[w, 3]])
     y = ti.Vector([cpg[w, 4], cpg[w, 5], cpg[w, 6], cpg[w, 7]])
     h = dt / substeps
     for _ in range(substeps):
-        k1x, k1y = func_cpg_rate(x, y, mu, wst, wsw, cpg_f)
-        k2x, k2y = func_cpg_rate(x + 0.5 * h * k1x, y + 0.5 * h * k1y, mu, wst, wsw, cpg_f)
-        k3x, k3y = func_cpg_rate(x + 0.5 * h * k2x, y + 0.5 * h * k2y, mu, wst, wsw, cpg_f)
-        k4x, k4y = func_cpg_rate(x + h * k3x, y + h * k3y, mu, wst, wsw, cpg_f)
+        k1x, k1y = func_cpg_rate(x, y, mu, wst, wsw, feet, cpg_f)
+        k2x, k2y = func_cpg_rate(x + 0.5 * h * k1x, y + 0.5 * h * k1y, mu, wst, wsw, feet, cpg_f)
+        k3x, k3y = func_cpg_rate(x + 0.5 * h * k2x, y + 0.5 * h * k2y, mu, wst, wsw, feet, cpg_f)
+        k4x, k4y = func_cpg_rate(x + h * k3x, y + h * k3y, mu, wst, wsw, feet, cpg_f)
         x += h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x)
         y += h / 6.0 * (k1y + 2.0 * k2y + 2.0 * k3y + k4y)
     for i in ti.static(range(4)):
@@ -184,7 +187,8 @@ def kernel_control(t: float, dt: float, substeps: int, use_ann: int, dmap: nd, l
             mu[i] = MU_RANGE[0] + (MU_RANGE[1] - MU_RANGE[0]) * 0.5 * (raw[w, OUT_MU + i] + 1.0)
         wst = OMEGA_RANGE[0] + (OMEGA_RANGE[1] - OMEGA_RANGE[0]) * 0.5 * (raw[w, OUT_WST] + 1.0)
         wsw = OMEGA_RANGE[0] + (OMEGA_RANGE[1] - OMEGA_RANGE[0]) * 0.5 * (raw[w, OUT_WSW] + 1.0)
-        func_cpg_step(w, dt, substeps, mu, wst, wsw, cpg_f, cpg)
+        feet = ti.Vector([sens[w, IN_FEET], sens[w, IN_FEET + 1], sens[w, IN_FEET + 2], sens[w, IN_FEET + 3]])
+        func_cpg_step(w, dt, substeps, mu, wst, wsw, feet, cpg_f, cpg)
         for leg in ti.static(range(4)):
             flex = 1.0 if leg < 2 else -1.0
             x = cpg[w, leg]

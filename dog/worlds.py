@@ -19,7 +19,7 @@ import tiphys
 from . import controller as C
 from .build import build_dog
 from .cpg import GAIT_PHASES, CPGParams, coupling_terms
-from .kernels import CF_ALPHA, CF_B, CF_BETA, CF_COUPLING, CF_K, CF_N, CF_R, CF_ROT, DM_N, kernel_control
+from .kernels import CF_ALPHA, CF_B, CF_BETA, CF_COUPLING, CF_FEEDBACK, CF_K, CF_N, CF_R, CF_ROT, DM_N, kernel_control
 from .light import LIGHT_N, fixed
 from .spec import LEGS
 
@@ -85,6 +85,7 @@ class DogWorlds:
             f[CF_R:CF_R + 64] = R.reshape(4, 4, 4).reshape(-1)
             f[CF_ROT] = 1.0
         f[CF_ALPHA], f[CF_BETA], f[CF_B], f[CF_COUPLING] = p.alpha, p.beta, p.b, p.coupling
+        f[CF_FEEDBACK] = p.feedback
         return f
 
     def _put(self, name, a):
@@ -112,7 +113,7 @@ class DogWorlds:
         self.sim.reset()
         self.sim.set_keyframe(posture)
         th = -2 * np.pi * np.asarray(GAIT_PHASES[self.cpg_params.gait])
-        r = 0.3
+        r = 0.1  # a small start on the limit cycle: the legs begin near their standing pose
         self._put("cpg", np.concatenate([r * np.cos(th), r * np.sin(th)]))
         self.time = 0.0
 

@@ -50,6 +50,34 @@ def test_device_cpg_matches_numpy_rk4(worlds):
     np.testing.assert_allclose(worlds.cpg_state(), np.concatenate([ref.x, ref.y], axis=1), atol=1e-4)
 
 
+def test_load_feedback_holds_loaded_legs_in_stance():
+    """With full load feedback, an oscillator at the end of stance (y <= 0) whose foot is loaded never
+    moves further into the swing half during a control period; without feedback it does. The device
+    CPG equals the numpy one fed the same contacts in both cases."""
+    violations = {}
+    for fb in (0.0, 1.0):
+        w = DogWorlds(1, cpg=CPGParams(gait="trot", feedback=fb))
+        raw = np.zeros((1, N_OUT))
+        raw[:, :4] = -0.9  # small amplitude: the dog stays standing, feet loaded
+        w.set_raw_outputs(raw)
+        w.reset("stand")
+        ref = CPG(1, CPGParams(gait="trot", feedback=fb))
+        s0 = w.cpg_state()
+        ref.x, ref.y = s0[:, :4].copy(), s0[:, 4:].copy()
+        y_prev, bad = s0[0, 4:], 0
+        for _ in range(100):
+            w.control_step()
+            feet = w.sensors()[:, IN_FEET:IN_FEET + 4]
+            ref.step(w.control_dt, 0.018, 3.5 * np.pi, 3.5 * np.pi, feet)
+            y = w.cpg_state()[0, 4:]
+            bad += int(np.sum((feet[0] == 1) & (y_prev <= 0) & (y < y_prev - 1e-6)))
+            y_prev = y
+        np.testing.assert_allclose(w.cpg_state(), np.concatenate([ref.x, ref.y], axis=1), atol=1e-4)
+        violations[fb] = bad
+    assert violations[1.0] == 0
+    assert violations[0.0] > 10
+
+
 def test_sensors_of_a_standing_dog(worlds):
     """Standing: upright tilt (sin theta_x = sin theta_z = 1 within 1e-3), torso height 0.23 m, four paws
     on the ground, not in water; a light 2 m ahead is at distance 2 and bearing 0, one 2 m to the left
