@@ -23,14 +23,24 @@ def _atomic_write(path: str, text: str) -> None:
 
 
 def cmd_demo(a) -> int:
-    """Drop a quadruped (or your MJCF model) in several worlds at once and report what happened."""
+    """Drop the report's dog (or your MJCF model) in several worlds at once and report what happened."""
+    import warnings
+
     import tiphys
 
     arch = tiphys.init(a.arch)
-    path = a.model or os.path.join(os.path.dirname(tiphys.__file__), "assets", "quadruped.xml")
-    model = tiphys.load_mjcf(path)
+    if a.model:
+        path, model = a.model, tiphys.load_mjcf(a.model)
+    else:
+        from dog.build import build_dog
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            path, model = "the report's dog", build_dog()
     W = a.worlds
     sim = tiphys.Simulator(model, W)
+    if "stand" in model.keyframes:
+        sim.set_keyframe("stand")
     friction = np.linspace(1.0, 0.05, W) if W > 1 else np.ones(1)
     sim.set_world_params(friction=friction)
     free = [j for j in range(model.njnt) if model.jnt_type[j] == 0]
@@ -39,15 +49,16 @@ def cmd_demo(a) -> int:
         q[:, model.jnt_qposadr[free[0]] + 2] += a.drop  # start above the ground
     sim.set_qpos(q)
     t = np.arange(round(a.seconds / model.timestep)) * model.timestep
+    ctrl0 = sim.ctrl()
     chunk = 10
     start = sim.body_com()[:, 1].copy()
     sim.compile()
     t0 = time.perf_counter()
     for k in range(0, len(t), chunk):
         if model.nu:
-            # a trotting-like rhythm on the servos: every actuator gets a phase-shifted sinusoid
+            # a rhythm on the servos around the start pose: every actuator gets a phase-shifted sinusoid
             phase = np.linspace(0, 2 * np.pi, model.nu, endpoint=False)
-            sim.set_ctrl(a.amplitude * np.sin(2 * np.pi * 2.0 * t[k] + phase))
+            sim.set_ctrl(ctrl0 + a.amplitude * np.sin(2 * np.pi * 2.0 * t[k] + phase))
         sim.step(chunk)
     wall = time.perf_counter() - t0
     end = sim.body_com()[:, 1]
@@ -115,7 +126,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="dogevo", description="Neuro-evolution of simulated dogs on the tiphys engine.")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
     d = sub.add_parser("demo", help=cmd_demo.__doc__)
-    d.add_argument("--model", help="an MJCF file (default: the built-in quadruped)")
+    d.add_argument("--model", help="an MJCF file (default: the report's dog)")
     d.add_argument("--worlds", type=int, default=4, help="worlds simulated at once (ground friction varies)")
     d.add_argument("--seconds", type=float, default=3.0)
     d.add_argument("--drop", type=float, default=0.05, help="start this far above the model's own pose (m)")
