@@ -37,7 +37,7 @@ class RCGA(Optimizer):
             if v not in allowed:
                 raise ValueError(f"RCGA: unknown {what} {v!r}; choose one of {', '.join(allowed)}")
         self.crossover, self.gen_model, self.mutation, self.bound_mode = crossover, generation, mutation, bound_mode
-        self.pop_size = int(pop_size or min(max(8 * dim, 32), 512))
+        self.pop_size = int(pop_size or min(max(14 * dim, 32), 512))  # JGG's usual 14 n, capped
         if generation == "jgg":
             k = n_parents or min(dim + 1, self.pop_size // 2)
         elif generation == "mgg":
@@ -47,7 +47,7 @@ class RCGA(Optimizer):
         if crossover == "undx":
             k = max(k, 3)
         self.n_parents = int(k)
-        default_children = {"jgg": max(2 * self.n_parents, self.pop_size // 2), "mgg": 2 * max(10, dim),
+        default_children = {"jgg": max(min(4 * dim, self.pop_size), self.n_parents), "mgg": 2 * max(10, dim),
                             "elitist": self.pop_size}[generation]
         self.n_children = int(n_children or default_children)
         if self.pop_size < self.n_parents or (generation == "jgg" and self.n_children < self.n_parents):
