@@ -119,7 +119,44 @@ def cmd_cpg(a) -> int:
     return 0
 
 
-COMMANDS = {"demo": cmd_demo, "export-mjcf": cmd_export_mjcf, "cpg": cmd_cpg}
+def cmd_tasks(a) -> int:
+    """List the tasks."""
+    from evolution.tasks import TASKS
+
+    for t in TASKS.values():
+        print(f"{t.name:<18} {t.env:<5} {t.fitness}  {t.duration_s:>4.0f} s  {t.summary}")
+    return 0
+
+
+def cmd_evolve(a) -> int:
+    """Evolve a controller for a task; resumable; writes config, log, checkpoint, best and summary."""
+    from tqdm import tqdm
+
+    import tiphys
+    from evolution.config import load_config
+    from evolution.run import evolve
+    from evolution.tasks import get_task
+
+    cfg = load_config(a.config, task=a.task, population=a.population, generations=a.generations, seed=a.seed,
+                      arch=a.arch)
+    get_task(cfg.task)
+    tiphys.init(cfg.arch)
+    bar = tqdm(total=cfg.generations, desc=f"evolve {cfg.task}", unit="gen")
+
+    def progress(m):
+        bar.n = m["generation"]
+        bar.set_postfix(best=f"{m['best']:.4g}", mean=f"{m['mean']:.4g}", s=f"{m['elapsed_s']:.0f}")
+        bar.refresh()
+
+    summary = evolve(cfg, a.out, resume=a.resume, progress=progress)
+    bar.close()
+    print(f"{cfg.task}: best {summary['best_fitness']:.4g}, success on the evaluation conditions "
+          f"{100 * summary['success_rate']:.0f}%, {summary['wall_s']:.0f} s; results in {a.out}")
+    return 0
+
+
+COMMANDS = {"demo": cmd_demo, "export-mjcf": cmd_export_mjcf, "cpg": cmd_cpg, "tasks": cmd_tasks,
+            "evolve": cmd_evolve}
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -145,6 +182,16 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--omega-stance", type=float, default=2 * np.pi, help="rad/s")
     c.add_argument("--omega-swing", type=float, default=4 * np.pi, help="rad/s")
     c.add_argument("--coupling", type=float, default=None, help="coupling strength (default 1)")
+    sub.add_parser("tasks", help=cmd_tasks.__doc__)
+    v = sub.add_parser("evolve", help=cmd_evolve.__doc__)
+    v.add_argument("task")
+    v.add_argument("--population", type=int)
+    v.add_argument("--generations", type=int)
+    v.add_argument("--seed", type=int)
+    v.add_argument("--arch", choices=["cpu", "gpu", "cuda", "vulkan"])
+    v.add_argument("--out", required=True)
+    v.add_argument("--config", help="a TOML file of evolution.config.EvolveConfig fields")
+    v.add_argument("--resume", action="store_true", help="continue from DIR/checkpoint.npz")
     return p
 
 
@@ -158,7 +205,7 @@ def main(argv=None) -> int:
 
     try:
         return COMMANDS[a.command](a)
-    except (MJCFError, ModelError, ValueError, OSError) as e:
+    except (MJCFError, ModelError, ValueError, OSError, ImportError) as e:
         print(f"dogevo {a.command}: error: {e}", file=sys.stderr)
         return 2
 

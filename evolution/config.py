@@ -1,0 +1,67 @@
+"""Typed, frozen configuration of an evolution run, loaded from TOML (unknown keys are errors)."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields, replace
+
+import tomllib
+
+
+class ConfigError(ValueError):
+    pass
+
+
+@dataclass(frozen=True)
+class EvolveConfig:
+    task: str = "stand-up"
+    population: int = 64
+    generations: int = 50
+    seed: int = 0
+    arch: str = "cpu"
+    optimizer: str = "rcga"  # rcga, pso, cma
+    crossover: str = "rex"
+    generation_model: str = "jgg"
+    hidden: tuple = (16,)
+    bound: float = 3.0  # genes in [-bound, bound]
+    sigma0: float = 0.3  # initial spread around 0
+
+    def __post_init__(self):
+        if self.population < 4 or self.generations < 1:
+            raise ConfigError("population must be at least 4 and generations at least 1")
+        if self.bound <= 0 or self.sigma0 <= 0:
+            raise ConfigError("bound and sigma0 must be positive")
+
+    def to_toml(self) -> str:
+        lines = []
+        for k, v in asdict(self).items():
+            if isinstance(v, str):
+                lines.append(f'{k} = "{v}"')
+            elif isinstance(v, (tuple, list)):
+                lines.append(f"{k} = [{', '.join(str(x) for x in v)}]")
+            else:
+                lines.append(f"{k} = {v}")
+        return "\n".join(lines) + "\n"
+
+
+def load_config(path: str | None, **overrides) -> EvolveConfig:
+    """Defaults, then the TOML file, then the non-None overrides (command-line options)."""
+    data = {}
+    if path:
+        try:
+            with open(path, "rb") as f:
+                data = tomllib.load(f)
+        except FileNotFoundError:
+            raise ConfigError(f"{path}: file not found") from None
+        except tomllib.TOMLDecodeError as e:
+            raise ConfigError(f"{path}: malformed TOML ({e})") from None
+        known = {f.name for f in fields(EvolveConfig)}
+        for k in data:
+            if k not in known:
+                raise ConfigError(f"{path}: unknown key {k!r}; known keys: {', '.join(sorted(known))}")
+    data.update({k: v for k, v in overrides.items() if v is not None})
+    if "hidden" in data:
+        data["hidden"] = tuple(int(h) for h in data["hidden"])
+    try:
+        return replace(EvolveConfig(), **data)
+    except TypeError as e:
+        raise ConfigError(f"{path or 'config'}: {e}") from None

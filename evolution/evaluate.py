@@ -1,0 +1,126 @@
+"""Evaluate a population on a task: every individual on every condition, as worlds of one batch.
+
+World ``p * n_conditions + c`` runs individual p on condition c. All arrays are allocated once at
+the largest batch the optimiser asks for; smaller batches are padded (the padding is simulated and
+discarded). Fitness accumulates on the device; only the final rows come back to the host.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+import tiphys
+from dog.controller import ControllerSpec
+from dog.worlds import DogWorlds
+
+from .kernels import (
+    A_AFLOAT,
+    A_FELL,
+    A_FIT,
+    A_LAST_D,
+    A_MIN_D,
+    A_N,
+    A_STEPS,
+    A_STOOD,
+    A_STOOD_T,
+    A_SUM_D,
+    KIND_F1,
+    KIND_F2,
+    KIND_F3,
+    kernel_accumulate,
+)
+from .tasks import Task, world_light
+
+KINDS = {"F1": KIND_F1, "F2": KIND_F2, "F3": KIND_F3}
+
+
+class Evaluator:
+    def __init__(self, task: Task, max_individuals: int, spec: ControllerSpec | None = None,
+                 conditions: str = "train"):
+        self.task = task
+        self.conds = task.train if conditions == "train" else task.evaluate
+        self.n_cond = len(self.conds)
+        self.max_individuals = int(max_individuals)
+        W = self.max_individuals * self.n_cond
+        self.water = tiphys.Water() if task.env == "water" else None
+        self.worlds = DogWorlds(W, spec, water=self.water, control_dt=task.control_dt, gait=task.gait)
+        self.spec = self.worlds.spec
+        self.n_control = int(round(task.duration_s / task.control_dt))
+        real = tiphys.backend.real_dtype()
+        import taichi as ti
+
+        self._np = np.float32 if real == ti.f32 else np.float64
+        self.acc = ti.ndarray(real, (W, A_N))
+        lights = np.array([world_light(c.light, c.yaw_deg) for c in self.conds])
+        self.worlds.set_lights(np.tile(lights, (self.max_individuals, 1)))
+        self.yaw = np.tile([c.yaw_deg for c in self.conds], self.max_individuals)
+        postures = {c.posture for c in self.conds}
+        if len(postures) != 1:
+            raise ValueError(f"task {task.name}: all conditions must share one start posture")
+        self.posture = postures.pop()
+        self.head = self.worlds.model.body("head")
+        self.steps_done = 0
+
+    def run(self, genomes) -> np.ndarray:
+        """Simulate one episode for up to max_individuals genomes; returns the acc rows (W, A_N)."""
+        G = np.asarray(genomes, float)
+        n = len(G)
+        if n > self.max_individuals:
+            raise ValueError(f"evaluate: {n} genomes but the evaluator was built for {self.max_individuals}")
+        pad = np.concatenate([G, np.repeat(G[:1], self.max_individuals - n, axis=0)]) if n < self.max_individuals else G
+        self.worlds.set_genomes(np.repeat(pad, self.n_cond, axis=0))
+        height = 0.0 if self.water is not None else None
+        self.worlds.reset(self.posture, yaw_deg=self.yaw, height=height)
+        self.start_q = self.worlds.sim.qpos()
+        a = np.zeros((len(pad) * self.n_cond, A_N))
+        a[:, A_STOOD_T] = -1.0
+        a[:, A_MIN_D] = 1e9
+        self.acc.from_numpy(a.astype(self._np))
+        kind = KINDS[self.task.fitness]
+        level = 0.0 if self.water is None else self.water.level
+        d = self.worlds.sim.device_arrays()
+        for _ in range(self.n_control):
+            t = self.worlds.time
+            self.worlds.control_step()
+            kernel_accumulate(kind, t, level, self.head, self.worlds._a["dmap"], self.worlds._a["sens"],
+                              d["xpos"], self.worlds._a["lightpos"], self.acc)
+        self.steps_done += self.n_control * self.worlds.physics_per_control * self.worlds.n_worlds
+        return self.acc.to_numpy().astype(float)[: n * self.n_cond]
+
+    def evaluate(self, genomes) -> np.ndarray:
+        """Fitness (minimisation form) per genome: the mean over conditions; NaN if a world diverged."""
+        n = len(genomes)
+        acc = self.run(genomes)
+        failed = self.worlds.sim.failed()[: n * self.n_cond]
+        fit = np.where(failed, np.nan, acc[:, A_FIT]).reshape(n, self.n_cond)
+        return fit.mean(axis=1)
+
+    def outcomes(self, genomes) -> list:
+        """Run once and return the outcome metrics of every (genome, condition) episode."""
+        n = len(genomes)
+        acc = self.run(genomes)
+        q = self.worlds.sim.qpos()
+        out = []
+        for w in range(n * self.n_cond):
+            out.append(outcome(self.task, acc[w], self.start_q[w], q[w], self.worlds.sim.failed()[w]))
+        return out
+
+
+def _yaw(q):
+    w, x, y, z = q[3:7]
+    return np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+
+
+def outcome(task, a, q0, q1, failed) -> dict:
+    steps = max(a[A_STEPS], 1.0)
+    disp = q1[:2] - q0[:2]
+    yaw0 = _yaw(q0)
+    dyaw = (np.rad2deg(_yaw(q1) - yaw0) + 180.0) % 360.0 - 180.0
+    m = {"fitness": float(a[A_FIT]), "duration_s": task.duration_s, "fell": bool(a[A_FELL] > 0 or failed),
+         "stood": bool(a[A_STOOD] > 0), "time_to_stand_s": None if a[A_STOOD_T] < 0 else float(a[A_STOOD_T]),
+         "final_distance": float(a[A_LAST_D]), "min_distance": float(a[A_MIN_D]),
+         "mean_distance": float(a[A_SUM_D] / steps), "distance": float(np.linalg.norm(disp)),
+         "forward": float(disp @ np.array([np.cos(yaw0), np.sin(yaw0)])), "heading_change_deg": float(dyaw),
+         "afloat": float(a[A_AFLOAT] / steps), "diverged": bool(failed)}
+    m["success"] = task.success(m) and not failed
+    return m

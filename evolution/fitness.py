@@ -1,0 +1,51 @@
+"""The report's fitness functions (SPEC section 5), per control step, and their units.
+
+Units (our reading of the report, which gives only eq. 8's mm): torso height y in millimetres
+(eqs. 8, 10); distances d, D to the light in centimetres (eqs. 11, 12), so that the report's weights
+(10 on cos theta_light; alpha = 30, beta = 15, gamma = 15) balance a few metres of distance.
+Angles: theta_light is the bearing from the torso's heading to the light; theta' the pitch and
+theta'' the roll of the torso, so cos theta' = cos theta'' = 1 level. sin theta_x and sin theta_z
+of eqs. 9-10 are the tilt sensor's (1 upright).
+
+    F1 = sum_t (y_t + sin theta_x + sin theta_z)                     maximised (we minimise -F1)
+    F2 = sum_t (d_t - 10 cos theta_light + P_t)                      minimised
+    F3 = sum_t (D_t - 30 cos theta_t - 15 cos theta'_t - 15 cos theta''_t)   minimised
+
+P_t (the fall penalty of eq. 11) is FALL_PENALTY per step while the dog has fallen: its tilt
+sin theta_x + sin theta_z below FALLEN_TILT. These functions are the reference; the evaluator
+accumulates the same terms on the device (``kernels.kernel_accumulate``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+STOOD_HEIGHT_MM = 140.0  # eq. 8
+STOOD_TILT = 1.8  # eq. 9
+FALLEN_TILT = 1.0
+FALL_PENALTY = 100.0
+ALPHA, BETA, GAMMA = 30.0, 15.0, 15.0
+
+
+def f1_term(height_m, sin_x, sin_z):
+    """Eq. 10's summand (to be maximised)."""
+    return 1000.0 * np.asarray(height_m) + sin_x + sin_z
+
+
+def stood(height_m, sin_x, sin_z):
+    """Eqs. 8 and 9: torso above 140 mm and sin theta_x + sin theta_z > 1.8."""
+    return (1000.0 * np.asarray(height_m) > STOOD_HEIGHT_MM) & (np.asarray(sin_x) + sin_z > STOOD_TILT)
+
+
+def fallen(sin_x, sin_z):
+    return np.asarray(sin_x) + sin_z < FALLEN_TILT
+
+
+def f2_term(dist_m, bearing, sin_x, sin_z):
+    """Eq. 11's summand (minimised), with the fall penalty."""
+    return 100.0 * np.asarray(dist_m) - 10.0 * np.cos(bearing) + FALL_PENALTY * fallen(sin_x, sin_z)
+
+
+def f3_term(dist_m, bearing, pitch, roll):
+    """Eq. 12's summand (minimised)."""
+    return 100.0 * np.asarray(dist_m) - ALPHA * np.cos(bearing) - BETA * np.cos(pitch) - GAMMA * np.cos(roll)

@@ -1,0 +1,54 @@
+"""Per-step accumulation of fitness and outcome metrics on the device (one row of ``acc`` per world)."""
+
+import taichi as ti
+
+from dog.controller import IN_HEIGHT, IN_LIGHT, IN_TILT
+from dog.kernels import DM_BODY
+
+from . import fitness as F
+
+# acc columns
+A_FIT, A_STEPS, A_STOOD, A_STOOD_T, A_FELL, A_MIN_D, A_LAST_D, A_SUM_D, A_AFLOAT, A_SUM_D2 = range(10)
+A_N = 10
+KIND_F1, KIND_F2, KIND_F3 = 1, 2, 3
+
+nd = ti.types.ndarray()
+
+
+@ti.kernel
+def kernel_accumulate(kind: int, t: float, level: float, head: int, dmap: nd, sens: nd, xpos: nd, lightpos: nd,
+                      acc: nd):
+    """Add this control period's terms (from the sensors read at its start) to every world's row.
+
+    The fitness is kept in minimisation form: -F1, F2, F3."""
+    for w in range(acc.shape[0]):
+        b = dmap[DM_BODY]
+        h = sens[w, IN_HEIGHT] * 0.3
+        sx = sens[w, IN_TILT]
+        sz = sens[w, IN_TILT + 1]
+        bearing = ti.atan2(sens[w, IN_LIGHT + 2], sens[w, IN_LIGHT + 1])
+        roll = sens[w, IN_TILT + 2] * 1.5707963268
+        pitch = sens[w, IN_TILT + 3] * 1.5707963268
+        dx = lightpos[w, 0] - xpos[w, b][0]
+        dy = lightpos[w, 1] - xpos[w, b][1]
+        d = ti.sqrt(dx * dx + dy * dy)
+        fall = 1.0 if sx + sz < F.FALLEN_TILT else 0.0
+        term = 0.0
+        if kind == KIND_F1:
+            term = -(1000.0 * h + sx + sz)
+        elif kind == KIND_F2:
+            term = 100.0 * d - 10.0 * ti.cos(bearing) + F.FALL_PENALTY * fall
+        else:
+            term = 100.0 * d - F.ALPHA * ti.cos(bearing) - F.BETA * ti.cos(pitch) - F.GAMMA * ti.cos(roll)
+        acc[w, A_FIT] = acc[w, A_FIT] + term
+        acc[w, A_STEPS] = acc[w, A_STEPS] + 1.0
+        stood = 1.0 if (1000.0 * h > F.STOOD_HEIGHT_MM and sx + sz > F.STOOD_TILT) else 0.0
+        acc[w, A_STOOD] = stood
+        if stood > 0 and acc[w, A_STOOD_T] < 0:
+            acc[w, A_STOOD_T] = t
+        acc[w, A_FELL] = ti.max(acc[w, A_FELL], fall)
+        acc[w, A_MIN_D] = ti.min(acc[w, A_MIN_D], d)
+        acc[w, A_LAST_D] = d
+        acc[w, A_SUM_D] = acc[w, A_SUM_D] + d
+        if xpos[w, head][2] > level:
+            acc[w, A_AFLOAT] = acc[w, A_AFLOAT] + 1.0

@@ -1,0 +1,92 @@
+"""An evolution run: optimiser + evaluator + files, resumable exactly.
+
+DIR/config.toml     the resolved configuration
+DIR/log.jsonl       one JSON object per generation (generation, best, mean, evaluations, elapsed_s)
+DIR/checkpoint.npz  the optimiser's whole state after the last finished generation (atomic)
+DIR/best.npz        the best genome and what is needed to rebuild its controller
+DIR/summary.json    at the end: success on the evaluation conditions, wall time, dog-steps/s
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+
+import numpy as np
+
+from dog.controller import ControllerSpec
+from evolution.optim import make_optimizer
+
+from .config import EvolveConfig
+from .evaluate import Evaluator
+from .tasks import get_task
+
+
+def _atomic(path, text):
+    tmp = f"{path}.tmp{os.getpid()}"
+    with open(tmp, "w", encoding="utf-8") as f:
+        f.write(text)
+    os.replace(tmp, path)
+
+
+def make_optimizer_for(cfg: EvolveConfig, dim: int):
+    kw = dict(seed=cfg.seed, bounds=(-cfg.bound, cfg.bound))
+    if cfg.optimizer == "rcga":
+        kw.update(pop_size=cfg.population, crossover=cfg.crossover, generation=cfg.generation_model,
+                  x0=np.zeros(dim), sigma0=cfg.sigma0)
+    elif cfg.optimizer == "pso":
+        kw.update(pop_size=cfg.population)
+    elif cfg.optimizer == "cma":
+        kw.update(pop_size=cfg.population, x0=np.zeros(dim), sigma0=cfg.sigma0)
+    return make_optimizer(cfg.optimizer, dim, **kw)
+
+
+def save_best(path, cfg: EvolveConfig, genome, value):
+    tmp = f"{path}.tmp{os.getpid()}.npz"
+    np.savez(tmp, genome=np.asarray(genome), value=value, task=cfg.task, hidden=np.asarray(cfg.hidden),
+             gait=get_task(cfg.task).gait, control_dt=get_task(cfg.task).control_dt)
+    os.replace(tmp, path)
+
+
+def evolve(cfg: EvolveConfig, out: str, resume: bool = False, progress=None) -> dict:
+    task = get_task(cfg.task)
+    spec = ControllerSpec(hidden=cfg.hidden)
+    opt = make_optimizer_for(cfg, spec.genome_length)
+    os.makedirs(out, exist_ok=True)
+    ck, log_path = os.path.join(out, "checkpoint.npz"), os.path.join(out, "log.jsonl")
+    lines = []
+    if resume and os.path.exists(ck):
+        opt.load(ck)
+        with open(log_path, encoding="utf-8") as f:
+            lines = [ln for ln in f.read().splitlines() if ln.strip()][: opt.generation]
+        _atomic(log_path, "".join(ln + "\n" for ln in lines))
+    elif resume:
+        raise FileNotFoundError(f"{ck}: nothing to resume")
+    else:
+        _atomic(log_path, "")
+    _atomic(os.path.join(out, "config.toml"), cfg.to_toml())
+    batch = max(len(opt.ask()), getattr(opt, "n_children", 0), cfg.population)
+    evaluator = Evaluator(task, batch, spec)
+    elapsed0 = json.loads(lines[-1])["elapsed_s"] if lines else 0.0
+    t0 = time.perf_counter()
+    while opt.generation < cfg.generations:
+        X = opt.ask()
+        m = opt.tell(X, evaluator.evaluate(X))
+        m["elapsed_s"] = round(elapsed0 + time.perf_counter() - t0, 3)
+        line = json.dumps({k: m[k] for k in ("generation", "best", "mean", "evaluations", "elapsed_s")})
+        with open(log_path, "a", encoding="utf-8") as f:
+            f.write(line + "\n")
+        opt.save(ck)
+        save_best(os.path.join(out, "best.npz"), cfg, *opt.best)
+        if progress:
+            progress(m)
+    wall = elapsed0 + time.perf_counter() - t0
+    final = Evaluator(task, 1, spec, conditions="evaluate")
+    outcomes = final.outcomes(opt.best[0][None])
+    summary = {"task": cfg.task, "generations": opt.generation, "evaluations": opt.evaluations,
+               "best_fitness": opt.best[1], "success_rate": float(np.mean([o["success"] for o in outcomes])),
+               "evaluation_conditions": outcomes, "wall_s": round(wall, 2),
+               "dog_steps_per_s": round(evaluator.steps_done / max(time.perf_counter() - t0, 1e-9))}
+    _atomic(os.path.join(out, "summary.json"), json.dumps(summary, indent=1))
+    return summary

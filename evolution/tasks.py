@@ -1,0 +1,133 @@
+"""The report's tasks (SPEC sections 5-6) as a registry: environment, start, lights, episode,
+fitness, training and (disjoint) evaluation conditions, and a measurable outcome per task.
+
+Light positions are relative to the dog's start: metres, x forward, y to the left.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from dog import light
+
+
+@dataclass(frozen=True)
+class Condition:
+    """One start: the posture, the heading (degrees about z) and the light (a dog.light row in the
+    dog's start frame)."""
+
+    posture: str = "stand"
+    yaw_deg: float = 0.0
+    light: tuple = tuple(light.fixed(10.0, 0.0))
+
+
+@dataclass(frozen=True)
+class Task:
+    name: str
+    summary: str
+    env: str  # "land" or "water"
+    fitness: str  # "F1", "F2" or "F3"
+    duration_s: float
+    train: tuple
+    evaluate: tuple
+    control_dt: float = 0.02
+    gait: str = "trot"
+    criteria: dict = field(default_factory=dict)
+
+    def success(self, m: dict) -> bool:
+        """Whether one episode's outcome metrics (see evaluate.outcome) meet this task's criteria."""
+        c = self.criteria
+        ok = True
+        if "stood_at_end" in c:
+            ok &= bool(m["stood"]) and m["time_to_stand_s"] is not None
+        if "max_final_distance" in c:
+            ok &= m["final_distance"] <= c["max_final_distance"]
+        if "max_mean_distance" in c:
+            ok &= m["mean_distance"] <= c["max_mean_distance"]
+        if "min_distance" in c:
+            ok &= m["distance"] >= c["min_distance"]
+        if "min_forward" in c:
+            ok &= m["forward"] >= c["min_forward"]
+        if "min_heading_change" in c:  # signed: positive means at least this far to the left
+            want = c["min_heading_change"]
+            ok &= m["heading_change_deg"] >= want if want > 0 else m["heading_change_deg"] <= want
+        if "min_afloat" in c:
+            ok &= m["afloat"] >= c["min_afloat"]
+        if c.get("no_fall"):
+            ok &= not m["fell"]
+        return bool(ok)
+
+
+def _lights(points, yaw=0.0):
+    return tuple(Condition("stand", yaw, tuple(light.fixed(x, y))) for x, y in points)
+
+
+TASKS = {t.name: t for t in [
+    Task("stand-up", "from lying on its right side to standing on four legs, and keeping balance (F1)",
+         "land", "F1", 4.0,
+         train=(Condition("lie-right", 0.0), Condition("lie-right", 90.0)),
+         evaluate=(Condition("lie-right", 45.0), Condition("lie-right", 180.0), Condition("lie-right", 270.0)),
+         criteria={"stood_at_end": True}),
+    Task("walk", "four-legged walking forward (F2 with a far light ahead)", "land", "F2", 8.0,
+         train=(Condition("stand", 0.0), Condition("stand", 120.0)),
+         evaluate=(Condition("stand", 60.0), Condition("stand", 240.0)),
+         criteria={"min_forward": 0.5, "no_fall": True}),
+    Task("walk-to-light", "walk to a light placed ahead, to the side or behind (F2)", "land", "F2", 12.0,
+         train=_lights([(2.0, 0.0), (1.5, 1.5), (1.5, -1.5), (-1.5, 0.0)]),
+         evaluate=_lights([(2.0, 0.5), (0.0, 2.0), (0.0, -2.0), (-2.0, -0.5)]),
+         criteria={"max_final_distance": 0.4, "no_fall": True}),
+    Task("follow-light", "follow a light that moves (F2)", "land", "F2", 15.0,
+         train=(Condition("stand", 0.0, tuple(light.line(1.0, 0.0, 0.1, 0.05))),
+                Condition("stand", 0.0, tuple(light.circle(0.0, 0.0, 1.2, 0.15)))),
+         evaluate=(Condition("stand", 0.0, tuple(light.line(1.0, 0.0, 0.1, -0.05))),
+                   Condition("stand", 0.0, tuple(light.waypoints([(1, 0), (1.5, 1), (0.5, 1.5)], 0.12)))),
+         criteria={"max_mean_distance": 0.8, "no_fall": True}),
+    Task("swim", "swim straight, staying afloat (F3 with a far light ahead)", "water", "F3", 10.0,
+         train=(Condition("stand", 0.0), Condition("stand", 90.0)),
+         evaluate=(Condition("stand", 45.0), Condition("stand", 200.0)),
+         criteria={"min_forward": 0.5, "min_afloat": 0.9}),
+    Task("swim-left", "turn left while swimming (F3 with the light on the left)", "water", "F3", 10.0,
+         train=_lights([(0.0, 3.0)]) + _lights([(0.0, 3.0)], 90.0),
+         evaluate=_lights([(0.5, 3.0)], 45.0) + _lights([(0.0, 3.0)], 200.0),
+         criteria={"min_heading_change": 45.0, "min_afloat": 0.9}),
+    Task("swim-right", "turn right while swimming (F3 with the light on the right)", "water", "F3", 10.0,
+         train=_lights([(0.0, -3.0)]) + _lights([(0.0, -3.0)], 90.0),
+         evaluate=_lights([(0.5, -3.0)], 45.0) + _lights([(0.0, -3.0)], 200.0),
+         criteria={"min_heading_change": -45.0, "min_afloat": 0.9}),
+    Task("swim-to-light", "swim to a light (F3, alpha 30, beta 15, gamma 15)", "water", "F3", 15.0,
+         train=_lights([(2.0, 0.0), (1.5, 1.5), (1.5, -1.5)]),
+         evaluate=_lights([(2.0, 0.7), (0.5, 2.0), (0.5, -2.0)]),
+         criteria={"max_final_distance": 0.5, "min_afloat": 0.9}),
+    Task("swim-follow-light", "follow a moving light while swimming (F3)", "water", "F3", 20.0,
+         train=(Condition("stand", 0.0, tuple(light.line(1.0, 0.0, 0.08, 0.04))),),
+         evaluate=(Condition("stand", 0.0, tuple(light.line(1.0, 0.0, 0.08, -0.04))),),
+         criteria={"max_mean_distance": 0.9, "min_afloat": 0.9}),
+]}
+
+
+def get_task(name: str) -> Task:
+    if name not in TASKS:
+        raise ValueError(f"unknown task {name!r}; the tasks are: {', '.join(TASKS)}")
+    return TASKS[name]
+
+
+def world_light(row, yaw_deg: float) -> np.ndarray:
+    """A light row given in the dog's start frame, rotated into the world by the start heading."""
+    r = np.array(row, float)
+    c, s = np.cos(np.deg2rad(yaw_deg)), np.sin(np.deg2rad(yaw_deg))
+
+    def rot(x, y):
+        return c * x - s * y, s * x + c * y
+
+    kind = int(r[0])
+    r[1], r[2] = rot(r[1], r[2]) if kind != light.WAYPOINTS else (r[1], r[2])
+    if kind == light.LINE:
+        r[4], r[5] = rot(r[4], r[5])
+    elif kind == light.CIRCLE:
+        r[6] += np.deg2rad(yaw_deg)
+    elif kind == light.WAYPOINTS:
+        for k in range(4):
+            r[3 + 2 * k], r[4 + 2 * k] = rot(r[3 + 2 * k], r[4 + 2 * k])
+    return r

@@ -1,0 +1,80 @@
+"""A tiny evolution end to end: files, determinism, and an exact resume after SIGKILL."""
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from evolution.config import ConfigError, EvolveConfig, load_config
+from evolution.run import evolve
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+TINY = dict(task="stand-up", population=6, generations=3, hidden=(4,))
+
+
+def _log(path):
+    with open(path) as f:
+        return [{k: v for k, v in json.loads(line).items() if k != "elapsed_s"} for line in f if line.strip()]
+
+
+def test_tiny_evolution_writes_its_files_and_is_deterministic(tmp_path):
+    """Three generations of six on stand-up write config, log (one line per generation with the required
+    keys), checkpoint, best and summary; the same seed gives the identical log; best never gets worse."""
+    cfg = EvolveConfig(**TINY)
+    s1 = evolve(cfg, str(tmp_path / "a"))
+    evolve(cfg, str(tmp_path / "b"))
+    for f in ("config.toml", "log.jsonl", "checkpoint.npz", "best.npz", "summary.json"):
+        assert (tmp_path / "a" / f).exists()
+    log = _log(tmp_path / "a" / "log.jsonl")
+    assert [m["generation"] for m in log] == [1, 2, 3]
+    assert all(set(m) >= {"generation", "best", "mean", "evaluations"} for m in log)
+    assert log == _log(tmp_path / "b" / "log.jsonl")
+    assert all(b["best"] <= a["best"] for a, b in zip(log, log[1:]))
+    assert set(s1) >= {"success_rate", "wall_s", "dog_steps_per_s", "evaluation_conditions"}
+    best = np.load(tmp_path / "a" / "best.npz")
+    assert best["genome"].shape == (4 * 35 + 4 + 4 * 12 + 12,) and str(best["task"]) == "stand-up"
+
+
+def test_resume_after_sigkill_equals_the_uninterrupted_run(tmp_path):
+    """A run killed with SIGKILL right after generation 2 and resumed ends with the same log and best
+    genome as a run that was never interrupted."""
+    script = (
+        "import os, signal, tiphys\n"
+        "from evolution.config import EvolveConfig\n"
+        "from evolution.run import evolve\n"
+        "tiphys.init('cpu')\n"
+        f"cfg = EvolveConfig(**{TINY!r})\n"
+        "def kill(m):\n"
+        "    if m['generation'] == 2:\n"
+        "        os.kill(os.getpid(), signal.SIGKILL)\n"
+        f"evolve(cfg, {str(tmp_path / 'k')!r}, progress=kill)\n")
+    r = subprocess.run([sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert r.returncode == -9
+    assert len(_log(tmp_path / "k" / "log.jsonl")) == 2
+    evolve(EvolveConfig(**TINY), str(tmp_path / "k"), resume=True)
+    evolve(EvolveConfig(**TINY), str(tmp_path / "u"))
+    assert _log(tmp_path / "k" / "log.jsonl") == _log(tmp_path / "u" / "log.jsonl")
+    np.testing.assert_array_equal(np.load(tmp_path / "k" / "best.npz")["genome"],
+                                  np.load(tmp_path / "u" / "best.npz")["genome"])
+
+
+def test_config_rejects_unknown_keys(tmp_path):
+    """A TOML config with an unknown key is an error that names the key and the file."""
+    p = tmp_path / "c.toml"
+    p.write_text('task = "walk"\npopulaton = 10\n')
+    with pytest.raises(ConfigError, match="populaton"):
+        load_config(str(p))
+    p.write_text('task = "walk"\npopulation = 10\nhidden = [8, 8]\n')
+    c = load_config(str(p), seed=3)
+    assert c.population == 10 and c.hidden == (8, 8) and c.seed == 3 and c.task == "walk"
+
+
+def test_cli_errors_are_one_line(tmp_path):
+    """Bad input to `dogevo evolve` (unknown task) is one line on stderr and exit status 2."""
+    r = subprocess.run([sys.executable, "-m", "evolution.cli", "evolve", "fly", "--out", str(tmp_path / "x")],
+                       cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 2 and "unknown task 'fly'" in r.stderr and "Traceback" not in r.stderr
+
