@@ -16,7 +16,7 @@ import time
 
 import numpy as np
 
-from benchmarks._quiet import stdout_to_stderr
+from evolution.quiet import stdout_to_stderr
 
 with stdout_to_stderr():
     import tiphys

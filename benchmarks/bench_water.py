@@ -19,8 +19,8 @@ import time
 
 import numpy as np
 
-from benchmarks._quiet import stdout_to_stderr
 from benchmarks.bench_core import DEFAULT_MODEL, controls
+from evolution.quiet import stdout_to_stderr
 
 with stdout_to_stderr():
     import tiphys

@@ -155,7 +155,61 @@ def cmd_evolve(a) -> int:
     return 0
 
 
-COMMANDS = {"demo": cmd_demo, "export-mjcf": cmd_export_mjcf, "cpg": cmd_cpg, "tasks": cmd_tasks,
+def _load_behaviour(what: str):
+    """(task, ControllerSpec, genome) from a run directory or a shipped behaviour's name."""
+    from dog.controller import ControllerSpec
+    from evolution.tasks import get_task
+
+    shipped = os.path.join(os.path.dirname(__file__), "behaviours")
+    path = os.path.join(what, "best.npz") if os.path.isdir(what) else os.path.join(shipped, f"{what}.npz")
+    if not os.path.exists(path):
+        names = sorted(f[:-4] for f in os.listdir(shipped) if f.endswith(".npz")) if os.path.isdir(shipped) else []
+        raise ValueError(f"{what}: neither a run directory with best.npz nor a shipped behaviour "
+                         f"(shipped: {', '.join(names) or 'none yet'})")
+    with np.load(path) as z:
+        return get_task(str(z["task"])), ControllerSpec(hidden=tuple(int(h) for h in z["hidden"])), z["genome"]
+
+
+def cmd_eval(a) -> int:
+    """Run a behaviour (run directory or shipped name) on its task's evaluation conditions or a light."""
+    import tiphys
+    from dog import light
+    from evolution.evaluate import Evaluator
+    from evolution.quiet import stdout_to_stderr
+    from evolution.tasks import Condition
+
+    with stdout_to_stderr():
+        tiphys.init(a.arch)
+    task, spec, genome = _load_behaviour(a.what)
+    conds = "evaluate"
+    if a.light:
+        try:
+            x, y = (float(v) for v in a.light.split(","))
+        except ValueError:
+            raise ValueError(f"--light {a.light!r}: expected X,Y in metres") from None
+        conds = (Condition(task.evaluate[0].posture, 0.0, tuple(light.fixed(x, y))),)
+    out = Evaluator(task, 1, spec, conditions=conds).outcomes(genome[None])
+    keys = ("final_distance", "min_distance", "distance", "forward", "heading_change_deg", "afloat",
+            "time_to_stand_s")
+    agg = {"task": task.name, "success": all(o["success"] for o in out),
+           "success_rate": float(np.mean([o["success"] for o in out])), "fell": any(o["fell"] for o in out),
+           "duration_s": task.duration_s, "stood": all(o["stood"] for o in out)}
+    for k in keys:
+        vals = [o[k] for o in out if o[k] is not None]
+        agg[k] = float(np.mean(vals)) if vals else None
+    agg["conditions"] = out
+    if a.json:
+        print(json.dumps(agg))
+    else:
+        print(f"{task.name}: success {100 * agg['success_rate']:.0f}% of {len(out)} condition(s)")
+        for i, o in enumerate(out):
+            print(f"  {i}: success={o['success']} fell={o['fell']} final_distance={o['final_distance']:.2f} m "
+                  f"distance={o['distance']:.2f} m heading_change={o['heading_change_deg']:.0f} deg "
+                  f"stood={o['stood']} afloat={o['afloat']:.2f}")
+    return 0
+
+
+COMMANDS = {"demo": cmd_demo, "eval": cmd_eval, "export-mjcf": cmd_export_mjcf, "cpg": cmd_cpg, "tasks": cmd_tasks,
             "evolve": cmd_evolve}
 
 
@@ -192,6 +246,11 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--out", required=True)
     v.add_argument("--config", help="a TOML file of evolution.config.EvolveConfig fields")
     v.add_argument("--resume", action="store_true", help="continue from DIR/checkpoint.npz")
+    ev = sub.add_parser("eval", help=cmd_eval.__doc__)
+    ev.add_argument("what", help="a run directory (with best.npz) or a shipped behaviour's name")
+    ev.add_argument("--light", help="X,Y: one light at this place (m, x forward, y left of the start)")
+    ev.add_argument("--json", action="store_true", help="print one JSON object")
+    ev.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
     return p
 
 
@@ -201,7 +260,10 @@ def main(argv=None) -> int:
     if a.command is None:
         p.print_help()
         return 0
-    from tiphys import MJCFError, ModelError
+    from evolution.quiet import stdout_to_stderr
+
+    with stdout_to_stderr():  # Taichi's banner must not pollute --json output
+        from tiphys import MJCFError, ModelError
 
     try:
         return COMMANDS[a.command](a)

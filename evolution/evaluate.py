@@ -36,9 +36,10 @@ KINDS = {"F1": KIND_F1, "F2": KIND_F2, "F3": KIND_F3}
 
 class Evaluator:
     def __init__(self, task: Task, max_individuals: int, spec: ControllerSpec | None = None,
-                 conditions: str = "train"):
+                 conditions="train"):
+        """``conditions``: "train", "evaluate", or a tuple of tasks.Condition."""
         self.task = task
-        self.conds = task.train if conditions == "train" else task.evaluate
+        self.conds = {"train": task.train, "evaluate": task.evaluate}.get(conditions, conditions)
         self.n_cond = len(self.conds)
         self.max_individuals = int(max_individuals)
         W = self.max_individuals * self.n_cond

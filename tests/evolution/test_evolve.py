@@ -78,3 +78,20 @@ def test_cli_errors_are_one_line(tmp_path):
                        cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert r.returncode == 2 and "unknown task 'fly'" in r.stderr and "Traceback" not in r.stderr
 
+
+
+def test_eval_command_prints_one_json_object(tmp_path):
+    """`dogevo eval RUN --json` prints exactly one JSON object with the outcome keys; `--light X,Y`
+    evaluates one light placed relative to the start; an unknown behaviour is a one-line error."""
+    evolve(EvolveConfig(**{**TINY, "generations": 1}), str(tmp_path / "r"))
+    for extra in ([], ["--light", "1.0,0.5"]):
+        r = subprocess.run([sys.executable, "-m", "evolution.cli", "eval", str(tmp_path / "r"), "--json", *extra],
+                           cwd=ROOT, capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, r.stderr
+        d = json.loads(r.stdout)
+        assert set(d) >= {"success", "fell", "duration_s", "final_distance", "min_distance", "distance",
+                          "heading_change_deg", "afloat", "stood", "time_to_stand_s"}
+        assert len(d["conditions"]) == (1 if extra else 3)
+    bad = subprocess.run([sys.executable, "-m", "evolution.cli", "eval", "no-such-thing", "--json"], cwd=ROOT,
+                         capture_output=True, text=True, timeout=300)
+    assert bad.returncode == 2 and bad.stdout == "" and "no-such-thing" in bad.stderr
