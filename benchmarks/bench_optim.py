@@ -32,7 +32,8 @@ def functions(dim, rng):
     }
 
 
-CONFIGS = {"rcga_rex_jgg": ("rcga", {}), "rcga_undx_mgg": ("rcga", {"crossover": "undx", "generation": "mgg"}),
+CONFIGS = {"rcga_arex_jgg": ("rcga", {}), "rcga_rex_jgg": ("rcga", {"crossover": "rex"}),
+           "rcga_undx_mgg": ("rcga", {"crossover": "undx", "generation": "mgg"}),
            "pso": ("pso", {}), "cma": ("cma", {})}
 
 

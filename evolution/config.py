@@ -19,7 +19,7 @@ class EvolveConfig:
     seed: int = 0
     arch: str = "cpu"
     optimizer: str = "rcga"  # rcga, pso, cma
-    crossover: str = "rex"
+    crossover: str = "arex"
     generation_model: str = "jgg"
     hidden: tuple = (16,)
     bound: float = 3.0  # genes in [-bound, bound]

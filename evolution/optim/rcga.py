@@ -1,15 +1,17 @@
 """A real-coded genetic algorithm with the literature's crossovers and generation models.
 
-Defaults: REX crossover with the JGG generation model (Kobayashi 2009; Akimoto et al. 2010), the
-combination that comes closest to CMA-ES on smooth problems and keeps the population's spread on
-multimodal ones; REX preserves the mean and covariance of its parents, JGG replaces exactly the
+Defaults: AREX crossover with the JGG generation model (Kobayashi 2009; Akimoto et al. 2009, 2010),
+the combination that comes closest to CMA-ES on smooth problems and keeps the population's spread
+on multimodal ones; REX preserves the mean and covariance of its parents, JGG replaces exactly the
 parents it drew by the best of their children, so the population never collapses early.
 
 Generation models: "jgg" (just generation gap), "mgg" (minimal generation gap, Satoh et al. 1996,
 the usual partner of UNDX: two parents, their family's best and a rank-roulette pick survive) and
-"elitist" ((mu + lambda) with binary tournaments). Crossovers: "rex", "spx" (multi-parent), "undx"
-(three parents), "blx" and "sbx" (two parents). Optional "gaussian" or "polynomial" mutation;
-bounds by reflection or clipping.
+"elitist" ((mu + lambda) with binary tournaments). Crossovers: "arex" (REX with the adaptive
+expansion rate of Akimoto et al. 2009: children are centred on the rank-weighted mean of the
+parents, and the expansion rate grows while the best children lie far along the parents' spread),
+"rex", "spx" (multi-parent), "undx" (three parents), "blx" and "sbx" (two parents). Optional
+"gaussian" or "polynomial" mutation; bounds by reflection or clipping.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ import numpy as np
 from . import operators as op
 from .base import Optimizer
 
-CROSSOVERS = ("rex", "spx", "undx", "blx", "sbx")
+CROSSOVERS = ("arex", "rex", "spx", "undx", "blx", "sbx")
 GENERATIONS = ("jgg", "mgg", "elitist")
 MUTATIONS = ("none", "gaussian", "polynomial")
 
@@ -28,7 +30,7 @@ class RCGA(Optimizer):
     name = "rcga"
 
     def __init__(self, dim: int, *, seed: int = 0, bounds=(-1.0, 1.0), pop_size: int | None = None,
-                 crossover: str = "rex", generation: str = "jgg", n_parents: int | None = None,
+                 crossover: str = "arex", generation: str = "jgg", n_parents: int | None = None,
                  n_children: int | None = None, mutation: str = "none", mutation_rate: float | None = None,
                  sigma: float = 0.1, x0=None, sigma0: float | None = None, bound_mode: str = "reflect"):
         super().__init__(dim, seed=seed, bounds=bounds)
@@ -59,6 +61,11 @@ class RCGA(Optimizer):
         self.pop_x = None
         self.pop_f = None
         self.parents = np.zeros(0, int)
+        if crossover == "arex" and generation != "jgg":
+            raise ValueError("RCGA: arex adapts its expansion rate from JGG's selection; use generation='jgg'")
+        self.alpha = 1.0  # AREX expansion rate
+        self.alpha_lr = 1.0 / (5.0 * dim)  # its learning rate
+        self.eps = np.zeros((0, 0))
 
     # ---- ask ------------------------------------------------------------------------------
     def _initial(self):
@@ -68,6 +75,25 @@ class RCGA(Optimizer):
         else:
             X = self.rng.uniform(self.lo, self.hi, (self.pop_size, self.dim))
         return op.handle_bounds(X, self.lo, self.hi, self.bound_mode)
+
+    def _arex_children(self, P, fP, n):
+        """AREX: around the rank-weighted mean of the parents (best first), expansion alpha; the
+        normal coefficients eps are kept to adapt alpha once the children are ranked."""
+        mu = len(P)
+        P = P[np.argsort(fP, kind="stable")]
+        w = 2.0 * (mu - np.arange(mu)) / (mu * (mu + 1.0))
+        centre = w @ P
+        self.eps = self.rng.normal(0, 1.0 / np.sqrt(mu - 1), (n, mu))
+        C = centre + self.alpha * self.eps @ (P - P.mean(axis=0))
+        return op.handle_bounds(C, self.lo, self.hi, self.bound_mode)
+
+    def _adapt_alpha(self, f):
+        """alpha <- max(1, alpha sqrt((1 - c) + c L_cdp / L_avg)) from the mu best children's eps."""
+        mu = self.eps.shape[1]
+        e = self.eps[np.argsort(f, kind="stable")[:mu]].mean(axis=0)
+        l_cdp = self.alpha ** 2 * (mu - 1) * (np.sum(e * e) - e.sum() ** 2 / mu)
+        l_avg = self.alpha ** 2 * (mu - 1) / mu
+        self.alpha = max(1.0, self.alpha * np.sqrt((1 - self.alpha_lr) + self.alpha_lr * l_cdp / l_avg))
 
     def _children(self, P, n):
         r = self.rng
@@ -102,6 +128,8 @@ class RCGA(Optimizer):
                 C[c] = self._children(self.pop_x[op.tournament(self.rng, self.pop_f, k)], 1)[0]
             return C
         self.parents = self.rng.choice(self.pop_size, self.n_parents, replace=False)
+        if self.crossover == "arex":
+            return self._arex_children(self.pop_x[self.parents], self.pop_f[self.parents], self.n_children)
         return self._children(self.pop_x[self.parents], self.n_children)
 
     # ---- tell -----------------------------------------------------------------------------
@@ -110,6 +138,8 @@ class RCGA(Optimizer):
             self.pop_x, self.pop_f = X.copy(), f.copy()
             return
         if self.gen_model == "jgg":
+            if self.crossover == "arex":
+                self._adapt_alpha(f)
             best = np.argsort(f, kind="stable")[: self.n_parents]
             self.pop_x[self.parents], self.pop_f[self.parents] = X[best], f[best]
         elif self.gen_model == "mgg":
@@ -130,12 +160,14 @@ class RCGA(Optimizer):
 
     # ---- state ----------------------------------------------------------------------------
     def _arrays(self):
-        d = {"parents": self.parents}
+        d = {"parents": self.parents, "alpha": np.asarray(self.alpha), "eps": self.eps}
         if self.pop_f is not None:
             d.update(pop_x=self.pop_x, pop_f=self.pop_f)
         return d
 
     def _load_arrays(self, d):
         self.parents = d["parents"].astype(int)
+        self.alpha = float(d["alpha"])
+        self.eps = d["eps"]
         self.pop_x = d.get("pop_x")
         self.pop_f = d.get("pop_f")

@@ -19,15 +19,25 @@ def run(opt, f, evals):
 
 
 @pytest.mark.parametrize("crossover,generation,mutation", [
-    ("rex", "jgg", "none"), ("spx", "jgg", "none"), ("undx", "mgg", "none"), ("blx", "elitist", "none"),
-    ("sbx", "elitist", "polynomial")])
+    ("arex", "jgg", "none"), ("rex", "jgg", "none"), ("spx", "jgg", "none"), ("undx", "mgg", "none"),
+    ("blx", "elitist", "none"), ("sbx", "elitist", "polynomial")])
 def test_rcga_finds_the_sphere_optimum(crossover, generation, mutation):
     """Every crossover with its usual generation model (SBX with its usual polynomial mutation) finds the
     optimum (0.3, ..., 0.3) of a 10-D sphere: below 1e-4 (REX/JGG: 1e-10) within 60,000 evaluations."""
     opt = RCGA(10, seed=1, bounds=(-2, 2), crossover=crossover, generation=generation, mutation=mutation)
     x, fx = run(opt, sphere, 60_000)
-    assert fx < (1e-10 if crossover == "rex" else 1e-4)
+    assert fx < (1e-10 if crossover in ("rex", "arex") else 1e-4)
     assert np.allclose(x, 0.3, atol=0.02)
+
+
+def test_arex_solves_rosenbrock():
+    """AREX/JGG (the default) reaches 1e-8 on the 10-D Rosenbrock function within 100,000 evaluations,
+    which plain REX/JGG does not in 200,000 (the rank-weighted centre follows the curved valley)."""
+    def rosen(X):
+        return np.sum(100 * (X[:, 1:] - X[:, :-1] ** 2) ** 2 + (1 - X[:, :-1]) ** 2, axis=1)
+
+    _, fx = run(RCGA(10, seed=0, bounds=(-5, 5)), rosen, 100_000)
+    assert fx < 1e-8
 
 
 def test_pso_finds_the_sphere_optimum():
