@@ -6,13 +6,15 @@ and pitch / (pi/2)), torso height / 0.3 m, whether the torso is in water, the 16
 (rad / (pi/2), legs LF RF LH RH, joints root_x root_z upper_z lower_z), 4 foot contacts, and the 4
 oscillators' y (phase information). Outputs (tanh, then mapped into safe ranges): mu for each leg
 (per-leg amplitude: turning comes from left/right differences), omega_stance, omega_swing, the
-3 torso joint targets and the 3 neck joint targets.
+3 torso joint targets and the 3 neck joint targets, and, beyond the report, per leg an abduction
+target (root_x, within +-30 deg) and a stride offset (added to root_z, within +-60 deg): without
+them a dog lying on its side could only paddle parallel to the ground.
 
 Joint targets from the CPG, per leg i (documented in docs/dog.md):
-  root_z  = stride_offset + x_i                               (swing the leg fore and aft)
+  root_z  = offset_i + x_i                                    (swing the leg fore and aft)
   upper_z = flex_i * max(0, -y_i)                              (bend the middle joint in swing)
   lower_z = -flex_i * max(0, -y_i) / 2                         (and the lower joint, opposite)
-  root_x  = 0                                                  (no abduction from the CPG)
+  root_x  = abduction_i                                        (from the ANN, not the CPG)
 with x_i, y_i in radians (the limit cycle radius sqrt(mu_i) is the swing amplitude) and
 flex_i = +1 for fore legs, -1 for hind legs (their middle joints bend the other way).
 """
@@ -30,8 +32,8 @@ IN_JOINTS = 11  # 16 values
 IN_FEET = 27  # 4 values
 IN_CPG = 31  # 4 values
 N_IN = 35
-OUT_MU, OUT_WST, OUT_WSW, OUT_TORSO, OUT_NECK = 0, 4, 5, 6, 9
-N_OUT = 12
+OUT_MU, OUT_WST, OUT_WSW, OUT_TORSO, OUT_NECK, OUT_ABD, OUT_OFFSET = 0, 4, 5, 6, 9, 12, 16
+N_OUT = 20
 
 # safe ranges of the mapped outputs
 MU_RANGE = (0.0, 0.36)  # swing amplitude up to 0.6 rad
@@ -78,7 +80,8 @@ def ann_forward(spec: ControllerSpec, genome, inputs):
 
 
 def map_outputs(raw):
-    """Raw tanh outputs -> mu (4,), omega_stance, omega_swing, torso (3,), neck (3,) targets (rad)."""
+    """Raw tanh outputs -> mu (4,), omega_stance, omega_swing, torso (3,), neck (3,) targets (rad)
+    (the abduction and stride offsets are 30 and 60 degrees times their raw outputs)."""
     raw = np.asarray(raw, float)
     u = 0.5 * (raw + 1.0)
     mu = MU_RANGE[0] + (MU_RANGE[1] - MU_RANGE[0]) * u[..., OUT_MU:OUT_MU + 4]

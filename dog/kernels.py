@@ -20,8 +20,10 @@ from .controller import (
     MU_RANGE,
     N_OUT,
     OMEGA_RANGE,
+    OUT_ABD,
     OUT_MU,
     OUT_NECK,
+    OUT_OFFSET,
     OUT_TORSO,
     OUT_WST,
     OUT_WSW,
@@ -193,8 +195,8 @@ def kernel_control(t: float, dt: float, substeps: int, use_ann: int, dmap: nd, l
             flex = 1.0 if leg < 2 else -1.0
             x = cpg[w, leg]
             swing = ti.max(0.0, -cpg[w, 4 + leg])
-            ctrl[w, dmap[DM_LEG_A + 4 * leg]] = 0.0
-            ctrl[w, dmap[DM_LEG_A + 4 * leg + 1]] = x
+            ctrl[w, dmap[DM_LEG_A + 4 * leg]] = 0.5235987756 * raw[w, OUT_ABD + leg]
+            ctrl[w, dmap[DM_LEG_A + 4 * leg + 1]] = 1.0471975512 * raw[w, OUT_OFFSET + leg] + x
             ctrl[w, dmap[DM_LEG_A + 4 * leg + 2]] = flex * swing
             ctrl[w, dmap[DM_LEG_A + 4 * leg + 3]] = -0.5 * flex * swing
         for k in ti.static(range(3)):

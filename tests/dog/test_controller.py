@@ -16,9 +16,9 @@ def worlds():
 
 
 def test_genome_length_is_reported():
-    """The genome is one flat vector: (35*16 + 16) + (16*12 + 12) = 780 values for one hidden layer of 16."""
-    assert ControllerSpec().genome_length == 780
-    assert ControllerSpec(hidden=(8, 8)).genome_length == 35 * 8 + 8 + 8 * 8 + 8 + 8 * 12 + 12
+    """The genome is one flat vector: (35*16 + 16) + (16*20 + 20) = 916 values for one hidden layer of 16."""
+    assert ControllerSpec().genome_length == 916
+    assert ControllerSpec(hidden=(8, 8)).genome_length == 35 * 8 + 8 + 8 * 8 + 8 + 8 * 20 + 20
 
 
 def test_device_ann_matches_numpy(worlds):

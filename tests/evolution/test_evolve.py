@@ -35,7 +35,7 @@ def test_tiny_evolution_writes_its_files_and_is_deterministic(tmp_path):
     assert all(b["best"] <= a["best"] for a, b in zip(log, log[1:]))
     assert set(s1) >= {"success_rate", "wall_s", "dog_steps_per_s", "evaluation_conditions"}
     best = np.load(tmp_path / "a" / "best.npz")
-    assert best["genome"].shape == (4 * 35 + 4 + 4 * 12 + 12,) and str(best["task"]) == "stand-up"
+    assert best["genome"].shape == (4 * 35 + 4 + 4 * 20 + 20,) and str(best["task"]) == "stand-up"
 
 
 def test_resume_after_sigkill_equals_the_uninterrupted_run(tmp_path):
