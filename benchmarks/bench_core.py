@@ -48,11 +48,14 @@ def bench_tiphys(path, n_worlds, n_steps, chunk=10):
     return n_worlds * n_steps / dt, int(sim.failed().sum())
 
 
-def bench_mujoco(path, n_worlds, n_steps, threads, chunk=10):
+def bench_mujoco(path, n_worlds, n_steps, threads, chunk=10, xml=None, integrator=None):
+    """MuJoCo's rollout on ``threads`` threads: the file at ``path`` (or the ``xml`` string)."""
     import mujoco
     from mujoco import rollout
 
-    mm = mujoco.MjModel.from_xml_path(path)
+    mm = mujoco.MjModel.from_xml_string(xml) if xml is not None else mujoco.MjModel.from_xml_path(path)
+    if integrator is not None:
+        mm.opt.integrator = integrator
     datas = [mujoco.MjData(mm) for _ in range(threads)]
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     state0 = np.zeros((n_worlds, mujoco.mj_stateSize(mm, spec)))

@@ -17,9 +17,7 @@ import json
 import sys
 import time
 
-import numpy as np
-
-from benchmarks.bench_core import DEFAULT_MODEL, controls
+from benchmarks.bench_core import DEFAULT_MODEL, bench_mujoco, controls
 from evolution.quiet import stdout_to_stderr
 
 with stdout_to_stderr():
@@ -52,25 +50,6 @@ def mujoco_variant(path, ellipsoid: bool) -> str:
     return xml
 
 
-def bench_mujoco(xml, n_worlds, n_steps, threads, integrator, chunk=10):
-    import mujoco
-    from mujoco import rollout
-
-    mm = mujoco.MjModel.from_xml_string(xml)
-    mm.opt.integrator = integrator
-    datas = [mujoco.MjData(mm) for _ in range(threads)]
-    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
-    state0 = np.zeros((n_worlds, mujoco.mj_stateSize(mm, spec)))
-    mujoco.mj_getState(mm, datas[0], state0[0], spec)
-    state0[:] = state0[0]
-    u = np.repeat(controls(mm, n_worlds, n_steps, mm.opt.timestep)[:, ::chunk], chunk, axis=1)[:, :n_steps]
-    u = np.ascontiguousarray(u)
-    rollout.rollout(mm, datas, state0, u[:, :chunk], nstep=chunk)
-    t0 = time.perf_counter()
-    rollout.rollout(mm, datas, state0, u, nstep=n_steps)
-    return n_worlds * n_steps / (time.perf_counter() - t0)
-
-
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--worlds", default="64,256")
@@ -97,7 +76,7 @@ def main(argv=None):
         for shape in ("inertia_box", "ellipsoid"):
             xml = mujoco_variant(a.model, shape == "ellipsoid")
             for name, integ in integrators.items():
-                s = bench_mujoco(xml, n, a.steps, a.threads, integ)
+                s = bench_mujoco(None, n, a.steps, a.threads, xml=xml, integrator=integ)
                 row[f"mujoco_{shape}_{name}_steps_per_s"] = round(s)
                 best = max(best, s)
         if best:

@@ -71,6 +71,17 @@ def func_inertia_times(I, s):
 
 
 @ti.func
+def func_subtree_sum(w, body_i: ti.template(), a: ti.template()):
+    """a[w, b] <- sum of a over the subtree of b (children are numbered after their parents)."""
+    nb = body_i.shape[0]
+    for k in range(nb - 1):
+        b = nb - 1 - k
+        p = body_i[b, BI_PARENT]
+        if p > 0:
+            a[w, p] = a[w, p] + a[w, b]
+
+
+@ti.func
 def func_body_inertias(w, body_i: ti.template(), body_f: ti.template(), world_f: ti.template(),
                        xipos: ti.template(), xmat: ti.template(), binert: ti.template(), crb: ti.template()):
     """binert <- each body's spatial inertia about the world origin; crb <- composite inertias."""
@@ -89,11 +100,7 @@ def func_body_inertias(w, body_i: ti.template(), body_f: ti.template(), world_f:
         J = R @ Ib @ R.transpose() + m * (c.dot(c) * ti.Matrix.identity(float, 3) - c.outer_product(c))
         binert[w, b] = func_pack_inertia(m, m * c, J)
         crb[w, b] = binert[w, b]
-    for k in range(nb - 1):
-        b = nb - 1 - k
-        p = body_i[b, BI_PARENT]
-        if p > 0:
-            crb[w, p] = crb[w, p] + crb[w, b]
+    func_subtree_sum(w, body_i, crb)
 
 
 @ti.func
@@ -137,11 +144,7 @@ def func_gravity_forces(w, body_i: ti.template(), dof_i: ti.template(), world_f:
         T = vec3(xfrc[w, b, 3] + xfrc_fluid[w, b, 3], xfrc[w, b, 4] + xfrc_fluid[w, b, 4],
                  xfrc[w, b, 5] + xfrc_fluid[w, b, 5])
         cfrc[w, b] = func_sv(T + xipos[w, b].cross(F), F)
-    for k in range(nb - 1):
-        b = nb - 1 - k
-        p = body_i[b, BI_PARENT]
-        if p > 0:
-            cfrc[w, p] = cfrc[w, p] + cfrc[w, b]
+    func_subtree_sum(w, body_i, cfrc)
     for d in range(dof_i.shape[0]):
         qfrc[w, d] = cdof[w, d].dot(cfrc[w, dof_i[d, DI_BODY]])
 
@@ -176,11 +179,7 @@ def func_axis_forces(w, body_i: ti.template(), jnt_i: ti.template(), dof_i: ti.t
                 vb += cdof[w, da] * v[w, 0, da]
         vel[w, b] = vb
         cfrc[w, b] = func_inertia_times(binert[w, b], vb)
-    for k in range(nb - 1):
-        b = nb - 1 - k
-        p = body_i[b, BI_PARENT]
-        if p > 0:
-            cfrc[w, p] = cfrc[w, p] + cfrc[w, b]
+    func_subtree_sum(w, body_i, cfrc)
     for d in range(dof_i.shape[0]):
         out[w, 0, d] = sdot[w, d].dot(cfrc[w, dof_i[d, DI_BODY]])
 
