@@ -1,0 +1,36 @@
+"""Backend selection: gpu falls back cleanly, bad names are refused, init is idempotent."""
+
+import subprocess
+import sys
+
+import pytest
+
+import tiphys
+
+
+def test_gpu_request_falls_back_to_cpu_with_one_warning_line():
+    """`init("gpu")` tries CUDA then Vulkan and, on a machine with neither, warns once and runs on the CPU
+    (never probing OpenGL through ti.gpu, which crashes there)."""
+    code = ("import warnings, tiphys\n"
+            "with warnings.catch_warnings(record=True) as w:\n"
+            "    warnings.simplefilter('always')\n"
+            "    arch = tiphys.init('gpu')\n"
+            "print(arch, len([x for x in w if 'no gpu backend' in str(x.message)]))\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    arch, nwarn = r.stdout.split()[-2:]
+    assert arch in ("cpu", "cuda", "vulkan")
+    assert (arch == "cpu") == (nwarn == "1")
+
+
+def test_unknown_arch_and_precision_are_refused():
+    """An unknown backend or precision is a ValueError naming the choices."""
+    with pytest.raises(ValueError, match="cpu, gpu, cuda, vulkan"):
+        tiphys.init("tpu")
+    with pytest.raises(ValueError, match="f32"):
+        tiphys.init("cpu", precision="f16")
+
+
+def test_init_twice_with_the_same_settings_is_a_no_op(pytestconfig, taichi_runtime):
+    """Calling init again with the settings in use returns the same arch and keeps the runtime."""
+    assert tiphys.init(pytestconfig.getoption("--arch")) == taichi_runtime
