@@ -209,8 +209,39 @@ def cmd_eval(a) -> int:
     return 0
 
 
-COMMANDS = {"demo": cmd_demo, "eval": cmd_eval, "export-mjcf": cmd_export_mjcf, "cpg": cmd_cpg, "tasks": cmd_tasks,
-            "evolve": cmd_evolve}
+def cmd_replay(a) -> int:
+    """Replay a behaviour on its first evaluation condition (or a light you place): video and/or recording."""
+    import tiphys
+    from dog import light
+    from evolution.quiet import stdout_to_stderr
+    from evolution.tasks import Condition
+    from renders.recording import record, save_recording
+    from renders.video import write_video
+
+    if not a.video and not a.record:
+        raise ValueError("replay: give --video FILE.mp4 and/or --record FILE.npz")
+    with stdout_to_stderr():
+        tiphys.init(a.arch)
+    task, spec, genome = _load_behaviour(a.what)
+    cond = task.evaluate[0]
+    if a.light:
+        try:
+            x, y = (float(v) for v in a.light.split(","))
+        except ValueError:
+            raise ValueError(f"--light {a.light!r}: expected X,Y in metres") from None
+        cond = Condition(cond.posture, 0.0, tuple(light.fixed(x, y)))
+    rec = record(task, spec, genome, cond)
+    if a.record:
+        save_recording(rec, a.record)
+        print(f"wrote {a.record}")
+    if a.video:
+        path = write_video(rec, a.video, camera=a.camera, title=f"{task.name} ({os.path.basename(a.what)})")
+        print(f"wrote {path}")
+    return 0
+
+
+COMMANDS = {"demo": cmd_demo, "eval": cmd_eval, "replay": cmd_replay, "export-mjcf": cmd_export_mjcf,
+            "cpg": cmd_cpg, "tasks": cmd_tasks, "evolve": cmd_evolve}
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -251,6 +282,13 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--light", help="X,Y: one light at this place (m, x forward, y left of the start)")
     ev.add_argument("--json", action="store_true", help="print one JSON object")
     ev.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
+    rp = sub.add_parser("replay", help=cmd_replay.__doc__)
+    rp.add_argument("what", help="a run directory (with best.npz) or a shipped behaviour's name")
+    rp.add_argument("--video", help="FILE.mp4")
+    rp.add_argument("--record", help="FILE.npz: the documented recording (renders/recording.py)")
+    rp.add_argument("--camera", default="follow", choices=["follow", "fixed", "top"])
+    rp.add_argument("--light", help="X,Y: one light at this place (m, x forward, y left of the start)")
+    rp.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
     return p
 
 

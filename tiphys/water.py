@@ -80,11 +80,12 @@ class Water:
         return r
 
 
-def surface_triangles(model, resolution: int = 1):
+def surface_triangles(model, resolution: int = 1, return_geom: bool = False):
     """Every non-world geom's closed surface, in its body's frame, grouped by body.
 
     Returns (tri (ntri, 9) vertex coordinates, tri_body (ntri,), body_tri (nbody, 2) first
-    triangle and count, body_volume (nbody,) enclosed volume of the triangles)."""
+    triangle and count, body_volume (nbody,) enclosed volume of the triangles), and with
+    ``return_geom`` also tri_geom (ntri,), the geom each triangle belongs to."""
     per_body = [[] for _ in range(model.nbody)]
     vol = np.zeros(model.nbody)
     for g in range(model.ngeom):
@@ -109,19 +110,23 @@ def surface_triangles(model, resolution: int = 1):
         R = quat_to_mat(model.geom_quat[g])
         vb = v @ R.T + model.geom_pos[g]
         tri = vb[f]  # (nf, 3, 3)
-        per_body[b].append(tri.reshape(-1, 9))
+        per_body[b].append((tri.reshape(-1, 9), np.full(len(tri), g)))
         vol[b] += abs(_volume(tri))
     body_tri = np.zeros((model.nbody, 2), int)
-    chunks, tri_body, n = [], [], 0
+    chunks, tri_body, tri_geom, n = [], [], [], 0
     for b in range(model.nbody):
         if per_body[b]:
-            t = np.concatenate(per_body[b])
+            t = np.concatenate([c[0] for c in per_body[b]])
             body_tri[b] = (n, len(t))
             chunks.append(t)
             tri_body.append(np.full(len(t), b))
+            tri_geom.append(np.concatenate([c[1] for c in per_body[b]]))
             n += len(t)
     tri = np.concatenate(chunks) if chunks else np.zeros((1, 9))
-    return tri, (np.concatenate(tri_body) if tri_body else np.zeros(1, int)), body_tri, vol
+    out = (tri, (np.concatenate(tri_body) if tri_body else np.zeros(1, int)), body_tri, vol)
+    if return_geom:
+        return (*out, np.concatenate(tri_geom) if tri_geom else np.zeros(1, int))
+    return out
 
 
 def _volume(tri: np.ndarray) -> float:

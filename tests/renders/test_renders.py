@@ -1,0 +1,80 @@
+"""Renders: frames put bodies where the camera says, videos decode, recordings round-trip."""
+
+import cv2
+import numpy as np
+import pytest
+
+from dog.build import build_dog
+from dog.controller import ControllerSpec
+from evolution.tasks import get_task
+from renders.camera import look_at, perspective
+from renders.recording import load_recording, record, save_recording
+from renders.video import Renderer, write_video
+
+
+@pytest.fixture(scope="module")
+def short_recording():
+    task = get_task("walk-to-light")
+    spec = ControllerSpec(hidden=(4,))
+    g = np.random.default_rng(0).normal(0, 0.3, spec.genome_length)
+    cond = task.evaluate[0]
+    rec = record(task, spec, g, cond)
+    for k in ("t", "body_pos", "body_quat", "qpos", "cpg", "sensors", "light_pos", "fitness"):
+        rec[k] = rec[k][:30]  # 0.6 s is enough
+    return rec
+
+
+def test_a_known_pose_is_drawn_where_the_projection_puts_it():
+    """A standing dog seen from the side: the pixel where the camera projects the torso centre shows
+    the dog (fur colour, not ground or sky), and a pixel well above the head does not."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        model = build_dog()
+    from tiphys.fk import forward_kinematics
+
+    xpos, xmat = forward_kinematics(model, model.keyframe("stand")["qpos"])
+    r = Renderer(model, 320, 240)
+    eye, target = np.array([0.1, -1.5, 0.3]), np.array([0.1, 0.0, 0.23])
+    img = r.frame(xpos, xmat, eye, target)
+    vp = perspective(r.fov, 320 / 240) @ look_at(eye, target)
+
+    def pix(p):
+        h = vp @ np.append(p, 1.0)
+        return int((h[0] / h[3] + 1) * 160), int((1 - h[1] / h[3]) * 120)
+
+    x, y = pix(xpos[model.body("torso_front")] + [0.06, 0, 0])
+    b, g, rr = img[y, x].astype(int)
+    assert rr > g > b and rr - b > 40  # fur: brown-orange
+    x2, y2 = pix(xpos[model.body("torso_front")] + [0.06, 0, 0.35])
+    b2, g2, r2 = img[y2, x2].astype(int)
+    assert not (r2 > g2 > b2 and r2 - b2 > 60)
+
+
+def test_video_decodes_with_the_expected_frames(tmp_path, short_recording):
+    """A video of 0.6 s at 30 fps decodes with OpenCV: 18 or 19 frames of 320x240, with content that
+    is not flat and that changes from frame to frame."""
+    path = write_video(short_recording, str(tmp_path / "v.mp4"), width=320, height=240)
+    cap = cv2.VideoCapture(path)
+    frames = []
+    while True:
+        ok, f = cap.read()
+        if not ok:
+            break
+        frames.append(f.astype(float))
+    assert len(frames) in (18, 19)
+    assert frames[0].shape == (240, 320, 3)
+    assert frames[0].std() > 10
+    assert np.abs(frames[-1] - frames[0]).mean() > 0.5
+
+
+def test_recording_round_trips(tmp_path, short_recording):
+    """save_recording then load_recording gives the same arrays and scalars."""
+    p = str(tmp_path / "r.npz")
+    save_recording(short_recording, p)
+    back = load_recording(p)
+    for k in ("t", "body_pos", "body_quat", "qpos", "cpg", "sensors", "light_pos", "fitness"):
+        np.testing.assert_array_equal(back[k], short_recording[k])
+    assert back["task"] == "walk-to-light" and back["water_level"] is None
+    assert back["body_pos"].shape == (30, 17, 3)
