@@ -51,8 +51,9 @@ def kernel_raster(scr: nd, buf: nd):
 
 @ti.kernel
 def kernel_shade(buf: nd, tri_n: nd, tri_c: nd, cam: nd, inv_vp: nd, water: nd, shadow: nd, img: nd):
-    """img (H, W, 3) uint8 BGR. cam: eye (3), light direction (3); inv_vp (4, 4) screen->world;
-    water: (on, level, r, g, b, alpha); shadow (ns, 3): disc centres (x, y, radius) on the ground."""
+    """img (H, W) uint32 packed BGR. cam: eye (3), light direction (3); inv_vp (4, 4) screen->world;
+    water: (on, level, r, g, b, alpha); shadow (ns, 3): row 0 a bounding circle (x, y, radius) of all
+    shadows, rows 1.. disc centres (x, y, radius) on the ground."""
     H, W = buf.shape[0], buf.shape[1]
     eye = vec3(cam[0], cam[1], cam[2])
     ldir = vec3(cam[3], cam[4], cam[5]).normalized()
@@ -85,10 +86,11 @@ def kernel_shade(buf: nd, tri_n: nd, tri_c: nd, cam: nd, inv_vp: nd, water: nd, 
             checker = (ti.cast(ti.floor(g[0] * 2.0), ti.i32) + ti.cast(ti.floor(g[1] * 2.0), ti.i32)) & 1
             col = vec3(0.62, 0.64, 0.60) if checker == 0 else vec3(0.74, 0.76, 0.72)
             shade = 1.0
-            for s in range(shadow.shape[0]):
-                d = ti.sqrt((g[0] - shadow[s, 0]) ** 2 + (g[1] - shadow[s, 1]) ** 2)
-                if shadow[s, 2] > 0:
-                    shade = ti.min(shade, 0.55 + 0.45 * ti.min(1.0, d / shadow[s, 2]))
+            if (g[0] - shadow[0, 0]) ** 2 + (g[1] - shadow[0, 1]) ** 2 < shadow[0, 2] ** 2:
+                for s in range(1, shadow.shape[0]):
+                    d = ti.sqrt((g[0] - shadow[s, 0]) ** 2 + (g[1] - shadow[s, 1]) ** 2)
+                    if shadow[s, 2] > 0:
+                        shade = ti.min(shade, 0.55 + 0.45 * ti.min(1.0, d / shadow[s, 2]))
             col = col * shade
         if water[0] > 0.5 and ray[2] != 0:
             # the surface plane z = level between the eye and what we see tints it
@@ -96,8 +98,8 @@ def kernel_shade(buf: nd, tri_n: nd, tri_c: nd, cam: nd, inv_vp: nd, water: nd, 
             if ts > 0 and (hit_t < 0 or ts < hit_t) and eye[2] > water[1]:
                 a = water[5]
                 col = col * (1 - a) + a * vec3(water[2], water[3], water[4])
-        for c in ti.static(range(3)):
-            img[py, px, 2 - c] = ti.cast(ti.min(ti.max(col[c], 0.0), 1.0) * 255.0, ti.u8)
+        rgb = ti.cast(ti.min(ti.max(col, 0.0), 1.0) * 255.0, ti.u32)
+        img[py, px] = rgb[2] | (rgb[1] << 8) | (rgb[0] << 16)  # little-endian bytes: B, G, R, 0
 
 
 def project(tri_world: np.ndarray, vp: np.ndarray, width: int, height: int) -> np.ndarray:

@@ -45,7 +45,7 @@ class Renderer:
         self._ivp = ti.ndarray(ti.f32, (4, 4))
         self._water = ti.ndarray(ti.f32, (6,))
         self._shadow = ti.ndarray(ti.f32, (model.nbody, 3))
-        self._img = ti.ndarray(ti.u8, (height, width, 3))
+        self._img = ti.ndarray(ti.u32, (height, width))
 
     def world_triangles(self, xpos, xmat):
         """The model's triangles in the world for body poses xpos (nbody, 3), xmat (nbody, 3, 3)."""
@@ -73,9 +73,11 @@ class Renderer:
         if water_level is None:
             sh[1:, :2] = xpos[1:, :2]
             sh[1:, 2] = 0.08  # soft disc shadows under the bodies
+            sh[0, :2] = xpos[1:, :2].mean(axis=0)  # row 0 bounds them all, so most pixels skip the loop
+            sh[0, 2] = np.max(np.linalg.norm(xpos[1:, :2] - sh[0, :2], axis=1)) + 0.08
         self._shadow.from_numpy(sh)
         kernel_shade(self._buf, self._n, self._c, self._cam, self._ivp, self._water, self._shadow, self._img)
-        img = np.ascontiguousarray(self._img.to_numpy())
+        img = np.ascontiguousarray(self._img.to_numpy().view(np.uint8).reshape(self.height, self.width, 4)[:, :, :3])
         self._overlay(img, vp, light, trail, text)
         return img
 
