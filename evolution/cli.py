@@ -240,8 +240,34 @@ def cmd_replay(a) -> int:
     return 0
 
 
-COMMANDS = {"demo": cmd_demo, "eval": cmd_eval, "replay": cmd_replay, "export-mjcf": cmd_export_mjcf,
-            "cpg": cmd_cpg, "tasks": cmd_tasks, "evolve": cmd_evolve}
+def cmd_figures(a) -> int:
+    """Write the figures that apply to a behaviour (PNG and PDF): fitness, trajectories, tilt, CPG, gait."""
+    import tiphys
+    from evolution.quiet import stdout_to_stderr
+    from renders import figures as F
+    from renders.recording import record
+
+    with stdout_to_stderr():
+        tiphys.init(a.arch)
+    task, spec, genome = _load_behaviour(a.what)
+    os.makedirs(a.out, exist_ok=True)
+    written = []
+    log = os.path.join(a.what, "log.jsonl")
+    if os.path.isfile(log):
+        written += F.fig_fitness(log, a.out)
+    recs = [record(task, spec, genome, c) for c in task.evaluate]
+    written += F.fig_trajectories(recs, a.out)
+    written += F.fig_cpg(recs[0], a.out)
+    written += F.fig_gait(recs[0], a.out)
+    if task.name == "stand-up":
+        written += F.fig_tilt(recs[0], a.out)
+    for p in written[::2]:
+        print(f"wrote {p} (and .pdf)")
+    return 0
+
+
+COMMANDS = {"demo": cmd_demo, "eval": cmd_eval, "replay": cmd_replay, "figures": cmd_figures,
+            "export-mjcf": cmd_export_mjcf, "cpg": cmd_cpg, "tasks": cmd_tasks, "evolve": cmd_evolve}
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -289,6 +315,10 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--camera", default="follow", choices=["follow", "fixed", "top"])
     rp.add_argument("--light", help="X,Y: one light at this place (m, x forward, y left of the start)")
     rp.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
+    fg = sub.add_parser("figures", help=cmd_figures.__doc__)
+    fg.add_argument("what", help="a run directory (with best.npz) or a shipped behaviour's name")
+    fg.add_argument("--out", required=True)
+    fg.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
     return p
 
 

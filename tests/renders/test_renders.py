@@ -78,3 +78,22 @@ def test_recording_round_trips(tmp_path, short_recording):
         np.testing.assert_array_equal(back[k], short_recording[k])
     assert back["task"] == "walk-to-light" and back["water_level"] is None
     assert back["body_pos"].shape == (30, 17, 3)
+
+
+def test_figures_from_a_recording_and_a_log(tmp_path, short_recording):
+    """Every figure function writes a non-empty PNG and PDF from a recording (and fitness from a log)."""
+    import json
+
+    from renders import figures as F
+
+    log = tmp_path / "log.jsonl"
+    log.write_text("".join(json.dumps({"generation": g, "best": -g, "mean": -g / 2, "evaluations": 8 * g}) + "\n"
+                           for g in range(1, 6)))
+    paths = (F.fig_tilt(short_recording, str(tmp_path)) + F.fig_trajectories([short_recording], str(tmp_path))
+             + F.fig_cpg(short_recording, str(tmp_path)) + F.fig_gait(short_recording, str(tmp_path))
+             + F.fig_fitness(str(log), str(tmp_path)))
+    assert len(paths) == 10
+    for p in paths:
+        assert (tmp_path / p.split("/")[-1]).stat().st_size > 1000
+    img = cv2.imread(str(tmp_path / "trajectories.png"))
+    assert img is not None and img.std() > 5

@@ -1,0 +1,112 @@
+"""Publication figures (matplotlib, PNG and PDF) from recordings and run logs.
+
+The report's figures: torso tilt per step during stand-up (fig. 15), top-view trajectories to
+several lights (fig. 16), following a moving light (figs. 17, 19), the CPG outputs over time when
+the light is on the right (figs. 18, 20); plus fitness curves and a gait (footfall) diagram.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from dog.controller import IN_FEET, IN_TILT  # noqa: E402
+
+LEG_NAMES = ("LF", "RF", "LH", "RH")
+STYLE = {"figure.dpi": 150, "font.size": 9, "axes.spines.top": False, "axes.spines.right": False,
+         "axes.grid": True, "grid.alpha": 0.3, "savefig.bbox": "tight"}
+
+
+def _save(fig, out_dir, name):
+    paths = []
+    for ext in ("png", "pdf"):
+        p = os.path.join(out_dir, f"{name}.{ext}")
+        tmp = f"{p}.tmp{os.getpid()}.{ext}"
+        fig.savefig(tmp)
+        os.replace(tmp, p)
+        paths.append(p)
+    plt.close(fig)
+    return paths
+
+
+def fig_tilt(rec, out_dir):
+    """sin theta_x and sin theta_z (eq. 9) per control step; the stood threshold on their sum."""
+    with plt.rc_context(STYLE):
+        fig, ax = plt.subplots(figsize=(4.5, 2.6))
+        s = rec["sensors"]
+        steps = np.arange(len(s))
+        ax.plot(steps, s[:, IN_TILT], label=r"$\sin\theta_x$")
+        ax.plot(steps, s[:, IN_TILT + 1], label=r"$\sin\theta_z$")
+        ax.plot(steps, s[:, IN_TILT] + s[:, IN_TILT + 1], "k", lw=0.8, label="sum")
+        ax.axhline(1.8, color="r", ls="--", lw=0.8, label="stood (eq. 9)")
+        ax.set_xlabel("control step")
+        ax.set_ylabel("tilt")
+        ax.legend(fontsize=7, ncol=2)
+        return _save(fig, out_dir, "tilt")
+
+
+def fig_trajectories(recs, out_dir, name="trajectories"):
+    """Top view of the torso's path and the light's, one colour per episode."""
+    with plt.rc_context(STYLE):
+        fig, ax = plt.subplots(figsize=(4, 4))
+        for k, rec in enumerate(recs):
+            c = f"C{k % 10}"
+            p = rec["body_pos"][:, 1]
+            ax.plot(p[:, 0], p[:, 1], color=c, lw=1.2)
+            ax.plot(p[0, 0], p[0, 1], "o", color=c, ms=3)
+            lp = rec["light_pos"]
+            moving = np.ptp(lp[:, :2], axis=0).max() > 1e-6
+            ax.plot(lp[:, 0], lp[:, 1], ":" if moving else "*", color=c, ms=9, lw=1)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        return _save(fig, out_dir, name)
+
+
+def fig_cpg(rec, out_dir, name="cpg"):
+    """The oscillators' x (the hip and shoulder swing) over time, legs LF RF LH RH."""
+    with plt.rc_context(STYLE):
+        fig, ax = plt.subplots(figsize=(5, 2.6))
+        for i, leg in enumerate(LEG_NAMES):
+            ax.plot(rec["t"], rec["cpg"][:, i], label=leg, lw=1)
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("CPG x (rad)")
+        ax.legend(fontsize=7, ncol=4)
+        return _save(fig, out_dir, name)
+
+
+def fig_gait(rec, out_dir):
+    """Footfall diagram: a bar where each paw touches the ground."""
+    with plt.rc_context(STYLE):
+        fig, ax = plt.subplots(figsize=(5, 1.8))
+        t = rec["t"]
+        dt = np.median(np.diff(t)) if len(t) > 1 else 0.02
+        for i in range(len(LEG_NAMES)):
+            on = rec["sensors"][:, IN_FEET + i] > 0.5
+            runs = np.flatnonzero(np.diff(np.concatenate([[0], on.astype(int), [0]])))
+            ax.broken_barh([(t[a], (b - a) * dt) for a, b in zip(runs[::2], runs[1::2])], (i - 0.4, 0.8), color="k")
+        ax.set_yticks(range(4), LEG_NAMES)
+        ax.set_xlabel("time (s)")
+        ax.grid(False)
+        return _save(fig, out_dir, "gait")
+
+
+def fig_fitness(log_path, out_dir):
+    """Best and mean fitness per generation from a run's log.jsonl (minimisation form)."""
+    with open(log_path) as f:
+        log = [json.loads(line) for line in f if line.strip()]
+    with plt.rc_context(STYLE):
+        fig, ax = plt.subplots(figsize=(4.5, 2.6))
+        g = [m["generation"] for m in log]
+        ax.plot(g, [m["best"] for m in log], label="best so far")
+        ax.plot(g, [m["mean"] for m in log], label="generation mean")
+        ax.set_xlabel("generation")
+        ax.set_ylabel("fitness (minimised)")
+        ax.legend(fontsize=7)
+        return _save(fig, out_dir, "fitness")
