@@ -101,10 +101,8 @@ class Evaluator:
         n = len(genomes)
         acc = self.run(genomes)
         q = self.worlds.sim.qpos()
-        out = []
-        for w in range(n * self.n_cond):
-            out.append(outcome(self.task, acc[w], self.start_q[w], q[w], self.worlds.sim.failed()[w]))
-        return out
+        failed = self.worlds.sim.failed()
+        return [outcome(self.task, acc[w], self.start_q[w], q[w], failed[w]) for w in range(n * self.n_cond)]
 
 
 def _yaw(q):

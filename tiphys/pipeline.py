@@ -92,6 +92,8 @@ def kernel_step(nsteps: int, spread: int, opt_f: nd, opt_i: nd,
                         func_integrate(w, h, jnt_i, qpos, qvel, vnew)
                     else:
                         failed[w] = 1
+            # poses and velocities of the final state, for sensors and the numpy API
+            func_kinematics(w, body_i, body_f, jnt_i, jnt_f, qpos, qvel, xpos, xquat, xmat, xipos, cdof, cvel)
 
 
 @ti.kernel

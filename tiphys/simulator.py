@@ -480,4 +480,3 @@ class Simulator:
                     s["act_force"], s["con_f"], s["con_i"], s["ncon"], s["J"], s["Y"], s["row_f"], s["lim_dof"],
                     s["slot_lam"], m["tri"], m["body_tri"], s["fluid_f"], s["xfrc_fluid"], s["subvol"], s["wet"])
         self._time += n * self.timestep
-        self.forward()
