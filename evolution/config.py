@@ -24,6 +24,7 @@ class EvolveConfig:
     hidden: tuple = (16,)
     bound: float = 3.0  # genes in [-bound, bound]
     sigma0: float = 0.3  # initial spread around 0
+    f1_tilt_weight: float = 1.0  # F1 shaping: weight of the tilt terms (1 = the report's F1), see fitness.py
 
     def __post_init__(self):
         if self.population < 4 or self.generations < 1:

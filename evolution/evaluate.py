@@ -36,8 +36,10 @@ KINDS = {"F1": KIND_F1, "F2": KIND_F2, "F3": KIND_F3}
 
 class Evaluator:
     def __init__(self, task: Task, max_individuals: int, spec: ControllerSpec | None = None,
-                 conditions="train"):
-        """``conditions``: "train", "evaluate", or a tuple of tasks.Condition."""
+                 conditions="train", f1_tilt_weight: float = 1.0):
+        """``conditions``: "train", "evaluate", or a tuple of tasks.Condition; ``f1_tilt_weight``: the
+        documented F1 shaping option (1 = the report's F1)."""
+        self.f1_tilt_weight = float(f1_tilt_weight)
         self.task = task
         self.conds = {"train": task.train, "evaluate": task.evaluate}.get(conditions, conditions)
         self.n_cond = len(self.conds)
@@ -83,7 +85,8 @@ class Evaluator:
         for _ in range(self.n_control):
             t = self.worlds.time
             self.worlds.control_step()
-            kernel_accumulate(kind, t, level, self.head, self.worlds._a["dmap"], self.worlds._a["sens"],
+            kernel_accumulate(kind, t, level, self.head, self.f1_tilt_weight, self.worlds._a["dmap"],
+                              self.worlds._a["sens"],
                               d["xpos"], self.worlds._a["lightpos"], self.acc)
         self.steps_done += self.n_control * self.worlds.physics_per_control * self.worlds.n_worlds
         return self.acc.to_numpy().astype(float)[: n * self.n_cond]

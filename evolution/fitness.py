@@ -14,6 +14,10 @@ of eqs. 9-10 are the tilt sensor's (1 upright).
 P_t (the fall penalty of eq. 11) is FALL_PENALTY per step while the dog has fallen: its tilt
 sin theta_x + sin theta_z below FALLEN_TILT. These functions are the reference; the evaluator
 accumulates the same terms on the device (``kernels.kernel_accumulate``).
+
+Shaping option (off by default): with y in mm, eq. 10's height term outweighs its two tilt terms
+about 100 to 1, and evolution raises the torso without righting it. ``f1_tilt_weight`` (EvolveConfig)
+multiplies the tilt terms; 1 is the report's F1 exactly, about 100 balances the two.
 """
 
 from __future__ import annotations
@@ -27,9 +31,9 @@ FALL_PENALTY = 100.0
 ALPHA, BETA, GAMMA = 30.0, 15.0, 15.0
 
 
-def f1_term(height_m, sin_x, sin_z):
-    """Eq. 10's summand (to be maximised)."""
-    return 1000.0 * np.asarray(height_m) + sin_x + sin_z
+def f1_term(height_m, sin_x, sin_z, tilt_weight: float = 1.0):
+    """Eq. 10's summand (to be maximised); tilt_weight 1 is the report's formula."""
+    return 1000.0 * np.asarray(height_m) + tilt_weight * (np.asarray(sin_x) + sin_z)
 
 
 def stood(height_m, sin_x, sin_z):

@@ -16,11 +16,12 @@ nd = ti.types.ndarray()
 
 
 @ti.kernel
-def kernel_accumulate(kind: int, t: float, level: float, head: int, dmap: nd, sens: nd, xpos: nd, lightpos: nd,
-                      acc: nd):
+def kernel_accumulate(kind: int, t: float, level: float, head: int, tilt_weight: float, dmap: nd, sens: nd,
+                      xpos: nd, lightpos: nd, acc: nd):
     """Add this control period's terms (from the sensors read at its start) to every world's row.
 
-    The fitness is kept in minimisation form: -F1, F2, F3."""
+    The fitness is kept in minimisation form: -F1, F2, F3. ``tilt_weight`` multiplies F1's two tilt
+    terms (1: the report's F1 exactly; see fitness.py)."""
     for w in range(acc.shape[0]):
         b = dmap[DM_BODY]
         h = sens[w, IN_HEIGHT] * 0.3
@@ -35,7 +36,7 @@ def kernel_accumulate(kind: int, t: float, level: float, head: int, dmap: nd, se
         fall = 1.0 if sx + sz < F.FALLEN_TILT else 0.0
         term = 0.0
         if kind == KIND_F1:
-            term = -(1000.0 * h + sx + sz)
+            term = -(1000.0 * h + tilt_weight * (sx + sz))
         elif kind == KIND_F2:
             term = 100.0 * d - 10.0 * ti.cos(bearing) + F.FALL_PENALTY * fall
         else:

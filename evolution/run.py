@@ -67,7 +67,7 @@ def evolve(cfg: EvolveConfig, out: str, resume: bool = False, progress=None) -> 
         _atomic(log_path, "")
     _atomic(os.path.join(out, "config.toml"), cfg.to_toml())
     batch = max(len(opt.ask()), getattr(opt, "n_children", 0), cfg.population)
-    evaluator = Evaluator(task, batch, spec)
+    evaluator = Evaluator(task, batch, spec, f1_tilt_weight=cfg.f1_tilt_weight)
     elapsed0 = json.loads(lines[-1])["elapsed_s"] if lines else 0.0
     t0 = time.perf_counter()
     while opt.generation < cfg.generations:

@@ -35,7 +35,7 @@ def record(task, spec, genome, condition) -> dict:
     for _ in range(ev.n_control):
         t = w.time
         w.control_step()
-        kernel_accumulate(KINDS[task.fitness], t, 0.0 if ev.water is None else ev.water.level, ev.head,
+        kernel_accumulate(KINDS[task.fitness], t, 0.0 if ev.water is None else ev.water.level, ev.head, 1.0,
                           w._a["dmap"], w._a["sens"], d["xpos"], w._a["lightpos"], ev.acc)
         out["t"].append(w.time)
         out["body_pos"].append(w.sim.body_pos()[0])

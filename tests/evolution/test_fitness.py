@@ -12,6 +12,7 @@ def test_f1_term_and_stood():
     assert F.f1_term(0.2, 1.0, 1.0) == pytest.approx(202.0)
     assert F.f1_term(0.05, 0.0, 0.9) == pytest.approx(50.9)
     assert F.stood(0.15, 0.95, 0.9) and not F.stood(0.13, 1.0, 1.0) and not F.stood(0.2, 0.9, 0.85)
+    assert F.f1_term(0.2, 1.0, 1.0, tilt_weight=100.0) == pytest.approx(400.0)  # the documented shaping option
 
 
 def test_f2_term_with_fall_penalty():
