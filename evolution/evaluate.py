@@ -64,8 +64,9 @@ class Evaluator:
         self.head = self.worlds.model.body("head")
         self.steps_done = 0
 
-    def run(self, genomes) -> np.ndarray:
-        """Simulate one episode for up to max_individuals genomes; returns the acc rows (W, A_N)."""
+    def run(self, genomes, on_step=None) -> np.ndarray:
+        """Simulate one episode for up to max_individuals genomes; returns the acc rows (W, A_N).
+        ``on_step(evaluator)``, if given, is called after every control period (for recordings)."""
         G = np.asarray(genomes, float)
         n = len(G)
         if n > self.max_individuals:
@@ -86,8 +87,9 @@ class Evaluator:
             t = self.worlds.time
             self.worlds.control_step()
             kernel_accumulate(kind, t, level, self.head, self.f1_tilt_weight, self.worlds._a["dmap"],
-                              self.worlds._a["sens"],
-                              d["xpos"], self.worlds._a["lightpos"], self.acc)
+                              self.worlds._a["sens"], d["xpos"], self.worlds._a["lightpos"], self.acc)
+            if on_step is not None:
+                on_step(self)
         self.steps_done += self.n_control * self.worlds.physics_per_control * self.worlds.n_worlds
         return self.acc.to_numpy().astype(float)[: n * self.n_cond]
 

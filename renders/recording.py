@@ -14,29 +14,18 @@ import os
 import numpy as np
 
 from evolution.evaluate import Evaluator
-from evolution.kernels import A_FIT, KIND_F1, KIND_F2, KIND_F3, kernel_accumulate
+from evolution.kernels import A_FIT
 
-KINDS = {"F1": KIND_F1, "F2": KIND_F2, "F3": KIND_F3}
+KEYS = ("t", "body_pos", "body_quat", "qpos", "cpg", "sensors", "light_pos", "fitness")
 
 
 def record(task, spec, genome, condition) -> dict:
-    """Run one genome on one condition and keep every control period of it."""
+    """Run one genome on one condition (as the evaluator does) and keep every control period of it."""
     ev = Evaluator(task, 1, spec, conditions=(condition,))
-    w = ev.worlds
-    w.set_genomes(np.asarray(genome)[None])
-    w.reset(ev.posture, yaw_deg=ev.yaw, height=0.0 if ev.water is not None else None)
-    acc = np.zeros((1, ev.acc.shape[1]))
-    acc[:, 3] = -1
-    acc[:, 5] = 1e9
-    ev.acc.from_numpy(acc.astype(ev._np))
-    d = w.sim.device_arrays()
-    keys = ("t", "body_pos", "body_quat", "qpos", "cpg", "sensors", "light_pos", "fitness")
-    out = {k: [] for k in keys}
-    for _ in range(ev.n_control):
-        t = w.time
-        w.control_step()
-        kernel_accumulate(KINDS[task.fitness], t, 0.0 if ev.water is None else ev.water.level, ev.head, 1.0,
-                          w._a["dmap"], w._a["sens"], d["xpos"], w._a["lightpos"], ev.acc)
+    out = {k: [] for k in KEYS}
+
+    def keep(e):
+        w = e.worlds
         out["t"].append(w.time)
         out["body_pos"].append(w.sim.body_pos()[0])
         out["body_quat"].append(w.sim.body_quat()[0])
@@ -44,11 +33,13 @@ def record(task, spec, genome, condition) -> dict:
         out["cpg"].append(w.cpg_state()[0])
         out["sensors"].append(w.sensors()[0])
         out["light_pos"].append(w.light_positions()[0])
-        out["fitness"].append(ev.acc.to_numpy()[0, A_FIT])
+        out["fitness"].append(e.acc.to_numpy()[0, A_FIT])
+
+    ev.run(np.asarray(genome)[None], on_step=keep)
     rec = {k: np.asarray(v, float) for k, v in out.items()}
     rec["task"] = task.name
     rec["water_level"] = None if ev.water is None else ev.water.level
-    rec["model"] = w.model
+    rec["model"] = ev.worlds.model
     return rec
 
 
