@@ -24,7 +24,8 @@ class EvolveConfig:
     hidden: tuple = (16,)
     bound: float = 3.0  # genes in [-bound, bound]
     sigma0: float = 0.3  # initial spread around 0
-    f1_tilt_weight: float = 1.0  # F1 shaping: weight of the tilt terms (1 = the report's F1), see fitness.py
+    # F1 shaping: weight of the tilt terms (1 = the report's F1), see fitness.py; unset = the task's default
+    f1_tilt_weight: float | None = None
 
     def __post_init__(self):
         if self.population < 4 or self.generations < 1:
@@ -35,6 +36,8 @@ class EvolveConfig:
     def to_toml(self) -> str:
         lines = []
         for k, v in asdict(self).items():
+            if v is None:
+                continue
             if isinstance(v, str):
                 lines.append(f'{k} = "{v}"')
             elif isinstance(v, (tuple, list)):
@@ -63,6 +66,14 @@ def load_config(path: str | None, **overrides) -> EvolveConfig:
     if "hidden" in data:
         data["hidden"] = tuple(int(h) for h in data["hidden"])
     try:
-        return replace(EvolveConfig(), **data)
+        cfg = replace(EvolveConfig(), **data)
     except TypeError as e:
         raise ConfigError(f"{path or 'config'}: {e}") from None
+    if cfg.f1_tilt_weight is None:  # resolve the task's default, so that config.toml says what ran
+        from .tasks import get_task
+
+        try:
+            cfg = replace(cfg, f1_tilt_weight=get_task(cfg.task).f1_tilt_weight)
+        except ValueError as e:
+            raise ConfigError(f"{path or 'config'}: {e}") from None
+    return cfg

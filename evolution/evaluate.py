@@ -36,10 +36,10 @@ KINDS = {"F1": KIND_F1, "F2": KIND_F2, "F3": KIND_F3}
 
 class Evaluator:
     def __init__(self, task: Task, max_individuals: int, spec: ControllerSpec | None = None,
-                 conditions="train", f1_tilt_weight: float = 1.0):
+                 conditions="train", f1_tilt_weight: float | None = None):
         """``conditions``: "train", "evaluate", or a tuple of tasks.Condition; ``f1_tilt_weight``: the
-        documented F1 shaping option (1 = the report's F1)."""
-        self.f1_tilt_weight = float(f1_tilt_weight)
+        documented F1 shaping option (1 = the report's F1; None = the task's default)."""
+        self.f1_tilt_weight = float(task.f1_tilt_weight if f1_tilt_weight is None else f1_tilt_weight)
         self.task = task
         self.conds = {"train": task.train, "evaluate": task.evaluate}.get(conditions, conditions)
         self.n_cond = len(self.conds)
@@ -62,6 +62,7 @@ class Evaluator:
             raise ValueError(f"task {task.name}: all conditions must share one start posture")
         self.posture = postures.pop()
         self.head = self.worlds.model.body("head")
+        self.jitter = np.tile(_jitter(self.worlds.model, self.conds), (self.max_individuals, 1))
         self.steps_done = 0
 
     def run(self, genomes, on_step=None) -> np.ndarray:
@@ -75,6 +76,8 @@ class Evaluator:
         self.worlds.set_genomes(np.repeat(pad, self.n_cond, axis=0))
         height = 0.0 if self.water is not None else None
         self.worlds.reset(self.posture, yaw_deg=self.yaw, height=height)
+        if np.any(self.jitter):
+            self.worlds.sim.set_qpos(self.worlds.sim.qpos() + self.jitter)
         self.start_q = self.worlds.sim.qpos()
         a = np.zeros((len(pad) * self.n_cond, A_N))
         a[:, A_STOOD_T] = -1.0
@@ -108,6 +111,24 @@ class Evaluator:
         q = self.worlds.sim.qpos()
         failed = self.worlds.sim.failed()
         return [outcome(self.task, acc[w], self.start_q[w], q[w], failed[w]) for w in range(n * self.n_cond)]
+
+
+def _jitter(model, conds) -> np.ndarray:
+    """(n_conditions, nq) start perturbations: each condition's hinge angles plus N(0, jitter_deg),
+    drawn from its own seed, clipped to the joint ranges by a margin of one degree."""
+    from tiphys.layout import JNT_HINGE
+
+    out = np.zeros((len(conds), model.nq))
+    hinges = np.flatnonzero(model.jnt_type == JNT_HINGE)
+    adr = model.jnt_qposadr[hinges]
+    key = {c.posture: model.keyframe(c.posture)["qpos"] for c in conds}
+    for k, c in enumerate(conds):
+        if c.jitter_deg > 0:
+            d = np.random.default_rng(c.seed).normal(0.0, np.deg2rad(c.jitter_deg), len(hinges))
+            lo, hi = model.jnt_range[hinges, 0] + 0.0175, model.jnt_range[hinges, 1] - 0.0175
+            q = key[c.posture][adr]
+            out[k, adr] = np.clip(q + d, np.minimum(lo, q), np.maximum(hi, q)) - q
+    return out
 
 
 def _yaw(q):

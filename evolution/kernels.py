@@ -47,6 +47,8 @@ def kernel_accumulate(kind: int, t: float, level: float, head: int, tilt_weight:
         acc[w, A_STOOD] = stood
         if stood > 0 and acc[w, A_STOOD_T] < 0:
             acc[w, A_STOOD_T] = t
+        if kind == KIND_F1 and acc[w, A_STOOD_T] < 0:  # stand-up starts lying: a fall is one after standing
+            fall = 0.0
         acc[w, A_FELL] = ti.max(acc[w, A_FELL], fall)
         acc[w, A_MIN_D] = ti.min(acc[w, A_MIN_D], d)
         acc[w, A_LAST_D] = d

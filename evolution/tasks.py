@@ -15,12 +15,16 @@ from dog import light
 
 @dataclass(frozen=True)
 class Condition:
-    """One start: the posture, the heading (degrees about z) and the light (a dog.light row in the
-    dog's start frame)."""
+    """One start: the posture, the heading (degrees about z), the light (a dog.light row in the
+    dog's start frame) and a perturbation: every leg, torso and neck joint angle of the posture plus
+    a normal deviate of ``jitter_deg`` (standard deviation, degrees) drawn from ``seed``, so that
+    conditions differ by more than round-off (on flat ground the heading alone changes nothing)."""
 
     posture: str = "stand"
     yaw_deg: float = 0.0
     light: tuple = tuple(light.fixed(10.0, 0.0))
+    jitter_deg: float = 0.0
+    seed: int = 0
 
 
 @dataclass(frozen=True)
@@ -35,6 +39,7 @@ class Task:
     control_dt: float = 0.02
     gait: str = "trot"
     criteria: dict = field(default_factory=dict)
+    f1_tilt_weight: float = 1.0  # the default of the documented F1 shaping option (fitness.py)
 
     def success(self, m: dict) -> bool:
         """Whether one episode's outcome metrics (see evaluate.outcome) meet this task's criteria."""
@@ -67,9 +72,10 @@ def _lights(points, yaw=0.0):
 TASKS = {t.name: t for t in [
     Task("stand-up", "from lying on its right side to standing on four legs, and keeping balance (F1)",
          "land", "F1", 4.0,
-         train=(Condition("lie-right", 0.0), Condition("lie-right", 90.0)),
-         evaluate=(Condition("lie-right", 45.0), Condition("lie-right", 180.0), Condition("lie-right", 270.0)),
-         criteria={"stood_at_end": True}),
+         train=tuple(Condition("lie-right", yaw, jitter_deg=3.0, seed=k) for k, yaw in enumerate((0, 90, 180, 270))),
+         evaluate=tuple(Condition("lie-right", yaw, jitter_deg=3.0, seed=100 + k)
+                        for k, yaw in enumerate((45, 135, 225, 315))),
+         criteria={"stood_at_end": True}, f1_tilt_weight=100.0),
     Task("walk", "four-legged walking forward (F2 with a far light ahead)", "land", "F2", 8.0,
          train=(Condition("stand", 0.0), Condition("stand", 120.0)),
          evaluate=(Condition("stand", 60.0), Condition("stand", 240.0)),

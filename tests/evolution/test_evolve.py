@@ -10,6 +10,7 @@ import pytest
 
 from evolution.config import ConfigError, EvolveConfig, load_config
 from evolution.run import evolve
+from evolution.tasks import get_task
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 TINY = dict(task="stand-up", population=6, generations=3, hidden=(4,))
@@ -91,7 +92,7 @@ def test_eval_command_prints_one_json_object(tmp_path):
         d = json.loads(r.stdout)
         assert set(d) >= {"success", "fell", "duration_s", "final_distance", "min_distance", "distance",
                           "heading_change_deg", "afloat", "stood", "time_to_stand_s"}
-        assert len(d["conditions"]) == (1 if extra else 3)
+        assert len(d["conditions"]) == (1 if extra else len(get_task("stand-up").evaluate))
     bad = subprocess.run([sys.executable, "-m", "evolution.cli", "eval", "no-such-thing", "--json"], cwd=ROOT,
                          capture_output=True, text=True, timeout=300)
     assert bad.returncode == 2 and bad.stdout == "" and "no-such-thing" in bad.stderr
