@@ -62,6 +62,11 @@ class Evaluator:
             raise ValueError(f"task {task.name}: all conditions must share one start posture")
         self.posture = postures.pop()
         self.head = self.worlds.model.body("head")
+        m = self.worlds.model
+        g = m.geom_names.index("head")
+        if m.geom_body[g] != self.head or np.any(m.geom_pos[g] != 0) or np.any(m.geom_quat[g] != [1, 0, 0, 0]):
+            raise ValueError("the dog's head ellipsoid must be centred on the head body (afloat test)")
+        self.head_axes = tuple(float(x) for x in m.geom_size[g])
         self.jitter = np.tile(_jitter(self.worlds.model, self.conds), (self.max_individuals, 1))
         self.steps_done = 0
 
@@ -89,8 +94,8 @@ class Evaluator:
         for _ in range(self.n_control):
             t = self.worlds.time
             self.worlds.control_step()
-            kernel_accumulate(kind, t, level, self.head, self.f1_tilt_weight, self.worlds._a["dmap"],
-                              self.worlds._a["sens"], d["xpos"], self.worlds._a["lightpos"], self.acc)
+            kernel_accumulate(kind, t, level, self.head, *self.head_axes, self.f1_tilt_weight, self.worlds._a["dmap"],
+                              self.worlds._a["sens"], d["xpos"], d["xmat"], self.worlds._a["lightpos"], self.acc)
             if on_step is not None:
                 on_step(self)
         self.steps_done += self.n_control * self.worlds.physics_per_control * self.worlds.n_worlds

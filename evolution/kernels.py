@@ -16,9 +16,12 @@ nd = ti.types.ndarray()
 
 
 @ti.kernel
-def kernel_accumulate(kind: int, t: float, level: float, head: int, tilt_weight: float, dmap: nd, sens: nd,
-                      xpos: nd, lightpos: nd, acc: nd):
+def kernel_accumulate(kind: int, t: float, level: float, head: int, ha: float, hb: float, hc: float,
+                      tilt_weight: float, dmap: nd, sens: nd, xpos: nd, xmat: nd, lightpos: nd, acc: nd):
     """Add this control period's terms (from the sensors read at its start) to every world's row.
+
+    ``head`` is the head body, (ha, hb, hc) the semi-axes of its ellipsoid (centred on the body
+    frame): the dog is afloat while the highest point of that ellipsoid is above the water level.
 
     The fitness is kept in minimisation form: -F1, F2, F3. ``tilt_weight`` multiplies F1's two tilt
     terms (1: the report's F1 exactly; see fitness.py)."""
@@ -53,5 +56,7 @@ def kernel_accumulate(kind: int, t: float, level: float, head: int, tilt_weight:
         acc[w, A_MIN_D] = ti.min(acc[w, A_MIN_D], d)
         acc[w, A_LAST_D] = d
         acc[w, A_SUM_D] = acc[w, A_SUM_D] + d
-        if xpos[w, head][2] > level:
+        R = xmat[w, head]
+        top = xpos[w, head][2] + ti.sqrt((R[2, 0] * ha) ** 2 + (R[2, 1] * hb) ** 2 + (R[2, 2] * hc) ** 2)
+        if top > level:
             acc[w, A_AFLOAT] = acc[w, A_AFLOAT] + 1.0
