@@ -71,6 +71,26 @@ class ControllerSpec:
         return out
 
 
+# the neutral prior (evolution's starting mean, see neutral_genome): small steps, legs splayed outwards
+NEUTRAL_MU_RAW = -0.8  # mu = 0.018: a 0.13 rad swing
+NEUTRAL_ABD_RAW = 0.7  # 21 degrees of abduction, outwards (root_x > 0 spreads a left leg, < 0 a right one)
+
+
+def neutral_genome(spec: ControllerSpec) -> np.ndarray:
+    """Zero weights and output biases that give a calm standing trot: a small swing amplitude and the
+    legs splayed 21 degrees outwards. Measured on flat ground (2 ms, trot, 12 s): with the legs
+    straight down a 0.27 rad trot rolls the dog onto its side within 4 s; a 0.13 rad trot with 15 to
+    27 degrees of splay keeps its feet for 12 s, a 0.2 rad one falls within 5 to 8 s; legs turned
+    inwards fall within 0.7 s. Evolution starts around this genome so that its first generations are
+    not spent learning not to cross its legs; everything else (walking, turning, standing up) is
+    left to evolution."""
+    g = np.zeros(spec.genome_length)  # with zero weights every hidden unit is tanh(0) = 0
+    bias = g[-N_OUT:]  # the output layer's biases come last
+    bias[OUT_MU:OUT_MU + 4] = np.arctanh(NEUTRAL_MU_RAW)
+    bias[OUT_ABD:OUT_ABD + 4] = np.arctanh(NEUTRAL_ABD_RAW) * np.array([1.0, -1.0, 1.0, -1.0])
+    return g
+
+
 def ann_forward(spec: ControllerSpec, genome, inputs):
     """Plain numpy forward pass: genome (..., G), inputs (..., N_IN) -> raw outputs in (-1, 1)."""
     h = np.asarray(inputs, float)

@@ -1,7 +1,7 @@
 """Four coupled modified Hopf oscillators (SPEC section 4, eqs. 5-7; Righetti and Ijspeert 2008).
 
     dx_i/dt = alpha (mu - r_i^2) x_i - omega_i y_i                      (+ phase coupling, gallop)
-    dy_i/dt = beta  (mu - r_i^2) y_i + omega_i x_i + sum_j k_ij y_j + u_i
+    dy_i/dt = beta  (mu - r_i^2) y_i + omega_i x_i + sum_j k_ij y_j + u_i    (k_ii: see coupling_terms)
     omega_i = omega_stance / (exp(-B y_i) + 1) + omega_swing / (exp(B y_i) + 1)
 
 Order of the oscillators: LF, RF, LH, RH. y > 0 is the stance phase (half-period
@@ -60,9 +60,17 @@ class CPGParams:
 
 
 def coupling_terms(gait: str):
-    """(K (4, 4) sign matrix or zeros, rotation matrices (4, 4, 2, 2) or None) for a gait."""
+    """(K (4, 4) or zeros, rotation matrices (4, 4, 2, 2) or None) for a gait.
+
+    K is the gait's sign matrix with its diagonal set to minus the growth rate of the gait's own
+    pattern (the largest real part of the sign matrix's eigenvalues: 3 for trot, pace and bound, 1
+    for walk). With Righetti and Ijspeert's zero diagonal, the locked pattern sees sum_j k_ij y_j =
+    3 c y_i, an extra growth that moves the limit cycle from mu to about mu + 3c / beta: mu = 0 would
+    still swing the legs by half a radian. With k_ii = -3c the pattern settles at radius sqrt(mu)
+    (mu = 0 stops the legs) and every other pattern still decays, at the same relative rate."""
     if gait in SIGN_MATRICES:
-        return np.asarray(SIGN_MATRICES[gait], float), None
+        S = np.asarray(SIGN_MATRICES[gait], float)
+        return S - np.max(np.linalg.eigvals(S).real) * np.eye(4), None
     # a leg that starts its stance a fraction f of a period later is 2 pi f behind: rotate z_j by
     # phi_j - phi_i to get the state oscillator i should have
     phi = 2 * np.pi * np.asarray(GALLOP_PHASES)

@@ -15,7 +15,7 @@ import time
 
 import numpy as np
 
-from dog.controller import ControllerSpec
+from dog.controller import ControllerSpec, neutral_genome
 from evolution.optim import make_optimizer
 
 from .config import EvolveConfig
@@ -32,13 +32,14 @@ def _atomic(path, text):
 
 def make_optimizer_for(cfg: EvolveConfig, dim: int):
     kw = dict(seed=cfg.seed, bounds=(-cfg.bound, cfg.bound))
+    x0 = neutral_genome(ControllerSpec(hidden=cfg.hidden)) if cfg.init == "neutral" else np.zeros(dim)
     if cfg.optimizer == "rcga":
         kw.update(pop_size=cfg.population, crossover=cfg.crossover, generation=cfg.generation_model,
-                  x0=np.zeros(dim), sigma0=cfg.sigma0)
+                  x0=x0, sigma0=cfg.sigma0)
     elif cfg.optimizer == "pso":
         kw.update(pop_size=cfg.population)
     elif cfg.optimizer == "cma":
-        kw.update(pop_size=cfg.population, x0=np.zeros(dim), sigma0=cfg.sigma0)
+        kw.update(pop_size=cfg.population, x0=x0, sigma0=cfg.sigma0)
     return make_optimizer(cfg.optimizer, dim, **kw)
 
 

@@ -77,7 +77,8 @@ class Renderer:
             sh[0, 2] = np.max(np.linalg.norm(xpos[1:, :2] - sh[0, :2], axis=1)) + 0.08
         self._shadow.from_numpy(sh)
         kernel_shade(self._buf, self._n, self._c, self._cam, self._ivp, self._water, self._shadow, self._img)
-        img = np.ascontiguousarray(self._img.to_numpy().view(np.uint8).reshape(self.height, self.width, 4)[:, :, :3])
+        bgra = self._img.to_numpy().view(np.uint8).reshape(self.height, self.width, 4)
+        img = cv2.cvtColor(bgra, cv2.COLOR_BGRA2BGR)
         self._overlay(img, vp, light, trail, text)
         return img
 

@@ -130,3 +130,25 @@ def test_water_sensor():
     w.sim.set_qpos(q)
     w.run(5)
     assert w.sensors()[0, IN_WATER] == 1.0
+
+
+def test_neutral_genome_stands_with_legs_splayed(worlds):
+    """The neutral genome (evolution's starting mean) holds the dog on its feet for 8 s of its small
+    trot: never fallen (cos roll + cos pitch >= 1.8), torso above 0.18 m, and every leg abducted
+    outwards by 21 degrees (left legs positive root_x, right legs negative)."""
+    from dog.controller import IN_JOINTS, OUT_ABD, neutral_genome
+
+    g = neutral_genome(worlds.spec)
+    raw = ann_forward(worlds.spec, g, np.zeros(35))
+    assert np.allclose(np.rad2deg(np.deg2rad(30) * raw[OUT_ABD:OUT_ABD + 4]), [21, -21, 21, -21])
+    worlds.set_genomes(np.repeat(g[None], 3, axis=0))
+    worlds.reset("stand", yaw_deg=[0.0, 120.0, 240.0])
+    worst_tilt, lowest = 2.0, 1.0
+    for _ in range(400):
+        worlds.control_step()
+        s = worlds.sensors()
+        worst_tilt = min(worst_tilt, float(np.min(s[:, IN_TILT] + s[:, IN_TILT + 1])))
+        lowest = min(lowest, float(np.min(s[:, IN_HEIGHT] * 0.3)))
+    assert worst_tilt >= 1.8 and lowest > 0.18
+    root_x = s[:, IN_JOINTS:IN_JOINTS + 16:4] * 90.0
+    assert np.all(np.sign(root_x) == [1, -1, 1, -1])

@@ -16,6 +16,26 @@ def test_limit_cycle_radius_is_sqrt_mu():
     assert np.all(np.abs(r / np.sqrt(2.0) - 1) < 0.01)
 
 
+@pytest.mark.parametrize("gait", GAITS)
+def test_coupled_gait_amplitude_follows_mu(gait):
+    """Coupled and locked, the swing amplitude (max |x|) is sqrt(mu) within 5% for mu = 0.25 and 1
+    (15% for gallop's rotation coupling), and below 0.35 rad for mu = 0.04: the coupling sets phases,
+    not amplitudes (with a zero diagonal the trot swung 0.58 rad at mu = 0.04)."""
+    tol = 0.15 if gait == "gallop" else 0.05
+    for mu in (0.25, 1.0):
+        t, x, y = run_free(gait, 20.0, mu=mu)
+        amp = np.max(np.abs(x[-500:]), axis=0)
+        assert np.all(np.abs(amp / np.sqrt(mu) - 1) < tol), (mu, amp)
+    t, x, y = run_free(gait, 20.0, mu=0.04)
+    assert np.all(np.max(np.abs(x[-500:]), axis=0) < 0.35)
+
+
+def test_coupled_trot_stops_at_mu_zero():
+    """mu = 0 stops the legs: the locked trot decays towards rest (radius below 0.1 after 10 s)."""
+    t, x, y = run_free("trot", 10.0, mu=0.0)
+    assert np.max(np.hypot(x[-100:], y[-100:])) < 0.1
+
+
 def test_stance_and_swing_half_periods():
     """Uncoupled, the stance half (y > 0) lasts pi / omega_stance and the swing half pi / omega_swing (5%)."""
     ws, ww = 3.0, 9.0
