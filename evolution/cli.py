@@ -215,7 +215,7 @@ def cmd_replay(a) -> int:
     from dog import light
     from evolution.quiet import stdout_to_stderr
     from evolution.tasks import Condition
-    from renders.recording import record, save_recording
+    from renders.recording import record, record_worlds, save_recording
     from renders.video import write_video
 
     if not a.video and not a.record:
@@ -230,6 +230,17 @@ def cmd_replay(a) -> int:
         except ValueError:
             raise ValueError(f"--light {a.light!r}: expected X,Y in metres") from None
         cond = Condition(cond.posture, 0.0, tuple(light.fixed(x, y)))
+    if a.grid:
+        if not a.video or a.record or a.light:
+            raise ValueError("replay --grid: give --video FILE.mp4 only (no --record, no --light)")
+        recs = record_worlds(task, spec, genome[None], task.evaluate)
+        labels = [f"heading {c.yaw_deg:g} deg" + ("" if task.fitness == "F1" else
+                                                    f", light at ({c.light[1]:g}, {c.light[2]:g}) m")
+                  for c in task.evaluate]
+        path = write_video(recs, a.video, camera=a.camera, title=f"{task.name}: evaluation conditions",
+                           labels=labels)
+        print(f"wrote {path}")
+        return 0
     rec = record(task, spec, genome, cond)
     if a.record:
         save_recording(rec, a.record)
@@ -314,6 +325,7 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--record", help="FILE.npz: the documented recording (renders/recording.py)")
     rp.add_argument("--camera", default="follow", choices=["follow", "fixed", "top"])
     rp.add_argument("--light", help="X,Y: one light at this place (m, x forward, y left of the start)")
+    rp.add_argument("--grid", action="store_true", help="every evaluation condition, one tile each, in one video")
     rp.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
     fg = sub.add_parser("figures", help=cmd_figures.__doc__)
     fg.add_argument("what", help="a run directory (with best.npz) or a shipped behaviour's name")

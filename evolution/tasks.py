@@ -58,6 +58,8 @@ class Task:
         if "min_heading_change" in c:  # signed: positive means at least this far to the left
             want = c["min_heading_change"]
             ok &= m["heading_change_deg"] >= want if want > 0 else m["heading_change_deg"] <= want
+        if "max_abs_heading_change" in c:  # keeps going the way it faced
+            ok &= abs(m["heading_change_deg"]) <= c["max_abs_heading_change"]
         if "min_afloat" in c:
             ok &= m["afloat"] >= c["min_afloat"]
         if c.get("no_fall"):
@@ -79,7 +81,7 @@ TASKS = {t.name: t for t in [
     Task("walk", "four-legged walking forward (F2 with a far light ahead)", "land", "F2", 8.0,
          train=(Condition("stand", 0.0), Condition("stand", 120.0)),
          evaluate=(Condition("stand", 60.0), Condition("stand", 240.0)),
-         criteria={"min_forward": 0.5, "no_fall": True}),
+         criteria={"min_forward": 1.0, "max_abs_heading_change": 45.0, "no_fall": True}),
     Task("walk-to-light", "walk to a light placed ahead, to the side or behind (F2)", "land", "F2", 12.0,
          train=_lights([(2.0, 0.0), (1.5, 1.5), (1.5, -1.5), (-1.5, 0.0)]),
          evaluate=_lights([(2.0, 0.5), (0.0, 2.0), (0.0, -2.0), (-2.0, -0.5)]),

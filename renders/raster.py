@@ -57,7 +57,8 @@ def kernel_raster(scr: nd, buf: nd):
 
 @ti.kernel
 def kernel_shade(buf: nd, tri_n: nd, tri_c: nd, cam: nd, inv_vp: nd, water: nd, shadow: nd, img: nd):
-    """img (H, W) uint32 packed BGR (one readback, then a BGRA view). cam: eye (3), light direction (3); inv_vp (4, 4) screen->world;
+    """img (H, W) uint32 packed BGR (one readback, then a BGRA view). cam: eye (3), light direction
+    (3); inv_vp (4, 4) screen->world;
     water: (on, level, r, g, b, alpha); shadow (ns, 3): row 0 a bounding circle (x, y, radius) of all
     shadows, rows 1.. disc centres (x, y, radius) on the ground."""
     H, W = buf.shape[0], buf.shape[1]

@@ -21,26 +21,38 @@ KEYS = ("t", "body_pos", "body_quat", "qpos", "cpg", "sensors", "light_pos", "fi
 
 def record(task, spec, genome, condition) -> dict:
     """Run one genome on one condition (as the evaluator does) and keep every control period of it."""
-    ev = Evaluator(task, 1, spec, conditions=(condition,))
+    return record_worlds(task, spec, np.asarray(genome)[None], (condition,))[0]
+
+
+def record_worlds(task, spec, genomes, conditions) -> list:
+    """Run genomes (n, G) on conditions (as the evaluator does: every genome on every condition, all
+    in one batch) and return one recording per episode, genome-major: index p * len(conditions) + c."""
+    G = np.asarray(genomes, float)
+    ev = Evaluator(task, len(G), spec, conditions=tuple(conditions))
+    W = len(G) * ev.n_cond
     out = {k: [] for k in KEYS}
 
     def keep(e):
         w = e.worlds
-        out["t"].append(w.time)
-        out["body_pos"].append(w.sim.body_pos()[0])
-        out["body_quat"].append(w.sim.body_quat()[0])
-        out["qpos"].append(w.sim.qpos()[0])
-        out["cpg"].append(w.cpg_state()[0])
-        out["sensors"].append(w.sensors()[0])
-        out["light_pos"].append(w.light_positions()[0])
-        out["fitness"].append(e.acc.to_numpy()[0, A_FIT])
+        out["t"].append(np.full(W, w.time))
+        out["body_pos"].append(w.sim.body_pos()[:W])
+        out["body_quat"].append(w.sim.body_quat()[:W])
+        out["qpos"].append(w.sim.qpos()[:W])
+        out["cpg"].append(w.cpg_state()[:W])
+        out["sensors"].append(w.sensors()[:W])
+        out["light_pos"].append(w.light_positions()[:W])
+        out["fitness"].append(e.acc.to_numpy()[:W, A_FIT])
 
-    ev.run(np.asarray(genome)[None], on_step=keep)
-    rec = {k: np.asarray(v, float) for k, v in out.items()}
-    rec["task"] = task.name
-    rec["water_level"] = None if ev.water is None else ev.water.level
-    rec["model"] = ev.worlds.model
-    return rec
+    ev.run(G, on_step=keep)
+    stacked = {k: np.asarray(v, float) for k, v in out.items()}  # (T, W, ...)
+    recs = []
+    for w in range(W):
+        rec = {k: v[:, w] for k, v in stacked.items()}
+        rec["task"] = task.name
+        rec["water_level"] = None if ev.water is None else ev.water.level
+        rec["model"] = ev.worlds.model
+        recs.append(rec)
+    return recs
 
 
 def save_recording(rec: dict, path: str) -> None:

@@ -26,16 +26,24 @@ from tiphys.water import surface_triangles
 from .camera import camera_eye_target, look_at, perspective
 from .raster import EMPTY, kernel_clear, kernel_raster, kernel_shade, project
 
+MAX_DOGS = 200  # the depth buffer keys hold 20 bits of triangle index
+
 
 class Renderer:
-    def __init__(self, model, width: int = 1280, height: int = 720, fov: float = 50.0, resolution: int = 2):
+    """Draws ``n_dogs`` copies of a model (one population overlaid) into one image; buffers are
+    allocated once. ``frame`` takes poses (nbody, ...) for one dog or (n_dogs, nbody, ...)."""
+
+    def __init__(self, model, width: int = 1280, height: int = 720, fov: float = 50.0, resolution: int = 2,
+                 n_dogs: int = 1):
         tiphys.backend.ensure_init()
-        self.model, self.width, self.height, self.fov = model, width, height, fov
+        if not 1 <= n_dogs <= MAX_DOGS:
+            raise ValueError(f"Renderer: n_dogs must be 1 to {MAX_DOGS}, not {n_dogs}")
+        self.model, self.width, self.height, self.fov, self.n_dogs = model, width, height, fov, n_dogs
         tri, tri_body, _, _, tri_geom = surface_triangles(model, resolution, return_geom=True)
         self.tri = tri.reshape(-1, 3, 3)
         self.tri_body = tri_body
-        self.colors = np.asarray(model.geom_rgba)[tri_geom, :3].astype(np.float32)
-        n = len(self.tri)
+        self.colors = np.tile(np.asarray(model.geom_rgba)[tri_geom, :3].astype(np.float32), (n_dogs, 1))
+        n = len(self.tri) * n_dogs
         self._buf = ti.ndarray(ti.i64, (height, width))
         self._scr = ti.ndarray(ti.f32, (n, 3, 3))
         self._n = ti.ndarray(ti.f32, (n, 3))
@@ -44,19 +52,29 @@ class Renderer:
         self._cam = ti.ndarray(ti.f32, (6,))
         self._ivp = ti.ndarray(ti.f32, (4, 4))
         self._water = ti.ndarray(ti.f32, (6,))
-        self._shadow = ti.ndarray(ti.f32, (model.nbody, 3))
+        self._shadow = ti.ndarray(ti.f32, (n_dogs * (model.nbody - 1) + 1, 3))
         self._img = ti.ndarray(ti.u32, (height, width))
 
     def world_triangles(self, xpos, xmat):
-        """The model's triangles in the world for body poses xpos (nbody, 3), xmat (nbody, 3, 3)."""
-        R = xmat[self.tri_body]
-        return np.einsum("tij,tkj->tki", R, self.tri) + xpos[self.tri_body][:, None, :]
+        """The model's triangles in the world for body poses xpos (nbody, 3), xmat (nbody, 3, 3), or
+        for several dogs (n, nbody, 3), (n, nbody, 3, 3): (n * ntri, 3, 3)."""
+        xpos, xmat = np.asarray(xpos), np.asarray(xmat)
+        if xpos.ndim == 2:
+            xpos, xmat = xpos[None], xmat[None]
+        R = xmat[:, self.tri_body]
+        tw = np.einsum("ntij,tkj->ntki", R, self.tri) + xpos[:, self.tri_body][:, :, None, :]
+        return tw.reshape(-1, 3, 3)
 
     def view_projection(self, eye, target):
         return perspective(self.fov, self.width / self.height) @ look_at(eye, target)
 
     def frame(self, xpos, xmat, eye, target, water_level=None, light=None, trail=None, text=()):
         """One BGR image (height, width, 3) uint8."""
+        xpos, xmat = np.asarray(xpos), np.asarray(xmat)
+        if xpos.ndim == 2:
+            xpos, xmat = xpos[None], xmat[None]
+        if len(xpos) != self.n_dogs:
+            raise ValueError(f"Renderer.frame: {len(xpos)} dogs given, the renderer was built for {self.n_dogs}")
         vp = self.view_projection(eye, target)
         tw = self.world_triangles(xpos, xmat)
         nrm = np.cross(tw[:, 1] - tw[:, 0], tw[:, 2] - tw[:, 0])
@@ -69,12 +87,13 @@ class Renderer:
         self._ivp.from_numpy(np.linalg.inv(vp).astype(np.float32))
         w = [0.0, 0.0, 0.18, 0.42, 0.62, 0.45] if water_level is None else [1.0, water_level, 0.18, 0.42, 0.62, 0.45]
         self._water.from_numpy(np.array(w, np.float32))
-        sh = np.zeros((self.model.nbody, 3), np.float32)
+        sh = np.zeros(self._shadow.shape, np.float32)
         if water_level is None:
-            sh[1:, :2] = xpos[1:, :2]
+            centres = xpos[:, 1:, :2].reshape(-1, 2)
+            sh[1:, :2] = centres
             sh[1:, 2] = 0.08  # soft disc shadows under the bodies
-            sh[0, :2] = xpos[1:, :2].mean(axis=0)  # row 0 bounds them all, so most pixels skip the loop
-            sh[0, 2] = np.max(np.linalg.norm(xpos[1:, :2] - sh[0, :2], axis=1)) + 0.08
+            sh[0, :2] = centres.mean(axis=0)  # row 0 bounds them all, so most pixels skip the loop
+            sh[0, 2] = np.max(np.linalg.norm(centres - sh[0, :2], axis=1)) + 0.08
         self._shadow.from_numpy(sh)
         kernel_shade(self._buf, self._n, self._c, self._cam, self._ivp, self._water, self._shadow, self._img)
         bgra = self._img.to_numpy().view(np.uint8).reshape(self.height, self.width, 4)
@@ -115,31 +134,64 @@ def open_writer(path: str, fps: float, size):
     return w, alt, "MJPG"
 
 
-def write_video(rec: dict, path: str, camera: str = "follow", width: int = 1280, height: int = 720,
-                fps: float = 30.0, title: str = "") -> str:
-    """Write a recording (see renders.recording) as a video; returns the path written."""
-    model = rec["model"]
-    renderer = Renderer(model, width, height)
-    t = rec["t"]
-    root = rec["body_pos"][:, 1]
+def write_video(rec, path: str, camera: str = "follow", width: int = 1280, height: int = 720,
+                fps: float = 30.0, title: str = "", layout: str = "grid", labels=None) -> str:
+    """Write a recording (see renders.recording), or a list of them, as a video; returns the path
+    written. Several recordings are drawn as a ``grid`` of tiles (one camera each, e.g. the
+    evaluation conditions or the best individuals) or ``overlay``: all dogs in one scene (a
+    population on one condition), the camera on their mean position. ``labels``: one per recording."""
+    recs = [rec] if isinstance(rec, dict) else list(rec)
+    if not recs:
+        raise ValueError("write_video: no recordings")
+    if layout not in ("grid", "overlay"):
+        raise ValueError(f"write_video: layout must be 'grid' or 'overlay', not {layout!r}")
+    labels = list(labels) if labels is not None else [""] * len(recs)
+    model, t = recs[0]["model"], recs[0]["t"]
     n_frames = max(1, int(round((t[-1] - t[0]) * fps)) + 1)
+    if len(recs) == 1 or layout == "overlay":
+        cols = rows = 1
+        renderer = Renderer(model, width, height, n_dogs=len(recs))
+    else:
+        cols = int(np.ceil(np.sqrt(len(recs))))
+        rows = int(np.ceil(len(recs) / cols))
+        renderer = Renderer(model, width // cols, height // rows)
     tmp = path + f".tmp{os.getpid()}" + os.path.splitext(path)[1]
     writer, written, _ = open_writer(tmp, fps, (width, height))
     try:
         for k in range(n_frames):
             i = min(int(np.searchsorted(t, t[0] + k / fps)), len(t) - 1)
-            xpos = rec["body_pos"][i]
-            xmat = np.array([quat_to_mat(q) for q in rec["body_quat"][i]])
-            eye, target = camera_eye_target(camera, root[i], root[0])
-            lines = [title, f"t = {t[i]:5.2f} s"]
-            if "light_pos" in rec:
-                d = np.linalg.norm(rec["light_pos"][i, :2] - root[i, :2])
-                lines.append(f"distance to light {d:4.2f} m")
-            img = renderer.frame(xpos, xmat, eye, target, rec.get("water_level"),
-                                 rec["light_pos"][i] if "light_pos" in rec else None, root[: i + 1], lines)
+            if cols * rows == 1:
+                img = _draw(renderer, recs, i, camera, [title, f"t = {t[i]:5.2f} s"] if len(recs) > 1
+                            else None, title)
+            else:
+                img = np.zeros((height, width, 3), np.uint8)
+                for j, r in enumerate(recs):
+                    tile = _draw(renderer, [r], i, camera, [labels[j], f"t = {t[i]:5.2f} s"], title)
+                    y0, x0 = (j // cols) * renderer.height, (j % cols) * renderer.width
+                    img[y0:y0 + renderer.height, x0:x0 + renderer.width] = tile
+                cv2.putText(img, title, (20, height - 20), cv2.FONT_HERSHEY_SIMPLEX, 0.8, (20, 20, 20), 2,
+                            cv2.LINE_AA)
             writer.write(img)
     finally:
         writer.release()
     final = path if written == tmp else os.path.splitext(path)[0] + ".avi"
     os.replace(written, final)
     return final
+
+
+def _draw(renderer, recs, i, camera, lines, title):
+    """Frame i of one or more recordings in one scene (the camera on their mean root position)."""
+    roots = np.array([r["body_pos"][:, 1] for r in recs])  # (n, T, 3)
+    subject, start = roots[:, i].mean(axis=0), roots[:, 0].mean(axis=0)
+    xpos = np.array([r["body_pos"][i] for r in recs])
+    xmat = np.array([[quat_to_mat(q) for q in r["body_quat"][i]] for r in recs])
+    eye, target = camera_eye_target(camera, subject, start)
+    r0 = recs[0]
+    if lines is None:
+        lines = [title, f"t = {r0['t'][i]:5.2f} s"]
+        if "light_pos" in r0:
+            d = np.linalg.norm(r0["light_pos"][i, :2] - roots[0, i, :2])
+            lines.append(f"distance to light {d:4.2f} m")
+    light = r0["light_pos"][i] if "light_pos" in r0 else None
+    trail = roots[0, : i + 1] if len(recs) == 1 else None
+    return renderer.frame(xpos, xmat, eye, target, r0.get("water_level"), light, trail, lines)

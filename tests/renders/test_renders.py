@@ -52,6 +52,50 @@ def test_a_known_pose_is_drawn_where_the_projection_puts_it():
     assert not (r2 > g2 > b2 and r2 - b2 > 60)
 
 
+def test_an_overlay_draws_every_dog_where_the_projection_puts_it():
+    """Two dogs in one scene, the second 0.6 m to the left: the projection of each torso shows fur,
+    and the point between them (nothing there) shows the ground."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        model = build_dog()
+    from tiphys.fk import forward_kinematics
+
+    xpos, xmat = forward_kinematics(model, model.keyframe("stand")["qpos"])
+    xpos2 = xpos + [0.0, 0.6, 0.0]
+    r = Renderer(model, 320, 240, n_dogs=2)
+    eye, target = np.array([0.1, -2.0, 0.6]), np.array([0.1, 0.3, 0.15])
+    img = r.frame(np.stack([xpos, xpos2]), np.stack([xmat, xmat]), eye, target)
+    vp = perspective(r.fov, 320 / 240) @ look_at(eye, target)
+
+    def fur(p):
+        h = vp @ np.append(p, 1.0)
+        b, g, rr = img[int((1 - h[1] / h[3]) * 120), int((h[0] / h[3] + 1) * 160)].astype(int)
+        return rr > g > b and rr - b > 40
+
+    torso = xpos[model.body("torso_front")] + [0.06, 0, 0]
+    assert fur(torso) and fur(torso + [0, 0.6, 0]) and not fur(torso + [0, 0.3, -0.2])
+    with pytest.raises(ValueError, match="built for 2"):
+        r.frame(xpos, xmat, eye, target)
+
+
+def test_grid_video_has_one_tile_per_recording(tmp_path, short_recording):
+    """Four recordings as a 2x2 grid: the video decodes at the full size with the expected frame
+    count, and every tile has content (the dog and the ground, not a flat fill)."""
+    path = write_video([short_recording] * 4, str(tmp_path / "g.mp4"), width=320, height=240,
+                       labels=["a", "b", "c", "d"])
+    cap = cv2.VideoCapture(path)
+    ok, f = cap.read()
+    n = 1
+    while cap.read()[0]:
+        n += 1
+    assert ok and f.shape == (240, 320, 3) and n in (18, 19)
+    for ty in (0, 1):
+        for tx in (0, 1):
+            assert f[ty * 120:(ty + 1) * 120, tx * 160:(tx + 1) * 160].std() > 10
+
+
 def test_video_decodes_with_the_expected_frames(tmp_path, short_recording):
     """A video of 0.6 s at 30 fps decodes with OpenCV: 18 or 19 frames of 320x240, with content that
     is not flat and that changes from frame to frame."""
