@@ -157,17 +157,9 @@ def cmd_evolve(a) -> int:
 
 def _load_behaviour(what: str):
     """(task, ControllerSpec, genome) from a run directory or a shipped behaviour's name."""
-    from dog.controller import ControllerSpec
-    from evolution.tasks import get_task
+    from evolution.behaviours import load_behaviour
 
-    shipped = os.path.join(os.path.dirname(__file__), "behaviours")
-    path = os.path.join(what, "best.npz") if os.path.isdir(what) else os.path.join(shipped, f"{what}.npz")
-    if not os.path.exists(path):
-        names = sorted(f[:-4] for f in os.listdir(shipped) if f.endswith(".npz")) if os.path.isdir(shipped) else []
-        raise ValueError(f"{what}: neither a run directory with best.npz nor a shipped behaviour "
-                         f"(shipped: {', '.join(names) or 'none yet'})")
-    with np.load(path) as z:
-        return get_task(str(z["task"])), ControllerSpec(hidden=tuple(int(h) for h in z["hidden"])), z["genome"]
+    return load_behaviour(what)
 
 
 def cmd_eval(a) -> int:

@@ -24,7 +24,9 @@ class EvolveConfig:
     hidden: tuple = (16,)
     bound: float = 3.0  # genes in [-bound, bound]
     sigma0: float = 0.3  # initial spread around the starting genome
-    init: str = "neutral"  # starting genome: "neutral" (dog.controller.neutral_genome) or "zero"
+    # starting genome: "neutral" (dog.controller.neutral_genome), "zero", or a behaviour to start from
+    # (a run directory, a best.npz, or a shipped name) with the same hidden layers
+    init: str = "neutral"
     # F1 shaping: weight of the tilt terms (1 = the report's F1), see fitness.py; unset = the task's default
     f1_tilt_weight: float | None = None
 
@@ -33,8 +35,6 @@ class EvolveConfig:
             raise ConfigError("population must be at least 4 and generations at least 1")
         if self.bound <= 0 or self.sigma0 <= 0:
             raise ConfigError("bound and sigma0 must be positive")
-        if self.init not in ("neutral", "zero"):
-            raise ConfigError(f"init must be 'neutral' or 'zero', not {self.init!r}")
 
     def to_toml(self) -> str:
         lines = []

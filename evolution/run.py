@@ -32,7 +32,7 @@ def _atomic(path, text):
 
 def make_optimizer_for(cfg: EvolveConfig, dim: int):
     kw = dict(seed=cfg.seed, bounds=(-cfg.bound, cfg.bound))
-    x0 = neutral_genome(ControllerSpec(hidden=cfg.hidden)) if cfg.init == "neutral" else np.zeros(dim)
+    x0 = start_genome(cfg, dim)
     if cfg.optimizer == "rcga":
         kw.update(pop_size=cfg.population, crossover=cfg.crossover, generation=cfg.generation_model,
                   x0=x0, sigma0=cfg.sigma0)
@@ -41,6 +41,20 @@ def make_optimizer_for(cfg: EvolveConfig, dim: int):
     elif cfg.optimizer == "cma":
         kw.update(pop_size=cfg.population, x0=x0, sigma0=cfg.sigma0)
     return make_optimizer(cfg.optimizer, dim, **kw)
+
+
+def start_genome(cfg: EvolveConfig, dim: int) -> np.ndarray:
+    """The centre of the first population (config ``init``)."""
+    if cfg.init == "neutral":
+        return neutral_genome(ControllerSpec(hidden=cfg.hidden))
+    if cfg.init == "zero":
+        return np.zeros(dim)
+    from .behaviours import load_behaviour
+
+    _, spec, genome = load_behaviour(cfg.init)
+    if spec.hidden != tuple(cfg.hidden):
+        raise ValueError(f"init {cfg.init}: its controller has hidden layers {spec.hidden}, this run {cfg.hidden}")
+    return genome
 
 
 def save_best(path, cfg: EvolveConfig, genome, value):

@@ -96,3 +96,18 @@ def test_eval_command_prints_one_json_object(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "evolution.cli", "eval", "no-such-thing", "--json"], cwd=ROOT,
                          capture_output=True, text=True, timeout=300)
     assert bad.returncode == 2 and bad.stdout == "" and "no-such-thing" in bad.stderr
+
+
+def test_a_run_can_start_from_another_behaviour(tmp_path):
+    """init = a run directory centres the first population on that run's best genome; a controller
+    of another size is a one-line error naming both."""
+    from evolution.run import start_genome
+
+    evolve(EvolveConfig(**{**TINY, "generations": 1}), str(tmp_path / "r"))
+    best = np.load(tmp_path / "r" / "best.npz")["genome"]
+    cfg = EvolveConfig(**{**TINY, "init": str(tmp_path / "r")})
+    assert np.array_equal(start_genome(cfg, len(best)), best)
+    with pytest.raises(ValueError, match=r"hidden layers \(4,\), this run \(8,\)"):
+        start_genome(EvolveConfig(**{**TINY, "hidden": (8,), "init": str(tmp_path / "r")}), 0)
+    with pytest.raises(ValueError, match="neither a run directory"):
+        start_genome(EvolveConfig(**{**TINY, "init": str(tmp_path / "nothing")}), 0)
