@@ -204,3 +204,11 @@ def kernel_control(t: float, dt: float, substeps: int, use_ann: int, dmap: nd, l
         ctrl[w, dmap[DM_NECK_A]] = 0.0872664626 * raw[w, OUT_NECK]
         ctrl[w, dmap[DM_NECK_A + 1]] = 0.872664626 * raw[w, OUT_NECK + 1]
         ctrl[w, dmap[DM_NECK_A + 2]] = 0.5235987756 * raw[w, OUT_NECK + 2]
+
+
+@ti.kernel
+def kernel_sense(t: float, dmap: nd, sens: nd, cpg: nd, light_f: nd, lightpos: nd, qpos: nd, xpos: nd, xmat: nd,
+                 subvol: nd, con_i: nd, ncon: nd):
+    """The sensors alone (as kernel_control reads them), e.g. to arbitrate before the first control period."""
+    for w in range(qpos.shape[0]):
+        func_sensors(w, t, dmap, qpos, xpos, xmat, subvol, con_i, ncon, light_f, cpg, sens, lightpos)

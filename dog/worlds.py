@@ -20,7 +20,20 @@ from tiphys.rotations import quat_mul
 from . import controller as C
 from .build import build_dog
 from .cpg import GAIT_PHASES, CPGParams, coupling_terms
-from .kernels import CF_ALPHA, CF_B, CF_BETA, CF_COUPLING, CF_FEEDBACK, CF_K, CF_N, CF_R, CF_ROT, DM_N, kernel_control
+from .kernels import (
+    CF_ALPHA,
+    CF_B,
+    CF_BETA,
+    CF_COUPLING,
+    CF_FEEDBACK,
+    CF_K,
+    CF_N,
+    CF_R,
+    CF_ROT,
+    DM_N,
+    kernel_control,
+    kernel_sense,
+)
 from .light import LIGHT_N, fixed
 from .spec import LEGS
 
@@ -127,12 +140,21 @@ class DogWorlds:
         self._put("cpg", np.concatenate([r * np.cos(th), r * np.sin(th)]))
         self.time = 0.0
 
-    def control_step(self) -> None:
-        """One control period: the control kernel, then physics_per_control physics steps."""
+    def sense(self) -> None:
+        """Read the sensors now (kernel_control does so at the start of every control period)."""
+        a, d = self._a, self.sim.device_arrays()
+        kernel_sense(self.time, a["dmap"], a["sens"], a["cpg"], a["light_f"], a["lightpos"], d["qpos"], d["xpos"],
+                     d["xmat"], d["subvol"], d["con_i"], d["ncon"])
+
+    def control_step(self, after_control=None) -> None:
+        """One control period: the control kernel, ``after_control(self)`` if given (it may change the
+        servo targets, e.g. to blend controllers), then physics_per_control physics steps."""
         a, d = self._a, self.sim.device_arrays()
         kernel_control(self.time, self.control_dt, self.cpg_params.substeps, int(self.use_ann), a["dmap"],
                        a["layers"], a["cpg_f"], a["genome"], a["act"], a["raw"], a["sens"], a["cpg"], a["light_f"],
                        a["lightpos"], d["qpos"], d["xpos"], d["xmat"], d["subvol"], d["con_i"], d["ncon"], d["ctrl"])
+        if after_control is not None:
+            after_control(self)
         self.sim.step(self.physics_per_control)
         self.time += self.physics_per_control * self.model.timestep
 

@@ -181,15 +181,7 @@ def cmd_eval(a) -> int:
             raise ValueError(f"--light {a.light!r}: expected X,Y in metres") from None
         conds = (Condition(task.evaluate[0].posture, 0.0, tuple(light.fixed(x, y))),)
     out = Evaluator(task, 1, spec, conditions=conds).outcomes(genome[None])
-    keys = ("final_distance", "min_distance", "distance", "forward", "heading_change_deg", "afloat",
-            "time_to_stand_s")
-    agg = {"task": task.name, "success": all(o["success"] for o in out),
-           "success_rate": float(np.mean([o["success"] for o in out])), "fell": any(o["fell"] for o in out),
-           "duration_s": task.duration_s, "stood": all(o["stood"] for o in out)}
-    for k in keys:
-        vals = [o[k] for o in out if o[k] is not None]
-        agg[k] = float(np.mean(vals)) if vals else None
-    agg["conditions"] = out
+    agg = _outcome_summary(task.name, out, task.duration_s)
     if a.json:
         print(json.dumps(agg))
     else:
@@ -243,6 +235,63 @@ def cmd_replay(a) -> int:
     return 0
 
 
+def _outcome_summary(name, out, duration_s) -> dict:
+    keys = ("final_distance", "min_distance", "distance", "forward", "heading_change_deg", "afloat",
+            "time_to_stand_s")
+    agg = {"task": name, "success": all(o["success"] for o in out),
+           "success_rate": float(np.mean([o["success"] for o in out])), "fell": any(o["fell"] for o in out),
+           "duration_s": duration_s, "stood": all(o["stood"] for o in out)}
+    for k in keys:
+        vals = [o[k] for o in out if o[k] is not None]
+        agg[k] = float(np.mean(vals)) if vals else None
+    agg["conditions"] = out
+    return agg
+
+
+def cmd_compose(a) -> int:
+    """Run a composition of behaviours (land, water or FILE.toml) on its evaluation conditions or a light."""
+    import tiphys
+    from dog import light
+    from evolution.compose import Composer, load_composition
+    from evolution.quiet import stdout_to_stderr
+    from evolution.tasks import Condition
+
+    comp = load_composition(a.what)
+    with stdout_to_stderr():
+        tiphys.init(a.arch)
+    conds = None
+    if a.light:
+        try:
+            x, y = (float(v) for v in a.light.split(","))
+        except ValueError:
+            raise ValueError(f"--light {a.light!r}: expected X,Y in metres") from None
+        conds = (Condition(comp.posture, 0.0, tuple(light.fixed(x, y))),)
+    composer = Composer(comp, conds)
+    if a.video:
+        from renders.recording import collect_worlds
+        from renders.video import write_video
+
+        frames, keep = collect_worlds(composer.ev)
+        out = composer.run(on_step=keep)
+        recs = frames()
+        labels = [" > ".join(b for b, _ in o["behaviours"]) for o in out]
+        path = write_video(recs if len(recs) > 1 else recs[0], a.video, title=f"composition {comp.name}",
+                           labels=labels)
+        print(f"wrote {path}", file=sys.stderr)
+    else:
+        out = composer.run()
+    agg = _outcome_summary(comp.name, out, comp.duration_s)
+    if a.json:
+        print(json.dumps(agg))
+    else:
+        print(f"composition {comp.name}: success {100 * agg['success_rate']:.0f}% of {len(out)} condition(s)")
+        for i, o in enumerate(out):
+            seq = " > ".join(f"{b} ({t:g} s)" for b, t in o["behaviours"])
+            print(f"  {i}: success={o['success']} final_distance={o['final_distance']:.2f} m fell={o['fell']} "
+                  f"afloat={o['afloat']:.2f}  {seq}")
+    return 0
+
+
 def cmd_figures(a) -> int:
     """Write the figures that apply to a behaviour (PNG and PDF): fitness, trajectories, tilt, CPG, gait."""
     import tiphys
@@ -269,7 +318,7 @@ def cmd_figures(a) -> int:
     return 0
 
 
-COMMANDS = {"demo": cmd_demo, "eval": cmd_eval, "replay": cmd_replay, "figures": cmd_figures,
+COMMANDS = {"demo": cmd_demo, "eval": cmd_eval, "replay": cmd_replay, "figures": cmd_figures, "compose": cmd_compose,
             "export-mjcf": cmd_export_mjcf, "cpg": cmd_cpg, "tasks": cmd_tasks, "evolve": cmd_evolve}
 
 
@@ -319,6 +368,12 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--light", help="X,Y: one light at this place (m, x forward, y left of the start)")
     rp.add_argument("--grid", action="store_true", help="every evaluation condition, one tile each, in one video")
     rp.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
+    cp = sub.add_parser("compose", help=cmd_compose.__doc__)
+    cp.add_argument("what", help="land, water (shipped) or FILE.toml")
+    cp.add_argument("--light", help="X,Y: one light at this place (m, x forward, y left of the start)")
+    cp.add_argument("--json", action="store_true", help="print one JSON object")
+    cp.add_argument("--video", help="FILE.mp4: every condition, one tile each")
+    cp.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
     fg = sub.add_parser("figures", help=cmd_figures.__doc__)
     fg.add_argument("what", help="a run directory (with best.npz) or a shipped behaviour's name")
     fg.add_argument("--out", required=True)

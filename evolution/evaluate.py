@@ -70,9 +70,11 @@ class Evaluator:
         self.jitter = np.tile(_jitter(self.worlds.model, self.conds), (self.max_individuals, 1))
         self.steps_done = 0
 
-    def run(self, genomes, on_step=None) -> np.ndarray:
+    def run(self, genomes, on_step=None, hooks=None) -> np.ndarray:
         """Simulate one episode for up to max_individuals genomes; returns the acc rows (W, A_N).
-        ``on_step(evaluator)``, if given, is called after every control period (for recordings)."""
+        ``on_step(evaluator)``, if given, is called after every control period (for recordings);
+        ``hooks`` (e.g. a composition) has ``start(ev)``, ``before(ev)`` (before each control period)
+        and ``after_control(worlds)`` (between the controller and the physics)."""
         G = np.asarray(genomes, float)
         n = len(G)
         if n > self.max_individuals:
@@ -91,10 +93,16 @@ class Evaluator:
         kind = KINDS[self.task.fitness]
         level = 0.0 if self.water is None else self.water.level
         d = self.worlds.sim.device_arrays()
+        if hooks is not None:
+            hooks.start(self)
+        fall_after_stand = int(self.task.fitness == "F1" or self.posture != "stand")
         for _ in range(self.n_control):
             t = self.worlds.time
-            self.worlds.control_step()
-            kernel_accumulate(kind, t, level, self.head, *self.head_axes, self.f1_tilt_weight, self.worlds._a["dmap"],
+            if hooks is not None:
+                hooks.before(self)
+            self.worlds.control_step(None if hooks is None else hooks.after_control)
+            kernel_accumulate(kind, fall_after_stand, t, level, self.head, *self.head_axes, self.f1_tilt_weight,
+                              self.worlds._a["dmap"],
                               self.worlds._a["sens"], d["xpos"], d["xmat"], self.worlds._a["lightpos"], self.acc)
             if on_step is not None:
                 on_step(self)

@@ -16,10 +16,11 @@ nd = ti.types.ndarray()
 
 
 @ti.kernel
-def kernel_accumulate(kind: int, t: float, level: float, head: int, ha: float, hb: float, hc: float,
-                      tilt_weight: float, dmap: nd, sens: nd, xpos: nd, xmat: nd, lightpos: nd, acc: nd):
+def kernel_accumulate(kind: int, fall_after_stand: int, t: float, level: float, head: int, ha: float, hb: float,
+                      hc: float, tilt_weight: float, dmap: nd, sens: nd, xpos: nd, xmat: nd, lightpos: nd, acc: nd):
     """Add this control period's terms (from the sensors read at its start) to every world's row.
 
+    ``fall_after_stand``: a fall counts only once the dog has stood (episodes that start lying).
     ``head`` is the head body, (ha, hb, hc) the semi-axes of its ellipsoid (centred on the body
     frame): the dog is afloat while the highest point of that ellipsoid is above the water level.
 
@@ -50,7 +51,7 @@ def kernel_accumulate(kind: int, t: float, level: float, head: int, ha: float, h
         acc[w, A_STOOD] = stood
         if stood > 0 and acc[w, A_STOOD_T] < 0:
             acc[w, A_STOOD_T] = t
-        if kind == KIND_F1 and acc[w, A_STOOD_T] < 0:  # stand-up starts lying: a fall is one after standing
+        if fall_after_stand != 0 and acc[w, A_STOOD_T] < 0:  # starting lying, a fall is one after standing
             fall = 0.0
         acc[w, A_FELL] = ti.max(acc[w, A_FELL], fall)
         acc[w, A_MIN_D] = ti.min(acc[w, A_MIN_D], d)

@@ -29,7 +29,15 @@ def record_worlds(task, spec, genomes, conditions) -> list:
     in one batch) and return one recording per episode, genome-major: index p * len(conditions) + c."""
     G = np.asarray(genomes, float)
     ev = Evaluator(task, len(G), spec, conditions=tuple(conditions))
-    W = len(G) * ev.n_cond
+    frames, keep = collect_worlds(ev, len(G) * ev.n_cond)
+    ev.run(G, on_step=keep)
+    return frames()
+
+
+def collect_worlds(ev, n_worlds=None):
+    """(frames, keep): pass ``keep`` as an Evaluator.run on_step callback; ``frames()`` then returns one
+    recording per world (the first ``n_worlds``, default all)."""
+    W = ev.worlds.n_worlds if n_worlds is None else int(n_worlds)
     out = {k: [] for k in KEYS}
 
     def keep(e):
@@ -43,16 +51,18 @@ def record_worlds(task, spec, genomes, conditions) -> list:
         out["light_pos"].append(w.light_positions()[:W])
         out["fitness"].append(e.acc.to_numpy()[:W, A_FIT])
 
-    ev.run(G, on_step=keep)
-    stacked = {k: np.asarray(v, float) for k, v in out.items()}  # (T, W, ...)
-    recs = []
-    for w in range(W):
-        rec = {k: v[:, w] for k, v in stacked.items()}
-        rec["task"] = task.name
-        rec["water_level"] = None if ev.water is None else ev.water.level
-        rec["model"] = ev.worlds.model
-        recs.append(rec)
-    return recs
+    def frames():
+        stacked = {k: np.asarray(v, float) for k, v in out.items()}  # (T, W, ...)
+        recs = []
+        for w in range(W):
+            rec = {k: v[:, w] for k, v in stacked.items()}
+            rec["task"] = ev.task.name
+            rec["water_level"] = None if ev.water is None else ev.water.level
+            rec["model"] = ev.worlds.model
+            recs.append(rec)
+        return recs
+
+    return frames, keep
 
 
 def save_recording(rec: dict, path: str) -> None:

@@ -1,0 +1,228 @@
+"""Behaviour composition (SPEC section 6): evolved controllers run in sequence or by arbitration on
+sensed conditions, batched on the device (``compose_kernels``).
+
+A composition is described in TOML::
+
+    name = "land"
+    env = "land"                 # or "water"
+    posture = "lie-right"        # start posture of every evaluation condition
+    duration_s = 30.0
+    default = "walk-to-light"    # the behaviour when no rule matches
+    dwell_s = 0.5                # a behaviour runs at least this long before another takes over
+    blend_s = 0.3                # servo targets blend from the old controller to the new one
+    criteria = { max_final_distance = 0.5, stood_at_end = true }   # evolution.tasks.Task criteria
+
+    [behaviours]                 # name -> a shipped behaviour, a run directory or a best.npz
+    stand-up = "stand-up"
+    walk-to-light = "walk-to-light"
+
+    [[rule]]                     # rules in priority order: the first whose clauses all hold wins
+    use = "stand-up"
+    when = ["upright < 1.8"]     # clauses: QUANTITY < VALUE or QUANTITY > VALUE
+
+    [[condition]]                # evaluation conditions (lights in the start frame, m)
+    yaw_deg = 30.0
+    light = [2.0, 0.5]
+
+Quantities: ``upright`` (cos roll + cos pitch, 2 = level), ``height`` (torso, m), ``bearing`` (deg
+to the light, positive left), ``abs_bearing``, ``distance`` (m, to the light, capped at 5), ``water``
+(1 while the torso is wet), ``time`` (s). Relative paths in ``[behaviours]`` are relative to the file.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from dataclasses import dataclass
+
+import numpy as np
+import taichi as ti
+import tomllib
+
+from dog import light as L
+
+from .behaviours import load_behaviour
+from .compose_kernels import MAX_CLAUSES, RI_N_COLS, kernel_arbitrate, kernel_blend
+from .evaluate import Evaluator, outcome
+from .tasks import Condition, Task
+
+QUANTITIES = {"upright": 0, "height": 1, "bearing": 2, "abs_bearing": 3, "distance": 4, "water": 5, "time": 6}
+SHIPPED = os.path.join(os.path.dirname(__file__), "compositions")
+_CLAUSE = re.compile(r"^\s*([a-z_]+)\s*([<>])\s*(-?\d+(?:\.\d*)?(?:[eE]-?\d+)?)\s*$")
+_KEYS = {"name", "env", "posture", "duration_s", "default", "dwell_s", "blend_s", "criteria", "behaviours", "rule",
+         "condition", "summary"}
+
+
+@dataclass(frozen=True)
+class Rule:
+    use: str
+    clauses: tuple  # ((quantity, "<" or ">", value), ...)
+
+
+@dataclass(frozen=True)
+class Composition:
+    name: str
+    env: str
+    posture: str
+    duration_s: float
+    default: str
+    behaviours: tuple  # ((name, source), ...)
+    rules: tuple
+    conditions: tuple  # tasks.Condition
+    criteria: dict
+    dwell_s: float = 0.5
+    blend_s: float = 0.3
+    summary: str = ""
+
+    def task(self) -> Task:
+        """The task this composition is evaluated as (F2 on land, F3 in water)."""
+        return Task(self.name, self.summary, self.env, "F2" if self.env == "land" else "F3", self.duration_s,
+                    train=self.conditions, evaluate=self.conditions, criteria=dict(self.criteria))
+
+
+class CompositionError(ValueError):
+    pass
+
+
+def shipped_compositions() -> list:
+    return sorted(f[:-5] for f in os.listdir(SHIPPED) if f.endswith(".toml")) if os.path.isdir(SHIPPED) else []
+
+
+def load_composition(what: str) -> Composition:
+    """A composition from a TOML file or a shipped name (``land``, ``water``)."""
+    path = what if what.endswith(".toml") else os.path.join(SHIPPED, f"{what}.toml")
+    try:
+        with open(path, "rb") as f:
+            d = tomllib.load(f)
+    except FileNotFoundError:
+        raise CompositionError(f"{what}: no such composition file (shipped: {', '.join(shipped_compositions())})") \
+            from None
+    except tomllib.TOMLDecodeError as e:
+        raise CompositionError(f"{path}: malformed TOML ({e})") from None
+
+    def need(k, kind):
+        if k not in d:
+            raise CompositionError(f"{path}: missing key {k!r}")
+        if not isinstance(d[k], kind):
+            raise CompositionError(f"{path}: {k!r} must be a {kind.__name__}")
+        return d[k]
+
+    unknown = set(d) - _KEYS
+    if unknown:
+        raise CompositionError(f"{path}: unknown key(s) {', '.join(sorted(unknown))}; "
+                               f"known: {', '.join(sorted(_KEYS))}")
+    env = need("env", str)
+    if env not in ("land", "water"):
+        raise CompositionError(f"{path}: env must be 'land' or 'water', not {env!r}")
+    base = os.path.dirname(os.path.abspath(path))
+    behaviours = []
+    for name, src in need("behaviours", dict).items():
+        local = os.path.join(base, src)
+        behaviours.append((name, local if os.path.exists(local) else src))
+    names = [b[0] for b in behaviours]
+    rules = []
+    for k, r in enumerate(d.get("rule", [])):
+        if r.get("use") not in names:
+            raise CompositionError(f"{path}: rule {k + 1} uses {r.get('use')!r}, not one of the behaviours {names}")
+        when = r.get("when", [])
+        if not isinstance(when, list) or len(when) > MAX_CLAUSES:
+            raise CompositionError(f"{path}: rule {k + 1}: 'when' must be a list of at most {MAX_CLAUSES} clauses")
+        clauses = []
+        for c in when:
+            m = _CLAUSE.match(str(c))
+            if not m or m.group(1) not in QUANTITIES:
+                raise CompositionError(f"{path}: rule {k + 1}: cannot read clause {c!r} (QUANTITY < VALUE or "
+                                       f"QUANTITY > VALUE; quantities: {', '.join(QUANTITIES)})")
+            clauses.append((m.group(1), m.group(2), float(m.group(3))))
+        rules.append(Rule(r["use"], tuple(clauses)))
+    default = need("default", str)
+    if default not in names:
+        raise CompositionError(f"{path}: default {default!r} is not one of the behaviours {names}")
+    posture = d.get("posture", "stand")
+    conds = []
+    for k, c in enumerate(d.get("condition", [])):
+        lt = c.get("light", [10.0, 0.0])
+        if not (isinstance(lt, list) and len(lt) == 2):
+            raise CompositionError(f"{path}: condition {k + 1}: light must be [x, y] in metres")
+        conds.append(Condition(posture, float(c.get("yaw_deg", 0.0)), tuple(L.fixed(float(lt[0]), float(lt[1]))),
+                               float(c.get("jitter_deg", 0.0)), int(c.get("seed", 0))))
+    if not conds:
+        raise CompositionError(f"{path}: no [[condition]]")
+    return Composition(str(d.get("name", os.path.basename(path)[:-5])), env, posture, float(need("duration_s", float)),
+                       default, tuple(behaviours), tuple(rules), tuple(conds), dict(d.get("criteria", {})),
+                       float(d.get("dwell_s", 0.5)), float(d.get("blend_s", 0.3)), str(d.get("summary", "")))
+
+
+class Composer:
+    """Runs a composition on its conditions (or others) as worlds of one batch; ``hooks`` for Evaluator.run."""
+
+    def __init__(self, comp: Composition, conditions=None):
+        self.comp = comp
+        loaded = [load_behaviour(src) for _, src in comp.behaviours]
+        specs = {s.hidden for _, s, _ in loaded}
+        if len(specs) != 1:
+            raise CompositionError(f"composition {comp.name}: its behaviours' controllers differ in size {specs}")
+        for (name, _), (task, _, _) in zip(comp.behaviours, loaded):
+            if task.env != comp.env:
+                raise CompositionError(f"composition {comp.name}: behaviour {name} was evolved for {task.env}, "
+                                       f"the composition runs on {comp.env}")
+        self.spec = loaded[0][1]
+        self.names = [b[0] for b in comp.behaviours]
+        self.task = comp.task()
+        self.conditions = tuple(conditions) if conditions is not None else comp.conditions
+        self.ev = Evaluator(self.task, 1, self.spec, conditions=self.conditions)
+        W = self.ev.worlds.n_worlds
+        real = self.ev.worlds._a["genome"].dtype
+        self.bank = ti.ndarray(real, (len(loaded), self.spec.genome_length))
+        self.bank.from_numpy(np.array([g for _, _, g in loaded]).astype(self.ev._np))
+        ri = np.zeros((max(len(comp.rules), 1), RI_N_COLS), np.int32)
+        rf = np.zeros((max(len(comp.rules), 1), MAX_CLAUSES), self.ev._np)
+        for k, r in enumerate(comp.rules):
+            ri[k, 0], ri[k, 1] = self.names.index(r.use), len(r.clauses)
+            for c, (q, op, v) in enumerate(r.clauses):
+                ri[k, 2 + 2 * c], ri[k, 3 + 2 * c], rf[k, c] = QUANTITIES[q], int(op == ">"), v
+        if not comp.rules:  # a rule that never matches (no clauses would always match)
+            ri[0, 0], ri[0, 1], ri[0, 2], ri[0, 3], rf[0, 0] = self.names.index(comp.default), 1, 6, 0, -1.0
+        self.rule_i, self.rule_f = ti.ndarray(ti.i32, ri.shape), ti.ndarray(real, rf.shape)
+        self.rule_i.from_numpy(ri)
+        self.rule_f.from_numpy(rf)
+        self.active = ti.ndarray(ti.i32, (W,))
+        self.t_switch = ti.ndarray(real, (W,))
+        nu = self.ev.worlds.model.nu
+        self.ctrl_hold = ti.ndarray(real, (W, nu))
+        self.default = self.names.index(comp.default)
+        self.history = []  # per control period: active behaviour per world (filled by run)
+
+    # hooks for Evaluator.run
+    def start(self, ev):
+        self.active.from_numpy(np.full(self.active.shape, -1, np.int32))
+        ev.worlds.sense()
+        self.history = []
+
+    def before(self, ev):
+        w, d = ev.worlds, ev.worlds.sim.device_arrays()
+        kernel_arbitrate(w.time, self.comp.dwell_s, self.default, self.rule_i, self.rule_f, w._a["sens"], self.bank,
+                         self.active, self.t_switch, d["ctrl"], self.ctrl_hold, w._a["genome"])
+        self.history.append(self.active.to_numpy().copy())
+
+    def after_control(self, worlds):
+        kernel_blend(worlds.time, self.comp.blend_s, self.t_switch, self.ctrl_hold, worlds.sim.device_arrays()["ctrl"])
+
+    def run(self, on_step=None):
+        """Run every condition once; returns the outcome metrics per condition, with the sequence of
+        behaviours each used (``behaviours``: [[name, start time s], ...])."""
+        ev = self.ev
+        acc = ev.run(np.zeros((1, self.spec.genome_length)), on_step=on_step, hooks=self)
+        q, failed = ev.worlds.sim.qpos(), ev.worlds.sim.failed()
+        hist = np.array(self.history)  # (T, W)
+        out = []
+        for w in range(len(self.conditions)):
+            m = outcome(self.task, acc[w], ev.start_q[w], q[w], failed[w])
+            seq, last = [], None
+            for k, b in enumerate(hist[:, w]):
+                if b != last:
+                    seq.append([self.names[b], round(k * self.task.control_dt, 2)])
+                    last = b
+            m["behaviours"] = seq
+            out.append(m)
+        return out

@@ -1,0 +1,76 @@
+"""Arbitration between evolved controllers on the device: rules on sensed quantities choose each
+world's behaviour; a switch copies that behaviour's genome into the world's row and blends the servo
+targets from the old controller's to the new one's (the CPG state carries over unchanged)."""
+
+import taichi as ti
+
+from dog.controller import IN_HEIGHT, IN_LIGHT, IN_TILT, IN_WATER
+
+nd = ti.types.ndarray()
+
+# sensed quantities a rule can test (see compose.QUANTITIES)
+Q_UPRIGHT, Q_HEIGHT, Q_BEARING, Q_ABS_BEARING, Q_DISTANCE, Q_WATER, Q_TIME = range(7)
+MAX_CLAUSES = 3
+# rule_i columns: behaviour, number of clauses, then (quantity, op) per clause; op 0 is <, 1 is >
+RI_BEHAVIOUR, RI_N, RI_CLAUSES = 0, 1, 2
+RI_N_COLS = 2 + 2 * MAX_CLAUSES
+
+
+@ti.func
+def func_quantity(w, q, t, sens: ti.template()):
+    v = t
+    if q == Q_UPRIGHT:
+        v = sens[w, IN_TILT] + sens[w, IN_TILT + 1]
+    elif q == Q_HEIGHT:
+        v = sens[w, IN_HEIGHT] * 0.3
+    elif q == Q_BEARING or q == Q_ABS_BEARING:
+        v = ti.atan2(sens[w, IN_LIGHT + 2], sens[w, IN_LIGHT + 1]) * 57.29577951308232
+        if q == Q_ABS_BEARING:
+            v = ti.abs(v)
+    elif q == Q_DISTANCE:
+        v = sens[w, IN_LIGHT] * 5.0
+    elif q == Q_WATER:
+        v = sens[w, IN_WATER]
+    return v
+
+
+@ti.kernel
+def kernel_arbitrate(t: float, dwell: float, default: int, rule_i: nd, rule_f: nd, sens: nd, bank: nd,
+                     active: nd, t_switch: nd, ctrl: nd, ctrl_hold: nd, genome: nd):
+    """Per world: the first rule whose clauses all hold names the behaviour (else ``default``); a world
+    switches when that differs from its active one and it has run the active one for ``dwell`` s
+    (or has none yet, active = -1)."""
+    for w in range(active.shape[0]):
+        choice = default
+        found = 0
+        for r in range(rule_i.shape[0]):
+            if found == 0:
+                ok = 1
+                for c in range(rule_i[r, RI_N]):
+                    v = func_quantity(w, rule_i[r, RI_CLAUSES + 2 * c], t, sens)
+                    if rule_i[r, RI_CLAUSES + 2 * c + 1] == 0:
+                        if not v < rule_f[r, c]:
+                            ok = 0
+                    elif not v > rule_f[r, c]:
+                        ok = 0
+                if ok == 1:
+                    choice = rule_i[r, RI_BEHAVIOUR]
+                    found = 1
+        if choice != active[w] and (active[w] < 0 or t - t_switch[w] >= dwell):
+            active[w] = choice
+            t_switch[w] = t
+            for u in range(ctrl.shape[1]):
+                ctrl_hold[w, u] = ctrl[w, u]
+            for g in range(genome.shape[1]):
+                genome[w, g] = bank[choice, g]
+
+
+@ti.kernel
+def kernel_blend(t: float, blend: float, t_switch: nd, ctrl_hold: nd, ctrl: nd):
+    """Servo targets move linearly from those held at the switch to the new controller's, over ``blend`` s."""
+    for w in range(ctrl.shape[0]):
+        a = 1.0
+        if blend > 0:
+            a = ti.min((t - t_switch[w]) / blend, 1.0)
+        for u in range(ctrl.shape[1]):
+            ctrl[w, u] = ctrl_hold[w, u] + a * (ctrl[w, u] - ctrl_hold[w, u])

@@ -1,0 +1,101 @@
+"""Composition: rules choose behaviours on the device, switches copy genomes and blend the servo
+targets, and composition files are checked with one-line errors."""
+
+import numpy as np
+import pytest
+
+from dog.controller import OUT_MU, OUT_OFFSET, ControllerSpec, neutral_genome
+from evolution.compose import Composer, CompositionError, load_composition
+
+SPEC = ControllerSpec(hidden=(4,))
+
+
+def _behaviour(path, task, genome):
+    np.savez(path, genome=genome, task=task, hidden=np.asarray(SPEC.hidden))
+    return str(path)
+
+
+def _comp(tmp_path, blend, extra=""):
+    calm = neutral_genome(SPEC)
+    bold = calm.copy()
+    bias = bold[-20:]  # the output biases (a view)
+    bias[OUT_MU:OUT_MU + 4] = 2.0  # big strides
+    bias[OUT_OFFSET:OUT_OFFSET + 4] = [0.8, 0.8, -0.8, -0.8]
+    _behaviour(tmp_path / "calm.npz", "walk", calm)
+    _behaviour(tmp_path / "bold.npz", "walk-to-light", bold)
+    p = tmp_path / f"c{blend}.toml"
+    p.write_text(f"""
+name = "t"
+env = "land"
+duration_s = 1.2
+default = "calm"
+dwell_s = 0.2
+blend_s = {blend}
+criteria = {{ no_fall = true }}
+{extra}
+[behaviours]
+calm = "calm.npz"
+bold = "bold.npz"
+
+[[rule]]
+use = "bold"
+when = ["time > 0.5"]
+
+[[condition]]
+light = [2.0, 0.0]
+
+[[condition]]
+yaw_deg = 90.0
+light = [0.0, 2.0]
+""")
+    return load_composition(str(p))
+
+
+def _run(comp):
+    c = Composer(comp)
+    ctrl = []
+    c.run(on_step=lambda ev: ctrl.append(ev.worlds.sim.ctrl()))
+    return c, np.array(ctrl), np.array(c.history)
+
+
+def test_rules_switch_behaviours_at_the_stated_condition(tmp_path):
+    """'time > 0.5' hands every world from the default to the rule's behaviour at the first control
+    period after 0.5 s (t = 0.52 s), and that world's genome is then the new behaviour's."""
+    c, _, hist = _run(_comp(tmp_path, 0.3))
+    t = np.arange(len(hist)) * 0.02
+    switch = np.argmax(hist[:, 0] == 1)
+    assert np.all(hist[t < 0.5 - 1e-9] == 0) and t[switch] == pytest.approx(0.52) and np.all(hist[switch:] == 1)
+    g = c.ev.worlds._a["genome"].to_numpy()
+    assert np.allclose(g, np.load(tmp_path / "bold.npz")["genome"], atol=1e-6)
+
+
+def test_blending_makes_the_hand_over_smooth(tmp_path):
+    """Without blending the servo targets jump at the switch; with a 0.3 s blend the largest change
+    between control periods around the switch is at most a third of that jump."""
+    _, hard, _ = _run(_comp(tmp_path, 0.0))
+    _, soft, _ = _run(_comp(tmp_path, 0.3))
+    k = 26  # the control period of the switch
+    jump_hard = np.abs(np.diff(hard[k - 2:k + 3], axis=0)).max()
+    jump_soft = np.abs(np.diff(soft[k - 2:k + 3], axis=0)).max()
+    assert jump_hard > 0.3 and jump_soft < jump_hard / 3
+
+
+@pytest.mark.parametrize("bad, message", [
+    ("colour = 3", "unknown key"),
+    ("[[rule]]\nuse = \"bold\"\nwhen = [\"speed > 1\"]", "cannot read clause 'speed > 1'"),
+    ("[[rule]]\nuse = \"nobody\"", "rule 2 uses 'nobody'"),
+])
+def test_bad_composition_files_are_one_line_errors(tmp_path, bad, message):
+    """A malformed composition names the file and the problem."""
+    good = _comp(tmp_path, 0.3)
+    assert good.name == "t"
+    p = tmp_path / "c0.3.toml"
+    text = p.read_text()
+    if bad.startswith("[[rule]]"):
+        text = text.replace("[[condition]]", bad + "\n\n[[condition]]", 1)
+    else:
+        text = bad + "\n" + text
+    p.write_text(text)
+    with pytest.raises(CompositionError, match=message) as e:
+        load_composition(str(p))
+    assert str(p) in str(e.value) and "\n" not in str(e.value)
