@@ -12,11 +12,15 @@ them a dog lying on its side could only paddle parallel to the ground.
 
 Joint targets from the CPG, per leg i (documented in docs/dog.md):
   root_z  = offset_i + x_i                                    (swing the leg fore and aft)
-  upper_z = flex_i * max(0, -y_i)                              (bend the middle joint in swing)
-  lower_z = -flex_i * max(0, -y_i) / 2                         (and the lower joint, opposite)
+  upper_z = flex_i * lift * max(0, -y_i)                       (bend the middle joint in swing)
+  lower_z = -flex_i * lift * max(0, -y_i) / 2                  (and the lower joint, opposite)
   root_x  = abduction_i                                        (from the ANN, not the CPG)
 with x_i, y_i in radians (the limit cycle radius sqrt(mu_i) is the swing amplitude) and
-flex_i = +1 for fore legs, -1 for hind legs (their middle joints bend the other way).
+flex_i = +1 for fore legs, -1 for hind legs (their middle joints bend the other way), and the lift
+gain ``CPGParams.lift`` (2.5): with lift 1 a 0.27 rad swing bent the knee by at most 0.27 rad and
+raised the paw by about 3 mm, so the feet dragged through the swing; measured over 8 s of fixed
+outputs (12 settings around the neutral genome) the farthest forward run was 0.55 m with lift 1
+and 1.9 m with lift 2.5.
 """
 
 from __future__ import annotations

@@ -53,6 +53,7 @@ class CPGParams:
     gait: str = "trot"
     substeps: int = 4
     feedback: float = 0.0  # load feedback, 0 (off) to 1 (a loaded leg is fully held in stance)
+    lift: float = 2.5  # swing lift gain of the joint mapping: knee bend = lift * max(0, -y) (dog.controller)
 
     def __post_init__(self):
         if self.gait not in GAIT_PHASES:

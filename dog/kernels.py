@@ -38,9 +38,9 @@ nd = ti.types.ndarray()
 DM_LEG_Q, DM_LEG_A, DM_TORSO_A, DM_NECK_A, DM_PAW_G, DM_BODY = 0, 16, 32, 35, 38, 42
 DM_N = 43
 # cpg_f layout: K (16, row-major), rotation matrices (64: i, j, 2x2), alpha, beta, b, coupling, use rotation,
-# feedback gain
-CF_K, CF_R, CF_ALPHA, CF_BETA, CF_B, CF_COUPLING, CF_ROT, CF_FEEDBACK = 0, 16, 80, 81, 82, 83, 84, 85
-CF_N = 86
+# feedback gain, swing lift gain
+CF_K, CF_R, CF_ALPHA, CF_BETA, CF_B, CF_COUPLING, CF_ROT, CF_FEEDBACK, CF_LIFT = 0, 16, 80, 81, 82, 83, 84, 85, 86
+CF_N = 87
 
 
 @ti.func
@@ -194,7 +194,7 @@ def kernel_control(t: float, dt: float, substeps: int, use_ann: int, dmap: nd, l
         for leg in ti.static(range(4)):
             flex = 1.0 if leg < 2 else -1.0
             x = cpg[w, leg]
-            swing = ti.max(0.0, -cpg[w, 4 + leg])
+            swing = cpg_f[CF_LIFT] * ti.max(0.0, -cpg[w, 4 + leg])
             ctrl[w, dmap[DM_LEG_A + 4 * leg]] = 0.5235987756 * raw[w, OUT_ABD + leg]
             ctrl[w, dmap[DM_LEG_A + 4 * leg + 1]] = 1.0471975512 * raw[w, OUT_OFFSET + leg] + x
             ctrl[w, dmap[DM_LEG_A + 4 * leg + 2]] = flex * swing

@@ -26,6 +26,7 @@ from .kernels import (
     CF_BETA,
     CF_COUPLING,
     CF_FEEDBACK,
+    CF_LIFT,
     CF_K,
     CF_N,
     CF_R,
@@ -100,6 +101,7 @@ class DogWorlds:
             f[CF_ROT] = 1.0
         f[CF_ALPHA], f[CF_BETA], f[CF_B], f[CF_COUPLING] = p.alpha, p.beta, p.b, p.coupling
         f[CF_FEEDBACK] = p.feedback
+        f[CF_LIFT] = p.lift
         return f
 
     def _put(self, name, a):
