@@ -292,6 +292,27 @@ def cmd_compose(a) -> int:
     return 0
 
 
+def cmd_reproduce(a) -> int:
+    """Every experiment of the report end to end: evolve, compose, evaluate, render, DIR/report.md."""
+    import tiphys
+    from evolution.quiet import stdout_to_stderr
+    from evolution.reproduce import reproduce
+
+    with stdout_to_stderr():
+        tiphys.init(a.arch)
+    t0 = time.perf_counter()
+
+    def log(msg):
+        print(f"[{time.perf_counter() - t0:7.0f} s] {msg}", file=sys.stderr, flush=True)
+
+    with stdout_to_stderr():
+        res = reproduce(a.out, quick=a.quick, seed=a.seed, arch=a.arch, log=log)
+    print(f"wrote {os.path.join(a.out, 'report.md')} ({len(res['experiments'])} behaviours, "
+          f"{len(res['compositions'])} compositions, {res['wall_s'] / 60:.1f} min); videos in "
+          f"{os.path.join(a.out, 'videos')}, figures in {os.path.join(a.out, 'figures')}")
+    return 0
+
+
 def cmd_figures(a) -> int:
     """Write the figures that apply to a behaviour (PNG and PDF): fitness, trajectories, tilt, CPG, gait."""
     import tiphys
@@ -319,6 +340,7 @@ def cmd_figures(a) -> int:
 
 
 COMMANDS = {"demo": cmd_demo, "eval": cmd_eval, "replay": cmd_replay, "figures": cmd_figures, "compose": cmd_compose,
+            "reproduce": cmd_reproduce,
             "export-mjcf": cmd_export_mjcf, "cpg": cmd_cpg, "tasks": cmd_tasks, "evolve": cmd_evolve}
 
 
@@ -374,6 +396,11 @@ def build_parser() -> argparse.ArgumentParser:
     cp.add_argument("--json", action="store_true", help="print one JSON object")
     cp.add_argument("--video", help="FILE.mp4: every condition, one tile each")
     cp.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
+    rr = sub.add_parser("reproduce", help=cmd_reproduce.__doc__)
+    rr.add_argument("--out", required=True)
+    rr.add_argument("--quick", action="store_true", help="toy sizes, in minutes (not results)")
+    rr.add_argument("--seed", type=int, default=0)
+    rr.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
     fg = sub.add_parser("figures", help=cmd_figures.__doc__)
     fg.add_argument("what", help="a run directory (with best.npz) or a shipped behaviour's name")
     fg.add_argument("--out", required=True)

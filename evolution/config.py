@@ -27,6 +27,7 @@ class EvolveConfig:
     # starting genome: "neutral" (dog.controller.neutral_genome), "zero", or a behaviour to start from
     # (a run directory, a best.npz, or a shipped name) with the same hidden layers
     init: str = "neutral"
+    episode_s: float | None = None  # episode length override (s); unset = the task's (for smoke runs)
     # F1 shaping: weight of the tilt terms (1 = the report's F1), see fitness.py; unset = the task's default
     f1_tilt_weight: float | None = None
 

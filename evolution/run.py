@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import os
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -66,6 +67,8 @@ def save_best(path, cfg: EvolveConfig, genome, value):
 
 def evolve(cfg: EvolveConfig, out: str, resume: bool = False, progress=None) -> dict:
     task = get_task(cfg.task)
+    if cfg.episode_s is not None:
+        task = replace(task, duration_s=float(cfg.episode_s))
     spec = ControllerSpec(hidden=cfg.hidden)
     opt = make_optimizer_for(cfg, spec.genome_length)
     os.makedirs(out, exist_ok=True)
@@ -97,7 +100,7 @@ def evolve(cfg: EvolveConfig, out: str, resume: bool = False, progress=None) -> 
         if progress:
             progress(m)
     wall = elapsed0 + time.perf_counter() - t0
-    final = Evaluator(task, 1, spec, conditions="evaluate")
+    final = Evaluator(task, 1, spec, conditions="evaluate", f1_tilt_weight=cfg.f1_tilt_weight)
     outcomes = final.outcomes(opt.best[0][None])
     summary = {"task": cfg.task, "generations": opt.generation, "evaluations": opt.evaluations,
                "best_fitness": opt.best[1], "success_rate": float(np.mean([o["success"] for o in outcomes])),
