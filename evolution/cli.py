@@ -155,6 +155,17 @@ def cmd_evolve(a) -> int:
     return 0
 
 
+def _parse_light(text: str):
+    """X,Y in metres (x forward, y to the left of the start) from --light."""
+    try:
+        x, y = (float(v) for v in text.split(","))
+    except ValueError:
+        raise ValueError(f"--light {text!r}: expected X,Y in metres") from None
+    if not (np.isfinite(x) and np.isfinite(y)):
+        raise ValueError(f"--light {text!r}: X and Y must be finite")
+    return x, y
+
+
 def _load_behaviour(what: str):
     """(task, ControllerSpec, genome) from a run directory or a shipped behaviour's name."""
     from evolution.behaviours import load_behaviour
@@ -175,10 +186,7 @@ def cmd_eval(a) -> int:
     task, spec, genome = _load_behaviour(a.what)
     conds = "evaluate"
     if a.light:
-        try:
-            x, y = (float(v) for v in a.light.split(","))
-        except ValueError:
-            raise ValueError(f"--light {a.light!r}: expected X,Y in metres") from None
+        x, y = _parse_light(a.light)
         conds = (Condition(task.evaluate[0].posture, 0.0, tuple(light.fixed(x, y))),)
     out = Evaluator(task, 1, spec, conditions=conds).outcomes(genome[None])
     agg = _outcome_summary(task.name, out, task.duration_s)
@@ -209,10 +217,7 @@ def cmd_replay(a) -> int:
     task, spec, genome = _load_behaviour(a.what)
     cond = task.evaluate[0]
     if a.light:
-        try:
-            x, y = (float(v) for v in a.light.split(","))
-        except ValueError:
-            raise ValueError(f"--light {a.light!r}: expected X,Y in metres") from None
+        x, y = _parse_light(a.light)
         cond = Condition(cond.posture, 0.0, tuple(light.fixed(x, y)))
     if a.grid:
         if not a.video or a.record or a.light:
@@ -261,10 +266,7 @@ def cmd_compose(a) -> int:
         tiphys.init(a.arch)
     conds = None
     if a.light:
-        try:
-            x, y = (float(v) for v in a.light.split(","))
-        except ValueError:
-            raise ValueError(f"--light {a.light!r}: expected X,Y in metres") from None
+        x, y = _parse_light(a.light)
         conds = (Condition(comp.posture, 0.0, tuple(light.fixed(x, y))),)
     composer = Composer(comp, conds)
     if a.video:

@@ -21,6 +21,10 @@ class EvolveConfig:
     optimizer: str = "rcga"  # rcga, pso, cma
     crossover: str = "arex"
     generation_model: str = "jgg"
+    mutation: str = "none"  # none, gaussian, polynomial
+    mutation_rate: float | None = None  # per gene; unset = 1 / genome length
+    mutation_sigma: float = 0.1  # Gaussian mutation's deviation, as a fraction of the gene range
+    cma_diagonal: bool = False  # optimizer = "cma": separable CMA-ES (diagonal covariance), for long genomes
     hidden: tuple = (16,)
     bound: float = 3.0  # genes in [-bound, bound]
     sigma0: float = 0.3  # initial spread around the starting genome

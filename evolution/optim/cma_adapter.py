@@ -14,7 +14,7 @@ class CMA(Optimizer):
     name = "cma"
 
     def __init__(self, dim: int, *, seed: int = 0, bounds=(-1.0, 1.0), pop_size: int | None = None, x0=None,
-                 sigma0: float | None = None):
+                 sigma0: float | None = None, diagonal: bool = False):
         super().__init__(dim, seed=seed, bounds=bounds)
         try:
             import cma
@@ -25,6 +25,8 @@ class CMA(Optimizer):
         opts = {"seed": seed + 1, "bounds": [list(self.lo), list(self.hi)], "verbose": -9}
         if pop_size:
             opts["popsize"] = int(pop_size)
+        if diagonal:  # separable CMA-ES: O(n) per sample, for genomes of hundreds of genes
+            opts["CMA_diagonal"] = True
         self.es = cma.CMAEvolutionStrategy(list(x0), s0, opts)
         self.pop_size = self.es.popsize
 
