@@ -332,7 +332,7 @@ def cmd_figures(a) -> int:
         written += F.fig_fitness(log, a.out)
     recs = [record(task, spec, genome, c) for c in task.evaluate]
     written += F.fig_trajectories(recs, a.out)
-    written += F.fig_cpg(recs[0], a.out)
+    written += F.fig_cpg(F.light_on_the_right(recs), a.out)
     written += F.fig_gait(recs[0], a.out)
     if task.name == "stand-up":
         written += F.fig_tilt(recs[0], a.out)

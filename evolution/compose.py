@@ -74,10 +74,10 @@ class Composition:
     blend_s: float = 0.3
     summary: str = ""
 
-    def task(self) -> Task:
-        """The task this composition is evaluated as (F2 on land, F3 in water)."""
+    def task(self, gait: str = "walk") -> Task:
+        """The task this composition is evaluated as (F2 on land, F3 in water), its CPG in ``gait``."""
         return Task(self.name, self.summary, self.env, "F2" if self.env == "land" else "F3", self.duration_s,
-                    train=self.conditions, evaluate=self.conditions, criteria=dict(self.criteria))
+                    train=self.conditions, evaluate=self.conditions, criteria=dict(self.criteria), gait=gait)
 
 
 class CompositionError(ValueError):
@@ -166,9 +166,12 @@ class Composer:
             if task.env != comp.env:
                 raise CompositionError(f"composition {comp.name}: behaviour {name} was evolved for {task.env}, "
                                        f"the composition runs on {comp.env}")
+        gaits = {task.gait for task, _, _ in loaded}
+        if len(gaits) != 1:  # one CPG coupling per batch: the CPG state carries over between behaviours
+            raise CompositionError(f"composition {comp.name}: its behaviours use different gaits {sorted(gaits)}")
         self.spec = loaded[0][1]
         self.names = [b[0] for b in comp.behaviours]
-        self.task = comp.task()
+        self.task = comp.task(gaits.pop())
         self.conditions = tuple(conditions) if conditions is not None else comp.conditions
         self.ev = Evaluator(self.task, 1, self.spec, conditions=self.conditions)
         W = self.ev.worlds.n_worlds

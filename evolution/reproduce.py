@@ -89,7 +89,7 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str = "cpu", l
         fig_dir = os.path.join(figs, e.task)
         os.makedirs(fig_dir, exist_ok=True)
         written = F.fig_fitness(os.path.join(run_dir, "log.jsonl"), fig_dir) + F.fig_trajectories(recs, fig_dir)
-        written += F.fig_cpg(recs[0], fig_dir) + F.fig_gait(recs[0], fig_dir)
+        written += F.fig_cpg(F.light_on_the_right(recs), fig_dir) + F.fig_gait(recs[0], fig_dir)
         if e.task == "stand-up":
             written += F.fig_tilt(recs[0], fig_dir)
         rows.append({"task": e.task, "population": cfg.population, "generations": cfg.generations,

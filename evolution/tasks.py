@@ -37,7 +37,7 @@ class Task:
     train: tuple
     evaluate: tuple
     control_dt: float = 0.02
-    gait: str = "trot"
+    gait: str = "walk"  # land tasks walk; water tasks paddle in a trot (see the registry)
     criteria: dict = field(default_factory=dict)
     f1_tilt_weight: float = 1.0  # the default of the documented F1 shaping option (fitness.py)
 
@@ -95,23 +95,23 @@ TASKS = {t.name: t for t in [
     Task("swim", "swim straight, staying afloat (F3 with a far light ahead)", "water", "F3", 10.0,
          train=(Condition("stand", 0.0), Condition("stand", 90.0)),
          evaluate=(Condition("stand", 45.0), Condition("stand", 200.0)),
-         criteria={"min_forward": 0.5, "min_afloat": 0.9}),
+         criteria={"min_forward": 0.5, "min_afloat": 0.9}, gait="trot"),
     Task("swim-left", "turn left while swimming (F3 with the light on the left)", "water", "F3", 10.0,
          train=_lights([(0.0, 3.0)]) + _lights([(0.0, 3.0)], 90.0),
          evaluate=_lights([(0.5, 3.0)], 45.0) + _lights([(0.0, 3.0)], 200.0),
-         criteria={"min_heading_change": 45.0, "min_afloat": 0.9}),
+         criteria={"min_heading_change": 45.0, "min_afloat": 0.9}, gait="trot"),
     Task("swim-right", "turn right while swimming (F3 with the light on the right)", "water", "F3", 10.0,
          train=_lights([(0.0, -3.0)]) + _lights([(0.0, -3.0)], 90.0),
          evaluate=_lights([(0.5, -3.0)], 45.0) + _lights([(0.0, -3.0)], 200.0),
-         criteria={"min_heading_change": -45.0, "min_afloat": 0.9}),
+         criteria={"min_heading_change": -45.0, "min_afloat": 0.9}, gait="trot"),
     Task("swim-to-light", "swim to a light (F3, alpha 30, beta 15, gamma 15)", "water", "F3", 15.0,
          train=_lights([(2.0, 0.0), (1.5, 1.5), (1.5, -1.5)]),
          evaluate=_lights([(2.0, 0.7), (0.5, 2.0), (0.5, -2.0)]),
-         criteria={"max_final_distance": 0.5, "min_afloat": 0.9}),
+         criteria={"max_final_distance": 0.5, "min_afloat": 0.9}, gait="trot"),
     Task("swim-follow-light", "follow a moving light while swimming (F3)", "water", "F3", 20.0,
          train=(Condition("stand", 0.0, tuple(light.line(1.0, 0.0, 0.08, 0.04))),),
          evaluate=(Condition("stand", 0.0, tuple(light.line(1.0, 0.0, 0.08, -0.04))),),
-         criteria={"max_mean_distance": 0.9, "min_afloat": 0.9}),
+         criteria={"max_mean_distance": 0.9, "min_afloat": 0.9}, gait="trot"),
 ]}
 
 

@@ -16,7 +16,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from dog.controller import IN_FEET, IN_TILT  # noqa: E402
+from dog.controller import IN_FEET, IN_LIGHT, IN_TILT  # noqa: E402
 
 LEG_NAMES = ("LF", "RF", "LH", "RH")
 STYLE = {"figure.dpi": 150, "font.size": 9, "axes.spines.top": False, "axes.spines.right": False,
@@ -69,10 +69,20 @@ def fig_trajectories(recs, out_dir, name="trajectories"):
         return _save(fig, out_dir, name)
 
 
+def light_on_the_right(recs):
+    """The recording whose light starts farthest to the dog's right (figures 18 and 20)."""
+    return min(recs, key=lambda r: r["sensors"][0, IN_LIGHT + 2])  # sin(bearing) < 0: to the right
+
+
 def fig_cpg(rec, out_dir, name="cpg"):
-    """The oscillators' x (the hip and shoulder swing) over time, legs LF RF LH RH."""
+    """The oscillators' x (the hip and shoulder swing) over time, legs LF RF LH RH, with the bearing
+    of the light (positive left) above: when the light is on the right the right legs' amplitudes
+    differ from the left legs' while the dog turns (the report's figures 18 and 20)."""
     with plt.rc_context(STYLE):
-        fig, ax = plt.subplots(figsize=(5, 2.6))
+        fig, (ab, ax) = plt.subplots(2, 1, figsize=(5, 3.4), sharex=True, height_ratios=(1, 2.5))
+        s = rec["sensors"]
+        ab.plot(rec["t"], np.rad2deg(np.arctan2(s[:, IN_LIGHT + 2], s[:, IN_LIGHT + 1])), color="k", lw=1)
+        ab.set_ylabel("light (deg)")
         for i, leg in enumerate(LEG_NAMES):
             ax.plot(rec["t"], rec["cpg"][:, i], label=leg, lw=1)
         ax.set_xlabel("time (s)")
