@@ -67,24 +67,30 @@ class Task:
         return bool(ok)
 
 
-def _lights(points, yaw=0.0):
-    return tuple(Condition("stand", yaw, tuple(light.fixed(x, y))) for x, y in points)
+JITTER = 2.0  # degrees: every start's joint angles are perturbed (Condition), training and evaluation seeds differ
+
+
+def _lights(points, yaw=0.0, seed=0):
+    return tuple(Condition("stand", yaw, tuple(light.fixed(x, y)), JITTER, seed + k) for k, (x, y) in enumerate(points))
+
+
+def _headings(yaws, seed, posture="stand", jitter=JITTER):
+    return tuple(Condition(posture, yaw, jitter_deg=jitter, seed=seed + k) for k, yaw in enumerate(yaws))
 
 
 TASKS = {t.name: t for t in [
     Task("stand-up", "from lying on its right side to standing on four legs, and keeping balance (F1)",
          "land", "F1", 4.0,
-         train=tuple(Condition("lie-right", yaw, jitter_deg=3.0, seed=k) for k, yaw in enumerate((0, 90, 180, 270))),
-         evaluate=tuple(Condition("lie-right", yaw, jitter_deg=3.0, seed=100 + k)
-                        for k, yaw in enumerate((45, 135, 225, 315))),
+         train=_headings((0, 90, 180, 270), 0, "lie-right", 3.0),
+         evaluate=_headings((45, 135, 225, 315), 100, "lie-right", 3.0),
          criteria={"stood_at_end": True}, f1_tilt_weight=100.0),
     Task("walk", "four-legged walking forward (F2 with a far light ahead)", "land", "F2", 8.0,
-         train=(Condition("stand", 0.0), Condition("stand", 120.0)),
-         evaluate=(Condition("stand", 60.0), Condition("stand", 240.0)),
+         train=_headings((0, 120, 240), 0),
+         evaluate=_headings((60, 180, 300), 100),
          criteria={"min_forward": 1.0, "max_abs_heading_change": 45.0, "no_fall": True}),
     Task("walk-to-light", "walk to a light placed ahead, to the side or behind (F2)", "land", "F2", 12.0,
          train=_lights([(2.0, 0.0), (1.5, 1.5), (1.5, -1.5), (-1.5, 0.0)]),
-         evaluate=_lights([(2.0, 0.5), (0.0, 2.0), (0.0, -2.0), (-2.0, -0.5)]),
+         evaluate=_lights([(2.0, 0.5), (0.0, 2.0), (0.0, -2.0), (-2.0, -0.5)], seed=100),
          criteria={"max_final_distance": 0.4, "no_fall": True}),
     Task("follow-light", "follow a light that moves (F2)", "land", "F2", 15.0,
          train=(Condition("stand", 0.0, tuple(light.line(1.0, 0.0, 0.1, 0.05))),
@@ -93,20 +99,20 @@ TASKS = {t.name: t for t in [
                    Condition("stand", 0.0, tuple(light.waypoints([(1, 0), (1.5, 1), (0.5, 1.5)], 0.12)))),
          criteria={"max_mean_distance": 0.8, "no_fall": True}),
     Task("swim", "swim straight, staying afloat (F3 with a far light ahead)", "water", "F3", 10.0,
-         train=(Condition("stand", 0.0), Condition("stand", 90.0)),
-         evaluate=(Condition("stand", 45.0), Condition("stand", 200.0)),
+         train=_headings((0, 90), 0),
+         evaluate=_headings((45, 200), 100),
          criteria={"min_forward": 0.5, "min_afloat": 0.9}, gait="trot"),
     Task("swim-left", "turn left while swimming (F3 with the light on the left)", "water", "F3", 10.0,
-         train=_lights([(0.0, 3.0)]) + _lights([(0.0, 3.0)], 90.0),
-         evaluate=_lights([(0.5, 3.0)], 45.0) + _lights([(0.0, 3.0)], 200.0),
+         train=_lights([(0.0, 3.0)]) + _lights([(0.0, 3.0)], 90.0, 1),
+         evaluate=_lights([(0.5, 3.0)], 45.0, 100) + _lights([(0.0, 3.0)], 200.0, 101),
          criteria={"min_heading_change": 45.0, "min_afloat": 0.9}, gait="trot"),
     Task("swim-right", "turn right while swimming (F3 with the light on the right)", "water", "F3", 10.0,
-         train=_lights([(0.0, -3.0)]) + _lights([(0.0, -3.0)], 90.0),
-         evaluate=_lights([(0.5, -3.0)], 45.0) + _lights([(0.0, -3.0)], 200.0),
+         train=_lights([(0.0, -3.0)]) + _lights([(0.0, -3.0)], 90.0, 1),
+         evaluate=_lights([(0.5, -3.0)], 45.0, 100) + _lights([(0.0, -3.0)], 200.0, 101),
          criteria={"min_heading_change": -45.0, "min_afloat": 0.9}, gait="trot"),
     Task("swim-to-light", "swim to a light (F3, alpha 30, beta 15, gamma 15)", "water", "F3", 15.0,
          train=_lights([(2.0, 0.0), (1.5, 1.5), (1.5, -1.5)]),
-         evaluate=_lights([(2.0, 0.7), (0.5, 2.0), (0.5, -2.0)]),
+         evaluate=_lights([(2.0, 0.7), (0.5, 2.0), (0.5, -2.0)], seed=100),
          criteria={"max_final_distance": 0.5, "min_afloat": 0.9}, gait="trot"),
     Task("swim-follow-light", "follow a moving light while swimming (F3)", "water", "F3", 20.0,
          train=(Condition("stand", 0.0, tuple(light.line(1.0, 0.0, 0.08, 0.04))),),
