@@ -27,7 +27,7 @@ class EvolveConfig:
     cma_diagonal: bool = False  # optimizer = "cma": separable CMA-ES (diagonal covariance), for long genomes
     hidden: tuple = (16,)
     bound: float = 3.0  # genes in [-bound, bound]
-    sigma0: float = 0.3  # initial spread around the starting genome
+    sigma0: float = 0.15  # initial spread around the starting genome (0.3: most of the first population falls)
     # starting genome: "neutral" (dog.controller.neutral_genome), "zero", or a behaviour to start from
     # (a run directory, a best.npz, or a shipped name) with the same hidden layers
     init: str = "neutral"
