@@ -59,16 +59,23 @@ def dog_index_map(model) -> np.ndarray:
     return dm
 
 
+# The dog's solver settings: 10 PGS iterations (the engine's default is 30). Measured: a standing
+# dog on its neutral walk for 4 s (4 headings) ends within 1 mm of height and 3 mm of travel of the
+# 30-iteration run, 5 iterations differ by 1 cm; a land step is about 27% faster (docs/performance.md).
+DOG_SOLVER = {"iterations": 10}
+
+
 class DogWorlds:
     """``n_worlds`` dogs, a controller per world; all arrays allocated once, refilled between runs."""
 
     def __init__(self, n_worlds: int, spec: C.ControllerSpec | None = None, water: tiphys.Water | None = None,
-                 control_dt: float = 0.02, gait: str = "trot", cpg: CPGParams | None = None, timestep: float = 0.002):
+                 control_dt: float = 0.02, gait: str = "trot", cpg: CPGParams | None = None, timestep: float = 0.002,
+                 sim_options: dict | None = None):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             self.model = build_dog(ground=water is None, timestep=timestep)
         self.spec = spec or C.ControllerSpec()
-        self.sim = tiphys.Simulator(self.model, n_worlds, water=water)
+        self.sim = tiphys.Simulator(self.model, n_worlds, water=water, **{**DOG_SOLVER, **(sim_options or {})})
         self.n_worlds = n_worlds
         self.control_dt = control_dt
         self.physics_per_control = max(1, int(round(control_dt / self.model.timestep)))

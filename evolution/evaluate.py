@@ -36,9 +36,10 @@ KINDS = {"F1": KIND_F1, "F2": KIND_F2, "F3": KIND_F3}
 
 class Evaluator:
     def __init__(self, task: Task, max_individuals: int, spec: ControllerSpec | None = None,
-                 conditions="train", f1_tilt_weight: float | None = None):
+                 conditions="train", f1_tilt_weight: float | None = None, worlds_options: dict | None = None):
         """``conditions``: "train", "evaluate", or a tuple of tasks.Condition; ``f1_tilt_weight``: the
-        documented F1 shaping option (1 = the report's F1; None = the task's default)."""
+        documented F1 shaping option (1 = the report's F1; None = the task's default);
+        ``worlds_options``: passed to DogWorlds (``cpg``, ``timestep``, ``sim_options``), for ablations."""
         self.f1_tilt_weight = float(task.f1_tilt_weight if f1_tilt_weight is None else f1_tilt_weight)
         self.task = task
         self.conds = {"train": task.train, "evaluate": task.evaluate}.get(conditions, conditions)
@@ -46,7 +47,8 @@ class Evaluator:
         self.max_individuals = int(max_individuals)
         W = self.max_individuals * self.n_cond
         self.water = tiphys.Water() if task.env == "water" else None
-        self.worlds = DogWorlds(W, spec, water=self.water, control_dt=task.control_dt, gait=task.gait)
+        self.worlds = DogWorlds(W, spec, water=self.water, control_dt=task.control_dt, gait=task.gait,
+                                **(worlds_options or {}))
         self.spec = self.worlds.spec
         self.n_control = int(round(task.duration_s / task.control_dt))
         real = tiphys.backend.real_dtype()
