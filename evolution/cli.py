@@ -315,6 +315,57 @@ def cmd_reproduce(a) -> int:
     return 0
 
 
+def cmd_ablate(a) -> int:
+    """Re-evaluate a behaviour (or, with --evolve, evolve afresh) under a grid of physics variants."""
+    from tqdm import tqdm
+
+    import tiphys
+    from dog.controller import ControllerSpec
+    from evolution import ablate as A
+    from evolution.config import EvolveConfig
+    from evolution.quiet import stdout_to_stderr
+    from evolution.run import make_optimizer_for
+    from evolution.tasks import TASKS, get_task
+
+    grid = A.parse_grid(a.grid)
+    if a.seeds < 1:
+        raise ValueError("--seeds must be at least 1")
+    if a.evolve and a.what in TASKS:
+        task, spec, genome = get_task(a.what), ControllerSpec(), None
+    else:
+        task, spec, genome = _load_behaviour(a.what)
+    A.check_grid(task, grid)
+    with stdout_to_stderr():
+        tiphys.init(a.arch)
+    n_cells = len(A.cells(grid))
+    if a.evolve:
+        cfg = EvolveConfig(task=task.name, population=a.population, generations=a.generations,
+                           hidden=spec.hidden)
+        groups = len({A._batch_key(c) for c in A.cells(grid)})
+        bar = tqdm(total=a.generations * groups, desc=f"ablate {task.name} (evolve)", unit="gen", file=sys.stderr)
+
+        def make_opt(k):
+            from dataclasses import replace
+
+            return make_optimizer_for(replace(cfg, seed=k), spec.genome_length)
+
+        with stdout_to_stderr():
+            rows = A.ablate_evolve(task, spec, grid, a.seeds, a.population, a.generations, make_opt,
+                                   progress=bar.update)
+    else:
+        bar = tqdm(total=n_cells * a.seeds, desc=f"ablate {task.name}", unit="cell", file=sys.stderr)
+        with stdout_to_stderr():
+            rows = A.ablate_behaviour(task, spec, genome, grid, a.seeds, progress=bar.update)
+    bar.close()
+    res = A.write_outputs(a.out, task, grid, rows, "evolved afresh" if a.evolve else "re-evaluated", a.what)
+    m = res["metric"]
+    for s in res["summary"]:
+        print(f"{s['cell']:<40} success {s['success']:.2f} ± {s['success_ci95']:.2f}   {m} {s[m]:.3g} ± "
+              f"{s[m + '_ci95']:.2g}")
+    print(f"wrote {os.path.join(a.out, 'ablation.csv')}, ablation.md and ablation.png")
+    return 0
+
+
 def cmd_figures(a) -> int:
     """Write the figures that apply to a behaviour (PNG and PDF): fitness, trajectories, tilt, CPG, gait."""
     import tiphys
@@ -342,7 +393,7 @@ def cmd_figures(a) -> int:
 
 
 COMMANDS = {"demo": cmd_demo, "eval": cmd_eval, "replay": cmd_replay, "figures": cmd_figures, "compose": cmd_compose,
-            "reproduce": cmd_reproduce,
+            "reproduce": cmd_reproduce, "ablate": cmd_ablate,
             "export-mjcf": cmd_export_mjcf, "cpg": cmd_cpg, "tasks": cmd_tasks, "evolve": cmd_evolve}
 
 
@@ -403,6 +454,15 @@ def build_parser() -> argparse.ArgumentParser:
     rr.add_argument("--quick", action="store_true", help="toy sizes, in minutes (not results)")
     rr.add_argument("--seed", type=int, default=0)
     rr.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
+    ab = sub.add_parser("ablate", help=cmd_ablate.__doc__)
+    ab.add_argument("what", help="a behaviour (run directory or shipped name); with --evolve also a task name")
+    ab.add_argument("--grid", action="append", default=[], help="NAME=V1,V2,... (repeatable); see docs/ablations.md")
+    ab.add_argument("--seeds", type=int, default=1, help="K seeds per cell")
+    ab.add_argument("--evolve", action="store_true", help="evolve afresh under each variant")
+    ab.add_argument("--population", type=int, default=32)
+    ab.add_argument("--generations", type=int, default=10)
+    ab.add_argument("--out", required=True)
+    ab.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
     fg = sub.add_parser("figures", help=cmd_figures.__doc__)
     fg.add_argument("what", help="a run directory (with best.npz) or a shipped behaviour's name")
     fg.add_argument("--out", required=True)
