@@ -294,6 +294,52 @@ def cmd_compose(a) -> int:
     return 0
 
 
+def cmd_show(a) -> int:
+    """Replay a shipped behaviour (or a run) on its evaluation conditions: video, figures, outcomes in DIR."""
+    import tiphys
+    from evolution.behaviours import shipped_names
+    from evolution.quiet import stdout_to_stderr
+    from renders import figures as F
+    from renders.recording import record_worlds
+    from renders.video import write_video
+
+    what = a.what
+    if what is None:
+        names = shipped_names()
+        what = next((n for n in ("walk-to-light", "walk", "stand-up", "swim") if n in names), None)
+        if what is None:
+            raise ValueError("show: no behaviour shipped with this installation; give a run directory")
+    with stdout_to_stderr():
+        tiphys.init(a.arch)
+    task, spec, genome = _load_behaviour(what)
+    os.makedirs(a.out, exist_ok=True)
+    t0 = time.perf_counter()
+    print(f"{what}: {task.summary}; simulating its {len(task.evaluate)} evaluation conditions ...", file=sys.stderr)
+    with stdout_to_stderr():
+        recs = record_worlds(task, spec, genome[None], task.evaluate)
+    from evolution.evaluate import Evaluator
+
+    out = Evaluator(task, 1, spec, conditions="evaluate").outcomes(genome[None])
+    agg = _outcome_summary(task.name, out, task.duration_s)
+    with open(os.path.join(a.out, "outcome.json"), "w", encoding="utf-8") as f:
+        json.dump(agg, f, indent=1)
+    labels = [f"condition {i + 1}: {'success' if o['success'] else 'failure'}" for i, o in enumerate(out)]
+    print("rendering the video ...", file=sys.stderr)
+    video = write_video(recs, os.path.join(a.out, f"{task.name}.mp4"), title=f"{task.name}: evaluation conditions",
+                        labels=labels)
+    written = F.fig_trajectories(recs, a.out) + F.fig_cpg(F.light_on_the_right(recs), a.out)
+    written += F.fig_gait(recs[0], a.out) + (F.fig_tilt(recs[0], a.out) if task.name == "stand-up" else [])
+    log = os.path.join(what, "log.jsonl")
+    if os.path.isfile(log):
+        written += F.fig_fitness(log, a.out)
+    print(f"{task.name}: success on {sum(o['success'] for o in out)} of {len(out)} evaluation conditions "
+          f"({time.perf_counter() - t0:.0f} s)")
+    print(f"  video:    {video}")
+    print(f"  figures:  {', '.join(p for p in written if p.endswith('.png'))} (and .pdf)")
+    print(f"  outcomes: {os.path.join(a.out, 'outcome.json')}")
+    return 0
+
+
 def cmd_reproduce(a) -> int:
     """Every experiment of the report end to end: evolve, compose, evaluate, render, DIR/report.md."""
     import tiphys
@@ -393,7 +439,7 @@ def cmd_figures(a) -> int:
 
 
 COMMANDS = {"demo": cmd_demo, "eval": cmd_eval, "replay": cmd_replay, "figures": cmd_figures, "compose": cmd_compose,
-            "reproduce": cmd_reproduce, "ablate": cmd_ablate,
+            "reproduce": cmd_reproduce, "ablate": cmd_ablate, "show": cmd_show,
             "export-mjcf": cmd_export_mjcf, "cpg": cmd_cpg, "tasks": cmd_tasks, "evolve": cmd_evolve}
 
 
@@ -449,6 +495,10 @@ def build_parser() -> argparse.ArgumentParser:
     cp.add_argument("--json", action="store_true", help="print one JSON object")
     cp.add_argument("--video", help="FILE.mp4: every condition, one tile each")
     cp.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
+    sh = sub.add_parser("show", help=cmd_show.__doc__)
+    sh.add_argument("what", nargs="?", help="a shipped behaviour or a run directory (default: a shipped one)")
+    sh.add_argument("--out", default="dogevo-show")
+    sh.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
     rr = sub.add_parser("reproduce", help=cmd_reproduce.__doc__)
     rr.add_argument("--out", required=True)
     rr.add_argument("--quick", action="store_true", help="toy sizes, in minutes (not results)")

@@ -164,7 +164,7 @@ def write_video(rec, path: str, camera: str = "follow", width: int = 1280, heigh
                 img = _draw(renderer, recs, i, camera, [title, f"t = {t[i]:5.2f} s"] if len(recs) > 1
                             else None, title)
             else:
-                img = np.zeros((height, width, 3), np.uint8)
+                img = np.full((height, width, 3), 235, np.uint8)  # empty tiles stay light grey
                 for j, r in enumerate(recs):
                     tile = _draw(renderer, [r], i, camera, [labels[j], f"t = {t[i]:5.2f} s"], title)
                     y0, x0 = (j // cols) * renderer.height, (j % cols) * renderer.width
