@@ -43,3 +43,40 @@ def load_behaviour(what: str):
     if genome.shape != (spec.genome_length,) or not np.all(np.isfinite(genome)):
         raise ValueError(f"{path}: the genome does not fit its controller (hidden {spec.hidden})")
     return task, spec, genome
+
+
+def manifest() -> dict:
+    """SHIPPED/manifest.json: per shipped behaviour, how it was evolved and its measured outcomes."""
+    import json
+
+    path = os.path.join(SHIPPED, "manifest.json")
+    if not os.path.exists(path):
+        return {}
+    with open(path, encoding="utf-8") as f:
+        return json.load(f)
+
+
+def ship(run_dir: str, command: str) -> dict:
+    """Copy a run's best genome into the package as its task's behaviour and record, in the manifest,
+    the command that made it and its outcome on every evaluation condition (for maintainers)."""
+    import json
+    import shutil
+
+    from .evaluate import Evaluator
+
+    task, spec, genome = load_behaviour(run_dir)
+    out = Evaluator(task, 1, spec, conditions="evaluate").outcomes(genome[None])
+    with open(os.path.join(run_dir, "summary.json"), encoding="utf-8") as f:
+        summary = json.load(f)
+    os.makedirs(SHIPPED, exist_ok=True)
+    shutil.copyfile(os.path.join(run_dir, "best.npz"), os.path.join(SHIPPED, f"{task.name}.npz"))
+    entry = {"command": command, "generations": summary["generations"], "evaluations": summary["evaluations"],
+             "wall_s": summary["wall_s"], "success": [bool(o["success"]) for o in out],
+             "success_rate": float(np.mean([o["success"] for o in out]))}
+    m = manifest()
+    m[task.name] = entry
+    tmp = os.path.join(SHIPPED, f"manifest.json.tmp{os.getpid()}")
+    with open(tmp, "w", encoding="utf-8") as f:
+        json.dump(m, f, indent=1, sort_keys=True)
+    os.replace(tmp, os.path.join(SHIPPED, "manifest.json"))
+    return entry
