@@ -31,6 +31,14 @@ def behaviour_path(what: str) -> str:
     return path
 
 
+def behaviour_log(what: str):
+    """The generation log (log.jsonl) of a run directory or of a shipped behaviour, or None."""
+    for p in (os.path.join(what, "log.jsonl"), os.path.join(SHIPPED, f"{what}.log.jsonl")):
+        if os.path.isfile(p):
+            return p
+    return None
+
+
 def load_behaviour(what: str):
     """(task, ControllerSpec, genome) of a behaviour."""
     path = behaviour_path(what)
@@ -70,6 +78,7 @@ def ship(run_dir: str, command: str) -> dict:
         summary = json.load(f)
     os.makedirs(SHIPPED, exist_ok=True)
     shutil.copyfile(os.path.join(run_dir, "best.npz"), os.path.join(SHIPPED, f"{task.name}.npz"))
+    shutil.copyfile(os.path.join(run_dir, "log.jsonl"), os.path.join(SHIPPED, f"{task.name}.log.jsonl"))
     entry = {"command": command, "generations": summary["generations"], "evaluations": summary["evaluations"],
              "wall_s": summary["wall_s"], "success": [bool(o["success"]) for o in out],
              "success_rate": float(np.mean([o["success"] for o in out]))}

@@ -329,8 +329,10 @@ def cmd_show(a) -> int:
                         labels=labels)
     written = F.fig_trajectories(recs, a.out) + F.fig_cpg(F.light_on_the_right(recs), a.out)
     written += F.fig_gait(recs[0], a.out) + (F.fig_tilt(recs[0], a.out) if task.name == "stand-up" else [])
-    log = os.path.join(what, "log.jsonl")
-    if os.path.isfile(log):
+    from evolution.behaviours import behaviour_log
+
+    log = behaviour_log(what)
+    if log:
         written += F.fig_fitness(log, a.out)
     print(f"{task.name}: success on {sum(o['success'] for o in out)} of {len(out)} evaluation conditions "
           f"({time.perf_counter() - t0:.0f} s)")
@@ -424,8 +426,10 @@ def cmd_figures(a) -> int:
     task, spec, genome = _load_behaviour(a.what)
     os.makedirs(a.out, exist_ok=True)
     written = []
-    log = os.path.join(a.what, "log.jsonl")
-    if os.path.isfile(log):
+    from evolution.behaviours import behaviour_log
+
+    log = behaviour_log(a.what)
+    if log:
         written += F.fig_fitness(log, a.out)
     recs = [record(task, spec, genome, c) for c in task.evaluate]
     written += F.fig_trajectories(recs, a.out)
