@@ -34,6 +34,8 @@ class EvolveConfig:
     episode_s: float | None = None  # episode length override (s); unset = the task's (for smoke runs)
     # F1 shaping: weight of the tilt terms (1 = the report's F1), see fitness.py; unset = the task's default
     f1_tilt_weight: float | None = None
+    # F3 shaping: added per step with the head under water (0 = the report's F3); unset = the task's
+    f3_head_penalty: float | None = None
 
     def __post_init__(self):
         if self.population < 4 or self.generations < 1:
@@ -77,11 +79,15 @@ def load_config(path: str | None, **overrides) -> EvolveConfig:
         cfg = replace(EvolveConfig(), **data)
     except TypeError as e:
         raise ConfigError(f"{path or 'config'}: {e}") from None
-    if cfg.f1_tilt_weight is None:  # resolve the task's default, so that config.toml says what ran
+    if cfg.f1_tilt_weight is None or cfg.f3_head_penalty is None:  # the task's defaults: config.toml says what ran
         from .tasks import get_task
 
         try:
-            cfg = replace(cfg, f1_tilt_weight=get_task(cfg.task).f1_tilt_weight)
+            task = get_task(cfg.task)
         except ValueError as e:
             raise ConfigError(f"{path or 'config'}: {e}") from None
+        if cfg.f1_tilt_weight is None:
+            cfg = replace(cfg, f1_tilt_weight=task.f1_tilt_weight)
+        if cfg.f3_head_penalty is None:
+            cfg = replace(cfg, f3_head_penalty=task.f3_head_penalty)
     return cfg

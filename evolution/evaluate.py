@@ -36,11 +36,14 @@ KINDS = {"F1": KIND_F1, "F2": KIND_F2, "F3": KIND_F3}
 
 class Evaluator:
     def __init__(self, task: Task, max_individuals: int, spec: ControllerSpec | None = None,
-                 conditions="train", f1_tilt_weight: float | None = None, worlds_options: dict | None = None):
+                 conditions="train", f1_tilt_weight: float | None = None, worlds_options: dict | None = None,
+                 f3_head_penalty: float | None = None):
         """``conditions``: "train", "evaluate", or a tuple of tasks.Condition; ``f1_tilt_weight``: the
         documented F1 shaping option (1 = the report's F1; None = the task's default);
-        ``worlds_options``: passed to DogWorlds (``cpg``, ``timestep``, ``sim_options``), for ablations."""
+        ``f3_head_penalty``: the documented F3 shaping option (0 = the report's F3; None = the task's
+        default); ``worlds_options``: passed to DogWorlds (``cpg``, ``timestep``, ``sim_options``), for ablations."""
         self.f1_tilt_weight = float(task.f1_tilt_weight if f1_tilt_weight is None else f1_tilt_weight)
+        self.f3_head_penalty = float(task.f3_head_penalty if f3_head_penalty is None else f3_head_penalty)
         self.task = task
         self.conds = {"train": task.train, "evaluate": task.evaluate}.get(conditions, conditions)
         self.n_cond = len(self.conds)
@@ -104,6 +107,7 @@ class Evaluator:
                 hooks.before(self)
             self.worlds.control_step(None if hooks is None else hooks.after_control)
             kernel_accumulate(kind, fall_after_stand, t, level, self.head, *self.head_axes, self.f1_tilt_weight,
+                              self.f3_head_penalty,
                               self.worlds._a["dmap"],
                               self.worlds._a["sens"], d["xpos"], d["xmat"], self.worlds._a["lightpos"], self.acc)
             if on_step is not None:

@@ -18,6 +18,13 @@ accumulates the same terms on the device (``kernels.kernel_accumulate``).
 Shaping option (off by default): with y in mm, eq. 10's height term outweighs its two tilt terms
 about 100 to 1, and evolution raises the torso without righting it. ``f1_tilt_weight`` (EvolveConfig)
 multiplies the tilt terms; 1 is the report's F1 exactly, about 100 balances the two.
+
+Shaping option for F3 (on by default for the water tasks): eq. 12 rewards distance and a level
+torso but nothing keeps the head out of the water, and at the report's density (970 kg/m^3) the
+top of the head floats only 7 mm above the surface at rest: evolved paddling pushed it under 40-45%
+of the time (swim, 13 generations, afloat 0.56-0.61). ``f3_head_penalty`` (EvolveConfig; task
+default 100 for the water tasks, 0 is the report's F3) is added per step while the head is under
+water, as F2's fall penalty is per step fallen.
 """
 
 from __future__ import annotations
@@ -50,6 +57,7 @@ def f2_term(dist_m, bearing, sin_x, sin_z):
     return 100.0 * np.asarray(dist_m) - 10.0 * np.cos(bearing) + FALL_PENALTY * fallen(sin_x, sin_z)
 
 
-def f3_term(dist_m, bearing, pitch, roll):
-    """Eq. 12's summand (minimised)."""
-    return 100.0 * np.asarray(dist_m) - ALPHA * np.cos(bearing) - BETA * np.cos(pitch) - GAMMA * np.cos(roll)
+def f3_term(dist_m, bearing, pitch, roll, head_under=False, head_penalty: float = 0.0):
+    """Eq. 12's summand (minimised); head_penalty 0 is the report's formula."""
+    return (100.0 * np.asarray(dist_m) - ALPHA * np.cos(bearing) - BETA * np.cos(pitch) - GAMMA * np.cos(roll)
+            + head_penalty * np.asarray(head_under, float))

@@ -17,7 +17,8 @@ nd = ti.types.ndarray()
 
 @ti.kernel
 def kernel_accumulate(kind: int, fall_after_stand: int, t: float, level: float, head: int, ha: float, hb: float,
-                      hc: float, tilt_weight: float, dmap: nd, sens: nd, xpos: nd, xmat: nd, lightpos: nd, acc: nd):
+                      hc: float, tilt_weight: float, head_penalty: float, dmap: nd, sens: nd, xpos: nd, xmat: nd,
+                      lightpos: nd, acc: nd):
     """Add this control period's terms (from the sensors read at its start) to every world's row.
 
     ``fall_after_stand``: a fall counts only once the dog has stood (episodes that start lying).
@@ -25,7 +26,8 @@ def kernel_accumulate(kind: int, fall_after_stand: int, t: float, level: float, 
     frame): the dog is afloat while the highest point of that ellipsoid is above the water level.
 
     The fitness is kept in minimisation form: -F1, F2, F3. ``tilt_weight`` multiplies F1's two tilt
-    terms (1: the report's F1 exactly; see fitness.py)."""
+    terms (1: the report's F1 exactly); ``head_penalty`` is added to F3 per step with the head under
+    water (0: the report's F3 exactly); see fitness.py."""
     for w in range(acc.shape[0]):
         b = dmap[DM_BODY]
         h = sens[w, IN_HEIGHT] * 0.3
@@ -38,6 +40,8 @@ def kernel_accumulate(kind: int, fall_after_stand: int, t: float, level: float, 
         dy = lightpos[w, 1] - xpos[w, b][1]
         d = ti.sqrt(dx * dx + dy * dy)
         fall = 1.0 if sx + sz < F.FALLEN_TILT else 0.0
+        R = xmat[w, head]
+        top = xpos[w, head][2] + ti.sqrt((R[2, 0] * ha) ** 2 + (R[2, 1] * hb) ** 2 + (R[2, 2] * hc) ** 2)
         term = 0.0
         if kind == KIND_F1:
             term = -(1000.0 * h + tilt_weight * (sx + sz))
@@ -45,6 +49,8 @@ def kernel_accumulate(kind: int, fall_after_stand: int, t: float, level: float, 
             term = 100.0 * d - 10.0 * ti.cos(bearing) + F.FALL_PENALTY * fall
         else:
             term = 100.0 * d - F.ALPHA * ti.cos(bearing) - F.BETA * ti.cos(pitch) - F.GAMMA * ti.cos(roll)
+            if top <= level:
+                term += head_penalty
         acc[w, A_FIT] = acc[w, A_FIT] + term
         acc[w, A_STEPS] = acc[w, A_STEPS] + 1.0
         stood = 1.0 if (1000.0 * h > F.STOOD_HEIGHT_MM and sx + sz > F.STOOD_TILT) else 0.0
@@ -57,7 +63,5 @@ def kernel_accumulate(kind: int, fall_after_stand: int, t: float, level: float, 
         acc[w, A_MIN_D] = ti.min(acc[w, A_MIN_D], d)
         acc[w, A_LAST_D] = d
         acc[w, A_SUM_D] = acc[w, A_SUM_D] + d
-        R = xmat[w, head]
-        top = xpos[w, head][2] + ti.sqrt((R[2, 0] * ha) ** 2 + (R[2, 1] * hb) ** 2 + (R[2, 2] * hc) ** 2)
         if top > level:
             acc[w, A_AFLOAT] = acc[w, A_AFLOAT] + 1.0

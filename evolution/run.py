@@ -86,7 +86,7 @@ def evolve(cfg: EvolveConfig, out: str, resume: bool = False, progress=None) -> 
         _atomic(log_path, "")
     _atomic(os.path.join(out, "config.toml"), cfg.to_toml())
     batch = max(len(opt.ask()), getattr(opt, "n_children", 0), cfg.population)
-    evaluator = Evaluator(task, batch, spec, f1_tilt_weight=cfg.f1_tilt_weight)
+    evaluator = Evaluator(task, batch, spec, f1_tilt_weight=cfg.f1_tilt_weight, f3_head_penalty=cfg.f3_head_penalty)
     elapsed0 = json.loads(lines[-1])["elapsed_s"] if lines else 0.0
     t0 = time.perf_counter()
     while opt.generation < cfg.generations:
@@ -101,7 +101,8 @@ def evolve(cfg: EvolveConfig, out: str, resume: bool = False, progress=None) -> 
         if progress:
             progress(m)
     wall = elapsed0 + time.perf_counter() - t0
-    final = Evaluator(task, 1, spec, conditions="evaluate", f1_tilt_weight=cfg.f1_tilt_weight)
+    final = Evaluator(task, 1, spec, conditions="evaluate", f1_tilt_weight=cfg.f1_tilt_weight,
+                      f3_head_penalty=cfg.f3_head_penalty)
     outcomes = final.outcomes(opt.best[0][None])
     summary = {"task": cfg.task, "generations": opt.generation, "evaluations": opt.evaluations,
                "best_fitness": opt.best[1], "success_rate": float(np.mean([o["success"] for o in outcomes])),

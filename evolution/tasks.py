@@ -40,6 +40,7 @@ class Task:
     gait: str = "walk"  # land tasks walk; water tasks paddle in a trot (see the registry)
     criteria: dict = field(default_factory=dict)
     f1_tilt_weight: float = 1.0  # the default of the documented F1 shaping option (fitness.py)
+    f3_head_penalty: float = 0.0  # the default of the documented F3 shaping option (fitness.py)
 
     def success(self, m: dict) -> bool:
         """Whether one episode's outcome metrics (see evaluate.outcome) meet this task's criteria."""
@@ -67,6 +68,7 @@ class Task:
         return bool(ok)
 
 
+HEAD_PENALTY = 100.0  # F3 shaping for the water tasks: per step with the head under water (fitness.py)
 JITTER = 2.0  # degrees: every start's joint angles are perturbed (Condition), training and evaluation seeds differ
 
 
@@ -101,23 +103,23 @@ TASKS = {t.name: t for t in [
     Task("swim", "swim straight, staying afloat (F3 with a far light ahead)", "water", "F3", 10.0,
          train=_headings((0, 90), 0),
          evaluate=_headings((45, 200), 100),
-         criteria={"min_forward": 0.5, "min_afloat": 0.9}, gait="trot"),
+         criteria={"min_forward": 0.5, "min_afloat": 0.9}, gait="trot", f3_head_penalty=HEAD_PENALTY),
     Task("swim-left", "turn left while swimming (F3 with the light on the left)", "water", "F3", 10.0,
          train=_lights([(0.0, 3.0)]) + _lights([(0.0, 3.0)], 90.0, 1),
          evaluate=_lights([(0.5, 3.0)], 45.0, 100) + _lights([(0.0, 3.0)], 200.0, 101),
-         criteria={"min_heading_change": 45.0, "min_afloat": 0.9}, gait="trot"),
+         criteria={"min_heading_change": 45.0, "min_afloat": 0.9}, gait="trot", f3_head_penalty=HEAD_PENALTY),
     Task("swim-right", "turn right while swimming (F3 with the light on the right)", "water", "F3", 10.0,
          train=_lights([(0.0, -3.0)]) + _lights([(0.0, -3.0)], 90.0, 1),
          evaluate=_lights([(0.5, -3.0)], 45.0, 100) + _lights([(0.0, -3.0)], 200.0, 101),
-         criteria={"min_heading_change": -45.0, "min_afloat": 0.9}, gait="trot"),
+         criteria={"min_heading_change": -45.0, "min_afloat": 0.9}, gait="trot", f3_head_penalty=HEAD_PENALTY),
     Task("swim-to-light", "swim to a light (F3, alpha 30, beta 15, gamma 15)", "water", "F3", 15.0,
          train=_lights([(1.5, 0.0), (1.0, 1.0), (1.0, -1.0)]),
          evaluate=_lights([(1.4, 0.5), (0.4, 1.4), (0.4, -1.4)], seed=100),
-         criteria={"max_final_distance": 0.5, "min_afloat": 0.9}, gait="trot"),
+         criteria={"max_final_distance": 0.5, "min_afloat": 0.9}, gait="trot", f3_head_penalty=HEAD_PENALTY),
     Task("swim-follow-light", "follow a moving light while swimming (F3)", "water", "F3", 20.0,
          train=(Condition("stand", 0.0, tuple(light.line(1.0, 0.0, 0.08, 0.04))),),
          evaluate=(Condition("stand", 0.0, tuple(light.line(1.0, 0.0, 0.08, -0.04))),),
-         criteria={"max_mean_distance": 0.9, "min_afloat": 0.9}, gait="trot"),
+         criteria={"max_mean_distance": 0.9, "min_afloat": 0.9}, gait="trot", f3_head_penalty=HEAD_PENALTY),
 ]}
 
 

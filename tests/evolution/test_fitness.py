@@ -27,3 +27,24 @@ def test_f3_term():
     """F3 summand: 0.8 m away, bearing 60 degrees, pitch 0, roll 90 degrees:
     80 - 30 * 0.5 - 15 * 1 - 15 * 0 = 50."""
     assert F.f3_term(0.8, np.deg2rad(60), 0.0, np.pi / 2) == pytest.approx(50.0)
+    assert F.f3_term(0.8, np.deg2rad(60), 0.0, np.pi / 2, head_under=True, head_penalty=100.0) == pytest.approx(150.0)
+
+
+def test_f3_head_penalty_on_the_device_counts_the_steps_under_water():
+    """The device's F3 with the head-under-water penalty differs from the report's F3 by exactly the
+    penalty times the number of control periods the head was under (1 - afloat of the steps)."""
+    from dataclasses import replace
+
+    from dog.controller import ControllerSpec, neutral_genome
+    from evolution.evaluate import Evaluator
+    from evolution.tasks import get_task
+
+    task = replace(get_task("swim"), duration_s=2.0)
+    spec = ControllerSpec(hidden=(4,))
+    g = neutral_genome(spec)[None]
+    plain = Evaluator(task, 1, spec, f3_head_penalty=0.0).outcomes(g)
+    shaped = Evaluator(task, 1, spec, f3_head_penalty=100.0).outcomes(g)
+    for a, b in zip(plain, shaped):
+        under = round((1 - a["afloat"]) * 100)  # 100 control periods in 2 s
+        assert 0 < under < 100
+        assert b["fitness"] - a["fitness"] == pytest.approx(100.0 * under, rel=1e-5)
