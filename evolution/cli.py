@@ -148,7 +148,10 @@ def cmd_evolve(a) -> int:
         bar.set_postfix(best=f"{m['best']:.4g}", mean=f"{m['mean']:.4g}", s=f"{m['elapsed_s']:.0f}")
         bar.refresh()
 
-    summary = evolve(cfg, a.out, resume=a.resume, progress=progress)
+    ray = None
+    if a.ray is not None:
+        ray = {"address": a.ray, "workers": a.ray_workers, "threads": a.ray_threads}
+    summary = evolve(cfg, a.out, resume=a.resume, progress=progress, ray=ray)
     bar.close()
     print(f"{cfg.task}: best {summary['best_fitness']:.4g}, success on the evaluation conditions "
           f"{100 * summary['success_rate']:.0f}%, {summary['wall_s']:.0f} s; results in {a.out}")
@@ -480,6 +483,10 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--out", required=True)
     v.add_argument("--config", help="a TOML file of evolution.config.EvolveConfig fields")
     v.add_argument("--resume", action="store_true", help="continue from DIR/checkpoint.npz")
+    v.add_argument("--ray", nargs="?", const="", metavar="ADDRESS",
+                   help="evaluate on Ray workers: no ADDRESS starts a local cluster, 'auto' joins the running one")
+    v.add_argument("--ray-workers", type=int, help="number of Ray actors (default: cluster CPUs / --ray-threads)")
+    v.add_argument("--ray-threads", type=int, default=1, help="CPU threads per Ray actor (default 1)")
     ev = sub.add_parser("eval", help=cmd_eval.__doc__)
     ev.add_argument("what", help="a run directory (with best.npz) or a shipped behaviour's name")
     ev.add_argument("--light", help="X,Y: one light at this place (m, x forward, y left of the start)")
@@ -537,7 +544,7 @@ def main(argv=None) -> int:
 
     try:
         return COMMANDS[a.command](a)
-    except (MJCFError, ModelError, ValueError, OSError, ImportError) as e:
+    except (MJCFError, ModelError, ValueError, OSError, ImportError, RuntimeError) as e:
         print(f"dogevo {a.command}: error: {e}", file=sys.stderr)
         return 2
 

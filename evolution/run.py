@@ -12,7 +12,6 @@ from __future__ import annotations
 import json
 import os
 import time
-from dataclasses import replace
 
 import numpy as np
 
@@ -20,7 +19,7 @@ from dog.controller import ControllerSpec, neutral_genome
 from evolution.optim import make_optimizer
 
 from .config import EvolveConfig
-from .evaluate import Evaluator
+from .distributed import build_evaluator
 from .tasks import get_task
 
 
@@ -66,10 +65,10 @@ def save_best(path, cfg: EvolveConfig, genome, value):
     os.replace(tmp, path)
 
 
-def evolve(cfg: EvolveConfig, out: str, resume: bool = False, progress=None) -> dict:
-    task = get_task(cfg.task)
-    if cfg.episode_s is not None:
-        task = replace(task, duration_s=float(cfg.episode_s))
+def evolve(cfg: EvolveConfig, out: str, resume: bool = False, progress=None, ray: dict | None = None) -> dict:
+    """Run (or with ``resume`` continue) an evolution into ``out``. ``ray``: None evaluates here;
+    a dict of evolution.distributed.RayEvaluator options (address, workers, threads, chunk)
+    evaluates each generation on Ray workers, with the same results."""
     spec = ControllerSpec(hidden=cfg.hidden)
     opt = make_optimizer_for(cfg, spec.genome_length)
     os.makedirs(out, exist_ok=True)
@@ -86,7 +85,12 @@ def evolve(cfg: EvolveConfig, out: str, resume: bool = False, progress=None) -> 
         _atomic(log_path, "")
     _atomic(os.path.join(out, "config.toml"), cfg.to_toml())
     batch = max(len(opt.ask()), getattr(opt, "n_children", 0), cfg.population)
-    evaluator = Evaluator(task, batch, spec, f1_tilt_weight=cfg.f1_tilt_weight, f3_head_penalty=cfg.f3_head_penalty)
+    if ray is None:
+        evaluator = build_evaluator(cfg, batch)
+    else:
+        from .distributed import RayEvaluator
+
+        evaluator = RayEvaluator(cfg, batch, **ray)
     elapsed0 = json.loads(lines[-1])["elapsed_s"] if lines else 0.0
     t0 = time.perf_counter()
     while opt.generation < cfg.generations:
@@ -101,8 +105,9 @@ def evolve(cfg: EvolveConfig, out: str, resume: bool = False, progress=None) -> 
         if progress:
             progress(m)
     wall = elapsed0 + time.perf_counter() - t0
-    final = Evaluator(task, 1, spec, conditions="evaluate", f1_tilt_weight=cfg.f1_tilt_weight,
-                      f3_head_penalty=cfg.f3_head_penalty)
+    if ray is not None:
+        evaluator.close()
+    final = build_evaluator(cfg, 1, conditions="evaluate")
     outcomes = final.outcomes(opt.best[0][None])
     summary = {"task": cfg.task, "generations": opt.generation, "evaluations": opt.evaluations,
                "best_fitness": opt.best[1], "success_rate": float(np.mean([o["success"] for o in outcomes])),
