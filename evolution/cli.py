@@ -150,7 +150,7 @@ def cmd_evolve(a) -> int:
 
     ray = None
     if a.ray is not None:
-        ray = {"address": a.ray, "workers": a.ray_workers, "threads": a.ray_threads}
+        ray = {"address": a.ray, "workers": a.ray_workers, "threads": a.ray_threads, "gpus": a.ray_gpus}
     summary = evolve(cfg, a.out, resume=a.resume, progress=progress, ray=ray)
     bar.close()
     print(f"{cfg.task}: best {summary['best_fitness']:.4g}, success on the evaluation conditions "
@@ -487,6 +487,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="evaluate on Ray workers: no ADDRESS starts a local cluster, 'auto' joins the running one")
     v.add_argument("--ray-workers", type=int, help="number of Ray actors (default: cluster CPUs / --ray-threads)")
     v.add_argument("--ray-threads", type=int, default=1, help="CPU threads per Ray actor (default 1)")
+    v.add_argument("--ray-gpus", type=float, default=0.0, help="GPUs per Ray actor, with --arch gpu (default 0)")
     ev = sub.add_parser("eval", help=cmd_eval.__doc__)
     ev.add_argument("what", help="a run directory (with best.npz) or a shipped behaviour's name")
     ev.add_argument("--light", help="X,Y: one light at this place (m, x forward, y left of the start)")

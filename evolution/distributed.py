@@ -77,11 +77,12 @@ class RayEvaluator:
 
     ``address``: None or "" starts (or joins) a local cluster, "auto" joins the running one, else
     "ray://HOST:PORT" or "HOST:PORT". ``workers``: number of actors (default: the cluster's CPUs
-    divided by ``threads``); ``chunk``: genomes per task (default: the batch split evenly).
+    divided by ``threads``); ``chunk``: genomes per task (default: the batch split evenly); ``gpus``:
+    GPUs each actor reserves (with ``arch = "gpu"``, e.g. 1, or 0.5 to put two actors on one card).
     """
 
     def __init__(self, cfg: EvolveConfig, batch: int, address: str | None = None, workers: int | None = None,
-                 threads: int = 1, chunk: int | None = None, max_retries: int = 3):
+                 threads: int = 1, chunk: int | None = None, max_retries: int = 3, gpus: float = 0.0):
         ray = self.ray = _ray()
         if not ray.is_initialized():
             ray.init(address=address or None, include_dashboard=False, log_to_driver=False,
@@ -92,7 +93,7 @@ class RayEvaluator:
         self.threads = int(threads)
         self.max_retries = int(max_retries)
         self.cfg_fields = {k: getattr(cfg, k) for k in cfg.__dataclass_fields__}
-        self._actor_cls = ray.remote(num_cpus=self.threads)(_Worker)
+        self._actor_cls = ray.remote(num_cpus=self.threads, num_gpus=float(gpus))(_Worker)
         self.actors = [self._new_actor() for _ in range(self.n_workers)]
         ray.get([a.ping.remote() for a in self.actors])
         self.steps_done = 0
