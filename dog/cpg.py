@@ -42,6 +42,8 @@ GALLOP_PHASES = (0.0, 0.1, 0.5, 0.6)  # fractions of a period, LF RF LH RH
 GAIT_PHASES = {"trot": (0.0, 0.5, 0.5, 0.0), "pace": (0.0, 0.5, 0.0, 0.5), "bound": (0.0, 0.0, 0.5, 0.5),
                "walk": (0.0, 0.5, 0.75, 0.25), "gallop": GALLOP_PHASES}
 GAITS = tuple(GAIT_PHASES)
+OSCILLATORS = ("hopf", "sine")
+SINE_MIN_AMPLITUDE = 1e-4  # rad: keeps a plain sine's phase while mu <= 0 asks for no motion
 
 
 @dataclass(frozen=True)
@@ -54,10 +56,13 @@ class CPGParams:
     substeps: int = 4
     feedback: float = 0.0  # load feedback, 0 (off) to 1 (a loaded leg is fully held in stance)
     lift: float = 2.5  # swing lift gain of the joint mapping: knee bend = lift * max(0, -y) (dog.controller)
+    oscillator: str = "hopf"  # "hopf" (eqs. 5-7) or "sine": the ablations' plain sine generator (sine_step)
 
     def __post_init__(self):
         if self.gait not in GAIT_PHASES:
             raise ValueError(f"unknown gait {self.gait!r}; choose one of {', '.join(GAITS)}")
+        if self.oscillator not in OSCILLATORS:
+            raise ValueError(f"unknown oscillator {self.oscillator!r}; choose one of {', '.join(OSCILLATORS)}")
 
 
 def coupling_terms(gait: str):
@@ -99,6 +104,18 @@ def derivative(x, y, mu, w_stance, w_swing, p: CPGParams, K, R, contact=0.0):
     return dx, dy
 
 
+def sine_step(x, y, mu, w_stance, w_swing, dt):
+    """One control period of the ablations' plain sine generator, in place of eqs. 5-7: each leg's
+    state turns at the constant rate omega = 2 w_stance w_swing / (w_stance + w_swing) (the Hopf
+    cycle's period, with equal stance and swing halves) on a circle of radius sqrt(mu), reached at
+    once. No coupling, no feedback, no limit-cycle dynamics: the legs keep the phases they start
+    with (the gait's)."""
+    omega = 2.0 * w_stance * w_swing / (w_stance + w_swing)
+    th = np.arctan2(y, x) + omega * dt
+    r = np.maximum(np.sqrt(np.maximum(mu, 0.0)), SINE_MIN_AMPLITUDE)
+    return r * np.cos(th), r * np.sin(th)
+
+
 class CPG:
     """A batch of CPGs: state x, y of shape (n, 4); step(dt) integrates one control period."""
 
@@ -119,6 +136,9 @@ class CPG:
 
     def step(self, dt, mu, w_stance, w_swing, contact=0.0):
         """Integrate one control period; ``contact`` (n, 4) feeds the load feedback if it is on."""
+        if self.p.oscillator == "sine":
+            self.x, self.y = sine_step(self.x, self.y, mu, w_stance, w_swing, dt)
+            return self.x, self.y
         h = dt / self.p.substeps
 
         def f(x, y):

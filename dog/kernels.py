@@ -28,6 +28,7 @@ from .controller import (
     OUT_WST,
     OUT_WSW,
 )
+from .cpg import SINE_MIN_AMPLITUDE
 from .light import CIRCLE, FIXED, LINE
 
 vec3 = ti.math.vec3
@@ -38,9 +39,10 @@ nd = ti.types.ndarray()
 DM_LEG_Q, DM_LEG_A, DM_TORSO_A, DM_NECK_A, DM_PAW_G, DM_BODY = 0, 16, 32, 35, 38, 42
 DM_N = 43
 # cpg_f layout: K (16, row-major), rotation matrices (64: i, j, 2x2), alpha, beta, b, coupling, use rotation,
-# feedback gain, swing lift gain
+# feedback gain, swing lift gain, plain sine generator instead of the Hopf oscillators (1/0)
 CF_K, CF_R, CF_ALPHA, CF_BETA, CF_B, CF_COUPLING, CF_ROT, CF_FEEDBACK, CF_LIFT = 0, 16, 80, 81, 82, 83, 84, 85, 86
-CF_N = 87
+CF_SINE = 87
+CF_N = 88
 
 
 @ti.func
@@ -163,7 +165,16 @@ def func_cpg_step(w, dt, substeps, mu, wst, wsw, feet, cpg_f: ti.template(), cpg
     x = ti.Vector([cpg[w, 0], cpg[w, 1], cpg[w, 2], cpg[w, 3]])
     y = ti.Vector([cpg[w, 4], cpg[w, 5], cpg[w, 6], cpg[w, 7]])
     h = dt / substeps
-    for _ in range(substeps):
+    n_sub = substeps
+    if cpg_f[CF_SINE] > 0.5:  # the ablations' plain sine generator (dog.cpg.sine_step) instead of RK4
+        n_sub = 0
+        omega = 2.0 * wst * wsw / (wst + wsw)
+        for i in ti.static(range(4)):
+            th = ti.atan2(y[i], x[i]) + omega * dt
+            r = ti.max(ti.sqrt(ti.max(mu[i], 0.0)), SINE_MIN_AMPLITUDE)
+            x[i] = r * ti.cos(th)
+            y[i] = r * ti.sin(th)
+    for _ in range(n_sub):
         k1x, k1y = func_cpg_rate(x, y, mu, wst, wsw, feet, cpg_f)
         k2x, k2y = func_cpg_rate(x + 0.5 * h * k1x, y + 0.5 * h * k1y, mu, wst, wsw, feet, cpg_f)
         k3x, k3y = func_cpg_rate(x + 0.5 * h * k2x, y + 0.5 * h * k2y, mu, wst, wsw, feet, cpg_f)

@@ -26,11 +26,12 @@ from .kernels import (
     CF_BETA,
     CF_COUPLING,
     CF_FEEDBACK,
-    CF_LIFT,
     CF_K,
+    CF_LIFT,
     CF_N,
     CF_R,
     CF_ROT,
+    CF_SINE,
     DM_N,
     kernel_control,
     kernel_sense,
@@ -109,6 +110,7 @@ class DogWorlds:
         f[CF_ALPHA], f[CF_BETA], f[CF_B], f[CF_COUPLING] = p.alpha, p.beta, p.b, p.coupling
         f[CF_FEEDBACK] = p.feedback
         f[CF_LIFT] = p.lift
+        f[CF_SINE] = 1.0 if p.oscillator == "sine" else 0.0
         return f
 
     def _put(self, name, a):

@@ -5,11 +5,13 @@ Switches (``--grid NAME=V1,V2,...``):
 
     per world (one batch):  buoyancy on|off, drag X (pressure and skin friction, x the default),
                             pressure_drag X, skin_friction X, air_drag X, water_density KG_M3,
-                            ground_friction X (x the model's), gravity M_S2, limits on|off,
+                            ground_friction X (x the model's), gravity M_S2, limits on|off|X (X: every
+                            joint range's half-width times X about its centre),
                             self_collision on|off, motor_strength X (servo gain and torque limit)
     per batch:              timestep S, iterations N (PGS), sweeps N (symplectic fixed point),
                             gait trot|pace|bound|walk|gallop, feedback 0..1 (CPG load feedback),
-                            lift X (the CPG's swing lift gain)
+                            lift X (the CPG's swing lift gain), oscillator hopf|sine (the Hopf CPG or
+                            a plain sine generator, dog.cpg.sine_step)
 
 Seeds: seed k perturbs every start with its own joint jitter (seeds of the task's evaluation
 conditions + 1000 k) when re-evaluating; it is the optimiser's seed when evolving.
@@ -25,7 +27,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from dog.cpg import GAITS, CPGParams
+from dog.cpg import GAITS, OSCILLATORS, CPGParams
 
 from .evaluate import Evaluator
 from .tasks import Task
@@ -38,7 +40,7 @@ PRIMARY = {"F1": "time_to_stand_s", "F2": "final_distance", "F3": "final_distanc
 @dataclass(frozen=True)
 class Switch:
     level: str  # "world", "fluid" or "batch"
-    kind: str  # "onoff", "float", "int", "gait"
+    kind: str  # "onoff", "float", "int", "gait", "oscillator", "limits"
     doc: str
 
 
@@ -51,7 +53,7 @@ SWITCHES = {
     "water_density": Switch("fluid", "float", "water density, kg/m^3"),
     "ground_friction": Switch("world", "float", "ground and contact friction, times the model's"),
     "gravity": Switch("world", "float", "gravity, m/s^2 (downwards)"),
-    "limits": Switch("world", "onoff", "joint limits on or off"),
+    "limits": Switch("world", "limits", "joint limits on, off, or a factor X on every range about its centre"),
     "self_collision": Switch("world", "onoff", "collisions between the dog's own parts"),
     "motor_strength": Switch("world", "float", "servo gain and torque limit, times the model's"),
     "timestep": Switch("batch", "float", "physics timestep, s"),
@@ -60,6 +62,7 @@ SWITCHES = {
     "gait": Switch("batch", "gait", "CPG coupling: " + ", ".join(GAITS)),
     "feedback": Switch("batch", "float", "CPG load feedback, 0 to 1"),
     "lift": Switch("batch", "float", "CPG swing lift gain"),
+    "oscillator": Switch("batch", "oscillator", "the Hopf CPG or a plain sine generator: " + ", ".join(OSCILLATORS)),
 }
 
 
@@ -85,8 +88,13 @@ def parse_grid(specs) -> list:
                     if v not in ("on", "off"):
                         raise ValueError
                     out.append(1.0 if v == "on" else 0.0)
-                elif sw.kind == "gait":
-                    if v not in GAITS:
+                elif sw.kind == "limits":
+                    x = 1.0 if v == "on" else 0.0 if v == "off" else float(v)
+                    if not np.isfinite(x) or x < 0:
+                        raise ValueError
+                    out.append(x)
+                elif sw.kind in ("gait", "oscillator"):
+                    if v not in (GAITS if sw.kind == "gait" else OSCILLATORS):
                         raise ValueError
                     out.append(v)
                 elif sw.kind == "int":
@@ -97,7 +105,8 @@ def parse_grid(specs) -> list:
                         raise ValueError
                     out.append(x)
             except ValueError:
-                want = {"onoff": "on or off", "gait": "one of " + ", ".join(GAITS), "int": "an integer"}
+                want = {"onoff": "on or off", "gait": "one of " + ", ".join(GAITS), "int": "an integer",
+                        "oscillator": "one of " + ", ".join(OSCILLATORS), "limits": "on, off or a number >= 0"}
                 raise AblationError(f"--grid {spec!r}: {v!r} is not {want.get(sw.kind, 'a number >= 0')}") from None
         if name in [g[0] for g in grid]:
             raise AblationError(f"--grid: {name} given twice")
@@ -121,7 +130,7 @@ def cells(grid) -> list:
 
 def label(cell) -> str:
     def fmt(k, v):
-        if SWITCHES[k].kind == "onoff":
+        if SWITCHES[k].kind == "onoff" or (SWITCHES[k].kind == "limits" and v in (0.0, 1.0)):
             return f"{k}={'on' if v else 'off'}"
         return f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}"
 
@@ -134,7 +143,8 @@ def _batch_key(cell):
 
 def worlds_options(task: Task, batch: dict) -> dict:
     cpg = CPGParams(gait=batch.get("gait", task.gait), feedback=float(batch.get("feedback", 0.0)),
-                    lift=float(batch.get("lift", CPGParams().lift)))
+                    lift=float(batch.get("lift", CPGParams().lift)),
+                    oscillator=batch.get("oscillator", "hopf"))
     opts = {"cpg": cpg}
     if "timestep" in batch:
         opts["timestep"] = float(batch["timestep"])

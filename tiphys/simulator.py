@@ -275,7 +275,8 @@ class Simulator:
         """Per-world physics. Each argument is a scalar (or a 3-vector for gravity) for all worlds,
         or one value per world; ``actuator_*`` also take (nu,) or (n_worlds, nu). Called with no
         argument it restores the model's own physics. ``friction`` and ``mass_scale`` scale the
-        model's values; ``limits`` and ``self_collision`` switch those features (1/0)."""
+        model's values; ``self_collision`` switches it (1/0); ``limits`` is 0 (no joint limits), 1 (the
+        model's) or a factor on every range's half-width about its centre (2: twice as wide)."""
         W, m = self.n_worlds, self.model
         if not hasattr(self, "_wf"):
             self._wf = np.zeros((W, L.WP_N))

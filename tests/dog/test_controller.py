@@ -50,6 +50,36 @@ def test_device_cpg_matches_numpy_rk4(worlds):
     np.testing.assert_allclose(worlds.cpg_state(), np.concatenate([ref.x, ref.y], axis=1), atol=1e-4)
 
 
+def test_plain_sine_generator_on_the_device():
+    """The ablations' sine oscillator: every leg's state lies on the circle of radius sqrt(mu) and
+    turns at omega = 2 w_st w_sw / (w_st + w_sw) per second, keeping the gait's phase offsets exactly
+    (no coupling dynamics); the device equals dog.cpg.sine_step."""
+    w = DogWorlds(2, cpg=CPGParams(gait="trot", oscillator="sine"))
+    raw = np.zeros((2, N_OUT))
+    raw[:, :4] = [[0.2, -0.3, 0.5, 0.0], [-0.5, 0.5, -0.5, 0.5]]
+    raw[:, 4], raw[:, 5] = [-0.5, 0.3], [0.2, -0.4]
+    w.set_raw_outputs(raw)
+    w.reset("stand")
+    s0 = w.cpg_state()
+    u = 0.5 * (raw + 1)
+    mu = 0.36 * u[:, :4]
+    wst, wsw = np.pi + 5 * np.pi * u[:, 4:5], np.pi + 5 * np.pi * u[:, 5:6]
+    n = 50
+    for _ in range(n):
+        w.control_step()
+    s = w.cpg_state()
+    x, y = s[:, :4], s[:, 4:]
+    np.testing.assert_allclose(np.hypot(x, y), np.sqrt(mu), rtol=1e-4)
+    omega = 2 * wst * wsw / (wst + wsw)
+    turned = np.angle(np.exp(1j * (np.arctan2(y, x) - np.arctan2(s0[:, 4:], s0[:, :4]) - omega * n * w.control_dt)))
+    np.testing.assert_allclose(turned, 0.0, atol=1e-3)
+    ref = CPG(2, CPGParams(gait="trot", oscillator="sine"))
+    ref.x, ref.y = s0[:, :4].copy(), s0[:, 4:].copy()
+    for _ in range(n):
+        ref.step(w.control_dt, mu, wst, wsw)
+    np.testing.assert_allclose(s, np.concatenate([ref.x, ref.y], axis=1), atol=1e-4)
+
+
 def test_load_feedback_holds_loaded_legs_in_stance():
     """With full load feedback, an oscillator at the end of stance (y <= 0) whose foot is loaded never
     moves further into the swing half during a control period; without feedback it does. The device

@@ -23,11 +23,18 @@ def _short(name, seconds):
 @pytest.mark.parametrize("spec, message", [
     (["wind=1"], "unknown switch 'wind'"), (["buoyancy=maybe"], "'maybe' is not on or off"),
     (["drag=-1"], "'-1' is not a number >= 0"), (["gait=gallop,canter"], "'canter' is not one of"),
-    ([], "at least one --grid")])
+    (["oscillator=van-der-pol"], "'van-der-pol' is not one of hopf, sine"),
+    (["limits=wide"], "'wide' is not on, off or a number"), ([], "at least one --grid")])
 def test_bad_grids_are_one_line_errors(spec, message):
     """Unknown switches and values are refused with a message that names them."""
     with pytest.raises(A.AblationError, match=message):
         A.parse_grid(spec)
+
+
+def test_limits_and_oscillator_values_parse():
+    """limits takes on, off or a widening factor; oscillator names the Hopf CPG or the sine generator."""
+    assert A.parse_grid(["limits=on,off,2", "oscillator=hopf,sine"]) == [
+        ("limits", [1.0, 0.0, 2.0]), ("oscillator", ["hopf", "sine"])]
 
 
 def test_a_cell_in_a_mixed_batch_equals_the_cell_alone():

@@ -42,6 +42,17 @@ def test_limits_switch_off_per_world():
     assert q[1] == pytest.approx(90.0, abs=0.5)  # hanging straight down: no gravity sag
 
 
+def test_widened_limits_scale_the_range_about_its_centre():
+    """limits = X scales every range's half-width about its centre: a -30..30 degree hinge pushed to
+    90 degrees stops at 30 (X = 1), 60 (X = 2) and 15 (X = 0.5) degrees, all in one batch."""
+    m = _arm(kp=500.0, kv=2.0)
+    sim = tiphys.Simulator(m, 3)
+    sim.set_world_params(limits=[1, 2, 0.5])
+    sim.set_ctrl([np.deg2rad(90.0)])
+    sim.step(2000)
+    np.testing.assert_allclose(np.rad2deg(sim.qpos()[:, 0]), [30.0, 60.0, 15.0], atol=0.5)
+
+
 def test_position_servo_is_stable_at_stiff_gains():
     """kp = 5000 N m/rad on a 0.4 kg link at 2 ms (natural period 9 ms, far below what explicit Euler
     can integrate at this step): the implicit servo converges to its target without oscillating

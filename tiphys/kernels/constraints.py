@@ -101,12 +101,17 @@ def func_build_rows(w, ncon, h, erp, slop, ang_margin, warm, max_push, body_i: t
             if k == 0:
                 row_f[w, r, RF_TARGET] = func_target(con_f[w, c, CF_SEP], h, erp, slop, max_push)
     nrow = 3 * ncon
-    if world_f[w, WP_LIMITS] > 0.5:
+    widen = world_f[w, WP_LIMITS]  # 0: no limits, 1: the model's, else the range's half-width times this
+    if widen > 0.0:
         for j in range(jnt_i.shape[0]):
             if jnt_i[j, JI_LIMITED] != 0 and nrow < J.shape[1]:
                 q = qpos[w, jnt_i[j, JI_QPOSADR]]
-                lo = q - jnt_f[j, JF_LO]
-                hi = jnt_f[j, JF_HI] - q
+                lo_q, hi_q = jnt_f[j, JF_LO], jnt_f[j, JF_HI]
+                if widen != 1.0:  # the model's range bit for bit when not widened
+                    mid, half = 0.5 * (lo_q + hi_q), 0.5 * widen * (hi_q - lo_q)
+                    lo_q, hi_q = mid - half, mid + half
+                lo = q - lo_q
+                hi = hi_q - q
                 sep = lo
                 sign = 1.0
                 if hi < lo:
