@@ -312,11 +312,16 @@ def write_outputs(out_dir, task, grid, rows, mode: str, what: str) -> dict:
     with open(tmp, "w", encoding="utf-8") as f:
         f.write("\n".join(md) + "\n\n![ablation](ablation.png)\n")
     os.replace(tmp, os.path.join(out_dir, "ablation.md"))
-    fig, axes = plt.subplots(1, 2, figsize=(max(5, 0.9 * len(summ) + 2), 3), constrained_layout=True)
+    fig, axes = plt.subplots(1, 2, figsize=(max(6, 1.4 * len(summ) + 2), 3.6), constrained_layout=True)
     x = np.arange(len(summ))
     for ax, key in zip(axes, ("success", metric)):
-        ax.errorbar(x, [s[key] for s in summ], yerr=[s[f"{key}_ci95"] for s in summ], fmt="o", capsize=3, color="k")
-        ax.set_xticks(x, [s["cell"].replace(" ", "\n") for s in summ], fontsize=7)
+        y = np.array([s[key] for s in summ])
+        ci = np.array([s[f"{key}_ci95"] for s in summ])
+        lo, hi = (np.maximum(y - ci, 0.0), np.minimum(y + ci, 1.0)) if key == "success" else (y - ci, y + ci)
+        ax.errorbar(x, y, yerr=[y - lo, hi - y], fmt="o", capsize=3, color="k")
+        ax.set_xticks(x, [s["cell"].replace(" ", "\n") for s in summ], fontsize=7, rotation=30, ha="right")
+        if key == "success":
+            ax.set_ylim(-0.05, 1.05)  # a rate: its interval is clipped to [0, 1]
         ax.set_ylabel(key)
         ax.grid(alpha=0.3)
     for ext in ("png", "pdf"):
