@@ -74,8 +74,13 @@ def ship(run_dir: str, command: str) -> dict:
 
     task, spec, genome = load_behaviour(run_dir)
     out = Evaluator(task, 1, spec, conditions="evaluate").outcomes(genome[None])
-    with open(os.path.join(run_dir, "summary.json"), encoding="utf-8") as f:
-        summary = json.load(f)
+    if os.path.exists(os.path.join(run_dir, "summary.json")):
+        with open(os.path.join(run_dir, "summary.json"), encoding="utf-8") as f:
+            summary = json.load(f)
+    else:  # a run still going (or stopped): its best so far, as of the last logged generation
+        with open(os.path.join(run_dir, "log.jsonl"), encoding="utf-8") as f:
+            last = json.loads([ln for ln in f if ln.strip()][-1])
+        summary = {"generations": last["generation"], "evaluations": last["evaluations"], "wall_s": last["elapsed_s"]}
     os.makedirs(SHIPPED, exist_ok=True)
     shutil.copyfile(os.path.join(run_dir, "best.npz"), os.path.join(SHIPPED, f"{task.name}.npz"))
     shutil.copyfile(os.path.join(run_dir, "log.jsonl"), os.path.join(SHIPPED, f"{task.name}.log.jsonl"))
