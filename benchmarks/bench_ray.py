@@ -19,7 +19,8 @@ import numpy as np
 
 import tiphys
 from evolution.config import EvolveConfig
-from evolution.distributed import RayEvaluator, build_evaluator
+from evolution.distributed import RayEvaluator
+from evolution.evaluate import build_evaluator
 
 
 def _time(ev, X, repeats):

@@ -74,8 +74,9 @@ def ship(run_dir: str, command: str) -> dict:
 
     task, spec, genome = load_behaviour(run_dir)
     out = Evaluator(task, 1, spec, conditions="evaluate").outcomes(genome[None])
-    if os.path.exists(os.path.join(run_dir, "summary.json")):
-        with open(os.path.join(run_dir, "summary.json"), encoding="utf-8") as f:
+    summary_path = os.path.join(run_dir, "summary.json")
+    if os.path.exists(summary_path):
+        with open(summary_path, encoding="utf-8") as f:
             summary = json.load(f)
     else:  # a run still going (or stopped): its best so far, as of the last logged generation
         with open(os.path.join(run_dir, "log.jsonl"), encoding="utf-8") as f:

@@ -12,11 +12,11 @@ fitness does not depend on which chunk it lands in: the same seed gives the same
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 
 import numpy as np
 
 from .config import EvolveConfig
+from .evaluate import build_evaluator
 
 
 class RayUnavailable(RuntimeError):
@@ -29,20 +29,6 @@ def _ray():
     except ImportError:
         raise RayUnavailable("--ray needs the optional extra: pip install -e '.[ray]'") from None
     return ray
-
-
-def build_evaluator(cfg: EvolveConfig, n_individuals: int, conditions="train"):
-    """The Evaluator an evolution with ``cfg`` uses, for ``n_individuals`` genomes per batch."""
-    from dog.controller import ControllerSpec
-
-    from .evaluate import Evaluator
-    from .tasks import get_task
-
-    task = get_task(cfg.task)
-    if cfg.episode_s is not None:
-        task = replace(task, duration_s=float(cfg.episode_s))
-    return Evaluator(task, n_individuals, ControllerSpec(hidden=cfg.hidden), conditions=conditions,
-                     f1_tilt_weight=cfg.f1_tilt_weight, f3_head_penalty=cfg.f3_head_penalty)
 
 
 class _Worker:

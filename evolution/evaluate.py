@@ -7,12 +7,15 @@ discarded). Fitness accumulates on the device; only the final rows come back to 
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 import tiphys
 from dog.controller import ControllerSpec
 from dog.worlds import DogWorlds
 
+from .config import EvolveConfig
 from .kernels import (
     A_AFLOAT,
     A_FELL,
@@ -29,7 +32,7 @@ from .kernels import (
     KIND_F3,
     kernel_accumulate,
 )
-from .tasks import Task, world_light
+from .tasks import Task, get_task, world_light
 
 KINDS = {"F1": KIND_F1, "F2": KIND_F2, "F3": KIND_F3}
 
@@ -130,6 +133,15 @@ class Evaluator:
         q = self.worlds.sim.qpos()
         failed = self.worlds.sim.failed()
         return [outcome(self.task, acc[w], self.start_q[w], q[w], failed[w]) for w in range(n * self.n_cond)]
+
+
+def build_evaluator(cfg: EvolveConfig, n_individuals: int, conditions="train"):
+    """The Evaluator an evolution with ``cfg`` uses, for ``n_individuals`` genomes per batch."""
+    task = get_task(cfg.task)
+    if cfg.episode_s is not None:
+        task = replace(task, duration_s=float(cfg.episode_s))
+    return Evaluator(task, n_individuals, ControllerSpec(hidden=cfg.hidden), conditions=conditions,
+                     f1_tilt_weight=cfg.f1_tilt_weight, f3_head_penalty=cfg.f3_head_penalty)
 
 
 def _jitter(model, conds) -> np.ndarray:

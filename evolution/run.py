@@ -19,7 +19,7 @@ from dog.controller import ControllerSpec, neutral_genome
 from evolution.optim import make_optimizer
 
 from .config import EvolveConfig
-from .distributed import build_evaluator
+from .evaluate import build_evaluator
 from .tasks import get_task
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from evolution.config import EvolveConfig
-from evolution.distributed import build_evaluator
+from evolution.evaluate import build_evaluator
 from evolution.run import evolve
 
 SMALL = dict(task="walk", population=6, generations=2, hidden=(4,), episode_s=0.4, seed=3)
