@@ -34,6 +34,8 @@ class EvolveConfig:
     episode_s: float | None = None  # episode length override (s); unset = the task's (for smoke runs)
     # F1 shaping: weight of the tilt terms (1 = the report's F1), see fitness.py; unset = the task's default
     f1_tilt_weight: float | None = None
+    # F1 shaping: added per step while the dog stands by eqs. 8-9 (0 = the report's F1), see fitness.py
+    f1_stood_bonus: float = 0.0
     # F3 shaping: added per step with the head under water (0 = the report's F3); unset = the task's
     f3_head_penalty: float | None = None
 

@@ -18,6 +18,10 @@ accumulates the same terms on the device (``kernels.kernel_accumulate``).
 Shaping option (off by default): with y in mm, eq. 10's height term outweighs its two tilt terms
 about 100 to 1, and evolution raises the torso without righting it. ``f1_tilt_weight`` (EvolveConfig)
 multiplies the tilt terms; 1 is the report's F1 exactly, about 100 balances the two.
+A second F1 option, ``f1_stood_bonus`` (default 0, the report's F1), adds a constant per step while
+eqs. 8 and 9 both hold: with height and tilt rewarded separately, evolution found dogs that stood
+tall but leaned (roll ~40 deg) or stood level but crouched, and met both criteria only for moments;
+the bonus rewards meeting them together, and for longer.
 
 Shaping option for F3 (on by default for the water tasks): eq. 12 rewards distance and a level
 torso but nothing keeps the head out of the water, and at the report's density (970 kg/m^3) the
@@ -38,9 +42,10 @@ FALL_PENALTY = 100.0
 ALPHA, BETA, GAMMA = 30.0, 15.0, 15.0
 
 
-def f1_term(height_m, sin_x, sin_z, tilt_weight: float = 1.0):
-    """Eq. 10's summand (to be maximised); tilt_weight 1 is the report's formula."""
-    return 1000.0 * np.asarray(height_m) + tilt_weight * (np.asarray(sin_x) + sin_z)
+def f1_term(height_m, sin_x, sin_z, tilt_weight: float = 1.0, stood_bonus: float = 0.0):
+    """Eq. 10's summand (to be maximised); tilt_weight 1 and stood_bonus 0 are the report's formula."""
+    return (1000.0 * np.asarray(height_m) + tilt_weight * (np.asarray(sin_x) + sin_z)
+            + stood_bonus * stood(height_m, sin_x, sin_z))
 
 
 def stood(height_m, sin_x, sin_z):

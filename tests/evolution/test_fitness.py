@@ -48,3 +48,32 @@ def test_f3_head_penalty_on_the_device_counts_the_steps_under_water():
         under = round((1 - a["afloat"]) * 100)  # 100 control periods in 2 s
         assert 0 < under < 100
         assert b["fitness"] - a["fitness"] == pytest.approx(100.0 * under, rel=1e-5)
+
+
+def test_f1_stood_bonus_on_the_device_counts_the_steps_stood():
+    """The device's F1 with the stood bonus differs from the report's F1 by exactly the bonus times
+    the number of control periods in which eqs. 8 and 9 held (minimisation form: lower is better),
+    and the reference f1_term adds the bonus only when stood."""
+    from dataclasses import replace
+
+    from dog.controller import ControllerSpec, neutral_genome
+    from evolution.evaluate import Evaluator
+    from evolution.kernels import A_STOOD
+    from evolution.tasks import Condition, get_task
+
+    assert F.f1_term(0.2, 1.0, 1.0, stood_bonus=50.0) == pytest.approx(252.0)
+    assert F.f1_term(0.1, 1.0, 1.0, stood_bonus=50.0) == pytest.approx(102.0)
+    starts = (Condition("stand"), Condition("stand", 90.0, jitter_deg=3.0))
+    task = replace(get_task("stand-up"), duration_s=1.0, train=starts)
+    spec = ControllerSpec(hidden=(4,))
+    g = neutral_genome(spec)[None]
+    counts = np.zeros(2)
+
+    def count(ev):
+        counts[:] += ev.acc.to_numpy()[:, A_STOOD]
+
+    plain = Evaluator(task, 1, spec).run(g, on_step=count)
+    stood_steps = counts.copy()
+    shaped = Evaluator(task, 1, spec, f1_stood_bonus=50.0).run(g)
+    assert np.all(stood_steps > 25)  # of 50 control periods: the neutral genome keeps standing
+    assert shaped[:, 0] - plain[:, 0] == pytest.approx(-50.0 * stood_steps, rel=1e-5)
