@@ -441,6 +441,15 @@ class Simulator:
                      body1=int(ci[c, 1]), body2=int(ci[c, 2]), geom1=int(ci[c, 3]), geom2=int(ci[c, 4]),
                      normal_impulse=float(rf[3 * c, L.RF_LAMBDA])) for c in range(n)]
 
+    def memory_per_world(self) -> int:
+        """Bytes of device memory one world's state takes (every (n_worlds, ...) array; the model's
+        arrays, shared by all worlds, are not counted)."""
+        total = 0
+        for a in self._s.values():
+            itemsize = 8 if a.dtype in (ti.f64, ti.i64) else 4
+            total += int(np.prod(a.shape)) * int(np.prod(a.element_shape or (1,))) * itemsize
+        return total // self.n_worlds
+
     # ---- for kernels of other packages ----------------------------------------------------
     def device_arrays(self) -> dict:
         """The state as Taichi ndarrays, for kernels that run between steps on the same device (a

@@ -77,3 +77,12 @@ def test_reset_restores_initial_state():
     sim.step(50)
     sim.reset()
     assert np.allclose(sim.qpos(), q_start, atol=1e-7) and np.all(sim.qvel() == 0) and sim.time == 0.0
+
+
+def test_memory_per_world_is_the_state_and_independent_of_the_batch():
+    """Every state array has the world axis, so a world's bytes do not depend on n_worlds; and they
+    include at least the generalised state (qpos, qvel, ctrl, M) at 4 bytes per real."""
+    one, many = scene(1), scene(5)
+    m = one.model
+    assert one.memory_per_world() == many.memory_per_world()
+    assert one.memory_per_world() >= 4 * (m.nq + 2 * m.nv + m.nv * m.nv)
