@@ -158,6 +158,32 @@ def cmd_evolve(a) -> int:
     return 0
 
 
+def cmd_arbiter(a) -> int:
+    """Evolve the arbitration of a composition: a small network choosing the behaviour from the sensors."""
+    from tqdm import tqdm
+
+    import tiphys
+    from evolution.arbiter import evolve_arbiter
+    from evolution.compose import load_composition
+
+    comp = load_composition(a.what)
+    tiphys.init(a.arch)
+    bar = tqdm(total=a.generations, desc=f"arbiter {comp.name}", unit="gen")
+
+    def progress(m):
+        bar.n = m["generation"]
+        bar.set_postfix(best=f"{m['best']:.4g}", mean=f"{m['mean']:.4g}", s=f"{m['elapsed_s']:.0f}")
+        bar.refresh()
+
+    summary = evolve_arbiter(comp, a.out, population=a.population, generations=a.generations, seed=a.seed,
+                             sigma0=a.sigma0, resume=a.resume, progress=progress)
+    bar.close()
+    print(f"arbiter for {comp.name}: best {summary['best_fitness']:.4g}, success on the evaluation conditions "
+          f"{100 * summary['success_rate']:.0f}%, {summary['wall_s']:.0f} s; results in {a.out} "
+          f"(run it: arbiter = \"{os.path.join(a.out, 'best.npz')}\" in a composition file)")
+    return 0
+
+
 def _parse_light(text: str):
     """X,Y in metres (x forward, y to the left of the start) from --light."""
     try:
@@ -447,7 +473,8 @@ def cmd_figures(a) -> int:
 
 COMMANDS = {"demo": cmd_demo, "eval": cmd_eval, "replay": cmd_replay, "figures": cmd_figures, "compose": cmd_compose,
             "reproduce": cmd_reproduce, "ablate": cmd_ablate, "show": cmd_show,
-            "export-mjcf": cmd_export_mjcf, "cpg": cmd_cpg, "tasks": cmd_tasks, "evolve": cmd_evolve}
+            "export-mjcf": cmd_export_mjcf, "cpg": cmd_cpg, "tasks": cmd_tasks, "evolve": cmd_evolve,
+            "arbiter": cmd_arbiter}
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -507,6 +534,15 @@ def build_parser() -> argparse.ArgumentParser:
     cp.add_argument("--json", action="store_true", help="print one JSON object")
     cp.add_argument("--video", help="FILE.mp4: every condition, one tile each")
     cp.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
+    ar = sub.add_parser("arbiter", help=cmd_arbiter.__doc__)
+    ar.add_argument("what", help="land, water (shipped) or FILE.toml, with [[train]] conditions")
+    ar.add_argument("--population", type=int, default=16)
+    ar.add_argument("--generations", type=int, default=10)
+    ar.add_argument("--seed", type=int, default=0)
+    ar.add_argument("--sigma0", type=float, default=0.5, help="initial spread of the weights around zero")
+    ar.add_argument("--out", required=True)
+    ar.add_argument("--resume", action="store_true", help="continue from DIR/checkpoint.npz")
+    ar.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
     sh = sub.add_parser("show", help=cmd_show.__doc__)
     sh.add_argument("what", nargs="?", help="a shipped behaviour or a run directory (default: a shipped one)")
     sh.add_argument("--out", default="dogevo-show")

@@ -42,15 +42,23 @@ import tomllib
 from dog import light as L
 
 from .behaviours import load_behaviour
-from .compose_kernels import MAX_CLAUSES, RI_N_COLS, kernel_arbitrate, kernel_blend
+from .compose_kernels import (
+    MAX_BEHAVIOURS,
+    MAX_CLAUSES,
+    RI_N_COLS,
+    kernel_arbitrate,
+    kernel_arbitrate_net,
+    kernel_blend,
+)
 from .evaluate import Evaluator, outcome
+from .kernels import A_FIT
 from .tasks import Condition, Task
 
 QUANTITIES = {"upright": 0, "height": 1, "bearing": 2, "abs_bearing": 3, "distance": 4, "water": 5, "time": 6}
 SHIPPED = os.path.join(os.path.dirname(__file__), "compositions")
 _CLAUSE = re.compile(r"^\s*([a-z_]+)\s*([<>])\s*(-?\d+(?:\.\d*)?(?:[eE]-?\d+)?)\s*$")
 _KEYS = {"name", "env", "posture", "duration_s", "default", "dwell_s", "blend_s", "criteria", "behaviours", "rule",
-         "condition", "summary"}
+         "condition", "summary", "train", "arbiter"}
 
 
 @dataclass(frozen=True)
@@ -73,6 +81,8 @@ class Composition:
     dwell_s: float = 0.5
     blend_s: float = 0.3
     summary: str = ""
+    train: tuple = ()  # conditions an evolved arbiter is trained on (disjoint from ``conditions``)
+    arbiter: str = ""  # an evolved arbiter (evolution.arbiter, a best.npz or run directory) instead of the rules
 
     def task(self, gait: str = "walk") -> Task:
         """The task this composition is evaluated as (F2 on land, F3 in water), its CPG in ``gait``."""
@@ -139,24 +149,42 @@ def load_composition(what: str) -> Composition:
     if default not in names:
         raise CompositionError(f"{path}: default {default!r} is not one of the behaviours {names}")
     posture = d.get("posture", "stand")
-    conds = []
-    for k, c in enumerate(d.get("condition", [])):
-        lt = c.get("light", [10.0, 0.0])
-        if not (isinstance(lt, list) and len(lt) == 2):
-            raise CompositionError(f"{path}: condition {k + 1}: light must be [x, y] in metres")
-        conds.append(Condition(posture, float(c.get("yaw_deg", 0.0)), tuple(L.fixed(float(lt[0]), float(lt[1]))),
-                               float(c.get("jitter_deg", 0.0)), int(c.get("seed", 0))))
+
+    def conditions(key):
+        conds = []
+        for k, c in enumerate(d.get(key, [])):
+            lt = c.get("light", [10.0, 0.0])
+            if not (isinstance(lt, list) and len(lt) == 2):
+                raise CompositionError(f"{path}: {key} {k + 1}: light must be [x, y] in metres")
+            conds.append(Condition(posture, float(c.get("yaw_deg", 0.0)), tuple(L.fixed(float(lt[0]), float(lt[1]))),
+                                   float(c.get("jitter_deg", 0.0)), int(c.get("seed", 0))))
+        return tuple(conds)
+
+    conds, train = conditions("condition"), conditions("train")
     if not conds:
         raise CompositionError(f"{path}: no [[condition]]")
+    if set(conds) & set(train):
+        raise CompositionError(f"{path}: a [[train]] condition is also an evaluation [[condition]]")
+    if len(behaviours) > MAX_BEHAVIOURS:
+        raise CompositionError(f"{path}: at most {MAX_BEHAVIOURS} behaviours")
+    arbiter = d.get("arbiter", "")
+    if arbiter:
+        local = os.path.join(base, arbiter)
+        arbiter = local if os.path.exists(local) else arbiter
     return Composition(str(d.get("name", os.path.basename(path)[:-5])), env, posture, float(need("duration_s", float)),
-                       default, tuple(behaviours), tuple(rules), tuple(conds), dict(d.get("criteria", {})),
-                       float(d.get("dwell_s", 0.5)), float(d.get("blend_s", 0.3)), str(d.get("summary", "")))
+                       default, tuple(behaviours), tuple(rules), conds, dict(d.get("criteria", {})),
+                       float(d.get("dwell_s", 0.5)), float(d.get("blend_s", 0.3)), str(d.get("summary", "")),
+                       train, str(arbiter))
 
 
 class Composer:
-    """Runs a composition on its conditions (or others) as worlds of one batch; ``hooks`` for Evaluator.run."""
+    """Runs a composition on its conditions (or others) as worlds of one batch; ``hooks`` for Evaluator.run.
 
-    def __init__(self, comp: Composition, conditions=None):
+    With an evolved arbiter (``comp.arbiter``, or ``n_arbiters`` > 1 for evolving one) a small network
+    per world chooses the behaviour instead of the rules; ``n_arbiters`` arbiters are run side by side,
+    each on every condition (worlds: arbiter-major)."""
+
+    def __init__(self, comp: Composition, conditions=None, n_arbiters: int = 1):
         self.comp = comp
         loaded = [load_behaviour(src) for _, src in comp.behaviours]
         specs = {s.hidden for _, s, _ in loaded}
@@ -173,7 +201,8 @@ class Composer:
         self.names = [b[0] for b in comp.behaviours]
         self.task = comp.task(gaits.pop())
         self.conditions = tuple(conditions) if conditions is not None else comp.conditions
-        self.ev = Evaluator(self.task, 1, self.spec, conditions=self.conditions)
+        self.n_arbiters = int(n_arbiters)
+        self.ev = Evaluator(self.task, self.n_arbiters, self.spec, conditions=self.conditions)
         W = self.ev.worlds.n_worlds
         real = self.ev.worlds._a["genome"].dtype
         self.bank = ti.ndarray(real, (len(loaded), self.spec.genome_length))
@@ -195,6 +224,24 @@ class Composer:
         self.ctrl_hold = ti.ndarray(real, (W, nu))
         self.default = self.names.index(comp.default)
         self.history = []  # per control period: active behaviour per world (filled by run)
+        self.arbiter = None  # evolution.arbiter.ArbiterSpec while arbiters drive the choice
+        if comp.arbiter or self.n_arbiters > 1:
+            from .arbiter import ArbiterSpec, load_arbiter
+
+            self.arbiter = ArbiterSpec(len(self.names))
+            self.arb = ti.ndarray(real, (W, self.arbiter.genome_length))
+            if comp.arbiter:
+                spec, g = load_arbiter(comp.arbiter)
+                if spec != self.arbiter:
+                    raise CompositionError(f"composition {comp.name}: arbiter {comp.arbiter} is for {spec}, "
+                                           f"the composition needs {self.arbiter}")
+                self.set_arbiters(g[None])
+
+    def set_arbiters(self, genomes) -> None:
+        """(n, genome_length) arbiter weights, n <= n_arbiters; each runs on every condition."""
+        G = np.asarray(genomes, float)
+        G = np.concatenate([G, np.repeat(G[:1], self.n_arbiters - len(G), axis=0)])
+        self.arb.from_numpy(np.repeat(G, len(self.conditions), axis=0).astype(self.ev._np))
 
     # hooks for Evaluator.run
     def start(self, ev):
@@ -204,12 +251,26 @@ class Composer:
 
     def before(self, ev):
         w, d = ev.worlds, ev.worlds.sim.device_arrays()
-        kernel_arbitrate(w.time, self.comp.dwell_s, self.default, self.rule_i, self.rule_f, w._a["sens"], self.bank,
-                         self.active, self.t_switch, d["ctrl"], self.ctrl_hold, w._a["genome"])
+        if self.arbiter is not None:
+            kernel_arbitrate_net(w.time, self.comp.dwell_s, self.comp.duration_s, len(self.names), self.arbiter.hidden,
+                                 self.arb, w._a["sens"], self.bank, self.active, self.t_switch, d["ctrl"],
+                                 self.ctrl_hold, w._a["genome"])
+        else:
+            kernel_arbitrate(w.time, self.comp.dwell_s, self.default, self.rule_i, self.rule_f, w._a["sens"],
+                             self.bank, self.active, self.t_switch, d["ctrl"], self.ctrl_hold, w._a["genome"])
         self.history.append(self.active.to_numpy().copy())
 
     def after_control(self, worlds):
         kernel_blend(worlds.time, self.comp.blend_s, self.t_switch, self.ctrl_hold, worlds.sim.device_arrays()["ctrl"])
+
+    def fitness(self, arbiters) -> np.ndarray:
+        """(n,) the composition task's fitness (minimisation form; F2 on land, F3 in water), each
+        arbiter's mean over the conditions; NaN where a world diverged."""
+        n = len(arbiters)
+        self.set_arbiters(arbiters)
+        acc = self.ev.run(np.zeros((n, self.spec.genome_length)), hooks=self)
+        failed = self.ev.worlds.sim.failed()[: n * len(self.conditions)]
+        return np.where(failed, np.nan, acc[:, A_FIT]).reshape(n, -1).mean(axis=1)
 
     def run(self, on_step=None):
         """Run every condition once; returns the outcome metrics per condition, with the sequence of

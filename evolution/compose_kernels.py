@@ -74,3 +74,60 @@ def kernel_blend(t: float, blend: float, t_switch: nd, ctrl_hold: nd, ctrl: nd):
             a = ti.min((t - t_switch[w]) / blend, 1.0)
         for u in range(ctrl.shape[1]):
             ctrl[w, u] = ctrl_hold[w, u] + a * (ctrl[w, u] - ctrl_hold[w, u])
+
+
+# the evolved arbiter's inputs: the seven quantities, scaled to about [-1, 1], then the active
+# behaviour one-hot (MAX_BEHAVIOURS slots) so that it can keep a choice (hysteresis)
+MAX_BEHAVIOURS = 4
+N_QUANTITIES = 7
+ARB_IN = N_QUANTITIES + MAX_BEHAVIOURS
+
+
+@ti.func
+def func_arbiter_input(w, i, t, duration, active, sens: ti.template()):
+    v = 0.0
+    if i < N_QUANTITIES:
+        v = func_quantity(w, i, t, sens)
+        if i == Q_UPRIGHT:
+            v = v * 0.5
+        elif i == Q_HEIGHT:
+            v = v / 0.3
+        elif i == Q_BEARING or i == Q_ABS_BEARING:
+            v = v / 180.0
+        elif i == Q_DISTANCE:
+            v = v / 5.0
+        elif i == Q_TIME:
+            v = v / duration
+    elif i - N_QUANTITIES == active:
+        v = 1.0
+    return v
+
+
+@ti.kernel
+def kernel_arbitrate_net(t: float, dwell: float, duration: float, n_beh: int, hidden: int, arb: nd, sens: nd,
+                         bank: nd, active: nd, t_switch: nd, ctrl: nd, ctrl_hold: nd, genome: nd):
+    """Per world: a small tanh network (its weights ``arb[w]``: W1 (hidden, ARB_IN), b1, W2 (n_beh,
+    hidden), b2, row-major) scores the behaviours from the scaled quantities and the active one; the
+    highest score is the choice, taken over with the same dwell and hand-over as kernel_arbitrate."""
+    for w in range(active.shape[0]):
+        cur = active[w]
+        o2 = hidden * ARB_IN + hidden  # where W2 starts
+        choice = 0
+        best = -1e30
+        for o in range(n_beh):
+            s = arb[w, o2 + n_beh * hidden + o]
+            for j in range(hidden):
+                a = arb[w, hidden * ARB_IN + j]
+                for i in range(ARB_IN):
+                    a += arb[w, j * ARB_IN + i] * func_arbiter_input(w, i, t, duration, cur, sens)
+                s += arb[w, o2 + o * hidden + j] * ti.tanh(a)
+            if s > best:
+                best = s
+                choice = o
+        if choice != cur and (cur < 0 or t - t_switch[w] >= dwell):
+            active[w] = choice
+            t_switch[w] = t
+            for u in range(ctrl.shape[1]):
+                ctrl_hold[w, u] = ctrl[w, u]
+            for g in range(genome.shape[1]):
+                genome[w, g] = bank[choice, g]
