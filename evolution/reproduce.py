@@ -4,8 +4,11 @@
 as the report builds behaviours on one another), then the shipped compositions on the behaviours
 it just evolved, writes a video of every behaviour and composition on its evaluation conditions,
 the figures, and ``out/report.md``. Every run resumes where it stopped (``evolve --resume``), so a
-killed ``reproduce`` picks up where it was. ``quick=True`` does the same at toy sizes (population
-4, one generation, a 4-unit network, episodes of 0.4 s, small videos) in a few minutes.
+killed ``reproduce`` picks up where it was. The recipes (EXPERIMENTS: stages, sigma0, shaping) are
+the ones that evolved the shipped behaviours on this machine (evolution/behaviours/manifest.json);
+for a task that has not shipped they are our best attempt so far (docs/results.md).
+``quick=True`` does the same at toy sizes (population 4, one generation per stage, a 4-unit network,
+episodes of 0.4 s, small videos) in a few minutes.
 """
 
 from __future__ import annotations
@@ -20,22 +23,34 @@ from .config import EvolveConfig
 
 @dataclass(frozen=True)
 class Experiment:
+    """One behaviour's recipe: ``stages`` of (generations, EvolveConfig overrides); the first starts
+    from ``init`` ("neutral" or an earlier experiment's task), every later one restarts around the
+    previous stage's best genome with a fresh population (the restarts that broke plateaus in our
+    runs, docs/results.md)."""
+
     task: str
     population: int
-    generations: int
-    init: str = "neutral"  # "neutral" or the task whose result this one starts from
+    stages: tuple  # ((generations, {field: value}), ...)
+    init: str = "neutral"
+
+    @property
+    def generations(self) -> int:
+        return sum(g for g, _ in self.stages)
 
 
+HEAD = {"f3_head_penalty": 1000.0}  # the swim-family shaping that kept the head up 90% of the time
 EXPERIMENTS = (
-    Experiment("stand-up", 64, 40),
-    Experiment("walk", 64, 40),
-    Experiment("walk-to-light", 64, 20, init="walk"),
-    Experiment("follow-light", 64, 10, init="walk-to-light"),
-    Experiment("swim", 64, 20),
-    Experiment("swim-to-light", 64, 15, init="swim"),
-    Experiment("swim-left", 64, 8, init="swim-to-light"),
-    Experiment("swim-right", 64, 8, init="swim-to-light"),
-    Experiment("swim-follow-light", 64, 8, init="swim-to-light"),
+    Experiment("stand-up", 64, ((30, {"sigma0": 0.25, "f1_stood_bonus": 300.0}),
+                                (30, {"sigma0": 0.15, "f1_tilt_weight": 200.0, "f1_stood_bonus": 300.0}))),
+    Experiment("walk", 64, ((30, {}), (15, {"sigma0": 0.1}))),
+    Experiment("walk-to-light", 64, ((25, {}), (12, {"sigma0": 0.1})), init="walk"),
+    Experiment("follow-light", 64, ((8, {"sigma0": 0.1}),), init="walk-to-light"),
+    Experiment("swim", 64, ((18, {"sigma0": 0.4}), (5, {"sigma0": 0.1}),
+                            (14, {"sigma0": 0.1, "f3_head_penalty": 400.0}), (6, {"sigma0": 0.1, **HEAD}))),
+    Experiment("swim-left", 64, ((14, {"sigma0": 0.1, **HEAD}),), init="swim"),
+    Experiment("swim-right", 64, ((14, {"sigma0": 0.1, **HEAD}),), init="swim"),
+    Experiment("swim-to-light", 64, ((15, {"sigma0": 0.1, **HEAD}), (15, {"sigma0": 0.1, **HEAD})), init="swim"),
+    Experiment("swim-follow-light", 64, ((15, {"sigma0": 0.1, **HEAD}),), init="swim"),
 )
 QUICK = dict(population=4, generations=1, hidden=(4,), episode_s=0.4)
 
@@ -47,11 +62,24 @@ def _atomic(path, text):
     os.replace(tmp, path)
 
 
-def experiment_config(e: Experiment, runs_dir: str, quick: bool, seed: int = 0, arch: str = "cpu") -> EvolveConfig:
-    init = e.init if e.init == "neutral" else os.path.join(runs_dir, e.init)
-    cfg = EvolveConfig(task=e.task, population=e.population, generations=e.generations, seed=seed, arch=arch,
-                       init=init)
-    return replace(cfg, **QUICK) if quick else cfg
+def stage_dirs(e: Experiment, runs_dir: str) -> list:
+    """Run directories of the stages; the last is runs_dir/TASK, which later experiments start from."""
+    n = len(e.stages)
+    return [os.path.join(runs_dir, e.task if k == n - 1 else f"{e.task}.stage{k + 1}") for k in range(n)]
+
+
+def experiment_configs(e: Experiment, runs_dir: str, quick: bool, seed: int = 0, arch: str = "cpu") -> list:
+    """One EvolveConfig per stage (quick: every stage at toy sizes)."""
+    dirs, cfgs = stage_dirs(e, runs_dir), []
+    for k, (gens, opts) in enumerate(e.stages):
+        if k > 0:
+            init = dirs[k - 1]
+        else:
+            init = e.init if e.init == "neutral" else os.path.join(runs_dir, e.init)
+        cfg = EvolveConfig(task=e.task, population=e.population, generations=gens, seed=seed + k, arch=arch,
+                           init=init, **opts)
+        cfgs.append(replace(cfg, **QUICK) if quick else cfg)
+    return cfgs
 
 
 def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str = "cpu", log=print) -> dict:
@@ -70,16 +98,20 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str = "cpu", l
     size = dict(width=320, height=180, fps=10.0) if quick else {}
     rows = []
     for k, e in enumerate(EXPERIMENTS):
-        cfg = experiment_config(e, runs, quick, seed, arch)
-        run_dir = os.path.join(runs, e.task)
+        cfgs, dirs = experiment_configs(e, runs, quick, seed, arch), stage_dirs(e, runs)
+        cfg, run_dir = cfgs[-1], dirs[-1]
         done = os.path.exists(os.path.join(run_dir, "summary.json"))
         log(f"[{k + 1}/{len(EXPERIMENTS)}] {e.task}: {'already done' if done else 'evolving'} "
-            f"(population {cfg.population}, {cfg.generations} generations, from {e.init})")
-        if done:
-            with open(os.path.join(run_dir, "summary.json"), encoding="utf-8") as f:
-                s = json.load(f)
-        else:
-            s = evolve(cfg, run_dir, resume=os.path.exists(os.path.join(run_dir, "checkpoint.npz")))
+            f"(population {cfg.population}, {sum(c.generations for c in cfgs)} generations in {len(cfgs)} "
+            f"stage(s), from {e.init})")
+        wall = 0.0
+        for c, d in zip(cfgs, dirs):
+            if os.path.exists(os.path.join(d, "summary.json")):
+                with open(os.path.join(d, "summary.json"), encoding="utf-8") as f:
+                    s = json.load(f)
+            else:
+                s = evolve(c, d, resume=os.path.exists(os.path.join(d, "checkpoint.npz")))
+            wall += s["wall_s"]
         task, spec, genome = load_behaviour(run_dir)
         if quick:
             task = replace(task, duration_s=cfg.episode_s)
@@ -92,8 +124,8 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str = "cpu", l
         written += F.fig_cpg(F.light_on_the_right(recs), fig_dir) + F.fig_gait(recs[0], fig_dir)
         if e.task == "stand-up":
             written += F.fig_tilt(recs[0], fig_dir)
-        rows.append({"task": e.task, "population": cfg.population, "generations": cfg.generations,
-                     "init": e.init, "wall_s": s["wall_s"], "success_rate": s["success_rate"],
+        rows.append({"task": e.task, "population": cfg.population, "generations": sum(c.generations for c in cfgs),
+                     "stages": len(cfgs), "init": e.init, "wall_s": wall, "success_rate": s["success_rate"],
                      "dog_steps_per_s": s["dog_steps_per_s"], "video": os.path.relpath(video, out),
                      "figures": [os.path.relpath(p, out) for p in written if p.endswith(".png")]})
     comps = []
@@ -124,10 +156,10 @@ def _report(rows, comps, quick, seed, wall) -> str:
              f"Command: `{cmd}`; wall time {wall / 60:.1f} min on this machine"
              f"{' (quick: toy sizes, not results)' if quick else ''}.", "",
              "## Behaviours (evaluation conditions, never trained on)", "",
-             "| task | population | generations | starts from | wall time | success | dog-steps/s | video |",
-             "|---|---|---|---|---|---|---|---|"]
+             "| task | population | generations | stages | starts from | wall time | success | dog-steps/s | video |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        lines.append(f"| {r['task']} | {r['population']} | {r['generations']} | {r['init']} | "
+        lines.append(f"| {r['task']} | {r['population']} | {r['generations']} | {r['stages']} | {r['init']} | "
                      f"{r['wall_s'] / 60:.1f} min | {100 * r['success_rate']:.0f}% | {r['dog_steps_per_s']:,} | "
                      f"[{os.path.basename(r['video'])}]({r['video']}) |")
     lines += ["", "## Compositions", "", "| composition | success | behaviours used per condition | video |",

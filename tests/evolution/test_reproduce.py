@@ -21,7 +21,7 @@ def test_reproduce_quick_writes_the_report_videos_and_figures(tmp_path):
     assert r.returncode == 0, r.stderr[-2000:]
     report = (out / "report.md").read_text()
     for e in EXPERIMENTS:
-        assert f"| {e.task} | 4 | 1 |" in report
+        assert f"| {e.task} | 4 | {len(e.stages)} | {len(e.stages)} |" in report  # one generation per stage
         cap = cv2.VideoCapture(str(out / "videos" / f"{e.task}.mp4"))
         ok, frame = cap.read()
         assert ok and frame.shape == (180, 320, 3)
