@@ -76,6 +76,14 @@ def _lights(points, yaw=0.0, seed=0):
     return tuple(Condition("stand", yaw, tuple(light.fixed(x, y)), JITTER, seed + k) for k, (x, y) in enumerate(points))
 
 
+def _placed(starts, seed, posture, jitter=JITTER):
+    """Conditions from (yaw, light x, light y) triples: for tasks whose fitness ignores the light, the
+    light still varies, so that the behaviour is evolved not to depend on where it is (a composition
+    runs stand-up with the light wherever the dog is to walk next)."""
+    return tuple(Condition(posture, yaw, tuple(light.fixed(x, y)), jitter, seed + k)
+                 for k, (yaw, x, y) in enumerate(starts))
+
+
 def _headings(yaws, seed, posture="stand", jitter=JITTER):
     return tuple(Condition(posture, yaw, jitter_deg=jitter, seed=seed + k) for k, yaw in enumerate(yaws))
 
@@ -83,8 +91,9 @@ def _headings(yaws, seed, posture="stand", jitter=JITTER):
 TASKS = {t.name: t for t in [
     Task("stand-up", "from lying on its right side to standing on four legs, and keeping balance (F1)",
          "land", "F1", 4.0,
-         train=_headings((0, 90, 180, 270), 0, "lie-right", 3.0),
-         evaluate=_headings((45, 135, 225, 315), 100, "lie-right", 3.0),
+         train=_placed(((0, 10.0, 0.0), (90, 2.0, 0.0), (180, 0.0, 2.0), (270, -1.5, -1.5)), 0, "lie-right", 3.0),
+         evaluate=_placed(((45, 1.2, 1.6), (135, -2.0, 0.5), (225, 0.5, -2.5), (315, 10.0, 0.0)), 100, "lie-right",
+                          3.0),
          criteria={"stood_at_end": True}, f1_tilt_weight=100.0),
     Task("walk", "four-legged walking forward (F2 with a far light ahead)", "land", "F2", 8.0,
          train=_headings((0, 120, 240), 0),
