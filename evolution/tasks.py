@@ -126,8 +126,10 @@ TASKS = {t.name: t for t in [
          evaluate=_lights([(1.4, 0.5), (0.4, 1.4), (0.4, -1.4)], seed=100),
          criteria={"max_final_distance": 0.5, "min_afloat": 0.9}, gait="trot", f3_head_penalty=HEAD_PENALTY),
     Task("swim-follow-light", "follow a moving light while swimming (F3)", "water", "F3", 20.0,
-         train=(Condition("stand", 0.0, tuple(light.line(1.0, 0.0, 0.08, 0.04))),),
-         evaluate=(Condition("stand", 0.0, tuple(light.line(1.0, 0.0, 0.08, -0.04))),),
+         train=(Condition("stand", 0.0, tuple(light.line(1.0, 0.0, 0.08, 0.04))),
+                Condition("stand", 0.0, tuple(light.line(1.0, 0.0, 0.08, -0.04)), JITTER, 1)),
+         evaluate=(Condition("stand", 30.0, tuple(light.line(1.0, 0.3, 0.085, -0.02)), JITTER, 100),
+                   Condition("stand", 200.0, tuple(light.line(1.2, -0.2, 0.07, 0.05)), JITTER, 101)),
          criteria={"max_mean_distance": 0.9, "min_afloat": 0.9}, gait="trot", f3_head_penalty=HEAD_PENALTY),
 ]}
 
