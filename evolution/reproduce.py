@@ -50,7 +50,7 @@ EXPERIMENTS = (
     Experiment("swim-left", 64, ((14, {"sigma0": 0.1, **HEAD}),), init="swim"),
     Experiment("swim-right", 64, ((14, {"sigma0": 0.1, **HEAD}),), init="swim"),
     Experiment("swim-to-light", 64, ((15, {"sigma0": 0.1, **HEAD}), (15, {"sigma0": 0.1, **HEAD})), init="swim"),
-    Experiment("swim-follow-light", 64, ((15, {"sigma0": 0.1, **HEAD}),), init="swim"),
+    Experiment("swim-follow-light", 64, ((24, {"sigma0": 0.1, **HEAD}), (8, {"sigma0": 0.1, **HEAD})), init="swim"),
 )
 QUICK = dict(population=4, generations=1, hidden=(4,), episode_s=0.4)
 
