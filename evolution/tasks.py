@@ -122,7 +122,7 @@ TASKS = {t.name: t for t in [
          evaluate=_lights([(0.5, -3.0)], 45.0, 100) + _lights([(0.0, -3.0)], 200.0, 101),
          criteria={"min_heading_change": -45.0, "min_afloat": 0.9}, gait="trot", f3_head_penalty=HEAD_PENALTY),
     Task("swim-to-light", "swim to a light (F3, alpha 30, beta 15, gamma 15)", "water", "F3", 15.0,
-         train=_lights([(1.5, 0.0), (1.0, 1.0), (1.0, -1.0)]),
+         train=_lights([(1.5, 0.0), (1.0, 1.0), (1.0, -1.0), (0.0, 1.5), (0.0, -1.5)]),
          evaluate=_lights([(1.4, 0.5), (0.4, 1.4), (0.4, -1.4)], seed=100),
          criteria={"max_final_distance": 0.5, "min_afloat": 0.9}, gait="trot", f3_head_penalty=HEAD_PENALTY),
     Task("swim-follow-light", "follow a moving light while swimming (F3)", "water", "F3", 20.0,
