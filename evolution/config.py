@@ -36,6 +36,8 @@ class EvolveConfig:
     f1_tilt_weight: float | None = None
     # F1 shaping: added per step while the dog stands by eqs. 8-9 (0 = the report's F1), see fitness.py
     f1_stood_bonus: float = 0.0
+    # ... weighted 2 t / T over the episode (mean 1), so that standing at the end (eq. 9's test) counts most
+    f1_stood_ramp: bool = False
     # F3 shaping: added per step with the head under water (0 = the report's F3); unset = the task's
     f3_head_penalty: float | None = None
 

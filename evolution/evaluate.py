@@ -40,15 +40,18 @@ KINDS = {"F1": KIND_F1, "F2": KIND_F2, "F3": KIND_F3}
 class Evaluator:
     def __init__(self, task: Task, max_individuals: int, spec: ControllerSpec | None = None,
                  conditions="train", f1_tilt_weight: float | None = None, worlds_options: dict | None = None,
-                 f3_head_penalty: float | None = None, f1_stood_bonus: float = 0.0):
+                 f3_head_penalty: float | None = None, f1_stood_bonus: float = 0.0,
+                 f1_stood_ramp: bool = False):
         """``conditions``: "train", "evaluate", or a tuple of tasks.Condition; ``f1_tilt_weight``: the
         documented F1 shaping option (1 = the report's F1; None = the task's default);
         ``f3_head_penalty``: the documented F3 shaping option (0 = the report's F3; None = the task's
-        default); ``f1_stood_bonus``: the documented F1 bonus per step stood (0 = the report's F1);
+        default); ``f1_stood_bonus``: the documented F1 bonus per step stood (0 = the report's F1),
+        growing over the episode (2 t / T) with ``f1_stood_ramp``;
         ``worlds_options``: passed to DogWorlds (``cpg``, ``timestep``, ``sim_options``), for ablations."""
         self.f1_tilt_weight = float(task.f1_tilt_weight if f1_tilt_weight is None else f1_tilt_weight)
         self.f3_head_penalty = float(task.f3_head_penalty if f3_head_penalty is None else f3_head_penalty)
         self.f1_stood_bonus = float(f1_stood_bonus)
+        self.f1_stood_ramp = bool(f1_stood_ramp)
         self.task = task
         self.conds = {"train": task.train, "evaluate": task.evaluate}.get(conditions, conditions)
         self.n_cond = len(self.conds)
@@ -113,6 +116,7 @@ class Evaluator:
             self.worlds.control_step(None if hooks is None else hooks.after_control)
             kernel_accumulate(kind, fall_after_stand, t, level, self.head, *self.head_axes, self.f1_tilt_weight,
                               self.f3_head_penalty, self.f1_stood_bonus,
+                              self.task.duration_s if self.f1_stood_ramp else 0.0,
                               self.worlds._a["dmap"],
                               self.worlds._a["sens"], d["xpos"], d["xmat"], self.worlds._a["lightpos"], self.acc)
             if on_step is not None:
@@ -144,7 +148,7 @@ def build_evaluator(cfg: EvolveConfig, n_individuals: int, conditions="train"):
         task = replace(task, duration_s=float(cfg.episode_s))
     return Evaluator(task, n_individuals, ControllerSpec(hidden=cfg.hidden), conditions=conditions,
                      f1_tilt_weight=cfg.f1_tilt_weight, f3_head_penalty=cfg.f3_head_penalty,
-                     f1_stood_bonus=cfg.f1_stood_bonus)
+                     f1_stood_bonus=cfg.f1_stood_bonus, f1_stood_ramp=cfg.f1_stood_ramp)
 
 
 def _jitter(model, conds) -> np.ndarray:

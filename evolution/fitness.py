@@ -21,7 +21,10 @@ multiplies the tilt terms; 1 is the report's F1 exactly, about 100 balances the 
 A second F1 option, ``f1_stood_bonus`` (default 0, the report's F1), adds a constant per step while
 eqs. 8 and 9 both hold: with height and tilt rewarded separately, evolution found dogs that stood
 tall but leaned (roll ~40 deg) or stood level but crouched, and met both criteria only for moments;
-the bonus rewards meeting them together, and for longer.
+the bonus rewards meeting them together, and for longer. With ``f1_stood_ramp`` the bonus is
+weighted 2 t / T (t the time in the episode of length T, mean weight 1): a dog that stood for 40% of
+the episode and sat down again before the end, as our runs found, gains less than one that stands
+up later and stays up, which is what the success criterion asks.
 
 Shaping option for F3 (on by default for the water tasks): eq. 12 rewards distance and a level
 torso but nothing keeps the head out of the water, and at the report's density (970 kg/m^3) the

@@ -17,8 +17,8 @@ nd = ti.types.ndarray()
 
 @ti.kernel
 def kernel_accumulate(kind: int, fall_after_stand: int, t: float, level: float, head: int, ha: float, hb: float,
-                      hc: float, tilt_weight: float, head_penalty: float, stood_bonus: float, dmap: nd, sens: nd,
-                      xpos: nd, xmat: nd, lightpos: nd, acc: nd):
+                      hc: float, tilt_weight: float, head_penalty: float, stood_bonus: float, ramp_T: float,
+                      dmap: nd, sens: nd, xpos: nd, xmat: nd, lightpos: nd, acc: nd):
     """Add this control period's terms (from the sensors read at its start) to every world's row.
 
     ``fall_after_stand``: a fall counts only once the dog has stood (episodes that start lying).
@@ -28,7 +28,7 @@ def kernel_accumulate(kind: int, fall_after_stand: int, t: float, level: float, 
     The fitness is kept in minimisation form: -F1, F2, F3. ``tilt_weight`` multiplies F1's two tilt
     terms (1: the report's F1 exactly); ``head_penalty`` is added to F3 per step with the head under
     water (0: the report's F3 exactly); ``stood_bonus`` is added to F1 per step while eqs. 8 and 9
-    hold (0: the report's F1 exactly); see fitness.py."""
+    hold (0: the report's F1 exactly), times 2 t / ramp_T when ramp_T > 0; see fitness.py."""
     for w in range(acc.shape[0]):
         b = dmap[DM_BODY]
         h = sens[w, IN_HEIGHT] * 0.3
@@ -54,7 +54,7 @@ def kernel_accumulate(kind: int, fall_after_stand: int, t: float, level: float, 
                 term += head_penalty
         stood = 1.0 if (1000.0 * h > F.STOOD_HEIGHT_MM and sx + sz > F.STOOD_TILT) else 0.0
         if kind == KIND_F1:
-            term -= stood_bonus * stood
+            term -= stood_bonus * stood * (2.0 * t / ramp_T if ramp_T > 0 else 1.0)
         acc[w, A_FIT] = acc[w, A_FIT] + term
         acc[w, A_STEPS] = acc[w, A_STEPS] + 1.0
         acc[w, A_STOOD] = stood

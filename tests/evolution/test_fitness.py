@@ -77,3 +77,11 @@ def test_f1_stood_bonus_on_the_device_counts_the_steps_stood():
     shaped = Evaluator(task, 1, spec, f1_stood_bonus=50.0).run(g)
     assert np.all(stood_steps > 25)  # of 50 control periods: the neutral genome keeps standing
     assert shaped[:, 0] - plain[:, 0] == pytest.approx(-50.0 * stood_steps, rel=1e-5)
+    stood_t = np.zeros(2)  # with the ramp, each stood step weighs 2 t / T (t at the period's start)
+
+    def weigh(ev):
+        stood_t[:] += ev.acc.to_numpy()[:, A_STOOD] * 2.0 * (ev.worlds.time - task.control_dt) / task.duration_s
+
+    Evaluator(task, 1, spec).run(g, on_step=weigh)
+    ramped = Evaluator(task, 1, spec, f1_stood_bonus=50.0, f1_stood_ramp=True).run(g)
+    assert ramped[:, 0] - plain[:, 0] == pytest.approx(-50.0 * stood_t, rel=1e-4)
