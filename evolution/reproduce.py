@@ -40,8 +40,11 @@ class Experiment:
 
 HEAD = {"f3_head_penalty": 1000.0}  # the swim-family shaping that kept the head up 90% of the time
 EXPERIMENTS = (
-    Experiment("stand-up", 64, ((30, {"sigma0": 0.25, "f1_stood_bonus": 300.0}),
-                                (30, {"sigma0": 0.15, "f1_tilt_weight": 200.0, "f1_stood_bonus": 300.0}))),
+    Experiment("stand-up", 64, ((36, {"sigma0": 0.25, "f1_stood_bonus": 300.0}),
+                                (15, {"sigma0": 0.15, "f1_tilt_weight": 200.0, "f1_stood_bonus": 300.0}),
+                                (40, {"sigma0": 0.2, "f1_tilt_weight": 200.0, "f1_stood_bonus": 300.0}),
+                                (30, {"sigma0": 0.15, "f1_tilt_weight": 200.0, "f1_stood_bonus": 300.0,
+                                      "f1_stood_ramp": True}))),
     Experiment("walk", 64, ((30, {}), (15, {"sigma0": 0.1}))),
     Experiment("walk-to-light", 64, ((25, {}), (12, {"sigma0": 0.1})), init="walk"),
     Experiment("follow-light", 64, ((8, {"sigma0": 0.1}),), init="walk-to-light"),
@@ -49,8 +52,8 @@ EXPERIMENTS = (
                             (14, {"sigma0": 0.1, "f3_head_penalty": 400.0}), (6, {"sigma0": 0.1, **HEAD}))),
     Experiment("swim-left", 64, ((14, {"sigma0": 0.1, **HEAD}),), init="swim"),
     Experiment("swim-right", 64, ((14, {"sigma0": 0.1, **HEAD}),), init="swim"),
-    Experiment("swim-to-light", 64, ((15, {"sigma0": 0.1, **HEAD}), (15, {"sigma0": 0.1, **HEAD})), init="swim"),
     Experiment("swim-follow-light", 64, ((24, {"sigma0": 0.1, **HEAD}), (8, {"sigma0": 0.1, **HEAD})), init="swim"),
+    Experiment("swim-to-light", 32, ((40, {"sigma0": 0.1, **HEAD}),), init="swim-follow-light"),
 )
 QUICK = dict(population=4, generations=1, hidden=(4,), episode_s=0.4)
 
