@@ -64,7 +64,7 @@ def evolve_arbiter(comp, out: str, population: int = 16, generations: int = 10, 
     from evolution.optim import make_optimizer
 
     from .compose import Composer, CompositionError
-    from .run import _atomic
+    from .run import _atomic, open_run, record_generation
 
     if not comp.train:
         raise CompositionError(f"composition {comp.name}: evolving an arbiter needs [[train]] conditions")
@@ -72,30 +72,14 @@ def evolve_arbiter(comp, out: str, population: int = 16, generations: int = 10, 
     spec = ArbiterSpec(len(comp.behaviours))
     opt = make_optimizer("rcga", spec.genome_length, seed=seed, bounds=(-3.0, 3.0), pop_size=population,
                          x0=np.zeros(spec.genome_length), sigma0=sigma0)
-    os.makedirs(out, exist_ok=True)
-    ck, log_path = os.path.join(out, "checkpoint.npz"), os.path.join(out, "log.jsonl")
-    lines = []
-    if resume and os.path.exists(ck):
-        opt.load(ck)
-        with open(log_path, encoding="utf-8") as f:
-            lines = [ln for ln in f.read().splitlines() if ln.strip()][: opt.generation]
-        _atomic(log_path, "".join(ln + "\n" for ln in lines))
-    elif resume:
-        raise FileNotFoundError(f"{ck}: nothing to resume")
-    else:
-        _atomic(log_path, "")
+    ck, log_path, elapsed0 = open_run(opt, out, resume)
     batch = max(len(opt.ask()), getattr(opt, "n_children", 0), population)
     composer = Composer(comp, comp.train, n_arbiters=batch)
-    elapsed0 = json.loads(lines[-1])["elapsed_s"] if lines else 0.0
     t0 = time.perf_counter()
     while opt.generation < generations:
         X = opt.ask()
         m = opt.tell(X, composer.fitness(X))
-        m["elapsed_s"] = round(elapsed0 + time.perf_counter() - t0, 3)
-        line = json.dumps({k: m[k] for k in ("generation", "best", "mean", "evaluations", "elapsed_s")})
-        with open(log_path, "a", encoding="utf-8") as f:
-            f.write(line + "\n")
-        opt.save(ck)
+        record_generation(opt, m, elapsed0 + time.perf_counter() - t0, ck, log_path)
         save_arbiter(os.path.join(out, "best.npz"), spec, *opt.best, composition=comp.name)
         if progress:
             progress(m)

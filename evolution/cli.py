@@ -128,9 +128,22 @@ def cmd_tasks(a) -> int:
     return 0
 
 
+def _generation_bar(total: int, desc: str):
+    """A progress bar over generations and the callback that moves it (best, mean, seconds)."""
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, desc=desc, unit="gen")
+
+    def progress(m):
+        bar.n = m["generation"]
+        bar.set_postfix(best=f"{m['best']:.4g}", mean=f"{m['mean']:.4g}", s=f"{m['elapsed_s']:.0f}")
+        bar.refresh()
+
+    return bar, progress
+
+
 def cmd_evolve(a) -> int:
     """Evolve a controller for a task; resumable; writes config, log, checkpoint, best and summary."""
-    from tqdm import tqdm
 
     import tiphys
     from evolution.config import load_config
@@ -141,12 +154,7 @@ def cmd_evolve(a) -> int:
                       arch=a.arch)
     get_task(cfg.task)
     tiphys.init(cfg.arch)
-    bar = tqdm(total=cfg.generations, desc=f"evolve {cfg.task}", unit="gen")
-
-    def progress(m):
-        bar.n = m["generation"]
-        bar.set_postfix(best=f"{m['best']:.4g}", mean=f"{m['mean']:.4g}", s=f"{m['elapsed_s']:.0f}")
-        bar.refresh()
+    bar, progress = _generation_bar(cfg.generations, f"evolve {cfg.task}")
 
     ray = None
     if a.ray is not None:
@@ -160,7 +168,6 @@ def cmd_evolve(a) -> int:
 
 def cmd_arbiter(a) -> int:
     """Evolve the arbitration of a composition: a small network choosing the behaviour from the sensors."""
-    from tqdm import tqdm
 
     import tiphys
     from evolution.arbiter import evolve_arbiter
@@ -168,12 +175,7 @@ def cmd_arbiter(a) -> int:
 
     comp = load_composition(a.what)
     tiphys.init(a.arch)
-    bar = tqdm(total=a.generations, desc=f"arbiter {comp.name}", unit="gen")
-
-    def progress(m):
-        bar.n = m["generation"]
-        bar.set_postfix(best=f"{m['best']:.4g}", mean=f"{m['mean']:.4g}", s=f"{m['elapsed_s']:.0f}")
-        bar.refresh()
+    bar, progress = _generation_bar(a.generations, f"arbiter {comp.name}")
 
     summary = evolve_arbiter(comp, a.out, population=a.population, generations=a.generations, seed=a.seed,
                              sigma0=a.sigma0, resume=a.resume, progress=progress)

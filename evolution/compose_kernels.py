@@ -34,6 +34,21 @@ def func_quantity(w, q, t, sens: ti.template()):
     return v
 
 
+@ti.func
+def func_switch(w, choice, t, dwell, bank: ti.template(), active: ti.template(), t_switch: ti.template(),
+                ctrl: ti.template(), ctrl_hold: ti.template(), genome: ti.template()):
+    """Hand world w over to behaviour ``choice`` if it differs from the active one and the active one
+    has run for ``dwell`` s (or there is none yet, active = -1): hold the servo targets for the blend
+    and copy the behaviour's genome into the world's row."""
+    if choice != active[w] and (active[w] < 0 or t - t_switch[w] >= dwell):
+        active[w] = choice
+        t_switch[w] = t
+        for u in range(ctrl.shape[1]):
+            ctrl_hold[w, u] = ctrl[w, u]
+        for g in range(genome.shape[1]):
+            genome[w, g] = bank[choice, g]
+
+
 @ti.kernel
 def kernel_arbitrate(t: float, dwell: float, default: int, rule_i: nd, rule_f: nd, sens: nd, bank: nd,
                      active: nd, t_switch: nd, ctrl: nd, ctrl_hold: nd, genome: nd):
@@ -56,13 +71,7 @@ def kernel_arbitrate(t: float, dwell: float, default: int, rule_i: nd, rule_f: n
                 if ok == 1:
                     choice = rule_i[r, RI_BEHAVIOUR]
                     found = 1
-        if choice != active[w] and (active[w] < 0 or t - t_switch[w] >= dwell):
-            active[w] = choice
-            t_switch[w] = t
-            for u in range(ctrl.shape[1]):
-                ctrl_hold[w, u] = ctrl[w, u]
-            for g in range(genome.shape[1]):
-                genome[w, g] = bank[choice, g]
+        func_switch(w, choice, t, dwell, bank, active, t_switch, ctrl, ctrl_hold, genome)
 
 
 @ti.kernel
@@ -124,10 +133,4 @@ def kernel_arbitrate_net(t: float, dwell: float, duration: float, n_beh: int, hi
             if s > best:
                 best = s
                 choice = o
-        if choice != cur and (cur < 0 or t - t_switch[w] >= dwell):
-            active[w] = choice
-            t_switch[w] = t
-            for u in range(ctrl.shape[1]):
-                ctrl_hold[w, u] = ctrl[w, u]
-            for g in range(genome.shape[1]):
-                genome[w, g] = bank[choice, g]
+        func_switch(w, choice, t, dwell, bank, active, t_switch, ctrl, ctrl_hold, genome)

@@ -65,12 +65,10 @@ def save_best(path, cfg: EvolveConfig, genome, value):
     os.replace(tmp, path)
 
 
-def evolve(cfg: EvolveConfig, out: str, resume: bool = False, progress=None, ray: dict | None = None) -> dict:
-    """Run (or with ``resume`` continue) an evolution into ``out``. ``ray``: None evaluates here;
-    a dict of evolution.distributed.RayEvaluator options (address, workers, threads, chunk)
-    evaluates each generation on Ray workers, with the same results."""
-    spec = ControllerSpec(hidden=cfg.hidden)
-    opt = make_optimizer_for(cfg, spec.genome_length)
+def open_run(opt, out: str, resume: bool):
+    """Create ``out``; with ``resume`` load its checkpoint into ``opt`` and cut the log back to the
+    generations the checkpoint holds, else start an empty log. Returns (checkpoint path, log path,
+    seconds already spent)."""
     os.makedirs(out, exist_ok=True)
     ck, log_path = os.path.join(out, "checkpoint.npz"), os.path.join(out, "log.jsonl")
     lines = []
@@ -83,6 +81,25 @@ def evolve(cfg: EvolveConfig, out: str, resume: bool = False, progress=None, ray
         raise FileNotFoundError(f"{ck}: nothing to resume")
     else:
         _atomic(log_path, "")
+    return ck, log_path, json.loads(lines[-1])["elapsed_s"] if lines else 0.0
+
+
+def record_generation(opt, m: dict, elapsed_s: float, ck: str, log_path: str) -> None:
+    """Append a generation's line to the log and checkpoint the optimiser (atomically)."""
+    m["elapsed_s"] = round(elapsed_s, 3)
+    line = json.dumps({k: m[k] for k in ("generation", "best", "mean", "evaluations", "elapsed_s")})
+    with open(log_path, "a", encoding="utf-8") as f:
+        f.write(line + "\n")
+    opt.save(ck)
+
+
+def evolve(cfg: EvolveConfig, out: str, resume: bool = False, progress=None, ray: dict | None = None) -> dict:
+    """Run (or with ``resume`` continue) an evolution into ``out``. ``ray``: None evaluates here;
+    a dict of evolution.distributed.RayEvaluator options (address, workers, threads, chunk)
+    evaluates each generation on Ray workers, with the same results."""
+    spec = ControllerSpec(hidden=cfg.hidden)
+    opt = make_optimizer_for(cfg, spec.genome_length)
+    ck, log_path, elapsed0 = open_run(opt, out, resume)
     _atomic(os.path.join(out, "config.toml"), cfg.to_toml())
     batch = max(len(opt.ask()), getattr(opt, "n_children", 0), cfg.population)
     if ray is None:
@@ -91,16 +108,11 @@ def evolve(cfg: EvolveConfig, out: str, resume: bool = False, progress=None, ray
         from .distributed import RayEvaluator
 
         evaluator = RayEvaluator(cfg, batch, **ray)
-    elapsed0 = json.loads(lines[-1])["elapsed_s"] if lines else 0.0
     t0 = time.perf_counter()
     while opt.generation < cfg.generations:
         X = opt.ask()
         m = opt.tell(X, evaluator.evaluate(X))
-        m["elapsed_s"] = round(elapsed0 + time.perf_counter() - t0, 3)
-        line = json.dumps({k: m[k] for k in ("generation", "best", "mean", "evaluations", "elapsed_s")})
-        with open(log_path, "a", encoding="utf-8") as f:
-            f.write(line + "\n")
-        opt.save(ck)
+        record_generation(opt, m, elapsed0 + time.perf_counter() - t0, ck, log_path)
         save_best(os.path.join(out, "best.npz"), cfg, *opt.best)
         if progress:
             progress(m)
