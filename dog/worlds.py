@@ -133,19 +133,23 @@ class DogWorlds:
         """Light rows (dog.light), (LIGHT_N,) for all worlds or (n_worlds, LIGHT_N)."""
         self._put("light_f", np.asarray(rows, float))
 
-    def reset(self, posture: str = "stand", yaw_deg=0.0, height=None) -> None:
-        """All worlds to a posture turned by ``yaw_deg`` about z (one value or one per world), the
-        root optionally at ``height`` (m), the CPG on its limit cycle at the gait's phases, time 0."""
+    def reset(self, posture="stand", yaw_deg=0.0, height=None) -> None:
+        """All worlds to a posture (one name, or one per world) turned by ``yaw_deg`` about z (one
+        value or one per world), the root optionally at ``height`` (m), the CPG on its limit cycle at
+        the gait's phases, time 0."""
         self.sim.reset()
-        key = self.model.keyframe(posture)
-        q = np.broadcast_to(key["qpos"], (self.n_worlds, self.model.nq)).copy()
+        names = [posture] * self.n_worlds if isinstance(posture, str) else list(posture)
+        if len(names) != self.n_worlds:
+            raise ValueError(f"reset: {len(names)} postures for {self.n_worlds} worlds")
+        keys = {n: self.model.keyframe(n) for n in set(names)}
+        q = np.array([keys[n]["qpos"] for n in names], float)
         yaw = np.deg2rad(np.broadcast_to(np.asarray(yaw_deg, float), (self.n_worlds,)))
         for w in range(self.n_worlds):
             q[w, 3:7] = quat_mul([np.cos(yaw[w] / 2), 0.0, 0.0, np.sin(yaw[w] / 2)], q[w, 3:7])
         if height is not None:
             q[:, 2] = height
         self.sim.set_qpos(q)
-        self.sim.set_ctrl(key["ctrl"])
+        self.sim.set_ctrl(np.array([keys[n]["ctrl"] for n in names], float))
         th = -2 * np.pi * np.asarray(GAIT_PHASES[self.cpg_params.gait])
         r = 0.1  # a small start on the limit cycle: the legs begin near their standing pose
         self._put("cpg", np.concatenate([r * np.cos(th), r * np.sin(th)]))

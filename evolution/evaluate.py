@@ -70,10 +70,10 @@ class Evaluator:
         lights = np.array([world_light(c.light, c.yaw_deg) for c in self.conds])
         self.worlds.set_lights(np.tile(lights, (self.max_individuals, 1)))
         self.yaw = np.tile([c.yaw_deg for c in self.conds], self.max_individuals)
-        postures = {c.posture for c in self.conds}
-        if len(postures) != 1:
-            raise ValueError(f"task {task.name}: all conditions must share one start posture")
-        self.posture = postures.pop()
+        # one start posture per condition; a training set may mix them (stand-up also trains from
+        # standing, so that keeping balance is selected for, see tasks.py)
+        self.postures = [c.posture for c in self.conds] * self.max_individuals
+        self.posture = self.conds[0].posture
         self.head = self.worlds.model.body("head")
         m = self.worlds.model
         g = m.geom_names.index("head")
@@ -95,7 +95,7 @@ class Evaluator:
         pad = np.concatenate([G, np.repeat(G[:1], self.max_individuals - n, axis=0)]) if n < self.max_individuals else G
         self.worlds.set_genomes(np.repeat(pad, self.n_cond, axis=0))
         height = 0.0 if self.water is not None else None
-        self.worlds.reset(self.posture, yaw_deg=self.yaw, height=height)
+        self.worlds.reset(self.postures, yaw_deg=self.yaw, height=height)
         if np.any(self.jitter):
             self.worlds.sim.set_qpos(self.worlds.sim.qpos() + self.jitter)
         self.start_q = self.worlds.sim.qpos()
@@ -108,7 +108,7 @@ class Evaluator:
         d = self.worlds.sim.device_arrays()
         if hooks is not None:
             hooks.start(self)
-        fall_after_stand = int(self.task.fitness == "F1" or self.posture != "stand")
+        fall_after_stand = int(self.task.fitness == "F1" or any(p != "stand" for p in self.postures))
         for _ in range(self.n_control):
             t = self.worlds.time
             if hooks is not None:

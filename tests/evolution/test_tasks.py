@@ -38,3 +38,18 @@ def test_stand_up_counts_no_fall_before_standing():
     ev = Evaluator(task, 1, conditions=task.train[:1])
     o = ev.outcomes(np.zeros((1, ev.spec.genome_length)))[0]
     assert not o["stood"] and not o["fell"] and not o["success"]
+
+
+def test_mixed_start_postures_run_each_world_as_alone():
+    """A batch whose conditions start from different postures (stand-up trains lying and standing)
+    gives every world the fitness it gets in a batch of its posture alone: worlds are independent."""
+    task = get_task("stand-up")
+    lying = [c for c in task.train if c.posture == "lie-right"][:1]
+    standing = [c for c in task.train if c.posture == "stand"][:1]
+    assert lying and standing
+    short = Evaluator(task, 1, conditions=tuple(lying + standing))
+    g = np.zeros((1, short.spec.genome_length))
+    both = short.run(g)[:, 0]
+    alone = [Evaluator(task, 1, conditions=(c,)).run(g)[0, 0] for c in lying + standing]
+    assert np.array_equal(both, alone)
+    assert both[1] < both[0]  # the standing start scores the higher F1 (minimisation form: lower)
