@@ -53,7 +53,8 @@ EXPERIMENTS = (
     Experiment("swim-left", 64, ((14, {"sigma0": 0.1, **HEAD}),), init="swim"),
     Experiment("swim-right", 64, ((14, {"sigma0": 0.1, **HEAD}),), init="swim"),
     Experiment("swim-follow-light", 64, ((24, {"sigma0": 0.1, **HEAD}), (8, {"sigma0": 0.1, **HEAD})), init="swim"),
-    Experiment("swim-to-light", 32, ((40, {"sigma0": 0.1, **HEAD}),), init="swim-follow-light"),
+    Experiment("swim-to-light", 32, ((40, {"sigma0": 0.1, **HEAD}), (15, {"sigma0": 0.1, "f3_head_penalty": 2000.0})),
+               init="swim-follow-light"),
 )
 QUICK = dict(population=4, generations=1, hidden=(4,), episode_s=0.4)
 
