@@ -80,6 +80,22 @@ def test_blending_makes_the_hand_over_smooth(tmp_path):
     assert jump_hard > 0.3 and jump_soft < jump_hard / 3
 
 
+def test_the_first_behaviour_runs_as_it_was_evolved(tmp_path):
+    """Until the first switch a composition is its default behaviour alone: the servo targets of
+    every control period equal those of the behaviour's own evaluation, though blend_s > 0 (there is
+    nothing to blend from: blending in from the start posture turned swim-left into a right turn)."""
+    from evolution.evaluate import Evaluator
+    from evolution.tasks import get_task
+
+    c, ctrl, hist = _run(_comp(tmp_path, 0.3))
+    ev = Evaluator(get_task("walk"), 1, SPEC, conditions=c.conditions)
+    alone = []
+    ev.run(neutral_genome(SPEC)[None], on_step=lambda e: alone.append(e.worlds.sim.ctrl()))
+    first = int(np.argmax(hist[:, 0] != hist[0, 0]))  # the control period of the first switch
+    assert first > 10
+    assert np.array_equal(ctrl[:first], np.array(alone)[:first])
+
+
 @pytest.mark.parametrize("bad, message", [
     ("colour = 3", "unknown key"),
     ("[[rule]]\nuse = \"bold\"\nwhen = [\"speed > 1\"]", "cannot read clause 'speed > 1'"),
