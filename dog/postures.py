@@ -17,6 +17,9 @@ POSTURES = {
     "lie-right": ({**{f"{l}_upper_z": 25 if l.endswith("f") else -25 for l in LEGS},
                    **{f"{l}_lower_z": -35 if l.endswith("f") else 35 for l in LEGS},
                    "neck_z": 10}, tuple(axis_angle_quat((1, 0, 0), np.pi / 2))),
+    # half-way up from lie-right (rolled 45 degrees onto its right side, legs as standing): a
+    # curriculum start for stand-up (evolution/tasks.py)
+    "lean-right": ({}, tuple(axis_angle_quat((1, 0, 0), np.pi / 4))),
     # "fuse": lying down on its belly, fore legs folded under, hind legs tucked
     "prone": ({**{f"{l}_root_z": 55 for l in ("lf", "rf")}, **{f"{l}_upper_z": -30 for l in ("lf", "rf")},
                **{f"{l}_lower_z": -110 for l in ("lf", "rf")},

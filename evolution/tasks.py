@@ -91,9 +91,10 @@ def _headings(yaws, seed, posture="stand", jitter=JITTER):
 TASKS = {t.name: t for t in [
     Task("stand-up", "from lying on its right side to standing on four legs, and keeping balance (F1)",
          "land", "F1", 4.0,
-         # lying starts, and two standing ones: the report's behaviour 3 (keeping balance on four
-         # legs after getting up) is selected for directly, not only after a lucky roll
+         # lying starts, two half-way up (a curriculum) and two standing: the report's behaviour 3
+         # (keeping balance on four legs after getting up) is selected for directly
          train=_placed(((0, 10.0, 0.0), (90, 2.0, 0.0), (180, 0.0, 2.0), (270, -1.5, -1.5)), 0, "lie-right", 3.0)
+         + _placed(((30, 2.0, 1.0), (210, -1.0, 1.5)), 40, "lean-right", 3.0)
          + _placed(((60, 1.5, -1.0), (240, 10.0, 0.0)), 50, "stand", 3.0),
          evaluate=_placed(((45, 1.2, 1.6), (135, -2.0, 0.5), (225, 0.5, -2.5), (315, 10.0, 0.0)), 100, "lie-right",
                           3.0),
