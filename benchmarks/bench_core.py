@@ -4,6 +4,10 @@ Prints one JSON object: dog-steps per second for tiphys at several n_worlds, for
 ``rollout`` with the same number of threads, and their ratio at each size.
 
     python -m benchmarks.bench_core [--worlds 1,64,256,1024] [--steps 500] [--threads 2] [--model FILE]
+                                    [--iterations N]
+
+``--iterations`` sets tiphys's PGS iterations (default: the engine's 30; the dog evolves with 10,
+dog.worlds.DOG_SOLVER); MuJoCo keeps the file's solver settings.
 """
 
 from __future__ import annotations
@@ -32,9 +36,9 @@ def controls(model, n_worlds, n_steps, dt):
     return np.broadcast_to(u, (n_worlds, n_steps, model.nu))
 
 
-def bench_tiphys(path, n_worlds, n_steps, chunk=10):
+def bench_tiphys(path, n_worlds, n_steps, chunk=10, iterations=None):
     model = tiphys.load_mjcf(path)
-    sim = tiphys.Simulator(model, n_worlds)
+    sim = tiphys.Simulator(model, n_worlds, **({} if iterations is None else {"iterations": iterations}))
     u = controls(model, n_worlds, n_steps, model.timestep)
     sim.set_ctrl(u[:, 0])
     sim.step(chunk)  # compile and warm up
@@ -77,13 +81,14 @@ def main(argv=None):
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--arch", default="cpu")
     ap.add_argument("--model", default=DEFAULT_MODEL)
+    ap.add_argument("--iterations", type=int, default=None, help="tiphys PGS iterations (default: the engine's)")
     a = ap.parse_args(argv)
     with stdout_to_stderr():
         arch = tiphys.init(a.arch, threads=a.threads)
     out = {"benchmark": "land quadruped", "model": os.path.basename(a.model), "arch": arch,
-           "threads": a.threads, "steps": a.steps, "results": []}
+           "threads": a.threads, "steps": a.steps, "tiphys_iterations": a.iterations, "results": []}
     for n in (int(x) for x in a.worlds.split(",")):
-        tp, failed = bench_tiphys(a.model, n, a.steps)
+        tp, failed = bench_tiphys(a.model, n, a.steps, iterations=a.iterations)
         try:
             mj = bench_mujoco(a.model, n, a.steps, a.threads)
         except ImportError:
