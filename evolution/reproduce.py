@@ -44,7 +44,9 @@ EXPERIMENTS = (
                                 (15, {"sigma0": 0.15, "f1_tilt_weight": 200.0, "f1_stood_bonus": 300.0}),
                                 (40, {"sigma0": 0.2, "f1_tilt_weight": 200.0, "f1_stood_bonus": 300.0}),
                                 (30, {"sigma0": 0.15, "f1_tilt_weight": 200.0, "f1_stood_bonus": 300.0,
-                                      "f1_stood_ramp": True}))),
+                                      "f1_stood_ramp": True}),
+                                # the shipped run: with the standing and half-way training starts
+                                (60, {"sigma0": 0.15, "f1_stood_bonus": 300.0, "f1_stood_ramp": True}))),
     Experiment("walk", 64, ((30, {}), (15, {"sigma0": 0.1}))),
     Experiment("walk-to-light", 64, ((25, {}), (12, {"sigma0": 0.1})), init="walk"),
     Experiment("follow-light", 64, ((8, {"sigma0": 0.1}),), init="walk-to-light"),
