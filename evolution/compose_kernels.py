@@ -40,8 +40,9 @@ def func_switch(w, choice, t, dwell, bank: ti.template(), active: ti.template(),
     """Hand world w over to behaviour ``choice`` if it differs from the active one and the active one
     has run for ``dwell`` s (or there is none yet, active = -1): hold the servo targets for the blend
     and copy the behaviour's genome into the world's row. The first behaviour starts unblended, as
-    it was evolved: blending it in from the start posture's targets turned swim-left (+54 degrees
-    in 10 s alone) into a right turn (-62 degrees)."""
+    it was evolved (blending it in from the start posture's targets turned swim-left, +54 degrees in
+    10 s alone, into a right turn, -62 degrees): its switch time is set far in the past, so neither
+    kernel_blend nor the dwell holds it."""
     if choice != active[w] and (active[w] < 0 or t - t_switch[w] >= dwell):
         t_switch[w] = t if active[w] >= 0 else t - 1e6
         active[w] = choice

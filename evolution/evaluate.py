@@ -73,7 +73,8 @@ class Evaluator:
         # one start posture per condition; a training set may mix them (stand-up also trains from
         # standing, so that keeping balance is selected for, see tasks.py)
         self.postures = [c.posture for c in self.conds] * self.max_individuals
-        self.posture = self.conds[0].posture
+        # a fall counts only after standing (acc's stood time) for F1 and for any start not standing
+        self.fall_after_stand = int(task.fitness == "F1" or any(c.posture != "stand" for c in self.conds))
         self.head = self.worlds.model.body("head")
         m = self.worlds.model
         g = m.geom_names.index("head")
@@ -108,13 +109,12 @@ class Evaluator:
         d = self.worlds.sim.device_arrays()
         if hooks is not None:
             hooks.start(self)
-        fall_after_stand = int(self.task.fitness == "F1" or any(p != "stand" for p in self.postures))
         for _ in range(self.n_control):
             t = self.worlds.time
             if hooks is not None:
                 hooks.before(self)
             self.worlds.control_step(None if hooks is None else hooks.after_control)
-            kernel_accumulate(kind, fall_after_stand, t, level, self.head, *self.head_axes, self.f1_tilt_weight,
+            kernel_accumulate(kind, self.fall_after_stand, t, level, self.head, *self.head_axes, self.f1_tilt_weight,
                               self.f3_head_penalty, self.f1_stood_bonus,
                               self.task.duration_s if self.f1_stood_ramp else 0.0,
                               self.worlds._a["dmap"],

@@ -47,9 +47,9 @@ def test_mixed_start_postures_run_each_world_as_alone():
     lying = [c for c in task.train if c.posture == "lie-right"][:1]
     standing = [c for c in task.train if c.posture == "stand"][:1]
     assert lying and standing
-    short = Evaluator(task, 1, conditions=tuple(lying + standing))
-    g = np.zeros((1, short.spec.genome_length))
-    both = short.run(g)[:, 0]
+    mixed = Evaluator(task, 1, conditions=tuple(lying + standing))
+    g = np.zeros((1, mixed.spec.genome_length))
+    both = mixed.run(g)[:, 0]
     alone = [Evaluator(task, 1, conditions=(c,)).run(g)[0, 0] for c in lying + standing]
     assert np.array_equal(both, alone)
     assert both[1] < both[0]  # the standing start scores the higher F1 (minimisation form: lower)
