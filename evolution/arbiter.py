@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import json
 import os
-import time
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -64,7 +63,8 @@ def evolve_arbiter(comp, out: str, population: int = 16, generations: int = 10, 
     from evolution.optim import make_optimizer
 
     from .compose import Composer, CompositionError
-    from .run import _atomic, open_run, record_generation
+    from .run import _atomic
+    from .tune import evolve_candidates
 
     if not comp.train:
         raise CompositionError(f"composition {comp.name}: evolving an arbiter needs [[train]] conditions")
@@ -72,19 +72,12 @@ def evolve_arbiter(comp, out: str, population: int = 16, generations: int = 10, 
     spec = ArbiterSpec(len(comp.behaviours))
     opt = make_optimizer("rcga", spec.genome_length, seed=seed, bounds=(-3.0, 3.0), pop_size=population,
                          x0=np.zeros(spec.genome_length), sigma0=sigma0)
-    ck, log_path, elapsed0 = open_run(opt, out, resume)
     batch = max(len(opt.ask()), getattr(opt, "n_children", 0), population)
-    composer = Composer(comp, comp.train, n_arbiters=batch)
-    t0 = time.perf_counter()
-    while opt.generation < generations:
-        X = opt.ask()
-        m = opt.tell(X, composer.fitness(X))
-        record_generation(opt, m, elapsed0 + time.perf_counter() - t0, ck, log_path)
-        save_arbiter(os.path.join(out, "best.npz"), spec, *opt.best, composition=comp.name)
-        if progress:
-            progress(m)
-    wall = elapsed0 + time.perf_counter() - t0
-    final = Composer(replace(comp, arbiter=os.path.join(out, "best.npz")))
+    composer = Composer(comp, comp.train, candidates=batch, evolving="arbiter")
+    best = os.path.join(out, "best.npz")
+    wall = evolve_candidates(opt, composer, out, generations, resume,
+                             lambda g, v: save_arbiter(best, spec, g, v, composition=comp.name), progress)
+    final = Composer(replace(comp, arbiter=best))
     outcomes = final.run()
     summary = {"composition": comp.name, "generations": opt.generation, "evaluations": opt.evaluations,
                "best_fitness": opt.best[1], "success_rate": float(np.mean([o["success"] for o in outcomes])),

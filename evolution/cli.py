@@ -186,6 +186,25 @@ def cmd_arbiter(a) -> int:
     return 0
 
 
+def cmd_tune(a) -> int:
+    """Tune one behaviour of a composition inside it: evolve its genome while the sequence runs."""
+
+    import tiphys
+    from evolution.compose import load_composition
+    from evolution.tune import evolve_behaviour
+
+    comp = load_composition(a.what)
+    tiphys.init(a.arch)
+    bar, progress = _generation_bar(a.generations, f"tune {a.behaviour} in {comp.name}")
+    summary = evolve_behaviour(comp, a.behaviour, a.out, population=a.population, generations=a.generations,
+                               seed=a.seed, sigma0=a.sigma0, resume=a.resume, progress=progress)
+    bar.close()
+    print(f"{a.behaviour} tuned in {comp.name}: best {summary['best_fitness']:.4g}, success on the evaluation "
+          f"conditions {100 * summary['success_rate']:.0f}%, {summary['wall_s']:.0f} s; results in {a.out} "
+          f"(use it: {a.behaviour} = \"{os.path.join(a.out, 'best.npz')}\" in the composition's [behaviours])")
+    return 0
+
+
 def _parse_light(text: str):
     """X,Y in metres (x forward, y to the left of the start) from --light."""
     try:
@@ -476,7 +495,7 @@ def cmd_figures(a) -> int:
 COMMANDS = {"demo": cmd_demo, "eval": cmd_eval, "replay": cmd_replay, "figures": cmd_figures, "compose": cmd_compose,
             "reproduce": cmd_reproduce, "ablate": cmd_ablate, "show": cmd_show,
             "export-mjcf": cmd_export_mjcf, "cpg": cmd_cpg, "tasks": cmd_tasks, "evolve": cmd_evolve,
-            "arbiter": cmd_arbiter}
+            "arbiter": cmd_arbiter, "tune": cmd_tune}
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -545,6 +564,16 @@ def build_parser() -> argparse.ArgumentParser:
     ar.add_argument("--out", required=True)
     ar.add_argument("--resume", action="store_true", help="continue from DIR/checkpoint.npz")
     ar.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
+    tu = sub.add_parser("tune", help=cmd_tune.__doc__)
+    tu.add_argument("what", help="land, water (shipped) or FILE.toml, with [[train]] conditions")
+    tu.add_argument("behaviour", help="the name of one of its behaviours (its [behaviours] key)")
+    tu.add_argument("--population", type=int, default=32)
+    tu.add_argument("--generations", type=int, default=20)
+    tu.add_argument("--seed", type=int, default=0)
+    tu.add_argument("--sigma0", type=float, default=0.1, help="initial spread around the behaviour's genome")
+    tu.add_argument("--out", required=True)
+    tu.add_argument("--resume", action="store_true", help="continue from DIR/checkpoint.npz")
+    tu.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
     sh = sub.add_parser("show", help=cmd_show.__doc__)
     sh.add_argument("what", nargs="?", help="a shipped behaviour or a run directory (default: a shipped one)")
     sh.add_argument("--out", default="dogevo-show")

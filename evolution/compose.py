@@ -180,11 +180,13 @@ def load_composition(what: str) -> Composition:
 class Composer:
     """Runs a composition on its conditions (or others) as worlds of one batch; ``hooks`` for Evaluator.run.
 
-    With an evolved arbiter (``comp.arbiter``, or ``n_arbiters`` > 1 for evolving one) a small network
-    per world chooses the behaviour instead of the rules; ``n_arbiters`` arbiters are run side by side,
-    each on every condition (worlds: arbiter-major)."""
+    ``candidates`` > 1 runs that many variants side by side, each on every condition (worlds:
+    candidate-major), for evolving part of the composition: ``evolving = "arbiter"`` (a small network
+    per world chooses the behaviour instead of the rules; also used when ``comp.arbiter`` names an
+    evolved one) or the name of one of its behaviours (that behaviour's genome differs per candidate,
+    the others stay as shipped: the behaviour is tuned to the states the sequence hands it)."""
 
-    def __init__(self, comp: Composition, conditions=None, n_arbiters: int = 1):
+    def __init__(self, comp: Composition, conditions=None, candidates: int = 1, evolving: str = ""):
         self.comp = comp
         loaded = [load_behaviour(src) for _, src in comp.behaviours]
         specs = {s.hidden for _, s, _ in loaded}
@@ -201,12 +203,17 @@ class Composer:
         self.names = [b[0] for b in comp.behaviours]
         self.task = comp.task(gaits.pop())
         self.conditions = tuple(conditions) if conditions is not None else comp.conditions
-        self.n_arbiters = int(n_arbiters)
-        self.ev = Evaluator(self.task, self.n_arbiters, self.spec, conditions=self.conditions)
+        self.candidates = int(candidates)
+        if evolving and evolving != "arbiter" and evolving not in self.names:
+            raise CompositionError(f"composition {comp.name}: no behaviour {evolving!r} to evolve (its behaviours: "
+                                   f"{', '.join(self.names)})")
+        self.evolving = evolving
+        self.ev = Evaluator(self.task, self.candidates, self.spec, conditions=self.conditions)
         W = self.ev.worlds.n_worlds
         real = self.ev.worlds._a["genome"].dtype
-        self.bank = ti.ndarray(real, (len(loaded), self.spec.genome_length))
-        self.bank.from_numpy(np.array([g for _, _, g in loaded]).astype(self.ev._np))
+        self.genomes = np.array([g for _, _, g in loaded])  # (n_behaviours, genome_length) as loaded
+        self.bank = ti.ndarray(real, (W, len(loaded), self.spec.genome_length))
+        self.bank.from_numpy(np.broadcast_to(self.genomes, self.bank.shape).astype(self.ev._np))
         ri = np.zeros((max(len(comp.rules), 1), RI_N_COLS), np.int32)
         rf = np.zeros((max(len(comp.rules), 1), MAX_CLAUSES), self.ev._np)
         for k, r in enumerate(comp.rules):
@@ -225,7 +232,7 @@ class Composer:
         self.default = self.names.index(comp.default)
         self.history = []  # per control period: active behaviour per world (filled by run)
         self.arbiter = None  # evolution.arbiter.ArbiterSpec while arbiters drive the choice
-        if comp.arbiter or self.n_arbiters > 1:
+        if comp.arbiter or evolving == "arbiter":
             from .arbiter import ArbiterSpec, load_arbiter
 
             self.arbiter = ArbiterSpec(len(self.names))
@@ -237,11 +244,24 @@ class Composer:
                                            f"the composition needs {self.arbiter}")
                 self.set_arbiters(g[None])
 
-    def set_arbiters(self, genomes) -> None:
-        """(n, genome_length) arbiter weights, n <= n_arbiters; each runs on every condition."""
+    def _per_world(self, genomes) -> np.ndarray:
+        """(W, len) rows: candidate k's on its conditions' worlds; missing candidates repeat the first."""
         G = np.asarray(genomes, float)
-        G = np.concatenate([G, np.repeat(G[:1], self.n_arbiters - len(G), axis=0)])
-        self.arb.from_numpy(np.repeat(G, len(self.conditions), axis=0).astype(self.ev._np))
+        if len(G) > self.candidates:
+            raise ValueError(f"composition {self.comp.name}: {len(G)} candidates, built for {self.candidates}")
+        G = np.concatenate([G, np.repeat(G[:1], self.candidates - len(G), axis=0)])
+        return np.repeat(G, len(self.conditions), axis=0)
+
+    def set_arbiters(self, genomes) -> None:
+        """(n, arbiter genome_length) arbiter weights, n <= candidates; each runs on every condition."""
+        self.arb.from_numpy(self._per_world(genomes).astype(self.ev._np))
+
+    def set_variants(self, genomes) -> None:
+        """(n, genome_length) genomes of the behaviour being evolved, n <= candidates; each runs on
+        every condition, the other behaviours as loaded."""
+        bank = np.array(np.broadcast_to(self.genomes, self.bank.shape))
+        bank[:, self.names.index(self.evolving)] = self._per_world(genomes)
+        self.bank.from_numpy(bank.astype(self.ev._np))
 
     # hooks for Evaluator.run
     def start(self, ev):
@@ -263,11 +283,17 @@ class Composer:
     def after_control(self, worlds):
         kernel_blend(worlds.time, self.comp.blend_s, self.t_switch, self.ctrl_hold, worlds.sim.device_arrays()["ctrl"])
 
-    def fitness(self, arbiters) -> np.ndarray:
+    def fitness(self, candidates) -> np.ndarray:
         """(n,) the composition task's fitness (minimisation form; F2 on land, F3 in water), each
-        arbiter's mean over the conditions; NaN where a world diverged."""
-        n = len(arbiters)
-        self.set_arbiters(arbiters)
+        candidate's (arbiter's or behaviour genome's, see ``evolving``) mean over the conditions;
+        NaN where a world diverged."""
+        n = len(candidates)
+        if self.evolving == "arbiter":
+            self.set_arbiters(candidates)
+        elif self.evolving:
+            self.set_variants(candidates)
+        else:
+            raise CompositionError(f"composition {self.comp.name}: nothing is being evolved")
         acc = self.ev.run(np.zeros((n, self.spec.genome_length)), hooks=self)
         failed = self.ev.worlds.sim.failed()[: n * len(self.conditions)]
         return np.where(failed, np.nan, acc[:, A_FIT]).reshape(n, -1).mean(axis=1)

@@ -39,17 +39,18 @@ def func_switch(w, choice, t, dwell, bank: ti.template(), active: ti.template(),
                 ctrl: ti.template(), ctrl_hold: ti.template(), genome: ti.template()):
     """Hand world w over to behaviour ``choice`` if it differs from the active one and the active one
     has run for ``dwell`` s (or there is none yet, active = -1): hold the servo targets for the blend
-    and copy the behaviour's genome into the world's row. The first behaviour starts unblended, as
-    it was evolved (blending it in from the start posture's targets turned swim-left, +54 degrees in
-    10 s alone, into a right turn, -62 degrees): its switch time is set far in the past, so neither
-    kernel_blend nor the dwell holds it."""
+    and copy the behaviour's genome ``bank[w, choice]`` into the world's row (each world has its own
+    bank, so that variants of one behaviour can be evolved inside a composition, evolution.tune).
+    The first behaviour starts unblended, as it was evolved (blending it in from the start posture's
+    targets turned swim-left, +54 degrees in 10 s alone, into a right turn, -62 degrees): its switch
+    time is set far in the past, so neither kernel_blend nor the dwell holds it."""
     if choice != active[w] and (active[w] < 0 or t - t_switch[w] >= dwell):
         t_switch[w] = t if active[w] >= 0 else t - 1e6
         active[w] = choice
         for u in range(ctrl.shape[1]):
             ctrl_hold[w, u] = ctrl[w, u]
         for g in range(genome.shape[1]):
-            genome[w, g] = bank[choice, g]
+            genome[w, g] = bank[w, choice, g]
 
 
 @ti.kernel

@@ -1,0 +1,84 @@
+"""Tuning a behaviour inside its composition (issue 7): the behaviour's genome evolves while the
+sequence runs, so that it learns to take over from the states the behaviour before it leaves.
+
+A behaviour evolved on its own starts from a calm posture; in a sequence it takes over a dog that
+the previous behaviour left moving (walk-to-light, evolved from a still stand, fell over within
+0.5 s of taking over from stand-up, which gets the dog up by rocking it). Here the RCGA starts
+around the behaviour's own genome (``sigma0``) and evaluates each candidate *in the composition*
+on its ``[[train]]`` conditions, with the rules (or arbiter) and the other behaviours frozen,
+against the composition's fitness (F2 on land, F3 in water). Success is measured on the
+composition's evaluation ``[[condition]]``s.
+
+DIR/log.jsonl, DIR/checkpoint.npz (atomic, for --resume), DIR/best.npz (a behaviour file of the
+same task: a composition file may name it, ``walk-to-light = "DIR/best.npz"``), and at the end
+DIR/summary.json (success on the evaluation conditions, with the tuned behaviour in place).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from dataclasses import replace
+
+import numpy as np
+
+
+def save_behaviour(path, task, spec, genome, value=np.nan) -> None:
+    """A behaviour file (evolution.behaviours.load_behaviour reads it), written atomically."""
+    tmp = f"{path}.tmp{os.getpid()}.npz"
+    np.savez(tmp, genome=np.asarray(genome, float), value=value, task=task.name, hidden=np.asarray(spec.hidden),
+             gait=task.gait, control_dt=task.control_dt)
+    os.replace(tmp, path)
+
+
+def evolve_candidates(opt, composer, out: str, generations: int, resume: bool, save, progress=None) -> float:
+    """The ask/tell loop shared by arbiter and behaviour tuning: each generation's candidates are
+    scored by ``composer.fitness``, logged and checkpointed; ``save(genome, value)`` writes the best
+    so far. Returns the wall time in seconds, including that of the run being resumed."""
+    from .run import open_run, record_generation
+
+    ck, log_path, elapsed0 = open_run(opt, out, resume)
+    t0 = time.perf_counter()
+    while opt.generation < generations:
+        X = opt.ask()
+        m = opt.tell(X, composer.fitness(X))
+        record_generation(opt, m, elapsed0 + time.perf_counter() - t0, ck, log_path)
+        save(*opt.best)
+        if progress:
+            progress(m)
+    return elapsed0 + time.perf_counter() - t0
+
+
+def evolve_behaviour(comp, name: str, out: str, population: int = 32, generations: int = 20, seed: int = 0,
+                     sigma0: float = 0.1, bound: float = 3.0, resume: bool = False, progress=None) -> dict:
+    """Evolve behaviour ``name`` of ``comp`` (a compose.Composition with [[train]] conditions) in
+    place, starting around its own genome; results in ``out``."""
+    from evolution.optim import make_optimizer
+
+    from .behaviours import load_behaviour
+    from .compose import Composer, CompositionError
+    from .run import _atomic
+
+    if not comp.train:
+        raise CompositionError(f"composition {comp.name}: tuning a behaviour needs [[train]] conditions")
+    sources = dict(comp.behaviours)
+    if name not in sources:
+        raise CompositionError(f"composition {comp.name}: no behaviour {name!r} to tune (its behaviours: "
+                               f"{', '.join(sources)})")
+    task, spec, x0 = load_behaviour(sources[name])
+    opt = make_optimizer("rcga", spec.genome_length, seed=seed, bounds=(-bound, bound), pop_size=population,
+                         x0=np.clip(x0, -bound, bound), sigma0=sigma0)
+    batch = max(len(opt.ask()), getattr(opt, "n_children", 0), population)
+    composer = Composer(comp, comp.train, candidates=batch, evolving=name)
+    best = os.path.join(out, "best.npz")
+    wall = evolve_candidates(opt, composer, out, generations, resume,
+                             lambda g, v: save_behaviour(best, task, spec, g, v), progress)
+    tuned = replace(comp, behaviours=tuple((b, best if b == name else s) for b, s in comp.behaviours))
+    outcomes = Composer(tuned).run()
+    summary = {"composition": comp.name, "behaviour": name, "started_from": sources[name],
+               "generations": opt.generation, "evaluations": opt.evaluations, "best_fitness": opt.best[1],
+               "success_rate": float(np.mean([o["success"] for o in outcomes])),
+               "evaluation_conditions": outcomes, "wall_s": round(wall, 2)}
+    _atomic(os.path.join(out, "summary.json"), json.dumps(summary, indent=1, default=float))
+    return summary

@@ -1,0 +1,56 @@
+"""Tuning a behaviour inside its composition: candidate genomes of one behaviour run side by side,
+each exactly as the composition would run with that genome in place, and the tuning run is logged,
+checkpointed, resumable and writes a behaviour file the composition can name."""
+
+import json
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from evolution.behaviours import load_behaviour
+from evolution.compose import Composer, CompositionError
+from evolution.tune import evolve_behaviour
+from tests.evolution.test_arbiter import TRAIN
+from tests.evolution.test_compose import _comp
+
+
+def _mean_fitness(outcomes):
+    return float(np.mean([o["fitness"] for o in outcomes]))
+
+
+def test_each_candidate_runs_as_the_composition_with_its_genome_in_place(tmp_path):
+    """Three candidates for 'bold' in one batch: the one equal to bold's own genome scores exactly
+    the untuned composition, the one equal to calm's genome exactly the composition whose 'bold'
+    file is calm's; candidates do not affect one another (the third, bold again, equals the first)."""
+    comp = _comp(tmp_path, 0.3)
+    bold = np.load(tmp_path / "bold.npz")["genome"]
+    calm = np.load(tmp_path / "calm.npz")["genome"]
+    tuner = Composer(comp, candidates=3, evolving="bold")
+    f = tuner.fitness(np.array([bold, calm, bold]))
+    as_is = _mean_fitness(Composer(comp).run())
+    all_calm = replace(comp, behaviours=(("calm", str(tmp_path / "calm.npz")), ("bold", str(tmp_path / "calm.npz"))))
+    calm_only = _mean_fitness(Composer(all_calm).run())
+    assert f[0] == pytest.approx(as_is, rel=1e-6) and f[2] == f[0]
+    assert f[1] == pytest.approx(calm_only, rel=1e-6) and abs(f[1] - f[0]) > 1.0
+
+
+def test_tuning_resumes_exactly_and_writes_a_behaviour_file(tmp_path):
+    """Two generations in one go and one then --resume give the same log and the same best genome;
+    best.npz is a behaviour of the tuned behaviour's task; the summary measures the evaluation
+    conditions with it in place; unknown behaviours and missing [[train]] are one-line errors."""
+    comp = _comp(tmp_path, 0.3, TRAIN)
+    with pytest.raises(CompositionError, match="train"):
+        evolve_behaviour(_comp(tmp_path, 0.2), "bold", str(tmp_path / "x"), population=8, generations=1)
+    with pytest.raises(CompositionError, match="no behaviour 'fast'"):
+        evolve_behaviour(comp, "fast", str(tmp_path / "x"), population=8, generations=1)
+    s2 = evolve_behaviour(comp, "bold", str(tmp_path / "a"), population=8, generations=2, seed=3)
+    evolve_behaviour(comp, "bold", str(tmp_path / "b"), population=8, generations=1, seed=3)
+    evolve_behaviour(comp, "bold", str(tmp_path / "b"), population=8, generations=2, seed=3, resume=True)
+    log = [(tmp_path / d / "log.jsonl").read_text().splitlines() for d in "ab"]
+    strip = [[{k: v for k, v in json.loads(ln).items() if k != "elapsed_s"} for ln in lg] for lg in log]
+    assert len(strip[0]) == 2 and strip[0] == strip[1]
+    task, _, ga = load_behaviour(str(tmp_path / "a"))
+    assert task.name == "walk-to-light" and np.array_equal(ga, load_behaviour(str(tmp_path / "b"))[2])
+    assert s2["behaviour"] == "bold" and len(s2["evaluation_conditions"]) == 2
+    assert s2["success_rate"] == np.mean([o["success"] for o in s2["evaluation_conditions"]])
