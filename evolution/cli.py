@@ -194,10 +194,14 @@ def cmd_tune(a) -> int:
     from evolution.tune import evolve_behaviour
 
     comp = load_composition(a.what)
+    # unset options come from the composition's [tuned] recipe for this behaviour, if it has one
+    recipe = {r.behaviour: r for r in comp.tuned}.get(a.behaviour)
+    opts = {k: getattr(a, k) if getattr(a, k) is not None else getattr(recipe, k, default)
+            for k, default in (("population", 32), ("generations", 20), ("seed", 0), ("sigma0", 0.1))}
+    start = a.start or (recipe.start if recipe else None)
     tiphys.init(a.arch)
-    bar, progress = _generation_bar(a.generations, f"tune {a.behaviour} in {comp.name}")
-    summary = evolve_behaviour(comp, a.behaviour, a.out, population=a.population, generations=a.generations,
-                               seed=a.seed, sigma0=a.sigma0, resume=a.resume, progress=progress)
+    bar, progress = _generation_bar(opts["generations"], f"tune {a.behaviour} in {comp.name}")
+    summary = evolve_behaviour(comp, a.behaviour, a.out, resume=a.resume, progress=progress, start=start, **opts)
     bar.close()
     print(f"{a.behaviour} tuned in {comp.name}: best {summary['best_fitness']:.4g}, success on the evaluation "
           f"conditions {100 * summary['success_rate']:.0f}%, {summary['wall_s']:.0f} s; results in {a.out} "
@@ -567,10 +571,12 @@ def build_parser() -> argparse.ArgumentParser:
     tu = sub.add_parser("tune", help=cmd_tune.__doc__)
     tu.add_argument("what", help="land, water (shipped) or FILE.toml, with [[train]] conditions")
     tu.add_argument("behaviour", help="the name of one of its behaviours (its [behaviours] key)")
-    tu.add_argument("--population", type=int, default=32)
-    tu.add_argument("--generations", type=int, default=20)
-    tu.add_argument("--seed", type=int, default=0)
-    tu.add_argument("--sigma0", type=float, default=0.1, help="initial spread around the behaviour's genome")
+    tu.add_argument("--population", type=int, help="default: the composition's [tuned] recipe, else 32")
+    tu.add_argument("--generations", type=int, help="default: the recipe's, else 20")
+    tu.add_argument("--seed", type=int, help="default: the recipe's, else 0")
+    tu.add_argument("--sigma0", type=float, help="initial spread around the start genome (recipe's, else 0.1)")
+    tu.add_argument("--start", help="the behaviour to start from (default: the recipe's 'from', else the "
+                                    "composition's own)")
     tu.add_argument("--out", required=True)
     tu.add_argument("--resume", action="store_true", help="continue from DIR/checkpoint.npz")
     tu.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])

@@ -24,6 +24,16 @@ A composition is described in TOML::
     yaw_deg = 30.0
     light = [2.0, 0.5]
 
+A behaviour may be one tuned inside the composition (``dogevo tune``, evolution.tune); its recipe
+is then kept with the composition, so that ``dogevo reproduce`` makes it again from ``from``::
+
+    [tuned.walk-to-light]        # [behaviours] walk-to-light names the tuned file
+    from = "walk-to-light"       # the behaviour the tuning started from
+    population = 32
+    generations = 40
+    seed = 1
+    sigma0 = 0.1
+
 Quantities: ``upright`` (cos roll + cos pitch, 2 = level), ``height`` (torso, m), ``bearing`` (deg
 to the light, positive left), ``abs_bearing``, ``distance`` (m, to the light, capped at 5), ``water``
 (1 while the torso is wet), ``time`` (s). Relative paths in ``[behaviours]`` are relative to the file.
@@ -52,19 +62,32 @@ from .compose_kernels import (
 )
 from .evaluate import Evaluator, outcome
 from .kernels import A_FIT
-from .tasks import Condition, Task
+from .tasks import HEAD_PENALTY, Condition, Task
 
 QUANTITIES = {"upright": 0, "height": 1, "bearing": 2, "abs_bearing": 3, "distance": 4, "water": 5, "time": 6}
 SHIPPED = os.path.join(os.path.dirname(__file__), "compositions")
 _CLAUSE = re.compile(r"^\s*([a-z_]+)\s*([<>])\s*(-?\d+(?:\.\d*)?(?:[eE]-?\d+)?)\s*$")
 _KEYS = {"name", "env", "posture", "duration_s", "default", "dwell_s", "blend_s", "criteria", "behaviours", "rule",
-         "condition", "summary", "train", "arbiter"}
+         "condition", "summary", "train", "arbiter", "tuned"}
+_TUNE_KEYS = {"from": str, "population": int, "generations": int, "seed": int, "sigma0": float}
 
 
 @dataclass(frozen=True)
 class Rule:
     use: str
     clauses: tuple  # ((quantity, "<" or ">", value), ...)
+
+
+@dataclass(frozen=True)
+class TuneRecipe:
+    """How a behaviour of a composition was tuned inside it (evolution.tune.evolve_behaviour)."""
+
+    behaviour: str
+    start: str  # the behaviour the tuning started from (a shipped name, run directory or .npz)
+    population: int = 32
+    generations: int = 20
+    seed: int = 0
+    sigma0: float = 0.1
 
 
 @dataclass(frozen=True)
@@ -83,11 +106,15 @@ class Composition:
     summary: str = ""
     train: tuple = ()  # conditions an evolved arbiter is trained on (disjoint from ``conditions``)
     arbiter: str = ""  # an evolved arbiter (evolution.arbiter, a best.npz or run directory) instead of the rules
+    tuned: tuple = ()  # TuneRecipe per behaviour that was tuned inside this composition
 
     def task(self, gait: str = "walk") -> Task:
-        """The task this composition is evaluated as (F2 on land, F3 in water), its CPG in ``gait``."""
-        return Task(self.name, self.summary, self.env, "F2" if self.env == "land" else "F3", self.duration_s,
-                    train=self.conditions, evaluate=self.conditions, criteria=dict(self.criteria), gait=gait)
+        """The task this composition is evaluated as (F2 on land; in water F3 with the water tasks'
+        head-under-water penalty, as its behaviours were evolved), its CPG in ``gait``."""
+        water = self.env == "water"
+        return Task(self.name, self.summary, self.env, "F3" if water else "F2", self.duration_s,
+                    train=self.conditions, evaluate=self.conditions, criteria=dict(self.criteria), gait=gait,
+                    f3_head_penalty=HEAD_PENALTY if water else 0.0)
 
 
 class CompositionError(ValueError):
@@ -171,10 +198,23 @@ def load_composition(what: str) -> Composition:
     if arbiter:
         local = os.path.join(base, arbiter)
         arbiter = local if os.path.exists(local) else arbiter
+    tuned = []
+    for name, r in d.get("tuned", {}).items():
+        if name not in names:
+            raise CompositionError(f"{path}: [tuned.{name}] is not one of the behaviours {names}")
+        if not isinstance(r, dict) or "from" not in r:
+            raise CompositionError(f"{path}: [tuned.{name}] needs from = \"BEHAVIOUR\" (where the tuning started)")
+        for k, v in r.items():
+            kind = _TUNE_KEYS.get(k)
+            if kind is None or not isinstance(v, (int, float) if kind is float else kind) or isinstance(v, bool):
+                raise CompositionError(f"{path}: [tuned.{name}] {k} = {v!r}: known keys {', '.join(_TUNE_KEYS)} "
+                                       f"(from a string, sigma0 a number, the others integers)")
+        tuned.append(TuneRecipe(name, r["from"], r.get("population", 32), r.get("generations", 20), r.get("seed", 0),
+                                float(r.get("sigma0", 0.1))))
     return Composition(str(d.get("name", os.path.basename(path)[:-5])), env, posture, float(need("duration_s", float)),
                        default, tuple(behaviours), tuple(rules), conds, dict(d.get("criteria", {})),
                        float(d.get("dwell_s", 0.5)), float(d.get("blend_s", 0.3)), str(d.get("summary", "")),
-                       train, str(arbiter))
+                       train, str(arbiter), tuple(tuned))
 
 
 class Composer:

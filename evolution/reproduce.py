@@ -96,6 +96,7 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str = "cpu", l
     from .behaviours import load_behaviour
     from .compose import Composer, load_composition
     from .run import evolve
+    from .tune import evolve_behaviour
 
     t0 = time.perf_counter()
     runs, videos, figs = (os.path.join(out, d) for d in ("runs", "videos", "figures"))
@@ -137,9 +138,21 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str = "cpu", l
     comps = []
     for name in ("land", "water"):
         comp = load_composition(name)
-        comp = replace(comp, behaviours=tuple((b, os.path.join(runs, src)) for b, src in comp.behaviours))
+        recipes = {r.behaviour: r for r in comp.tuned}
+        comp = replace(comp, behaviours=tuple((b, os.path.join(runs, recipes[b].start if b in recipes else src))
+                                              for b, src in comp.behaviours))
         if quick:
             comp = replace(comp, duration_s=2 * QUICK["episode_s"])
+        for r in comp.tuned:  # behaviours tuned inside the composition, from the ones just evolved
+            d = os.path.join(runs, f"compose-{name}-{r.behaviour}")
+            if not os.path.exists(os.path.join(d, "summary.json")):
+                log(f"composition {name}: tuning {r.behaviour} inside it (from {r.start})")
+                evolve_behaviour(comp, r.behaviour, d, population=4 if quick else r.population,
+                                 generations=1 if quick else r.generations, seed=seed + r.seed, sigma0=r.sigma0,
+                                 resume=os.path.exists(os.path.join(d, "checkpoint.npz")),
+                                 start=os.path.join(runs, r.start))
+            comp = replace(comp, behaviours=tuple((b, os.path.join(d, "best.npz") if b == r.behaviour else src)
+                                                  for b, src in comp.behaviours))
         log(f"composition {name}: {' + '.join(b for b, _ in comp.behaviours)}")
         composer = Composer(comp)
         frames, keep = collect_worlds(composer.ev)

@@ -51,9 +51,11 @@ def evolve_candidates(opt, composer, out: str, generations: int, resume: bool, s
 
 
 def evolve_behaviour(comp, name: str, out: str, population: int = 32, generations: int = 20, seed: int = 0,
-                     sigma0: float = 0.1, bound: float = 3.0, resume: bool = False, progress=None) -> dict:
+                     sigma0: float = 0.1, bound: float = 3.0, resume: bool = False, progress=None,
+                     start: str | None = None) -> dict:
     """Evolve behaviour ``name`` of ``comp`` (a compose.Composition with [[train]] conditions) in
-    place, starting around its own genome; results in ``out``."""
+    place, starting around the genome of ``start`` (default: the behaviour as the composition names
+    it); results in ``out``."""
     from evolution.optim import make_optimizer
 
     from .behaviours import load_behaviour
@@ -66,7 +68,8 @@ def evolve_behaviour(comp, name: str, out: str, population: int = 32, generation
     if name not in sources:
         raise CompositionError(f"composition {comp.name}: no behaviour {name!r} to tune (its behaviours: "
                                f"{', '.join(sources)})")
-    task, spec, x0 = load_behaviour(sources[name])
+    start = sources[name] if start is None else start
+    task, spec, x0 = load_behaviour(start)
     opt = make_optimizer("rcga", spec.genome_length, seed=seed, bounds=(-bound, bound), pop_size=population,
                          x0=np.clip(x0, -bound, bound), sigma0=sigma0)
     batch = max(len(opt.ask()), getattr(opt, "n_children", 0), population)
@@ -76,7 +79,7 @@ def evolve_behaviour(comp, name: str, out: str, population: int = 32, generation
                              lambda g, v: save_behaviour(best, task, spec, g, v), progress)
     tuned = replace(comp, behaviours=tuple((b, best if b == name else s) for b, s in comp.behaviours))
     outcomes = Composer(tuned).run()
-    summary = {"composition": comp.name, "behaviour": name, "started_from": sources[name],
+    summary = {"composition": comp.name, "behaviour": name, "started_from": start,
                "generations": opt.generation, "evaluations": opt.evaluations, "best_fitness": opt.best[1],
                "success_rate": float(np.mean([o["success"] for o in outcomes])),
                "evaluation_conditions": outcomes, "wall_s": round(wall, 2)}

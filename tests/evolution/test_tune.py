@@ -54,3 +54,17 @@ def test_tuning_resumes_exactly_and_writes_a_behaviour_file(tmp_path):
     assert task.name == "walk-to-light" and np.array_equal(ga, load_behaviour(str(tmp_path / "b"))[2])
     assert s2["behaviour"] == "bold" and len(s2["evaluation_conditions"]) == 2
     assert s2["success_rate"] == np.mean([o["success"] for o in s2["evaluation_conditions"]])
+
+
+def test_a_tuning_recipe_is_read_from_the_composition_file(tmp_path):
+    """[tuned.NAME] keeps how a behaviour was tuned (for dogevo reproduce): its keys are typed, the
+    behaviour must be one of the composition's, and a mistake is a one-line error naming the file."""
+    comp = _comp(tmp_path, 0.3, '[tuned.bold]\nfrom = "walk"\ngenerations = 7\nsigma0 = 0.2\n')
+    (r,) = comp.tuned
+    assert (r.behaviour, r.start, r.population, r.generations, r.seed, r.sigma0) == ("bold", "walk", 32, 7, 0, 0.2)
+    with pytest.raises(CompositionError, match=r"c0\.2\.toml: \[tuned\.bold\] generations = 'many'"):
+        _comp(tmp_path, 0.2, '[tuned.bold]\nfrom = "walk"\ngenerations = "many"\n')
+    with pytest.raises(CompositionError, match=r"\[tuned\.fast\] is not one of the behaviours"):
+        _comp(tmp_path, 0.2, '[tuned.fast]\nfrom = "walk"\n')
+    with pytest.raises(CompositionError, match="needs from"):
+        _comp(tmp_path, 0.2, '[tuned.bold]\ngenerations = 3\n')
