@@ -19,6 +19,7 @@ A composition is described in TOML::
     [[rule]]                     # rules in priority order: the first whose clauses all hold wins
     use = "stand-up"
     when = ["upright < 1.8"]     # clauses: QUANTITY < VALUE or QUANTITY > VALUE
+    enter = ["upright < 1.3"]    # optional: must also hold to take over from another behaviour
 
     [[condition]]                # evaluation conditions (lights in the start frame, m)
     yaw_deg = 30.0
@@ -55,7 +56,11 @@ from .behaviours import load_behaviour
 from .compose_kernels import (
     MAX_BEHAVIOURS,
     MAX_CLAUSES,
+    RI_BEHAVIOUR,
+    RI_CLAUSES,
+    RI_N,
     RI_N_COLS,
+    RI_N_ENTER,
     kernel_arbitrate,
     kernel_arbitrate_net,
     kernel_blend,
@@ -76,6 +81,7 @@ _TUNE_KEYS = {"from": str, "population": int, "generations": int, "seed": int, "
 class Rule:
     use: str
     clauses: tuple  # ((quantity, "<" or ">", value), ...)
+    enter: tuple = ()  # clauses that must also hold to take over from another behaviour
 
 
 @dataclass(frozen=True)
@@ -161,17 +167,25 @@ def load_composition(what: str) -> Composition:
     for k, r in enumerate(d.get("rule", [])):
         if r.get("use") not in names:
             raise CompositionError(f"{path}: rule {k + 1} uses {r.get('use')!r}, not one of the behaviours {names}")
-        when = r.get("when", [])
-        if not isinstance(when, list) or len(when) > MAX_CLAUSES:
-            raise CompositionError(f"{path}: rule {k + 1}: 'when' must be a list of at most {MAX_CLAUSES} clauses")
-        clauses = []
-        for c in when:
-            m = _CLAUSE.match(str(c))
-            if not m or m.group(1) not in QUANTITIES:
-                raise CompositionError(f"{path}: rule {k + 1}: cannot read clause {c!r} (QUANTITY < VALUE or "
-                                       f"QUANTITY > VALUE; quantities: {', '.join(QUANTITIES)})")
-            clauses.append((m.group(1), m.group(2), float(m.group(3))))
-        rules.append(Rule(r["use"], tuple(clauses)))
+        unknown_r = set(r) - {"use", "when", "enter"}
+        if unknown_r:
+            raise CompositionError(f"{path}: rule {k + 1}: unknown key(s) {', '.join(sorted(unknown_r))} "
+                                   f"(known: use, when, enter)")
+        lists = []
+        for key in ("when", "enter"):
+            when = r.get(key, [])
+            if not isinstance(when, list) or len(when) > MAX_CLAUSES:
+                raise CompositionError(f"{path}: rule {k + 1}: {key!r} must be a list of at most {MAX_CLAUSES} "
+                                       f"clauses")
+            clauses = []
+            for c in when:
+                m = _CLAUSE.match(str(c))
+                if not m or m.group(1) not in QUANTITIES:
+                    raise CompositionError(f"{path}: rule {k + 1}: cannot read clause {c!r} (QUANTITY < VALUE or "
+                                           f"QUANTITY > VALUE; quantities: {', '.join(QUANTITIES)})")
+                clauses.append((m.group(1), m.group(2), float(m.group(3))))
+            lists.append(tuple(clauses))
+        rules.append(Rule(r["use"], *lists))
     default = need("default", str)
     if default not in names:
         raise CompositionError(f"{path}: default {default!r} is not one of the behaviours {names}")
@@ -255,13 +269,14 @@ class Composer:
         self.bank = ti.ndarray(real, (W, len(loaded), self.spec.genome_length))
         self.bank.from_numpy(np.broadcast_to(self.genomes, self.bank.shape).astype(self.ev._np))
         ri = np.zeros((max(len(comp.rules), 1), RI_N_COLS), np.int32)
-        rf = np.zeros((max(len(comp.rules), 1), MAX_CLAUSES), self.ev._np)
+        rf = np.zeros((max(len(comp.rules), 1), 2 * MAX_CLAUSES), self.ev._np)
         for k, r in enumerate(comp.rules):
-            ri[k, 0], ri[k, 1] = self.names.index(r.use), len(r.clauses)
-            for c, (q, op, v) in enumerate(r.clauses):
-                ri[k, 2 + 2 * c], ri[k, 3 + 2 * c], rf[k, c] = QUANTITIES[q], int(op == ">"), v
-        if not comp.rules:  # a rule that never matches (no clauses would always match)
-            ri[0, 0], ri[0, 1], ri[0, 2], ri[0, 3], rf[0, 0] = self.names.index(comp.default), 1, 6, 0, -1.0
+            ri[k, RI_BEHAVIOUR], ri[k, RI_N], ri[k, RI_N_ENTER] = self.names.index(r.use), len(r.clauses), len(r.enter)
+            for c, (q, op, v) in enumerate(r.clauses + r.enter):
+                ri[k, RI_CLAUSES + 2 * c], ri[k, RI_CLAUSES + 2 * c + 1], rf[k, c] = QUANTITIES[q], int(op == ">"), v
+        if not comp.rules:  # a rule that never matches (no clauses would always match): time < -1
+            ri[0, RI_BEHAVIOUR], ri[0, RI_N], ri[0, RI_CLAUSES] = self.names.index(comp.default), 1, QUANTITIES["time"]
+            rf[0, 0] = -1.0
         self.rule_i, self.rule_f = ti.ndarray(ti.i32, ri.shape), ti.ndarray(real, rf.shape)
         self.rule_i.from_numpy(ri)
         self.rule_f.from_numpy(rf)

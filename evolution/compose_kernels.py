@@ -10,10 +10,11 @@ nd = ti.types.ndarray()
 
 # sensed quantities a rule can test (see compose.QUANTITIES)
 Q_UPRIGHT, Q_HEIGHT, Q_BEARING, Q_ABS_BEARING, Q_DISTANCE, Q_WATER, Q_TIME = range(7)
-MAX_CLAUSES = 3
-# rule_i columns: behaviour, number of clauses, then (quantity, op) per clause; op 0 is <, 1 is >
-RI_BEHAVIOUR, RI_N, RI_CLAUSES = 0, 1, 2
-RI_N_COLS = 2 + 2 * MAX_CLAUSES
+MAX_CLAUSES = 3  # per list: a rule's ``when`` and its ``enter`` clauses
+# rule_i columns: behaviour, number of ``when`` clauses, number of ``enter`` clauses, then (quantity,
+# op) per clause, the ``when`` ones first; op 0 is <, 1 is >. rule_f: the clauses' values, same order.
+RI_BEHAVIOUR, RI_N, RI_N_ENTER, RI_CLAUSES = 0, 1, 2, 3
+RI_N_COLS = 3 + 4 * MAX_CLAUSES
 
 
 @ti.func
@@ -58,14 +59,18 @@ def kernel_arbitrate(t: float, dwell: float, default: int, rule_i: nd, rule_f: n
                      active: nd, t_switch: nd, ctrl: nd, ctrl_hold: nd, genome: nd):
     """Per world: the first rule whose clauses all hold names the behaviour (else ``default``); a world
     switches when that differs from its active one and it has run the active one for ``dwell`` s
-    (or has none yet, active = -1)."""
+    (or has none yet, active = -1). A rule's ``enter`` clauses must also hold for it to take over
+    from another behaviour (hysteresis: enter below one threshold, stay until another)."""
     for w in range(active.shape[0]):
         choice = default
         found = 0
         for r in range(rule_i.shape[0]):
             if found == 0:
                 ok = 1
-                for c in range(rule_i[r, RI_N]):
+                n = rule_i[r, RI_N]
+                if active[w] != rule_i[r, RI_BEHAVIOUR]:
+                    n += rule_i[r, RI_N_ENTER]
+                for c in range(n):
                     v = func_quantity(w, rule_i[r, RI_CLAUSES + 2 * c], t, sens)
                     if rule_i[r, RI_CLAUSES + 2 * c + 1] == 0:
                         if not v < rule_f[r, c]:

@@ -96,10 +96,27 @@ def test_the_first_behaviour_runs_as_it_was_evolved(tmp_path):
     assert np.array_equal(ctrl[:first], np.array(alone)[:first])
 
 
+def test_enter_clauses_are_needed_to_take_over_but_not_to_stay(tmp_path):
+    """A rule with when = time < 1.0 and enter = 0.5 < time < 0.6 takes over at the first control
+    period after 0.5 s and keeps its behaviour until 1.0 s, long after its enter clauses stopped
+    holding; then the default takes over again."""
+    _comp(tmp_path, 0.3)
+    p = tmp_path / "c0.3.toml"
+    rule = 'when = ["time < 1.0"]\nenter = ["time > 0.5", "time < 0.6"]'
+    p.write_text(p.read_text().replace('when = ["time > 0.5"]', rule))
+    comp = load_composition(str(p))
+    assert comp.rules[0].enter == (("time", ">", 0.5), ("time", "<", 0.6))
+    _, _, hist = _run(comp)
+    t = np.arange(len(hist)) * 0.02
+    bold = t[hist[:, 0] == 1]
+    assert bold[0] == pytest.approx(0.52) and bold[-1] == pytest.approx(0.98) and len(bold) == 24
+
+
 @pytest.mark.parametrize("bad, message", [
     ("colour = 3", "unknown key"),
     ("[[rule]]\nuse = \"bold\"\nwhen = [\"speed > 1\"]", "cannot read clause 'speed > 1'"),
     ("[[rule]]\nuse = \"nobody\"", "rule 2 uses 'nobody'"),
+    ("[[rule]]\nuse = \"bold\"\nuntil = [\"time > 1\"]", "rule 2: unknown key"),
 ])
 def test_bad_composition_files_are_one_line_errors(tmp_path, bad, message):
     """A malformed composition names the file and the problem."""
