@@ -89,7 +89,7 @@ class TuneRecipe:
     """How a behaviour of a composition was tuned inside it (evolution.tune.evolve_behaviour)."""
 
     behaviour: str
-    start: str  # the behaviour the tuning started from (a shipped name, run directory or .npz)
+    start: str  # the behaviour the tuning started from (a shipped name, run directory or .npz; relative to the file)
     population: int = 32
     generations: int = 20
     seed: int = 0
@@ -223,8 +223,9 @@ def load_composition(what: str) -> Composition:
             if kind is None or not isinstance(v, (int, float) if kind is float else kind) or isinstance(v, bool):
                 raise CompositionError(f"{path}: [tuned.{name}] {k} = {v!r}: known keys {', '.join(_TUNE_KEYS)} "
                                        f"(from a string, sigma0 a number, the others integers)")
-        tuned.append(TuneRecipe(name, r["from"], r.get("population", 32), r.get("generations", 20), r.get("seed", 0),
-                                float(r.get("sigma0", 0.1))))
+        local = os.path.join(base, r["from"])
+        tuned.append(TuneRecipe(name, local if os.path.exists(local) else r["from"], r.get("population", 32),
+                                r.get("generations", 20), r.get("seed", 0), float(r.get("sigma0", 0.1))))
     return Composition(str(d.get("name", os.path.basename(path)[:-5])), env, posture, float(need("duration_s", float)),
                        default, tuple(behaviours), tuple(rules), conds, dict(d.get("criteria", {})),
                        float(d.get("dwell_s", 0.5)), float(d.get("blend_s", 0.3)), str(d.get("summary", "")),
