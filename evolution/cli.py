@@ -191,7 +191,7 @@ def cmd_tune(a) -> int:
 
     import tiphys
     from evolution.compose import load_composition
-    from evolution.tune import evolve_behaviour
+    from evolution.tune import check_tunable, evolve_behaviour
 
     comp = load_composition(a.what)
     # unset options come from the composition's [tuned] recipe for this behaviour, if it has one
@@ -199,6 +199,7 @@ def cmd_tune(a) -> int:
     opts = {k: getattr(a, k) if getattr(a, k) is not None else getattr(recipe, k, default)
             for k, default in (("population", 32), ("generations", 20), ("seed", 0), ("sigma0", 0.1))}
     start = a.start or (recipe.start if recipe else None)
+    check_tunable(comp, a.behaviour, opts["population"], opts["generations"])
     tiphys.init(a.arch)
     bar, progress = _generation_bar(opts["generations"], f"tune {a.behaviour} in {comp.name}")
     summary = evolve_behaviour(comp, a.behaviour, a.out, resume=a.resume, progress=progress, start=start, **opts)

@@ -50,6 +50,20 @@ def evolve_candidates(opt, composer, out: str, generations: int, resume: bool, s
     return elapsed0 + time.perf_counter() - t0
 
 
+def check_tunable(comp, name: str, population: int = 32, generations: int = 20) -> None:
+    """One-line CompositionError unless behaviour ``name`` of ``comp`` can be tuned as asked."""
+    from .compose import CompositionError
+
+    if not comp.train:
+        raise CompositionError(f"composition {comp.name}: tuning a behaviour needs [[train]] conditions")
+    if name not in dict(comp.behaviours):
+        raise CompositionError(f"composition {comp.name}: no behaviour {name!r} to tune (its behaviours: "
+                               f"{', '.join(b for b, _ in comp.behaviours)})")
+    if population < 4 or generations < 1:
+        raise CompositionError(f"composition {comp.name}: tuning needs a population of at least 4 and at least "
+                               f"one generation (got {population}, {generations})")
+
+
 def evolve_behaviour(comp, name: str, out: str, population: int = 32, generations: int = 20, seed: int = 0,
                      sigma0: float = 0.1, bound: float = 3.0, resume: bool = False, progress=None,
                      start: str | None = None) -> dict:
@@ -59,15 +73,11 @@ def evolve_behaviour(comp, name: str, out: str, population: int = 32, generation
     from evolution.optim import make_optimizer
 
     from .behaviours import load_behaviour
-    from .compose import Composer, CompositionError
+    from .compose import Composer
     from .run import _atomic
 
-    if not comp.train:
-        raise CompositionError(f"composition {comp.name}: tuning a behaviour needs [[train]] conditions")
+    check_tunable(comp, name, population, generations)
     sources = dict(comp.behaviours)
-    if name not in sources:
-        raise CompositionError(f"composition {comp.name}: no behaviour {name!r} to tune (its behaviours: "
-                               f"{', '.join(sources)})")
     start = sources[name] if start is None else start
     task, spec, x0 = load_behaviour(start)
     opt = make_optimizer("rcga", spec.genome_length, seed=seed, bounds=(-bound, bound), pop_size=population,

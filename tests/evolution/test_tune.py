@@ -68,3 +68,19 @@ def test_a_tuning_recipe_is_read_from_the_composition_file(tmp_path):
         _comp(tmp_path, 0.2, '[tuned.fast]\nfrom = "walk"\n')
     with pytest.raises(CompositionError, match="needs from"):
         _comp(tmp_path, 0.2, '[tuned.bold]\ngenerations = 3\n')
+
+
+def test_tune_command_errors_are_one_line(tmp_path):
+    """`dogevo tune` with a behaviour the composition does not have, or zero generations, is one
+    line on stderr naming the problem and exit status 2, before any simulation."""
+    import os
+    import subprocess
+    import sys
+
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    for args, message in ((["water", "fast"], "no behaviour 'fast' to tune"),
+                          (["land", "walk-to-light", "--generations", "0"], "at least one generation")):
+        r = subprocess.run([sys.executable, "-m", "evolution.cli", "tune", *args, "--out", str(tmp_path / "x")],
+                           cwd=root, capture_output=True, text=True, timeout=300)
+        assert r.returncode == 2 and message in r.stderr and "Traceback" not in r.stderr
+        assert not (tmp_path / "x").exists()
