@@ -1,0 +1,91 @@
+"""Where a land step's time goes, by switching stages off at run time (no recompilation).
+
+The report's dog (or ``--model``), 256 worlds, the dog's evolution setting (10 PGS iterations, 3
+symplectic sweeps), the same open-loop controls as bench_core; then the same with one thing changed
+at a time. Prints JSON: dog-steps/s per configuration and the microseconds per dog-step (on all
+threads together) that each stage costs, as differences from the full step. Every configuration is
+measured ``--repeat`` times interleaved, and the best is kept, because the machine is shared.
+
+    python -m benchmarks.bench_profile [--worlds 256] [--steps 600] [--repeat 3] [--model FILE]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+from evolution.quiet import stdout_to_stderr
+
+with stdout_to_stderr():
+    import tiphys
+
+from .bench_core import controls
+
+CONFIGS = {  # name -> (solver options, world params)
+    "full (10 PGS iterations, 3 sweeps, self-collision)": ({"iterations": 10, "sweeps": 3}, {}),
+    "PGS iterations 1": ({"iterations": 1, "sweeps": 3}, {}),
+    "symplectic sweeps 1": ({"iterations": 10, "sweeps": 1}, {}),
+    "no self-collision": ({"iterations": 10, "sweeps": 3}, {"self_collision": 0}),
+    "no joint limits": ({"iterations": 10, "sweeps": 3}, {"limits": 0}),
+    "no ground (no contacts)": ({"iterations": 10, "sweeps": 3}, "no-ground"),
+}
+
+
+def run(model, n_worlds, n_steps, solver, params, chunk=10):
+    sim = tiphys.Simulator(model, n_worlds, **solver)
+    if params:
+        sim.set_world_params(**params)
+    u = controls(model, n_worlds, n_steps, model.timestep)
+    sim.set_ctrl(u[:, 0])
+    sim.step(chunk)
+    sim.reset()
+    if params:
+        sim.set_world_params(**params)
+    t0 = time.perf_counter()
+    for k in range(0, n_steps, chunk):
+        sim.set_ctrl(u[:, k])
+        sim.step(chunk)
+    sim.qpos()
+    return n_worlds * n_steps / (time.perf_counter() - t0)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--worlds", type=int, default=256)
+    ap.add_argument("--steps", type=int, default=600)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--model", help="an MJCF file (default: the report's dog, exported)")
+    a = ap.parse_args(argv)
+    with stdout_to_stderr():
+        tiphys.init("cpu", threads=a.threads)
+    if a.model:
+        model, bare = tiphys.load_mjcf(a.model), None
+    else:
+        import warnings
+
+        from dog.build import build_dog
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            model, bare = build_dog(ground=True), build_dog(ground=False)
+    best = {k: 0.0 for k in CONFIGS}
+    for _ in range(a.repeat):
+        for name, (solver, params) in CONFIGS.items():
+            if params == "no-ground":
+                if bare is None:
+                    continue
+                best[name] = max(best[name], run(bare, a.worlds, a.steps, solver, {}))
+            else:
+                best[name] = max(best[name], run(model, a.worlds, a.steps, solver, params))
+    full = best[next(iter(CONFIGS))]
+    out = {"benchmark": "where a land step's time goes", "n_worlds": a.worlds, "threads": a.threads,
+           "results": [{"config": k, "dog_steps_per_s": round(v),
+                        "us_per_dog_step_saved": round(a.threads * 1e6 * (1 / full - 1 / v), 2) if v else None}
+                       for k, v in best.items()]}
+    print(json.dumps(out, indent=1))
+
+
+if __name__ == "__main__":
+    main()
