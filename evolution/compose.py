@@ -19,7 +19,7 @@ A composition is described in TOML::
     [[rule]]                     # rules in priority order: the first whose clauses all hold wins
     use = "stand-up"
     when = ["upright < 1.8"]     # clauses: QUANTITY < VALUE or QUANTITY > VALUE
-    enter = ["upright < 1.3"]    # optional: must also hold to take over from another behaviour
+    enter = ["upright < 1.3"]    # optional: must also hold to take over (from another behaviour or at the start)
 
     [[condition]]                # evaluation conditions (lights in the start frame, m)
     yaw_deg = 30.0
@@ -212,6 +212,8 @@ def load_composition(what: str) -> Composition:
     if arbiter:
         local = os.path.join(base, arbiter)
         arbiter = local if os.path.exists(local) else arbiter
+    if not isinstance(d.get("tuned", {}), dict):
+        raise CompositionError(f"{path}: 'tuned' must be a table of [tuned.BEHAVIOUR] recipes")
     tuned = []
     for name, r in d.get("tuned", {}).items():
         if name not in names:

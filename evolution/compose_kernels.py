@@ -60,7 +60,7 @@ def kernel_arbitrate(t: float, dwell: float, default: int, rule_i: nd, rule_f: n
     """Per world: the first rule whose clauses all hold names the behaviour (else ``default``); a world
     switches when that differs from its active one and it has run the active one for ``dwell`` s
     (or has none yet, active = -1). A rule's ``enter`` clauses must also hold for it to take over
-    from another behaviour (hysteresis: enter below one threshold, stay until another)."""
+    from another behaviour or at the start (hysteresis: enter below one threshold, stay until another)."""
     for w in range(active.shape[0]):
         choice = default
         found = 0

@@ -114,6 +114,7 @@ def test_enter_clauses_are_needed_to_take_over_but_not_to_stay(tmp_path):
 
 @pytest.mark.parametrize("bad, message", [
     ("colour = 3", "unknown key"),
+    ("tuned = 3", "'tuned' must be a table"),
     ("[[rule]]\nuse = \"bold\"\nwhen = [\"speed > 1\"]", "cannot read clause 'speed > 1'"),
     ("[[rule]]\nuse = \"nobody\"", "rule 2 uses 'nobody'"),
     ("[[rule]]\nuse = \"bold\"\nuntil = [\"time > 1\"]", "rule 2: unknown key"),
