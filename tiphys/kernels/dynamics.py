@@ -244,14 +244,18 @@ def func_factor(w, dof_i: ti.template(), M: ti.template()):
 
 @ti.func
 def func_solve(w, r, dof_i: ti.template(), M: ti.template(), x: ti.template()):
-    """x[w, r, :] <- M^-1 x[w, r, :] with the factor from func_factor."""
+    """x[w, r, :] <- M^-1 x[w, r, :] with the factor from func_factor. A constraint row's x is
+    zero off the dofs between its bodies and the root; the first pass skips those (subtracting
+    M * 0 leaves every value as it was), so a row costs its path, not the whole tree."""
     nv = dof_i.shape[0]
     for kk in range(nv):
         k = nv - 1 - kk
-        i = dof_i[k, DI_PARENT]
-        while i >= 0:
-            x[w, r, i] = x[w, r, i] - M[w, k, i] * x[w, r, k]
-            i = dof_i[i, DI_PARENT]
+        xk = x[w, r, k]
+        if xk != 0.0:
+            i = dof_i[k, DI_PARENT]
+            while i >= 0:
+                x[w, r, i] = x[w, r, i] - M[w, k, i] * xk
+                i = dof_i[i, DI_PARENT]
     for k in range(nv):
         x[w, r, k] = x[w, r, k] / M[w, k, k]
     for k in range(nv):
