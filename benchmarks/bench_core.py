@@ -36,9 +36,14 @@ def controls(model, n_worlds, n_steps, dt):
     return np.broadcast_to(u, (n_worlds, n_steps, model.nu))
 
 
-def bench_tiphys(path, n_worlds, n_steps, chunk=10, iterations=None):
-    model = tiphys.load_mjcf(path)
-    sim = tiphys.Simulator(model, n_worlds, **({} if iterations is None else {"iterations": iterations}))
+def bench_tiphys(path, n_worlds, n_steps, chunk=10, iterations=None, solver=None, world_params=None):
+    """tiphys dog-steps/s and failed worlds: ``path`` an MJCF file or a tiphys.Model; ``solver``
+    SolverOptions fields (``iterations`` is one), ``world_params`` for Simulator.set_world_params."""
+    model = tiphys.load_mjcf(path) if isinstance(path, str) else path
+    solver = {**({} if iterations is None else {"iterations": iterations}), **(solver or {})}
+    sim = tiphys.Simulator(model, n_worlds, **solver)
+    if world_params:
+        sim.set_world_params(**world_params)  # kept by reset
     u = controls(model, n_worlds, n_steps, model.timestep)
     sim.set_ctrl(u[:, 0])
     sim.step(chunk)  # compile and warm up

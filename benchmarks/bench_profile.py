@@ -13,14 +13,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import time
 
 from evolution.quiet import stdout_to_stderr
 
 with stdout_to_stderr():
     import tiphys
 
-from .bench_core import controls
+from .bench_core import bench_tiphys
 
 CONFIGS = {  # name -> (solver options, world params)
     "full (10 PGS iterations, 3 sweeps, self-collision)": ({"iterations": 10, "sweeps": 3}, {}),
@@ -30,24 +29,6 @@ CONFIGS = {  # name -> (solver options, world params)
     "no joint limits": ({"iterations": 10, "sweeps": 3}, {"limits": 0}),
     "no ground (no contacts)": ({"iterations": 10, "sweeps": 3}, "no-ground"),
 }
-
-
-def run(model, n_worlds, n_steps, solver, params, chunk=10):
-    sim = tiphys.Simulator(model, n_worlds, **solver)
-    if params:
-        sim.set_world_params(**params)
-    u = controls(model, n_worlds, n_steps, model.timestep)
-    sim.set_ctrl(u[:, 0])
-    sim.step(chunk)
-    sim.reset()
-    if params:
-        sim.set_world_params(**params)
-    t0 = time.perf_counter()
-    for k in range(0, n_steps, chunk):
-        sim.set_ctrl(u[:, k])
-        sim.step(chunk)
-    sim.qpos()
-    return n_worlds * n_steps / (time.perf_counter() - t0)
 
 
 def main(argv=None):
@@ -76,9 +57,10 @@ def main(argv=None):
             if params == "no-ground":
                 if bare is None:
                     continue
-                best[name] = max(best[name], run(bare, a.worlds, a.steps, solver, {}))
+                best[name] = max(best[name], bench_tiphys(bare, a.worlds, a.steps, solver=solver)[0])
             else:
-                best[name] = max(best[name], run(model, a.worlds, a.steps, solver, params))
+                best[name] = max(best[name], bench_tiphys(model, a.worlds, a.steps, solver=solver,
+                                                          world_params=params)[0])
     full = best[next(iter(CONFIGS))]
     out = {"benchmark": "where a land step's time goes", "n_worlds": a.worlds, "threads": a.threads,
            "results": [{"config": k, "dog_steps_per_s": round(v),

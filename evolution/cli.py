@@ -190,14 +190,15 @@ def cmd_tune(a) -> int:
     """Tune one behaviour of a composition inside it: evolve its genome while the sequence runs."""
 
     import tiphys
-    from evolution.compose import load_composition
+    from evolution.compose import TuneRecipe, load_composition
     from evolution.tune import check_tunable, evolve_behaviour
 
     comp = load_composition(a.what)
-    # unset options come from the composition's [tuned] recipe for this behaviour, if it has one
+    # unset options come from the composition's [tuned] recipe for this behaviour, else the defaults
     recipe = {r.behaviour: r for r in comp.tuned}.get(a.behaviour)
-    opts = {k: getattr(a, k) if getattr(a, k) is not None else getattr(recipe, k, default)
-            for k, default in (("population", 32), ("generations", 20), ("seed", 0), ("sigma0", 0.1))}
+    base = recipe or TuneRecipe(a.behaviour, "")
+    opts = {k: getattr(a, k) if getattr(a, k) is not None else getattr(base, k)
+            for k in ("population", "generations", "seed", "sigma0")}
     start = a.start or (recipe.start if recipe else None)
     check_tunable(comp, a.behaviour, opts["population"], opts["generations"])
     tiphys.init(a.arch)

@@ -65,7 +65,7 @@ from .compose_kernels import (
     kernel_arbitrate_net,
     kernel_blend,
 )
-from .evaluate import Evaluator, outcome
+from .evaluate import Evaluator, outcome, pad_batch
 from .kernels import A_FIT
 from .tasks import HEAD_PENALTY, Condition, Task
 
@@ -127,6 +127,13 @@ class CompositionError(ValueError):
     pass
 
 
+def _near(base: str, src: str) -> str:
+    """``src`` relative to the composition file's folder if such a file exists there, else as given
+    (a shipped name, or a path relative to the working directory)."""
+    local = os.path.join(base, src)
+    return local if os.path.exists(local) else src
+
+
 def shipped_compositions() -> list:
     return sorted(f[:-5] for f in os.listdir(SHIPPED) if f.endswith(".toml")) if os.path.isdir(SHIPPED) else []
 
@@ -160,8 +167,7 @@ def load_composition(what: str) -> Composition:
     base = os.path.dirname(os.path.abspath(path))
     behaviours = []
     for name, src in need("behaviours", dict).items():
-        local = os.path.join(base, src)
-        behaviours.append((name, local if os.path.exists(local) else src))
+        behaviours.append((name, _near(base, src)))
     names = [b[0] for b in behaviours]
     rules = []
     for k, r in enumerate(d.get("rule", [])):
@@ -210,8 +216,7 @@ def load_composition(what: str) -> Composition:
         raise CompositionError(f"{path}: at most {MAX_BEHAVIOURS} behaviours")
     arbiter = d.get("arbiter", "")
     if arbiter:
-        local = os.path.join(base, arbiter)
-        arbiter = local if os.path.exists(local) else arbiter
+        arbiter = _near(base, arbiter)
     if not isinstance(d.get("tuned", {}), dict):
         raise CompositionError(f"{path}: 'tuned' must be a table of [tuned.BEHAVIOUR] recipes")
     tuned = []
@@ -225,9 +230,8 @@ def load_composition(what: str) -> Composition:
             if kind is None or not isinstance(v, (int, float) if kind is float else kind) or isinstance(v, bool):
                 raise CompositionError(f"{path}: [tuned.{name}] {k} = {v!r}: known keys {', '.join(_TUNE_KEYS)} "
                                        f"(from a string, sigma0 a number, the others integers)")
-        local = os.path.join(base, r["from"])
-        tuned.append(TuneRecipe(name, local if os.path.exists(local) else r["from"], r.get("population", 32),
-                                r.get("generations", 20), r.get("seed", 0), float(r.get("sigma0", 0.1))))
+        opts = {k: float(v) if k == "sigma0" else v for k, v in r.items() if k != "from"}
+        tuned.append(TuneRecipe(name, _near(base, r["from"]), **opts))
     return Composition(str(d.get("name", os.path.basename(path)[:-5])), env, posture, float(need("duration_s", float)),
                        default, tuple(behaviours), tuple(rules), conds, dict(d.get("criteria", {})),
                        float(d.get("dwell_s", 0.5)), float(d.get("blend_s", 0.3)), str(d.get("summary", "")),
@@ -307,8 +311,7 @@ class Composer:
         G = np.asarray(genomes, float)
         if len(G) > self.candidates:
             raise ValueError(f"composition {self.comp.name}: {len(G)} candidates, built for {self.candidates}")
-        G = np.concatenate([G, np.repeat(G[:1], self.candidates - len(G), axis=0)])
-        return np.repeat(G, len(self.conditions), axis=0)
+        return np.repeat(pad_batch(G, self.candidates), len(self.conditions), axis=0)
 
     def set_arbiters(self, genomes) -> None:
         """(n, arbiter genome_length) arbiter weights, n <= candidates; each runs on every condition."""

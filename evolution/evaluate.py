@@ -93,7 +93,7 @@ class Evaluator:
         n = len(G)
         if n > self.max_individuals:
             raise ValueError(f"evaluate: {n} genomes but the evaluator was built for {self.max_individuals}")
-        pad = np.concatenate([G, np.repeat(G[:1], self.max_individuals - n, axis=0)]) if n < self.max_individuals else G
+        pad = pad_batch(G, self.max_individuals)
         self.worlds.set_genomes(np.repeat(pad, self.n_cond, axis=0))
         height = 0.0 if self.water is not None else None
         self.worlds.reset(self.postures, yaw_deg=self.yaw, height=height)
@@ -139,6 +139,11 @@ class Evaluator:
         q = self.worlds.sim.qpos()
         failed = self.worlds.sim.failed()
         return [outcome(self.task, acc[w], self.start_q[w], q[w], failed[w]) for w in range(n * self.n_cond)]
+
+
+def pad_batch(G: np.ndarray, n: int) -> np.ndarray:
+    """(n, ...) rows: G's, then copies of its first row (padding a batch allocated for n)."""
+    return np.concatenate([G, np.repeat(G[:1], n - len(G), axis=0)]) if len(G) < n else G
 
 
 def build_evaluator(cfg: EvolveConfig, n_individuals: int, conditions="train"):

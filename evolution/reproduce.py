@@ -143,14 +143,13 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str = "cpu", l
                                               for b, src in comp.behaviours))
         if quick:
             comp = replace(comp, duration_s=2 * QUICK["episode_s"])
-        for r in comp.tuned:  # behaviours tuned inside the composition, from the ones just evolved
+        for r in comp.tuned:  # tuned inside the composition, from the ones just evolved (mapped above)
             d = os.path.join(runs, f"compose-{name}-{r.behaviour}")
             if not os.path.exists(os.path.join(d, "summary.json")):
                 log(f"composition {name}: tuning {r.behaviour} inside it (from {r.start})")
                 evolve_behaviour(comp, r.behaviour, d, population=4 if quick else r.population,
                                  generations=1 if quick else r.generations, seed=seed + r.seed, sigma0=r.sigma0,
-                                 resume=os.path.exists(os.path.join(d, "checkpoint.npz")),
-                                 start=os.path.join(runs, r.start))
+                                 resume=os.path.exists(os.path.join(d, "checkpoint.npz")))
             comp = replace(comp, behaviours=tuple((b, os.path.join(d, "best.npz") if b == r.behaviour else src)
                                                   for b, src in comp.behaviours))
         log(f"composition {name}: {' + '.join(b for b, _ in comp.behaviours)}")
