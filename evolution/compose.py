@@ -10,7 +10,8 @@ A composition is described in TOML::
     default = "walk-to-light"    # the behaviour when no rule matches
     dwell_s = 0.5                # a behaviour runs at least this long before another takes over
     blend_s = 0.3                # servo targets blend from the old controller to the new one
-    criteria = { max_final_distance = 0.5, stood_at_end = true }   # evolution.tasks.Task criteria
+    criteria = { max_final_distance = 0.5, stood_at_end = true }   # evolution.tasks.CRITERIA
+    stood_bonus = 0.0            # land: subtracted from F2 per step stood (eqs. 8, 9); 0 = the report's F2
 
     [behaviours]                 # name -> a shipped behaviour, a run directory or a best.npz
     stand-up = "stand-up"
@@ -67,13 +68,13 @@ from .compose_kernels import (
 )
 from .evaluate import Evaluator, outcome, pad_batch
 from .kernels import A_FIT
-from .tasks import HEAD_PENALTY, Condition, Task
+from .tasks import CRITERIA, HEAD_PENALTY, Condition, Task
 
 QUANTITIES = {"upright": 0, "height": 1, "bearing": 2, "abs_bearing": 3, "distance": 4, "water": 5, "time": 6}
 SHIPPED = os.path.join(os.path.dirname(__file__), "compositions")
 _CLAUSE = re.compile(r"^\s*([a-z_]+)\s*([<>])\s*(-?\d+(?:\.\d*)?(?:[eE]-?\d+)?)\s*$")
 _KEYS = {"name", "env", "posture", "duration_s", "default", "dwell_s", "blend_s", "criteria", "behaviours", "rule",
-         "condition", "summary", "train", "arbiter", "tuned"}
+         "condition", "summary", "train", "arbiter", "tuned", "stood_bonus"}
 _TUNE_KEYS = {"from": str, "population": int, "generations": int, "seed": int, "sigma0": float}
 
 
@@ -113,6 +114,7 @@ class Composition:
     train: tuple = ()  # conditions an evolved arbiter is trained on (disjoint from ``conditions``)
     arbiter: str = ""  # an evolved arbiter (evolution.arbiter, a best.npz or run directory) instead of the rules
     tuned: tuple = ()  # TuneRecipe per behaviour that was tuned inside this composition
+    stood_bonus: float = 0.0  # F2 shaping for tuning and arbiters: subtracted per step stood (0: the report's F2)
 
     def task(self, gait: str = "walk") -> Task:
         """The task this composition is evaluated as (F2 on land; in water F3 with the water tasks'
@@ -207,6 +209,15 @@ def load_composition(what: str) -> Composition:
                                    float(c.get("jitter_deg", 0.0)), int(c.get("seed", 0))))
         return tuple(conds)
 
+    criteria = d.get("criteria", {})
+    if not isinstance(criteria, dict) or set(criteria) - set(CRITERIA):
+        bad = sorted(set(criteria) - set(CRITERIA)) if isinstance(criteria, dict) else criteria
+        raise CompositionError(f"{path}: criteria {bad}: known criteria {', '.join(CRITERIA)}")
+    stood_bonus = d.get("stood_bonus", 0.0)
+    if not isinstance(stood_bonus, (int, float)) or isinstance(stood_bonus, bool) or stood_bonus < 0:
+        raise CompositionError(f"{path}: stood_bonus must be a number >= 0, not {stood_bonus!r}")
+    if stood_bonus and env != "land":
+        raise CompositionError(f"{path}: stood_bonus shapes the land fitness (F2); env is {env!r}")
     conds, train = conditions("condition"), conditions("train")
     if not conds:
         raise CompositionError(f"{path}: no [[condition]]")
@@ -233,9 +244,9 @@ def load_composition(what: str) -> Composition:
         opts = {k: float(v) if k == "sigma0" else v for k, v in r.items() if k != "from"}
         tuned.append(TuneRecipe(name, _near(base, r["from"]), **opts))
     return Composition(str(d.get("name", os.path.basename(path)[:-5])), env, posture, float(need("duration_s", float)),
-                       default, tuple(behaviours), tuple(rules), conds, dict(d.get("criteria", {})),
+                       default, tuple(behaviours), tuple(rules), conds, dict(criteria),
                        float(d.get("dwell_s", 0.5)), float(d.get("blend_s", 0.3)), str(d.get("summary", "")),
-                       train, str(arbiter), tuple(tuned))
+                       train, str(arbiter), tuple(tuned), float(stood_bonus))
 
 
 class Composer:
@@ -269,7 +280,8 @@ class Composer:
             raise CompositionError(f"composition {comp.name}: no behaviour {evolving!r} to evolve (its behaviours: "
                                    f"{', '.join(self.names)})")
         self.evolving = evolving
-        self.ev = Evaluator(self.task, self.candidates, self.spec, conditions=self.conditions)
+        self.ev = Evaluator(self.task, self.candidates, self.spec, conditions=self.conditions,
+                            f2_stood_bonus=comp.stood_bonus)
         W = self.ev.worlds.n_worlds
         real = self.ev.worlds._a["genome"].dtype
         self.genomes = np.array([g for _, _, g in loaded])  # (n_behaviours, genome_length) as loaded

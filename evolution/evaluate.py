@@ -41,17 +41,19 @@ class Evaluator:
     def __init__(self, task: Task, max_individuals: int, spec: ControllerSpec | None = None,
                  conditions="train", f1_tilt_weight: float | None = None, worlds_options: dict | None = None,
                  f3_head_penalty: float | None = None, f1_stood_bonus: float = 0.0,
-                 f1_stood_ramp: bool = False):
+                 f1_stood_ramp: bool = False, f2_stood_bonus: float = 0.0):
         """``conditions``: "train", "evaluate", or a tuple of tasks.Condition; ``f1_tilt_weight``: the
         documented F1 shaping option (1 = the report's F1; None = the task's default);
         ``f3_head_penalty``: the documented F3 shaping option (0 = the report's F3; None = the task's
         default); ``f1_stood_bonus``: the documented F1 bonus per step stood (0 = the report's F1),
-        growing over the episode (2 t / T) with ``f1_stood_ramp``;
+        growing over the episode (2 t / T) with ``f1_stood_ramp``; ``f2_stood_bonus``: the same
+        subtracted from F2 per step stood (0 = the report's F2; a composition's ``stood_bonus``);
         ``worlds_options``: passed to DogWorlds (``cpg``, ``timestep``, ``sim_options``), for ablations."""
         self.f1_tilt_weight = float(task.f1_tilt_weight if f1_tilt_weight is None else f1_tilt_weight)
         self.f3_head_penalty = float(task.f3_head_penalty if f3_head_penalty is None else f3_head_penalty)
         self.f1_stood_bonus = float(f1_stood_bonus)
         self.f1_stood_ramp = bool(f1_stood_ramp)
+        self.f2_stood_bonus = float(f2_stood_bonus)
         self.task = task
         self.conds = {"train": task.train, "evaluate": task.evaluate}.get(conditions, conditions)
         self.n_cond = len(self.conds)
@@ -105,6 +107,7 @@ class Evaluator:
         a[:, A_MIN_D] = 1e9
         self.acc.from_numpy(a.astype(self._np))
         kind = KINDS[self.task.fitness]
+        bonus = {KIND_F1: self.f1_stood_bonus, KIND_F2: self.f2_stood_bonus}.get(kind, 0.0)
         level = 0.0 if self.water is None else self.water.level
         d = self.worlds.sim.device_arrays()
         if hooks is not None:
@@ -115,8 +118,8 @@ class Evaluator:
                 hooks.before(self)
             self.worlds.control_step(None if hooks is None else hooks.after_control)
             kernel_accumulate(kind, self.fall_after_stand, t, level, self.head, *self.head_axes, self.f1_tilt_weight,
-                              self.f3_head_penalty, self.f1_stood_bonus,
-                              self.task.duration_s if self.f1_stood_ramp else 0.0,
+                              self.f3_head_penalty, bonus,
+                              self.task.duration_s if self.f1_stood_ramp and kind == KIND_F1 else 0.0,
                               self.worlds._a["dmap"],
                               self.worlds._a["sens"], d["xpos"], d["xmat"], self.worlds._a["lightpos"], self.acc)
             if on_step is not None:

@@ -27,8 +27,9 @@ def kernel_accumulate(kind: int, fall_after_stand: int, t: float, level: float, 
 
     The fitness is kept in minimisation form: -F1, F2, F3. ``tilt_weight`` multiplies F1's two tilt
     terms (1: the report's F1 exactly); ``head_penalty`` is added to F3 per step with the head under
-    water (0: the report's F3 exactly); ``stood_bonus`` is added to F1 per step while eqs. 8 and 9
-    hold (0: the report's F1 exactly), times 2 t / ramp_T when ramp_T > 0; see fitness.py."""
+    water (0: the report's F3 exactly); ``stood_bonus`` is subtracted from -F1 or F2 per step while
+    eqs. 8 and 9 hold (0: the report's F1 and F2 exactly), times 2 t / ramp_T when ramp_T > 0; see
+    fitness.py."""
     for w in range(acc.shape[0]):
         b = dmap[DM_BODY]
         h = sens[w, IN_HEIGHT] * 0.3
@@ -53,7 +54,7 @@ def kernel_accumulate(kind: int, fall_after_stand: int, t: float, level: float, 
             if top <= level:
                 term += head_penalty
         stood = 1.0 if (1000.0 * h > F.STOOD_HEIGHT_MM and sx + sz > F.STOOD_TILT) else 0.0
-        if kind == KIND_F1:
+        if kind != KIND_F3:
             term -= stood_bonus * stood * (2.0 * t / ramp_T if ramp_T > 0 else 1.0)
         acc[w, A_FIT] = acc[w, A_FIT] + term
         acc[w, A_STEPS] = acc[w, A_STEPS] + 1.0

@@ -27,6 +27,16 @@ class Condition:
     seed: int = 0
 
 
+# Task.success's criteria: key -> what it asks (compositions' TOML criteria are checked against these)
+CRITERIA = {
+    "stood_at_end": "eqs. 8 and 9 hold at the end", "must_stand": "eqs. 8 and 9 held at some time",
+    "max_final_distance": "m from the light at the end", "max_mean_distance": "m from the light on average",
+    "min_distance": "m travelled", "min_forward": "m forward", "min_heading_change": "deg turned (signed)",
+    "max_abs_heading_change": "deg turned at most", "min_afloat": "fraction of the time with the head up",
+    "no_fall": "never fell (after standing, from lying)",
+}
+
+
 @dataclass(frozen=True)
 class Task:
     name: str
@@ -48,6 +58,8 @@ class Task:
         ok = True
         if "stood_at_end" in c:
             ok &= bool(m["stood"]) and m["time_to_stand_s"] is not None
+        if c.get("must_stand"):  # stood up (eqs. 8 and 9) at some time: a dog that crawls there does not count
+            ok &= m["time_to_stand_s"] is not None
         if "max_final_distance" in c:
             ok &= m["final_distance"] <= c["max_final_distance"]
         if "max_mean_distance" in c:

@@ -112,12 +112,26 @@ def test_enter_clauses_are_needed_to_take_over_but_not_to_stay(tmp_path):
     assert bold[0] == pytest.approx(0.52) and bold[-1] == pytest.approx(0.98) and len(bold) == 24
 
 
+def test_must_stand_and_stood_bonus(tmp_path):
+    """``must_stand``: a dog that reaches the light without ever standing (eqs. 8 and 9) fails; a
+    composition's ``stood_bonus`` is the F2 shaping its Evaluator gets (0: the report's F2)."""
+    from evolution.tasks import Task
+
+    t = Task("t", "", "land", "F2", 1.0, (), (), criteria={"max_final_distance": 0.5, "must_stand": True})
+    crawled = {"final_distance": 0.3, "time_to_stand_s": None, "stood": False}
+    assert not t.success(crawled) and t.success({**crawled, "time_to_stand_s": 2.5})
+    assert Composer(_comp(tmp_path, 0.3)).ev.f2_stood_bonus == 0.0
+    assert Composer(_comp(tmp_path, 0.3, "stood_bonus = 200.0")).ev.f2_stood_bonus == 200.0
+
+
 @pytest.mark.parametrize("bad, message", [
     ("colour = 3", "unknown key"),
     ("tuned = 3", "'tuned' must be a table"),
     ("[[rule]]\nuse = \"bold\"\nwhen = [\"speed > 1\"]", "cannot read clause 'speed > 1'"),
     ("[[rule]]\nuse = \"nobody\"", "rule 2 uses 'nobody'"),
     ("[[rule]]\nuse = \"bold\"\nuntil = [\"time > 1\"]", "rule 2: unknown key"),
+    ("criteria = { no_fal = true }", "criteria \\['no_fal'\\]: known criteria"),
+    ("stood_bonus = -1.0", "stood_bonus must be a number >= 0"),
 ])
 def test_bad_composition_files_are_one_line_errors(tmp_path, bad, message):
     """A malformed composition names the file and the problem."""
@@ -127,6 +141,8 @@ def test_bad_composition_files_are_one_line_errors(tmp_path, bad, message):
     text = p.read_text()
     if bad.startswith("[[rule]]"):
         text = text.replace("[[condition]]", bad + "\n\n[[condition]]", 1)
+    elif bad.startswith("criteria"):
+        text = text.replace("criteria = { no_fall = true }", bad)
     else:
         text = bad + "\n" + text
     p.write_text(text)

@@ -85,3 +85,33 @@ def test_f1_stood_bonus_on_the_device_counts_the_steps_stood():
     Evaluator(task, 1, spec).run(g, on_step=weigh)
     ramped = Evaluator(task, 1, spec, f1_stood_bonus=50.0, f1_stood_ramp=True).run(g)
     assert ramped[:, 0] - plain[:, 0] == pytest.approx(-50.0 * stood_t, rel=1e-4)
+
+
+def test_f2_stood_bonus_counts_the_steps_stood_and_only_for_f2():
+    """F2 with a composition's stood bonus is the report's F2 minus the bonus per control period in
+    which eqs. 8 and 9 held (the trajectory is the same); F1's bonus leaves F2 alone, and F2's
+    leaves F1 alone."""
+    from dataclasses import replace
+
+    from dog.controller import ControllerSpec, neutral_genome
+    from evolution.evaluate import Evaluator
+    from evolution.kernels import A_STOOD
+    from evolution.tasks import Condition, get_task
+
+    starts = (Condition("stand"), Condition("stand", 90.0, jitter_deg=3.0))
+    task = replace(get_task("walk-to-light"), duration_s=1.0, train=starts)
+    spec = ControllerSpec(hidden=(4,))
+    g = neutral_genome(spec)[None]
+    counts = np.zeros(2)
+
+    def count(ev):
+        counts[:] += ev.acc.to_numpy()[:, A_STOOD]
+
+    plain = Evaluator(task, 1, spec).run(g, on_step=count)
+    assert np.all(counts > 25)
+    shaped = Evaluator(task, 1, spec, f2_stood_bonus=80.0).run(g)
+    assert shaped[:, 0] - plain[:, 0] == pytest.approx(-80.0 * counts, rel=1e-5)
+    assert np.array_equal(Evaluator(task, 1, spec, f1_stood_bonus=80.0).run(g)[:, 0], plain[:, 0])
+    f1 = replace(get_task("stand-up"), duration_s=0.4, train=starts)
+    assert np.array_equal(Evaluator(f1, 1, spec, f2_stood_bonus=80.0).run(g)[:, 0],
+                          Evaluator(f1, 1, spec).run(g)[:, 0])
