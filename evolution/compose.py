@@ -25,6 +25,7 @@ A composition is described in TOML::
     [[condition]]                # evaluation conditions (lights in the start frame, m)
     yaw_deg = 30.0
     light = [2.0, 0.5]
+    light_velocity = [0.0, 0.05] # optional: the light moves on a line (m/s, start frame)
 
 A behaviour may be one tuned inside the composition (``dogevo tune``, evolution.tune); its recipe
 is then kept with the composition, so that ``dogevo reproduce`` makes it again from ``from``::
@@ -75,6 +76,7 @@ SHIPPED = os.path.join(os.path.dirname(__file__), "compositions")
 _CLAUSE = re.compile(r"^\s*([a-z_]+)\s*([<>])\s*(-?\d+(?:\.\d*)?(?:[eE]-?\d+)?)\s*$")
 _KEYS = {"name", "env", "posture", "duration_s", "default", "dwell_s", "blend_s", "criteria", "behaviours", "rule",
          "condition", "summary", "train", "arbiter", "tuned", "stood_bonus"}
+_CONDITION_KEYS = {"yaw_deg", "light", "light_velocity", "jitter_deg", "seed"}
 _TUNE_KEYS = {"from": str, "population": int, "generations": int, "seed": int, "sigma0": float}
 
 
@@ -202,10 +204,16 @@ def load_composition(what: str) -> Composition:
     def conditions(key):
         conds = []
         for k, c in enumerate(d.get(key, [])):
-            lt = c.get("light", [10.0, 0.0])
-            if not (isinstance(lt, list) and len(lt) == 2):
-                raise CompositionError(f"{path}: {key} {k + 1}: light must be [x, y] in metres")
-            conds.append(Condition(posture, float(c.get("yaw_deg", 0.0)), tuple(L.fixed(float(lt[0]), float(lt[1]))),
+            unknown_c = set(c) - _CONDITION_KEYS
+            if unknown_c:
+                raise CompositionError(f"{path}: {key} {k + 1}: unknown key(s) {', '.join(sorted(unknown_c))} "
+                                       f"(known: {', '.join(sorted(_CONDITION_KEYS))})")
+            lt, vel = c.get("light", [10.0, 0.0]), c.get("light_velocity", [0.0, 0.0])
+            for what, v in (("light", lt), ("light_velocity", vel)):
+                if not (isinstance(v, list) and len(v) == 2 and all(isinstance(x, (int, float)) for x in v)):
+                    raise CompositionError(f"{path}: {key} {k + 1}: {what} must be [x, y] (m, m/s)")
+            row = L.line(*map(float, lt), *map(float, vel)) if "light_velocity" in c else L.fixed(*map(float, lt))
+            conds.append(Condition(posture, float(c.get("yaw_deg", 0.0)), tuple(row),
                                    float(c.get("jitter_deg", 0.0)), int(c.get("seed", 0))))
         return tuple(conds)
 

@@ -124,6 +124,22 @@ def test_must_stand_and_stood_bonus(tmp_path):
     assert Composer(_comp(tmp_path, 0.3, "stood_bonus = 200.0")).ev.f2_stood_bonus == 200.0
 
 
+def test_a_condition_light_may_move_on_a_line(tmp_path):
+    """light_velocity makes the condition's light a line light: in the world frame it starts at the
+    light's position rotated by the heading and moves with the velocity rotated the same way."""
+    from dog import light as L
+    from evolution.tasks import world_light
+
+    comp = _comp(tmp_path, 0.3)
+    p = tmp_path / "c0.3.toml"
+    p.write_text(p.read_text().replace("yaw_deg = 90.0\nlight = [0.0, 2.0]",
+                                       "yaw_deg = 90.0\nlight = [0.0, 2.0]\nlight_velocity = [0.1, 0.0]"))
+    moving = load_composition(str(p)).conditions[1]
+    assert comp.conditions[1].light[0] == L.FIXED and moving.light[0] == L.LINE
+    w = world_light(moving.light, moving.yaw_deg)
+    assert L.position(w, 10.0)[:2] == pytest.approx([-2.0, 1.0], abs=1e-12)
+
+
 @pytest.mark.parametrize("bad, message", [
     ("colour = 3", "unknown key"),
     ("tuned = 3", "'tuned' must be a table"),
@@ -132,6 +148,8 @@ def test_must_stand_and_stood_bonus(tmp_path):
     ("[[rule]]\nuse = \"bold\"\nuntil = [\"time > 1\"]", "rule 2: unknown key"),
     ("criteria = { no_fal = true }", "criteria \\['no_fal'\\]: known criteria"),
     ("stood_bonus = -1.0", "stood_bonus must be a number >= 0"),
+    ("[[condition]]\nlight = [1.0, 0.0]\nspeed = 2", "condition 1: unknown key"),
+    ("[[condition]]\nlight_velocity = [0.1]", "condition 1: light_velocity must be"),
 ])
 def test_bad_composition_files_are_one_line_errors(tmp_path, bad, message):
     """A malformed composition names the file and the problem."""
@@ -139,7 +157,7 @@ def test_bad_composition_files_are_one_line_errors(tmp_path, bad, message):
     assert good.name == "t"
     p = tmp_path / "c0.3.toml"
     text = p.read_text()
-    if bad.startswith("[[rule]]"):
+    if bad.startswith("[[rule]]") or bad.startswith("[[condition]]"):
         text = text.replace("[[condition]]", bad + "\n\n[[condition]]", 1)
     elif bad.startswith("criteria"):
         text = text.replace("criteria = { no_fall = true }", bad)
