@@ -11,6 +11,7 @@ import json
 import os
 import sys
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -240,16 +241,19 @@ def cmd_eval(a) -> int:
     with stdout_to_stderr():
         tiphys.init(a.arch)
     task, spec, genome = _load_behaviour(a.what)
-    conds = "evaluate"
+    conds = task.evaluate
     if a.light:
         x, y = _parse_light(a.light)
         conds = (Condition(task.evaluate[0].posture, 0.0, tuple(light.fixed(x, y))),)
-    out = Evaluator(task, 1, spec, conditions=conds).outcomes(genome[None])
-    agg = _outcome_summary(task.name, out, task.duration_s)
+    out = Evaluator(task, 1, spec, conditions=_repeated(conds, a.repeats)).outcomes(genome[None])
+    agg = _outcome_summary(task.name, out, task.duration_s, len(conds))
     if a.json:
         print(json.dumps(agg))
     else:
-        print(f"{task.name}: success {100 * agg['success_rate']:.0f}% of {len(out)} condition(s)")
+        print(f"{task.name}: success {100 * agg['success_rate']:.0f}% of {len(out)} episode(s)")
+        if "repeats" in agg:
+            print("  success by condition over", agg["repeats"], "starts each:",
+                  ", ".join(f"{100 * v:.0f}%" for v in agg["success_by_condition"]))
         for i, o in enumerate(out):
             print(f"  {i}: success={o['success']} fell={o['fell']} final_distance={o['final_distance']:.2f} m "
                   f"distance={o['distance']:.2f} m heading_change={o['heading_change_deg']:.0f} deg "
@@ -296,7 +300,17 @@ def cmd_replay(a) -> int:
     return 0
 
 
-def _outcome_summary(name, out, duration_s) -> dict:
+def _repeated(conds, repeats: int) -> tuple:
+    """The conditions, then ``repeats - 1`` more copies of them whose start jitter is drawn again
+    (seed + 7919 k): how much a success depends on the exact start (jitter 0: the same run again)."""
+    if repeats < 1:
+        raise ValueError(f"--repeats must be at least 1, got {repeats}")
+    return tuple(replace(c, seed=c.seed + 7919 * k) for k in range(repeats) for c in conds)
+
+
+def _outcome_summary(name, out, duration_s, n_conditions=None) -> dict:
+    """Means over the episodes; with repeated conditions (``n_conditions`` < len(out)) also each
+    condition's success rate over its repeats."""
     keys = ("final_distance", "min_distance", "distance", "forward", "heading_change_deg", "afloat",
             "time_to_stand_s")
     agg = {"task": name, "success": all(o["success"] for o in out),
@@ -305,6 +319,11 @@ def _outcome_summary(name, out, duration_s) -> dict:
     for k in keys:
         vals = [o[k] for o in out if o[k] is not None]
         agg[k] = float(np.mean(vals)) if vals else None
+    n = n_conditions or len(out)
+    if n < len(out):
+        ok = np.array([o["success"] for o in out], float).reshape(-1, n)
+        agg["repeats"] = len(ok)
+        agg["success_by_condition"] = [float(v) for v in ok.mean(axis=0)]
     agg["conditions"] = out
     return agg
 
@@ -320,11 +339,11 @@ def cmd_compose(a) -> int:
     comp = load_composition(a.what)
     with stdout_to_stderr():
         tiphys.init(a.arch)
-    conds = None
+    conds = comp.conditions
     if a.light:
         x, y = _parse_light(a.light)
         conds = (Condition(comp.posture, 0.0, tuple(light.fixed(x, y))),)
-    composer = Composer(comp, conds)
+    composer = Composer(comp, _repeated(conds, a.repeats))
     if a.video:
         from renders.recording import collect_worlds
         from renders.video import write_video
@@ -338,11 +357,14 @@ def cmd_compose(a) -> int:
         print(f"wrote {path}", file=sys.stderr)
     else:
         out = composer.run()
-    agg = _outcome_summary(comp.name, out, comp.duration_s)
+    agg = _outcome_summary(comp.name, out, comp.duration_s, len(conds))
     if a.json:
         print(json.dumps(agg))
     else:
-        print(f"composition {comp.name}: success {100 * agg['success_rate']:.0f}% of {len(out)} condition(s)")
+        print(f"composition {comp.name}: success {100 * agg['success_rate']:.0f}% of {len(out)} episode(s)")
+        if "repeats" in agg:
+            print("  success by condition over", agg["repeats"], "starts each:",
+                  ", ".join(f"{100 * v:.0f}%" for v in agg["success_by_condition"]))
         for i, o in enumerate(out):
             seq = " > ".join(f"{b} ({t:g} s)" for b, t in o["behaviours"])
             print(f"  {i}: success={o['success']} final_distance={o['final_distance']:.2f} m fell={o['fell']} "
@@ -546,6 +568,8 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("what", help="a run directory (with best.npz) or a shipped behaviour's name")
     ev.add_argument("--light", help="X,Y: one light at this place (m, x forward, y left of the start)")
     ev.add_argument("--json", action="store_true", help="print one JSON object")
+    ev.add_argument("--repeats", type=int, default=1,
+                    help="run each condition N times, the start jitter drawn again each time (robustness)")
     ev.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
     rp = sub.add_parser("replay", help=cmd_replay.__doc__)
     rp.add_argument("what", help="a run directory (with best.npz) or a shipped behaviour's name")
@@ -559,6 +583,8 @@ def build_parser() -> argparse.ArgumentParser:
     cp.add_argument("what", help="land, water (shipped) or FILE.toml")
     cp.add_argument("--light", help="X,Y: one light at this place (m, x forward, y left of the start)")
     cp.add_argument("--json", action="store_true", help="print one JSON object")
+    cp.add_argument("--repeats", type=int, default=1,
+                    help="run each condition N times, the start jitter drawn again each time (robustness)")
     cp.add_argument("--video", help="FILE.mp4: every condition, one tile each")
     cp.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
     ar = sub.add_parser("arbiter", help=cmd_arbiter.__doc__)
