@@ -98,25 +98,28 @@ def test_eval_command_prints_one_json_object(tmp_path):
     assert bad.returncode == 2 and bad.stdout == "" and "no-such-thing" in bad.stderr
 
 
-def test_eval_repeats_redraw_the_start_jitter(tmp_path):
+def test_eval_repeats_redraw_the_start_jitter(tmp_path, capsys):
     """`--repeats 3`: each evaluation condition three times, the first time exactly as without
     --repeats (same seed, same outcome), then with its jitter drawn again (other outcomes), and a
-    success rate per condition over its three starts; --repeats 0 is a one-line error."""
+    success rate per condition over its three starts; --repeats 0 is a one-line error, exit 2."""
+    from evolution.cli import main
+
     evolve(EvolveConfig(**{**TINY, "generations": 1}), str(tmp_path / "r"))
 
     def run(*extra):
-        return subprocess.run([sys.executable, "-m", "evolution.cli", "eval", str(tmp_path / "r"), "--json", *extra],
-                              cwd=ROOT, capture_output=True, text=True, timeout=300)
+        code = main(["eval", str(tmp_path / "r"), "--json", *extra])
+        out = capsys.readouterr()
+        return code, out
 
-    once, three = json.loads(run().stdout), json.loads(run("--repeats", "3").stdout)
+    once, three = json.loads(run()[1].out), json.loads(run("--repeats", "3")[1].out)
     n = len(get_task("stand-up").evaluate)
     assert len(three["conditions"]) == 3 * n and three["repeats"] == 3 and len(three["success_by_condition"]) == n
     assert three["conditions"][:n] == once["conditions"]
     assert three["conditions"][n]["final_distance"] != once["conditions"][0]["final_distance"]
     ok = np.array([c["success"] for c in three["conditions"]], float).reshape(3, n).mean(axis=0)
     assert three["success_by_condition"] == pytest.approx(ok)
-    bad = run("--repeats", "0")
-    assert bad.returncode == 2 and "--repeats must be at least 1" in bad.stderr and "Traceback" not in bad.stderr
+    code, out = run("--repeats", "0")
+    assert code == 2 and "--repeats must be at least 1" in out.err and out.err.count("\n") == 1
 
 
 def test_a_run_can_start_from_another_behaviour(tmp_path):
