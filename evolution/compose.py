@@ -39,7 +39,8 @@ is then kept with the composition, so that ``dogevo reproduce`` makes it again f
 
 Quantities: ``upright`` (cos roll + cos pitch, 2 = level), ``height`` (torso, m), ``bearing`` (deg
 to the light, positive left), ``abs_bearing``, ``distance`` (m, to the light, capped at 5), ``water``
-(1 while the torso is wet), ``time`` (s). Relative paths in ``[behaviours]`` are relative to the file.
+(1 while the torso is wet), ``time`` (s), ``spin`` (the torso's angular speed, rad/s: a dog
+rolling through upright is not standing still). Relative paths in ``[behaviours]`` are relative to the file.
 """
 
 from __future__ import annotations
@@ -71,7 +72,8 @@ from .evaluate import Evaluator, outcome, pad_batch
 from .kernels import A_FIT
 from .tasks import CRITERIA, HEAD_PENALTY, Condition, Task
 
-QUANTITIES = {"upright": 0, "height": 1, "bearing": 2, "abs_bearing": 3, "distance": 4, "water": 5, "time": 6}
+QUANTITIES = {"upright": 0, "height": 1, "bearing": 2, "abs_bearing": 3, "distance": 4, "water": 5, "time": 6,
+              "spin": 7}
 SHIPPED = os.path.join(os.path.dirname(__file__), "compositions")
 _CLAUSE = re.compile(r"^\s*([a-z_]+)\s*([<>])\s*(-?\d+(?:\.\d*)?(?:[eE]-?\d+)?)\s*$")
 _KEYS = {"name", "env", "posture", "duration_s", "default", "dwell_s", "blend_s", "criteria", "behaviours", "rule",
@@ -354,11 +356,12 @@ class Composer:
         w, d = ev.worlds, ev.worlds.sim.device_arrays()
         if self.arbiter is not None:
             kernel_arbitrate_net(w.time, self.comp.dwell_s, self.comp.duration_s, len(self.names), self.arbiter.hidden,
-                                 self.arb, w._a["sens"], self.bank, self.active, self.t_switch, d["ctrl"],
+                                 self.arb, w._a["sens"], d["qvel"], self.bank, self.active, self.t_switch, d["ctrl"],
                                  self.ctrl_hold, w._a["genome"])
         else:
             kernel_arbitrate(w.time, self.comp.dwell_s, self.default, self.rule_i, self.rule_f, w._a["sens"],
-                             self.bank, self.active, self.t_switch, d["ctrl"], self.ctrl_hold, w._a["genome"])
+                             d["qvel"], self.bank, self.active, self.t_switch, d["ctrl"], self.ctrl_hold,
+                             w._a["genome"])
         self.history.append(self.active.to_numpy().copy())
 
     def after_control(self, worlds):

@@ -9,7 +9,7 @@ from dog.controller import IN_HEIGHT, IN_LIGHT, IN_TILT, IN_WATER
 nd = ti.types.ndarray()
 
 # sensed quantities a rule can test (see compose.QUANTITIES)
-Q_UPRIGHT, Q_HEIGHT, Q_BEARING, Q_ABS_BEARING, Q_DISTANCE, Q_WATER, Q_TIME = range(7)
+Q_UPRIGHT, Q_HEIGHT, Q_BEARING, Q_ABS_BEARING, Q_DISTANCE, Q_WATER, Q_TIME, Q_SPIN = range(8)
 MAX_CLAUSES = 3  # per list: a rule's ``when`` and its ``enter`` clauses
 # rule_i columns: behaviour, number of ``when`` clauses, number of ``enter`` clauses, then (quantity,
 # op) per clause, the ``when`` ones first; op 0 is <, 1 is >. rule_f: the clauses' values, same order.
@@ -18,7 +18,7 @@ RI_N_COLS = 3 + 4 * MAX_CLAUSES
 
 
 @ti.func
-def func_quantity(w, q, t, sens: ti.template()):
+def func_quantity(w, q, t, sens: ti.template(), qvel: ti.template()):
     v = t
     if q == Q_UPRIGHT:
         v = sens[w, IN_TILT] + sens[w, IN_TILT + 1]
@@ -32,6 +32,8 @@ def func_quantity(w, q, t, sens: ti.template()):
         v = sens[w, IN_LIGHT] * 5.0
     elif q == Q_WATER:
         v = sens[w, IN_WATER]
+    elif q == Q_SPIN:  # the torso's angular speed (rad/s): its free joint's angular velocity
+        v = ti.sqrt(qvel[w, 3] * qvel[w, 3] + qvel[w, 4] * qvel[w, 4] + qvel[w, 5] * qvel[w, 5])
     return v
 
 
@@ -55,7 +57,7 @@ def func_switch(w, choice, t, dwell, bank: ti.template(), active: ti.template(),
 
 
 @ti.kernel
-def kernel_arbitrate(t: float, dwell: float, default: int, rule_i: nd, rule_f: nd, sens: nd, bank: nd,
+def kernel_arbitrate(t: float, dwell: float, default: int, rule_i: nd, rule_f: nd, sens: nd, qvel: nd, bank: nd,
                      active: nd, t_switch: nd, ctrl: nd, ctrl_hold: nd, genome: nd):
     """Per world: the first rule whose clauses all hold names the behaviour (else ``default``); a world
     switches when that differs from its active one and it has run the active one for ``dwell`` s
@@ -71,7 +73,7 @@ def kernel_arbitrate(t: float, dwell: float, default: int, rule_i: nd, rule_f: n
                 if active[w] != rule_i[r, RI_BEHAVIOUR]:
                     n += rule_i[r, RI_N_ENTER]
                 for c in range(n):
-                    v = func_quantity(w, rule_i[r, RI_CLAUSES + 2 * c], t, sens)
+                    v = func_quantity(w, rule_i[r, RI_CLAUSES + 2 * c], t, sens, qvel)
                     if rule_i[r, RI_CLAUSES + 2 * c + 1] == 0:
                         if not v < rule_f[r, c]:
                             ok = 0
@@ -94,18 +96,19 @@ def kernel_blend(t: float, blend: float, t_switch: nd, ctrl_hold: nd, ctrl: nd):
             ctrl[w, u] = ctrl_hold[w, u] + a * (ctrl[w, u] - ctrl_hold[w, u])
 
 
-# the evolved arbiter's inputs: the seven quantities, scaled to about [-1, 1], then the active
-# behaviour one-hot (MAX_BEHAVIOURS slots) so that it can keep a choice (hysteresis)
+# the evolved arbiter's inputs: the first seven quantities (not spin, added later: evolved arbiters
+# keep their input size), scaled to about [-1, 1], then the active behaviour one-hot
+# (MAX_BEHAVIOURS slots) so that it can keep a choice (hysteresis)
 MAX_BEHAVIOURS = 4
 N_QUANTITIES = 7
 ARB_IN = N_QUANTITIES + MAX_BEHAVIOURS
 
 
 @ti.func
-def func_arbiter_input(w, i, t, duration, active, sens: ti.template()):
+def func_arbiter_input(w, i, t, duration, active, sens: ti.template(), qvel: ti.template()):
     v = 0.0
     if i < N_QUANTITIES:
-        v = func_quantity(w, i, t, sens)
+        v = func_quantity(w, i, t, sens, qvel)
         if i == Q_UPRIGHT:
             v = v * 0.5
         elif i == Q_HEIGHT:
@@ -123,7 +126,7 @@ def func_arbiter_input(w, i, t, duration, active, sens: ti.template()):
 
 @ti.kernel
 def kernel_arbitrate_net(t: float, dwell: float, duration: float, n_beh: int, hidden: int, arb: nd, sens: nd,
-                         bank: nd, active: nd, t_switch: nd, ctrl: nd, ctrl_hold: nd, genome: nd):
+                         qvel: nd, bank: nd, active: nd, t_switch: nd, ctrl: nd, ctrl_hold: nd, genome: nd):
     """Per world: a small tanh network (its weights ``arb[w]``: W1 (hidden, ARB_IN), b1, W2 (n_beh,
     hidden), b2, row-major) scores the behaviours from the scaled quantities and the active one; the
     highest score is the choice, taken over with the same dwell and hand-over as kernel_arbitrate."""
@@ -137,7 +140,7 @@ def kernel_arbitrate_net(t: float, dwell: float, duration: float, n_beh: int, hi
             for j in range(hidden):
                 a = arb[w, hidden * ARB_IN + j]
                 for i in range(ARB_IN):
-                    a += arb[w, j * ARB_IN + i] * func_arbiter_input(w, i, t, duration, cur, sens)
+                    a += arb[w, j * ARB_IN + i] * func_arbiter_input(w, i, t, duration, cur, sens, qvel)
                 s += arb[w, o2 + o * hidden + j] * ti.tanh(a)
             if s > best:
                 best = s

@@ -38,6 +38,8 @@ class EvolveConfig:
     f1_stood_bonus: float = 0.0
     # ... weighted 2 t / T over the episode (mean 1), so that standing at the end (eq. 9's test) counts most
     f1_stood_ramp: bool = False
+    # ... and only while the torso turns slower than this (rad/s; 0 = any): standing still, not rocking through
+    f1_calm_spin: float = 0.0
     # F3 shaping: added per step with the head under water (0 = the report's F3); unset = the task's
     f3_head_penalty: float | None = None
 

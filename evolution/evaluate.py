@@ -41,19 +41,21 @@ class Evaluator:
     def __init__(self, task: Task, max_individuals: int, spec: ControllerSpec | None = None,
                  conditions="train", f1_tilt_weight: float | None = None, worlds_options: dict | None = None,
                  f3_head_penalty: float | None = None, f1_stood_bonus: float = 0.0,
-                 f1_stood_ramp: bool = False, f2_stood_bonus: float = 0.0):
+                 f1_stood_ramp: bool = False, f2_stood_bonus: float = 0.0, f1_calm_spin: float = 0.0):
         """``conditions``: "train", "evaluate", or a tuple of tasks.Condition; ``f1_tilt_weight``: the
         documented F1 shaping option (1 = the report's F1; None = the task's default);
         ``f3_head_penalty``: the documented F3 shaping option (0 = the report's F3; None = the task's
         default); ``f1_stood_bonus``: the documented F1 bonus per step stood (0 = the report's F1),
         growing over the episode (2 t / T) with ``f1_stood_ramp``; ``f2_stood_bonus``: the same
         subtracted from F2 per step stood (0 = the report's F2; a composition's ``stood_bonus``);
+        ``f1_calm_spin`` (rad/s, 0 = off): F1's bonus counts only while the torso turns slower;
         ``worlds_options``: passed to DogWorlds (``cpg``, ``timestep``, ``sim_options``), for ablations."""
         self.f1_tilt_weight = float(task.f1_tilt_weight if f1_tilt_weight is None else f1_tilt_weight)
         self.f3_head_penalty = float(task.f3_head_penalty if f3_head_penalty is None else f3_head_penalty)
         self.f1_stood_bonus = float(f1_stood_bonus)
         self.f1_stood_ramp = bool(f1_stood_ramp)
         self.f2_stood_bonus = float(f2_stood_bonus)
+        self.f1_calm_spin = float(f1_calm_spin)
         self.task = task
         self.conds = {"train": task.train, "evaluate": task.evaluate}.get(conditions, conditions)
         self.n_cond = len(self.conds)
@@ -120,8 +122,9 @@ class Evaluator:
             kernel_accumulate(kind, self.fall_after_stand, t, level, self.head, *self.head_axes, self.f1_tilt_weight,
                               self.f3_head_penalty, bonus,
                               self.task.duration_s if self.f1_stood_ramp and kind == KIND_F1 else 0.0,
-                              self.worlds._a["dmap"],
-                              self.worlds._a["sens"], d["xpos"], d["xmat"], self.worlds._a["lightpos"], self.acc)
+                              self.f1_calm_spin if kind == KIND_F1 else 0.0, self.worlds._a["dmap"],
+                              self.worlds._a["sens"], d["qvel"], d["xpos"], d["xmat"], self.worlds._a["lightpos"],
+                              self.acc)
             if on_step is not None:
                 on_step(self)
         self.steps_done += self.n_control * self.worlds.physics_per_control * self.worlds.n_worlds
@@ -156,7 +159,8 @@ def build_evaluator(cfg: EvolveConfig, n_individuals: int, conditions="train"):
         task = replace(task, duration_s=float(cfg.episode_s))
     return Evaluator(task, n_individuals, ControllerSpec(hidden=cfg.hidden), conditions=conditions,
                      f1_tilt_weight=cfg.f1_tilt_weight, f3_head_penalty=cfg.f3_head_penalty,
-                     f1_stood_bonus=cfg.f1_stood_bonus, f1_stood_ramp=cfg.f1_stood_ramp)
+                     f1_stood_bonus=cfg.f1_stood_bonus, f1_stood_ramp=cfg.f1_stood_ramp,
+                     f1_calm_spin=cfg.f1_calm_spin)
 
 
 def _jitter(model, conds) -> np.ndarray:

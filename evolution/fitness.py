@@ -24,7 +24,10 @@ tall but leaned (roll ~40 deg) or stood level but crouched, and met both criteri
 the bonus rewards meeting them together, and for longer. With ``f1_stood_ramp`` the bonus is
 weighted 2 t / T (t the time in the episode of length T, mean weight 1): a dog that stood for 40% of
 the episode and sat down again before the end, as our runs found, gains less than one that stands
-up later and stays up, which is what the success criterion asks.
+up later and stays up, which is what the success criterion asks. With ``f1_calm_spin`` (rad/s,
+default 0 = off) the bonus counts only while the torso also turns slower than that: the shipped
+stand-up met eqs. 8-9 while rolling through upright at a median 2.6-3.0 rad/s, a state no other
+behaviour could take over from (docs/results.md).
 
 Shaping option for F3 (on by default for the water tasks): eq. 12 rewards distance and a level
 torso but nothing keeps the head out of the water, and at the report's density (970 kg/m^3) the

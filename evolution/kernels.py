@@ -18,7 +18,7 @@ nd = ti.types.ndarray()
 @ti.kernel
 def kernel_accumulate(kind: int, fall_after_stand: int, t: float, level: float, head: int, ha: float, hb: float,
                       hc: float, tilt_weight: float, head_penalty: float, stood_bonus: float, ramp_T: float,
-                      dmap: nd, sens: nd, xpos: nd, xmat: nd, lightpos: nd, acc: nd):
+                      calm_spin: float, dmap: nd, sens: nd, qvel: nd, xpos: nd, xmat: nd, lightpos: nd, acc: nd):
     """Add this control period's terms (from the sensors read at its start) to every world's row.
 
     ``fall_after_stand``: a fall counts only once the dog has stood (episodes that start lying).
@@ -28,8 +28,9 @@ def kernel_accumulate(kind: int, fall_after_stand: int, t: float, level: float, 
     The fitness is kept in minimisation form: -F1, F2, F3. ``tilt_weight`` multiplies F1's two tilt
     terms (1: the report's F1 exactly); ``head_penalty`` is added to F3 per step with the head under
     water (0: the report's F3 exactly); ``stood_bonus`` is subtracted from -F1 or F2 per step while
-    eqs. 8 and 9 hold (0: the report's F1 and F2 exactly), times 2 t / ramp_T when ramp_T > 0; see
-    fitness.py."""
+    eqs. 8 and 9 hold (0: the report's F1 and F2 exactly), times 2 t / ramp_T when ramp_T > 0, and
+    with ``calm_spin`` > 0 only while the torso's angular speed (the free joint's, qvel[w, 3:6]) is
+    below it; see fitness.py."""
     for w in range(acc.shape[0]):
         b = dmap[DM_BODY]
         h = sens[w, IN_HEIGHT] * 0.3
@@ -54,8 +55,12 @@ def kernel_accumulate(kind: int, fall_after_stand: int, t: float, level: float, 
             if top <= level:
                 term += head_penalty
         stood = 1.0 if (1000.0 * h > F.STOOD_HEIGHT_MM and sx + sz > F.STOOD_TILT) else 0.0
+        calm = 1.0
+        if calm_spin > 0:
+            spin2 = qvel[w, 3] * qvel[w, 3] + qvel[w, 4] * qvel[w, 4] + qvel[w, 5] * qvel[w, 5]
+            calm = 1.0 if spin2 < calm_spin * calm_spin else 0.0
         if kind != KIND_F3:
-            term -= stood_bonus * stood * (2.0 * t / ramp_T if ramp_T > 0 else 1.0)
+            term -= stood_bonus * stood * calm * (2.0 * t / ramp_T if ramp_T > 0 else 1.0)
         acc[w, A_FIT] = acc[w, A_FIT] + term
         acc[w, A_STEPS] = acc[w, A_STEPS] + 1.0
         acc[w, A_STOOD] = stood

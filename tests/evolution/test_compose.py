@@ -124,6 +124,23 @@ def test_must_stand_and_stood_bonus(tmp_path):
     assert Composer(_comp(tmp_path, 0.3, "stood_bonus = 200.0")).ev.f2_stood_bonus == 200.0
 
 
+def test_spin_is_the_torso_angular_speed(tmp_path):
+    """A rule on ``spin`` takes over at the first control period whose start has the torso turning
+    faster than the threshold (|qvel[3:6]| of the free joint, rad/s), not before."""
+    _comp(tmp_path, 0.0)
+    p = tmp_path / "c0.0.toml"
+    p.write_text(p.read_text().replace('when = ["time > 0.5"]', 'when = ["spin > 0.4"]')
+                 .replace("duration_s = 1.2", 'duration_s = 1.2\nposture = "lean-right"'))
+    c = Composer(load_composition(str(p)))
+    spin = [np.linalg.norm(c.ev.worlds.sim.qvel()[:, 3:6], axis=1)]
+    c.run(on_step=lambda ev: spin.append(np.linalg.norm(ev.worlds.sim.qvel()[:, 3:6], axis=1)))
+    hist = np.array(c.history)
+    for w in range(hist.shape[1]):
+        fast = np.nonzero(np.array(spin)[:len(hist), w] > 0.4)[0]
+        assert len(fast) > 0
+        assert np.all(hist[:fast[0], w] == 0) and hist[fast[0], w] == 1
+
+
 def test_a_condition_light_may_move_on_a_line(tmp_path):
     """light_velocity makes the condition's light a line light: in the world frame it starts at the
     light's position rotated by the heading and moves with the velocity rotated the same way."""

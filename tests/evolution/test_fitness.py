@@ -115,3 +115,34 @@ def test_f2_stood_bonus_counts_the_steps_stood_and_only_for_f2():
     f1 = replace(get_task("stand-up"), duration_s=0.4, train=starts)
     assert np.array_equal(Evaluator(f1, 1, spec, f2_stood_bonus=80.0).run(g)[:, 0],
                           Evaluator(f1, 1, spec).run(g)[:, 0])
+
+
+def test_f1_calm_spin_counts_only_the_steps_stood_still():
+    """With ``f1_calm_spin`` S, F1's stood bonus counts only the control periods in which eqs. 8-9
+    held and the torso turned slower than S rad/s: the difference to the report's F1 is the bonus
+    times exactly those periods; S = 0 is the ungated bonus."""
+    from dataclasses import replace
+
+    from dog.controller import ControllerSpec, neutral_genome
+    from evolution.evaluate import Evaluator
+    from evolution.kernels import A_STOOD
+    from evolution.tasks import Condition, get_task
+
+    starts = (Condition("stand", jitter_deg=3.0, seed=1), Condition("lean-right", 90.0, jitter_deg=3.0))
+    task = replace(get_task("stand-up"), duration_s=1.0, train=starts)
+    spec = ControllerSpec(hidden=(4,))
+    g = neutral_genome(spec)[None]
+    stood, calm = np.zeros(2), np.zeros(2)
+
+    def count(ev):
+        st = ev.acc.to_numpy()[:, A_STOOD]
+        spin = np.linalg.norm(ev.worlds.sim.qvel()[:, 3:6], axis=1)
+        stood[:] += st
+        calm[:] += st * (spin < 0.5)
+
+    plain = Evaluator(task, 1, spec).run(g, on_step=count)
+    assert 0 < calm[0] < stood[0]  # standing: some stood periods are calm, some are not
+    gated = Evaluator(task, 1, spec, f1_stood_bonus=50.0, f1_calm_spin=0.5).run(g)
+    assert gated[:, 0] - plain[:, 0] == pytest.approx(-50.0 * calm, rel=1e-5)
+    ungated = Evaluator(task, 1, spec, f1_stood_bonus=50.0).run(g)
+    assert ungated[:, 0] - plain[:, 0] == pytest.approx(-50.0 * stood, rel=1e-5)
