@@ -312,7 +312,7 @@ def _outcome_summary(name, out, duration_s, n_conditions=None) -> dict:
     """Means over the episodes; with repeated conditions (``n_conditions`` < len(out)) also each
     condition's success rate over its repeats."""
     keys = ("final_distance", "min_distance", "distance", "forward", "heading_change_deg", "afloat",
-            "time_to_stand_s")
+            "time_to_stand_s", "stood_fraction")
     agg = {"task": name, "success": all(o["success"] for o in out),
            "success_rate": float(np.mean([o["success"] for o in out])), "fell": any(o["fell"] for o in out),
            "duration_s": duration_s, "stood": all(o["stood"] for o in out)}

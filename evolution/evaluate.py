@@ -25,6 +25,7 @@ from .kernels import (
     A_N,
     A_STEPS,
     A_STOOD,
+    A_STOOD_N,
     A_STOOD_T,
     A_SUM_D,
     KIND_F1,
@@ -196,6 +197,9 @@ def outcome(task, a, q0, q1, failed) -> dict:
          "final_distance": float(a[A_LAST_D]), "min_distance": float(a[A_MIN_D]),
          "mean_distance": float(a[A_SUM_D] / steps), "distance": float(np.linalg.norm(disp)),
          "forward": float(disp @ np.array([np.cos(yaw0), np.sin(yaw0)])), "heading_change_deg": float(dyaw),
-         "afloat": float(a[A_AFLOAT] / steps), "diverged": bool(failed)}
+         "afloat": float(a[A_AFLOAT] / steps), "diverged": bool(failed),
+         # of the control periods since it first stood, the fraction in which eqs. 8-9 held
+         "stood_fraction": None if a[A_STOOD_T] < 0 else
+         float(a[A_STOOD_N] / max(steps - round(a[A_STOOD_T] / task.control_dt), 1.0))}
     m["success"] = task.success(m) and not failed
     return m

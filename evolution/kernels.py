@@ -8,8 +8,8 @@ from dog.kernels import DM_BODY
 from . import fitness as F
 
 # acc columns
-A_FIT, A_STEPS, A_STOOD, A_STOOD_T, A_FELL, A_MIN_D, A_LAST_D, A_SUM_D, A_AFLOAT, A_SUM_D2 = range(10)
-A_N = 10
+A_FIT, A_STEPS, A_STOOD, A_STOOD_T, A_FELL, A_MIN_D, A_LAST_D, A_SUM_D, A_AFLOAT, A_SUM_D2, A_STOOD_N = range(11)
+A_N = 11
 KIND_F1, KIND_F2, KIND_F3 = 1, 2, 3
 
 nd = ti.types.ndarray()
@@ -64,6 +64,7 @@ def kernel_accumulate(kind: int, fall_after_stand: int, t: float, level: float, 
         acc[w, A_FIT] = acc[w, A_FIT] + term
         acc[w, A_STEPS] = acc[w, A_STEPS] + 1.0
         acc[w, A_STOOD] = stood
+        acc[w, A_STOOD_N] = acc[w, A_STOOD_N] + stood
         if stood > 0 and acc[w, A_STOOD_T] < 0:
             acc[w, A_STOOD_T] = t
         if fall_after_stand != 0 and acc[w, A_STOOD_T] < 0:  # starting lying, a fall is one after standing

@@ -34,6 +34,8 @@ CRITERIA = {
     "min_distance": "m travelled", "min_forward": "m forward", "min_heading_change": "deg turned (signed)",
     "max_abs_heading_change": "deg turned at most", "min_afloat": "fraction of the time with the head up",
     "no_fall": "never fell (after standing, from lying)",
+    "min_stood_fraction": "eqs. 8-9 held at least this fraction of the time since first standing "
+                          "(walking upright, not rocking or crawling; the shipped walkers: 0.81-1.0)",
 }
 
 
@@ -60,6 +62,8 @@ class Task:
             ok &= bool(m["stood"]) and m["time_to_stand_s"] is not None
         if c.get("must_stand"):  # stood up (eqs. 8 and 9) at some time: a dog that crawls there does not count
             ok &= m["time_to_stand_s"] is not None
+        if "min_stood_fraction" in c:
+            ok &= m["stood_fraction"] is not None and m["stood_fraction"] >= c["min_stood_fraction"]
         if "max_final_distance" in c:
             ok &= m["final_distance"] <= c["max_final_distance"]
         if "max_mean_distance" in c:

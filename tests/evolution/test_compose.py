@@ -113,13 +113,17 @@ def test_enter_clauses_are_needed_to_take_over_but_not_to_stay(tmp_path):
 
 
 def test_must_stand_and_stood_bonus(tmp_path):
-    """``must_stand``: a dog that reaches the light without ever standing (eqs. 8 and 9) fails; a
+    """``must_stand``: a dog that reaches the light without ever standing (eqs. 8 and 9) fails;
+    ``min_stood_fraction``: nor one that stood less than that fraction of the time since; a
     composition's ``stood_bonus`` is the F2 shaping its Evaluator gets (0: the report's F2)."""
     from evolution.tasks import Task
 
     t = Task("t", "", "land", "F2", 1.0, (), (), criteria={"max_final_distance": 0.5, "must_stand": True})
-    crawled = {"final_distance": 0.3, "time_to_stand_s": None, "stood": False}
+    crawled = {"final_distance": 0.3, "time_to_stand_s": None, "stood": False, "stood_fraction": None}
     assert not t.success(crawled) and t.success({**crawled, "time_to_stand_s": 2.5})
+    upright = Task("t", "", "land", "F2", 1.0, (), (), criteria={"min_stood_fraction": 0.5})
+    assert not upright.success(crawled) and not upright.success({**crawled, "stood_fraction": 0.4})
+    assert upright.success({**crawled, "stood_fraction": 0.5})
     assert Composer(_comp(tmp_path, 0.3)).ev.f2_stood_bonus == 0.0
     assert Composer(_comp(tmp_path, 0.3, "stood_bonus = 200.0")).ev.f2_stood_bonus == 200.0
 

@@ -146,3 +146,7 @@ def test_f1_calm_spin_counts_only_the_steps_stood_still():
     assert gated[:, 0] - plain[:, 0] == pytest.approx(-50.0 * calm, rel=1e-5)
     ungated = Evaluator(task, 1, spec, f1_stood_bonus=50.0).run(g)
     assert ungated[:, 0] - plain[:, 0] == pytest.approx(-50.0 * stood, rel=1e-5)
+    # stood_fraction: of the periods since first standing, those stood (None: it never stood)
+    out = Evaluator(task, 1, spec).outcomes(g)
+    assert out[0]["time_to_stand_s"] == 0.0 and out[0]["stood_fraction"] == pytest.approx(stood[0] / 50)
+    assert stood[1] == 0 and out[1]["stood_fraction"] is None
