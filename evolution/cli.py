@@ -344,17 +344,26 @@ def cmd_compose(a) -> int:
         x, y = _parse_light(a.light)
         conds = (Condition(comp.posture, 0.0, tuple(light.fixed(x, y))),)
     composer = Composer(comp, _repeated(conds, a.repeats))
-    if a.video:
+    if a.video or a.figures:
         from renders.recording import collect_worlds
-        from renders.video import write_video
 
         frames, keep = collect_worlds(composer.ev)
         out = composer.run(on_step=keep)
         recs = frames()
-        labels = [" > ".join(b for b, _ in o["behaviours"]) for o in out]
-        path = write_video(recs if len(recs) > 1 else recs[0], a.video, title=f"composition {comp.name}",
-                           labels=labels)
-        print(f"wrote {path}", file=sys.stderr)
+        if a.video:
+            from renders.video import write_video
+
+            labels = [" > ".join(b for b, _ in o["behaviours"]) for o in out]
+            path = write_video(recs if len(recs) > 1 else recs[0], a.video, title=f"composition {comp.name}",
+                               labels=labels)
+            print(f"wrote {path}", file=sys.stderr)
+        if a.figures:
+            from renders import figures as F
+
+            os.makedirs(a.figures, exist_ok=True)
+            paths = F.fig_trajectories(recs, a.figures, name=f"{comp.name}-composition-trajectories")
+            paths += F.fig_tilts(recs, a.figures, name=f"{comp.name}-composition-tilt")
+            print("wrote " + ", ".join(paths), file=sys.stderr)
     else:
         out = composer.run()
     agg = _outcome_summary(comp.name, out, comp.duration_s, len(conds))
@@ -586,6 +595,7 @@ def build_parser() -> argparse.ArgumentParser:
     cp.add_argument("--repeats", type=int, default=1,
                     help="run each condition N times, the start jitter drawn again each time (robustness)")
     cp.add_argument("--video", help="FILE.mp4: every condition, one tile each")
+    cp.add_argument("--figures", help="DIR: top view of every condition's path and its tilt (eq. 9) over time")
     cp.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
     ar = sub.add_parser("arbiter", help=cmd_arbiter.__doc__)
     ar.add_argument("what", help="land, water (shipped) or FILE.toml, with [[train]] conditions")

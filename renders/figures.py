@@ -51,6 +51,20 @@ def fig_tilt(rec, out_dir):
         return _save(fig, out_dir, "tilt")
 
 
+def fig_tilts(recs, out_dir, name="tilts"):
+    """Eq. 9's tilt sum per control step of every episode, one colour each, and the stood threshold."""
+    with plt.rc_context(STYLE):
+        fig, ax = plt.subplots(figsize=(5, 2.6))
+        for k, rec in enumerate(recs):
+            s = rec["sensors"]
+            ax.plot(rec["t"], s[:, IN_TILT] + s[:, IN_TILT + 1], color=f"C{k % 10}", lw=0.8)
+        ax.axhline(1.8, color="r", ls="--", lw=0.8, label="stood (eq. 9)")
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel(r"$\sin\theta_x + \sin\theta_z$")
+        ax.legend(fontsize=7)
+        return _save(fig, out_dir, name)
+
+
 def fig_trajectories(recs, out_dir, name="trajectories"):
     """Top view of the torso's path and the light's, one colour per episode."""
     with plt.rc_context(STYLE):

@@ -135,8 +135,8 @@ def test_figures_from_a_recording_and_a_log(tmp_path, short_recording):
                            for g in range(1, 6)))
     paths = (F.fig_tilt(short_recording, str(tmp_path)) + F.fig_trajectories([short_recording], str(tmp_path))
              + F.fig_cpg(short_recording, str(tmp_path)) + F.fig_gait(short_recording, str(tmp_path))
-             + F.fig_fitness(str(log), str(tmp_path)))
-    assert len(paths) == 10
+             + F.fig_fitness(str(log), str(tmp_path)) + F.fig_tilts([short_recording] * 2, str(tmp_path)))
+    assert len(paths) == 12
     for p in paths:
         assert (tmp_path / p.split("/")[-1]).stat().st_size > 1000
     img = cv2.imread(str(tmp_path / "trajectories.png"))
