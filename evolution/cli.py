@@ -192,19 +192,21 @@ def cmd_tune(a) -> int:
 
     import tiphys
     from evolution.compose import TuneRecipe, load_composition
-    from evolution.tune import check_tunable, evolve_behaviour
+    from evolution.tune import check_tunable, tune_recipe
 
     comp = load_composition(a.what)
-    # unset options come from the composition's [tuned] recipe for this behaviour, else the defaults
-    recipe = {r.behaviour: r for r in comp.tuned}.get(a.behaviour)
-    base = recipe or TuneRecipe(a.behaviour, "")
-    opts = {k: getattr(a, k) if getattr(a, k) is not None else getattr(base, k)
-            for k in ("population", "generations", "seed", "sigma0")}
-    start = a.start or (recipe.start if recipe else None)
-    check_tunable(comp, a.behaviour, opts["population"], opts["generations"])
+    # unset options come from the composition's [tuned] recipe for this behaviour (all its stages),
+    # else the defaults; --generations, --seed and --sigma0 set the first stage's
+    recipe = {r.behaviour: r for r in comp.tuned}.get(a.behaviour) or TuneRecipe(a.behaviour, "")
+    if a.population is not None:
+        recipe = replace(recipe, population=a.population)
+    first = {k: getattr(a, k) for k in ("generations", "seed", "sigma0")}
+    total = sum(st.generations for st in recipe.stages()) - recipe.generations + (first["generations"] or
+                                                                                  recipe.generations)
+    check_tunable(comp, a.behaviour, recipe.population, total)
     tiphys.init(a.arch)
-    bar, progress = _generation_bar(opts["generations"], f"tune {a.behaviour} in {comp.name}")
-    summary = evolve_behaviour(comp, a.behaviour, a.out, resume=a.resume, progress=progress, start=start, **opts)
+    bar, progress = _generation_bar(total, f"tune {a.behaviour} in {comp.name}")
+    summary = tune_recipe(comp, recipe, a.out, resume=a.resume, progress=progress, start=a.start or None, **first)
     bar.close()
     print(f"{a.behaviour} tuned in {comp.name}: best {summary['best_fitness']:.4g}, success on the evaluation "
           f"conditions {100 * summary['success_rate']:.0f}%, {summary['wall_s']:.0f} s; results in {a.out} "

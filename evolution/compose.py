@@ -79,7 +79,9 @@ _CLAUSE = re.compile(r"^\s*([a-z_]+)\s*([<>])\s*(-?\d+(?:\.\d*)?(?:[eE]-?\d+)?)\
 _KEYS = {"name", "env", "posture", "duration_s", "default", "dwell_s", "blend_s", "criteria", "behaviours", "rule",
          "condition", "summary", "train", "arbiter", "tuned", "stood_bonus"}
 _CONDITION_KEYS = {"yaw_deg", "light", "light_velocity", "jitter_deg", "seed"}
-_TUNE_KEYS = {"from": str, "population": int, "generations": int, "seed": int, "sigma0": float}
+_TUNE_KEYS = {"from": str, "population": int, "generations": int, "seed": int, "sigma0": float,
+              "stood_bonus": float, "then": list}
+_STAGE_KEYS = {"generations": int, "seed": int, "sigma0": float, "stood_bonus": float}
 
 
 @dataclass(frozen=True)
@@ -90,8 +92,19 @@ class Rule:
 
 
 @dataclass(frozen=True)
+class TuneStage:
+    """One tuning run; a later stage starts from the previous stage's best."""
+
+    generations: int = 20
+    seed: int = 0
+    sigma0: float = 0.1
+    stood_bonus: float | None = None  # the composition's F2 shaping for this stage (None: the file's)
+
+
+@dataclass(frozen=True)
 class TuneRecipe:
-    """How a behaviour of a composition was tuned inside it (evolution.tune.evolve_behaviour)."""
+    """How a behaviour of a composition was tuned inside it (evolution.tune.tune_recipe): a first
+    run from ``start``, then the ``then`` stages, each from the one before's best."""
 
     behaviour: str
     start: str  # the behaviour the tuning started from (a shipped name, run directory or .npz; relative to the file)
@@ -99,6 +112,11 @@ class TuneRecipe:
     generations: int = 20
     seed: int = 0
     sigma0: float = 0.1
+    stood_bonus: float | None = None
+    then: tuple = ()  # TuneStage, ...
+
+    def stages(self) -> tuple:
+        return (TuneStage(self.generations, self.seed, self.sigma0, self.stood_bonus),) + tuple(self.then)
 
 
 @dataclass(frozen=True)
@@ -246,13 +264,23 @@ def load_composition(what: str) -> Composition:
             raise CompositionError(f"{path}: [tuned.{name}] is not one of the behaviours {names}")
         if not isinstance(r, dict) or "from" not in r:
             raise CompositionError(f"{path}: [tuned.{name}] needs from = \"BEHAVIOUR\" (where the tuning started)")
-        for k, v in r.items():
-            kind = _TUNE_KEYS.get(k)
-            if kind is None or not isinstance(v, (int, float) if kind is float else kind) or isinstance(v, bool):
-                raise CompositionError(f"{path}: [tuned.{name}] {k} = {v!r}: known keys {', '.join(_TUNE_KEYS)} "
-                                       f"(from a string, sigma0 a number, the others integers)")
-        opts = {k: float(v) if k == "sigma0" else v for k, v in r.items() if k != "from"}
-        tuned.append(TuneRecipe(name, _near(base, r["from"]), **opts))
+        def checked(table, keys, where):
+            for k, v in table.items():
+                kind = keys.get(k)
+                if kind is None or not isinstance(v, (int, float) if kind is float else kind) or isinstance(v, bool):
+                    raise CompositionError(f"{path}: {where} {k} = {v!r}: known keys {', '.join(keys)} (from a "
+                                           f"string, sigma0 and stood_bonus numbers, then a list of stages, the "
+                                           f"others integers)")
+            return {k: float(v) if keys[k] is float else v for k, v in table.items()}
+
+        opts = checked(r, _TUNE_KEYS, f"[tuned.{name}]")
+        then = []
+        for k, st in enumerate(opts.pop("then", [])):
+            if not isinstance(st, dict):
+                raise CompositionError(f"{path}: [tuned.{name}] then[{k}] must be a table of stage keys")
+            then.append(TuneStage(**checked(st, _STAGE_KEYS, f"[tuned.{name}] then[{k}]")))
+        opts.pop("from")
+        tuned.append(TuneRecipe(name, _near(base, r["from"]), then=tuple(then), **opts))
     return Composition(str(d.get("name", os.path.basename(path)[:-5])), env, posture, float(need("duration_s", float)),
                        default, tuple(behaviours), tuple(rules), conds, dict(criteria),
                        float(d.get("dwell_s", 0.5)), float(d.get("blend_s", 0.3)), str(d.get("summary", "")),

@@ -96,7 +96,7 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str = "cpu", l
     from .behaviours import load_behaviour
     from .compose import Composer, load_composition
     from .run import evolve
-    from .tune import evolve_behaviour
+    from .tune import tune_recipe
 
     t0 = time.perf_counter()
     runs, videos, figs = (os.path.join(out, d) for d in ("runs", "videos", "figures"))
@@ -146,10 +146,12 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str = "cpu", l
         for r in comp.tuned:  # tuned inside the composition, from the ones just evolved (mapped above)
             d = os.path.join(runs, f"compose-{name}-{r.behaviour}")
             if not os.path.exists(os.path.join(d, "summary.json")):
-                log(f"composition {name}: tuning {r.behaviour} inside it (from {r.start})")
-                evolve_behaviour(comp, r.behaviour, d, population=4 if quick else r.population,
-                                 generations=1 if quick else r.generations, seed=seed + r.seed, sigma0=r.sigma0,
-                                 resume=os.path.exists(os.path.join(d, "checkpoint.npz")))
+                log(f"composition {name}: tuning {r.behaviour} inside it (from {r.start}, "
+                    f"{len(r.stages())} stage(s))")
+                r = replace(r, seed=seed + r.seed, then=tuple(replace(st, seed=seed + st.seed) for st in r.then))
+                if quick:
+                    r = replace(r, population=4, generations=1, then=tuple(replace(st, generations=1) for st in r.then))
+                tune_recipe(comp, r, d, resume=True, start=dict(comp.behaviours)[r.behaviour])  # mapped above
             comp = replace(comp, behaviours=tuple((b, os.path.join(d, "best.npz") if b == r.behaviour else src)
                                                   for b, src in comp.behaviours))
         log(f"composition {name}: {' + '.join(b for b, _ in comp.behaviours)}")

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import time
 from dataclasses import replace
 
@@ -94,4 +95,40 @@ def evolve_behaviour(comp, name: str, out: str, population: int = 32, generation
                "success_rate": float(np.mean([o["success"] for o in outcomes])),
                "evaluation_conditions": outcomes, "wall_s": round(wall, 2)}
     _atomic(os.path.join(out, "summary.json"), json.dumps(summary, indent=1, default=float))
+    return summary
+
+
+def tune_recipe(comp, recipe, out: str, resume: bool = False, progress=None, start: str | None = None,
+                **first) -> dict:
+    """Tune ``recipe.behaviour`` of ``comp`` by its recipe (compose.TuneRecipe): one stage in
+    ``out``; several in ``out/stage-K``, each from the previous stage's best and with its own
+    ``stood_bonus``, the last one's best.npz and summary.json then copied to ``out``. ``first``
+    overrides the first stage's generations, seed or sigma0 (and ``start`` its start); with
+    ``resume``, finished stages are kept and an interrupted one continues from its checkpoint.
+    ``progress`` gets every generation's log line, generations counted over all stages."""
+    from .run import _atomic
+
+    stages = recipe.stages()
+    stages = (replace(stages[0], **{k: v for k, v in first.items() if v is not None}),) + stages[1:]
+    src, done_gens, summary = start or recipe.start or None, 0, None
+    for k, st in enumerate(stages):
+        d = out if len(stages) == 1 else os.path.join(out, f"stage-{k + 1}")
+        c = comp if st.stood_bonus is None else replace(comp, stood_bonus=float(st.stood_bonus))
+        if resume and os.path.exists(os.path.join(d, "summary.json")):
+            with open(os.path.join(d, "summary.json")) as f:
+                summary = json.load(f)
+        else:
+            def moved(m, offset=done_gens):
+                return progress({**m, "generation": m["generation"] + offset}) if progress else None
+
+            summary = evolve_behaviour(c, recipe.behaviour, d, recipe.population, st.generations, st.seed, st.sigma0,
+                                       resume=resume and os.path.exists(os.path.join(d, "checkpoint.npz")),
+                                       progress=moved, start=src)
+        src, done_gens = os.path.join(d, "best.npz"), done_gens + st.generations
+    if len(stages) > 1:
+        tmp = os.path.join(out, f"best.npz.tmp{os.getpid()}")
+        shutil.copyfile(src, tmp)
+        os.replace(tmp, os.path.join(out, "best.npz"))
+        summary = {**summary, "stages": len(stages), "generations_all_stages": done_gens}
+        _atomic(os.path.join(out, "summary.json"), json.dumps(summary, indent=1, default=float))
     return summary

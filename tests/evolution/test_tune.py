@@ -56,6 +56,33 @@ def test_tuning_resumes_exactly_and_writes_a_behaviour_file(tmp_path):
     assert s2["success_rate"] == np.mean([o["success"] for o in s2["evaluation_conditions"]])
 
 
+def test_a_staged_recipe_runs_each_stage_from_the_one_before(tmp_path):
+    """A recipe with ``then`` stages: stage 1 from the recipe's start, stage 2 from stage 1's best
+    (with its own stood_bonus), the last stage's best copied to the run directory; the same run
+    with --resume after it finished changes nothing."""
+    from evolution.compose import load_composition
+    from evolution.tune import tune_recipe
+
+    _comp(tmp_path, 0.3, TRAIN + '\n[tuned.bold]\nfrom = "bold.npz"\npopulation = 4\ngenerations = 1\nseed = 2\n'
+          'then = [ { generations = 1, seed = 3, sigma0 = 0.05, stood_bonus = 50.0 } ]\n')
+    comp = load_composition(str(tmp_path / "c0.3.toml"))
+    (r,) = comp.tuned
+    assert [(st.generations, st.seed, st.sigma0, st.stood_bonus) for st in r.stages()] == [(1, 2, 0.1, None),
+                                                                                         (1, 3, 0.05, 50.0)]
+    out = tmp_path / "run"
+    s = tune_recipe(comp, r, str(out))
+    s1 = json.loads((out / "stage-1" / "summary.json").read_text())
+    s2 = json.loads((out / "stage-2" / "summary.json").read_text())
+    assert s1["started_from"] == str(tmp_path / "bold.npz") and s2["started_from"] == str(out / "stage-1" / "best.npz")
+    assert np.array_equal(load_behaviour(str(out))[2], load_behaviour(str(out / "stage-2"))[2])
+    assert s["stages"] == 2 and s["generations_all_stages"] == 2 and s["best_fitness"] == s2["best_fitness"]
+    before = (out / "best.npz").read_bytes()
+    tune_recipe(comp, r, str(out), resume=True)
+    assert (out / "best.npz").read_bytes() == before
+    with pytest.raises(CompositionError, match=r"then\[0\] speed = 2"):
+        _comp(tmp_path, 0.2, '[tuned.bold]\nfrom = "walk"\nthen = [ { speed = 2 } ]\n')
+
+
 def test_a_tuning_recipe_is_read_from_the_composition_file(tmp_path):
     """[tuned.NAME] keeps how a behaviour was tuned (for dogevo reproduce): its keys are typed, the
     behaviour must be one of the composition's, and a mistake is a one-line error naming the file."""
