@@ -201,8 +201,8 @@ def cmd_tune(a) -> int:
     if a.population is not None:
         recipe = replace(recipe, population=a.population)
     first = {k: getattr(a, k) for k in ("generations", "seed", "sigma0")}
-    total = sum(st.generations for st in recipe.stages()) - recipe.generations + (first["generations"] or
-                                                                                  recipe.generations)
+    stages = recipe.stages()
+    total = (first["generations"] or stages[0].generations) + sum(st.generations for st in stages[1:])
     check_tunable(comp, a.behaviour, recipe.population, total)
     tiphys.init(a.arch)
     bar, progress = _generation_bar(total, f"tune {a.behaviour} in {comp.name}")
@@ -252,10 +252,7 @@ def cmd_eval(a) -> int:
     if a.json:
         print(json.dumps(agg))
     else:
-        print(f"{task.name}: success {100 * agg['success_rate']:.0f}% of {len(out)} episode(s)")
-        if "repeats" in agg:
-            print("  success by condition over", agg["repeats"], "starts each:",
-                  ", ".join(f"{100 * v:.0f}%" for v in agg["success_by_condition"]))
+        _print_rate(task.name, agg, len(out))
         for i, o in enumerate(out):
             print(f"  {i}: success={o['success']} fell={o['fell']} final_distance={o['final_distance']:.2f} m "
                   f"distance={o['distance']:.2f} m heading_change={o['heading_change_deg']:.0f} deg "
@@ -308,6 +305,13 @@ def _repeated(conds, repeats: int) -> tuple:
     if repeats < 1:
         raise ValueError(f"--repeats must be at least 1, got {repeats}")
     return tuple(replace(c, seed=c.seed + 7919 * k) for k in range(repeats) for c in conds)
+
+
+def _print_rate(what, agg, n_episodes):
+    print(f"{what}: success {100 * agg['success_rate']:.0f}% of {n_episodes} episode(s)")
+    if "repeats" in agg:
+        print("  success by condition over", agg["repeats"], "starts each:",
+              ", ".join(f"{100 * v:.0f}%" for v in agg["success_by_condition"]))
 
 
 def _outcome_summary(name, out, duration_s, n_conditions=None) -> dict:
@@ -372,10 +376,7 @@ def cmd_compose(a) -> int:
     if a.json:
         print(json.dumps(agg))
     else:
-        print(f"composition {comp.name}: success {100 * agg['success_rate']:.0f}% of {len(out)} episode(s)")
-        if "repeats" in agg:
-            print("  success by condition over", agg["repeats"], "starts each:",
-                  ", ".join(f"{100 * v:.0f}%" for v in agg["success_by_condition"]))
+        _print_rate(f"composition {comp.name}", agg, len(out))
         for i, o in enumerate(out):
             seq = " > ".join(f"{b} ({t:g} s)" for b, t in o["behaviours"])
             print(f"  {i}: success={o['success']} final_distance={o['final_distance']:.2f} m fell={o['fell']} "
