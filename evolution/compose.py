@@ -258,21 +258,21 @@ def load_composition(what: str) -> Composition:
         arbiter = _near(base, arbiter)
     if not isinstance(d.get("tuned", {}), dict):
         raise CompositionError(f"{path}: 'tuned' must be a table of [tuned.BEHAVIOUR] recipes")
+    def checked(table, keys, where):  # a recipe's or a stage's keys, typed
+        for k, v in table.items():
+            kind = keys.get(k)
+            if kind is None or not isinstance(v, (int, float) if kind is float else kind) or isinstance(v, bool):
+                raise CompositionError(f"{path}: {where} {k} = {v!r}: known keys {', '.join(keys)} (from a "
+                                       f"string, sigma0 and stood_bonus numbers, then a list of stages, the "
+                                       f"others integers)")
+        return {k: float(v) if keys[k] is float else v for k, v in table.items()}
+
     tuned = []
     for name, r in d.get("tuned", {}).items():
         if name not in names:
             raise CompositionError(f"{path}: [tuned.{name}] is not one of the behaviours {names}")
         if not isinstance(r, dict) or "from" not in r:
             raise CompositionError(f"{path}: [tuned.{name}] needs from = \"BEHAVIOUR\" (where the tuning started)")
-        def checked(table, keys, where):
-            for k, v in table.items():
-                kind = keys.get(k)
-                if kind is None or not isinstance(v, (int, float) if kind is float else kind) or isinstance(v, bool):
-                    raise CompositionError(f"{path}: {where} {k} = {v!r}: known keys {', '.join(keys)} (from a "
-                                           f"string, sigma0 and stood_bonus numbers, then a list of stages, the "
-                                           f"others integers)")
-            return {k: float(v) if keys[k] is float else v for k, v in table.items()}
-
         opts = checked(r, _TUNE_KEYS, f"[tuned.{name}]")
         then = []
         for k, st in enumerate(opts.pop("then", [])):

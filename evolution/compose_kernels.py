@@ -6,6 +6,8 @@ import taichi as ti
 
 from dog.controller import IN_HEIGHT, IN_LIGHT, IN_TILT, IN_WATER
 
+from .kernels import func_torso_spin
+
 nd = ti.types.ndarray()
 
 # sensed quantities a rule can test (see compose.QUANTITIES)
@@ -32,8 +34,8 @@ def func_quantity(w, q, t, sens: ti.template(), qvel: ti.template()):
         v = sens[w, IN_LIGHT] * 5.0
     elif q == Q_WATER:
         v = sens[w, IN_WATER]
-    elif q == Q_SPIN:  # the torso's angular speed (rad/s): its free joint's angular velocity
-        v = ti.sqrt(qvel[w, 3] * qvel[w, 3] + qvel[w, 4] * qvel[w, 4] + qvel[w, 5] * qvel[w, 5])
+    elif q == Q_SPIN:
+        v = func_torso_spin(w, qvel)
     return v
 
 

@@ -15,6 +15,12 @@ KIND_F1, KIND_F2, KIND_F3 = 1, 2, 3
 nd = ti.types.ndarray()
 
 
+@ti.func
+def func_torso_spin(w, qvel: ti.template()):
+    """The torso's angular speed (rad/s): the norm of its free joint's angular velocity, qvel[w, 3:6]."""
+    return ti.sqrt(qvel[w, 3] * qvel[w, 3] + qvel[w, 4] * qvel[w, 4] + qvel[w, 5] * qvel[w, 5])
+
+
 @ti.kernel
 def kernel_accumulate(kind: int, fall_after_stand: int, t: float, level: float, head: int, ha: float, hb: float,
                       hc: float, tilt_weight: float, head_penalty: float, stood_bonus: float, ramp_T: float,
@@ -57,8 +63,7 @@ def kernel_accumulate(kind: int, fall_after_stand: int, t: float, level: float, 
         stood = 1.0 if (1000.0 * h > F.STOOD_HEIGHT_MM and sx + sz > F.STOOD_TILT) else 0.0
         calm = 1.0
         if calm_spin > 0:
-            spin2 = qvel[w, 3] * qvel[w, 3] + qvel[w, 4] * qvel[w, 4] + qvel[w, 5] * qvel[w, 5]
-            calm = 1.0 if spin2 < calm_spin * calm_spin else 0.0
+            calm = 1.0 if func_torso_spin(w, qvel) < calm_spin else 0.0
         if kind != KIND_F3:
             term -= stood_bonus * stood * calm * (2.0 * t / ramp_T if ramp_T > 0 else 1.0)
         acc[w, A_FIT] = acc[w, A_FIT] + term

@@ -113,7 +113,7 @@ def tune_recipe(comp, recipe, out: str, resume: bool = False, progress=None, sta
     src, done_gens, summary = start or recipe.start or None, 0, None
     for k, st in enumerate(stages):
         d = out if len(stages) == 1 else os.path.join(out, f"stage-{k + 1}")
-        c = comp if st.stood_bonus is None else replace(comp, stood_bonus=float(st.stood_bonus))
+        c = comp if st.stood_bonus is None else replace(comp, stood_bonus=st.stood_bonus)
         if resume and os.path.exists(os.path.join(d, "summary.json")):
             with open(os.path.join(d, "summary.json")) as f:
                 summary = json.load(f)

@@ -50,102 +50,92 @@ def test_f3_head_penalty_on_the_device_counts_the_steps_under_water():
         assert b["fitness"] - a["fitness"] == pytest.approx(100.0 * under, rel=1e-5)
 
 
+def _neutral(task_name, starts=None, duration_s=1.0):
+    """(task, spec, genomes): the neutral genome (hidden (4,)) on ``task_name`` cut to ``duration_s``,
+    trained on ``starts`` (default: standing, and standing turned 90 degrees with jitter)."""
+    from dataclasses import replace
+
+    from dog.controller import ControllerSpec, neutral_genome
+    from evolution.tasks import Condition, get_task
+
+    starts = starts or (Condition("stand"), Condition("stand", 90.0, jitter_deg=3.0))
+    spec = ControllerSpec(hidden=(4,))
+    return replace(get_task(task_name), duration_s=duration_s, train=starts), spec, neutral_genome(spec)[None]
+
+
+def _run(task, spec, g, per_step=None, **options):
+    """(fitness per start, the sum over control periods of ``per_step(ev)``) of one Evaluator run."""
+    from evolution.evaluate import Evaluator
+
+    total = [0.0]
+
+    def add(ev):
+        total[0] = total[0] + per_step(ev)
+
+    fit = Evaluator(task, 1, spec, **options).run(g, on_step=add if per_step else None)[:, 0]
+    return fit, np.asarray(total[0])
+
+
+def _stood(ev):
+    from evolution.kernels import A_STOOD
+
+    return ev.acc.to_numpy()[:, A_STOOD]
+
+
 def test_f1_stood_bonus_on_the_device_counts_the_steps_stood():
     """The device's F1 with the stood bonus differs from the report's F1 by exactly the bonus times
     the number of control periods in which eqs. 8 and 9 held (minimisation form: lower is better),
     and the reference f1_term adds the bonus only when stood."""
-    from dataclasses import replace
-
-    from dog.controller import ControllerSpec, neutral_genome
-    from evolution.evaluate import Evaluator
-    from evolution.kernels import A_STOOD
-    from evolution.tasks import Condition, get_task
-
     assert F.f1_term(0.2, 1.0, 1.0, stood_bonus=50.0) == pytest.approx(252.0)
     assert F.f1_term(0.1, 1.0, 1.0, stood_bonus=50.0) == pytest.approx(102.0)
-    starts = (Condition("stand"), Condition("stand", 90.0, jitter_deg=3.0))
-    task = replace(get_task("stand-up"), duration_s=1.0, train=starts)
-    spec = ControllerSpec(hidden=(4,))
-    g = neutral_genome(spec)[None]
-    counts = np.zeros(2)
-
-    def count(ev):
-        counts[:] += ev.acc.to_numpy()[:, A_STOOD]
-
-    plain = Evaluator(task, 1, spec).run(g, on_step=count)
-    stood_steps = counts.copy()
-    shaped = Evaluator(task, 1, spec, f1_stood_bonus=50.0).run(g)
+    task, spec, g = _neutral("stand-up")
+    plain, stood_steps = _run(task, spec, g, _stood)
+    shaped, _ = _run(task, spec, g, f1_stood_bonus=50.0)
     assert np.all(stood_steps > 25)  # of 50 control periods: the neutral genome keeps standing
-    assert shaped[:, 0] - plain[:, 0] == pytest.approx(-50.0 * stood_steps, rel=1e-5)
-    stood_t = np.zeros(2)  # with the ramp, each stood step weighs 2 t / T (t at the period's start)
+    assert shaped - plain == pytest.approx(-50.0 * stood_steps, rel=1e-5)
 
-    def weigh(ev):
-        stood_t[:] += ev.acc.to_numpy()[:, A_STOOD] * 2.0 * (ev.worlds.time - task.control_dt) / task.duration_s
+    def weigh(ev):  # with the ramp, each stood step weighs 2 t / T (t at the period's start)
+        return _stood(ev) * 2.0 * (ev.worlds.time - task.control_dt) / task.duration_s
 
-    Evaluator(task, 1, spec).run(g, on_step=weigh)
-    ramped = Evaluator(task, 1, spec, f1_stood_bonus=50.0, f1_stood_ramp=True).run(g)
-    assert ramped[:, 0] - plain[:, 0] == pytest.approx(-50.0 * stood_t, rel=1e-4)
+    _, stood_t = _run(task, spec, g, weigh)
+    ramped, _ = _run(task, spec, g, f1_stood_bonus=50.0, f1_stood_ramp=True)
+    assert ramped - plain == pytest.approx(-50.0 * stood_t, rel=1e-4)
 
 
 def test_f2_stood_bonus_counts_the_steps_stood_and_only_for_f2():
     """F2 with a composition's stood bonus is the report's F2 minus the bonus per control period in
     which eqs. 8 and 9 held (the trajectory is the same); F1's bonus leaves F2 alone, and F2's
     leaves F1 alone."""
-    from dataclasses import replace
-
-    from dog.controller import ControllerSpec, neutral_genome
-    from evolution.evaluate import Evaluator
-    from evolution.kernels import A_STOOD
-    from evolution.tasks import Condition, get_task
-
-    starts = (Condition("stand"), Condition("stand", 90.0, jitter_deg=3.0))
-    task = replace(get_task("walk-to-light"), duration_s=1.0, train=starts)
-    spec = ControllerSpec(hidden=(4,))
-    g = neutral_genome(spec)[None]
-    counts = np.zeros(2)
-
-    def count(ev):
-        counts[:] += ev.acc.to_numpy()[:, A_STOOD]
-
-    plain = Evaluator(task, 1, spec).run(g, on_step=count)
+    task, spec, g = _neutral("walk-to-light")
+    plain, counts = _run(task, spec, g, _stood)
     assert np.all(counts > 25)
-    shaped = Evaluator(task, 1, spec, f2_stood_bonus=80.0).run(g)
-    assert shaped[:, 0] - plain[:, 0] == pytest.approx(-80.0 * counts, rel=1e-5)
-    assert np.array_equal(Evaluator(task, 1, spec, f1_stood_bonus=80.0).run(g)[:, 0], plain[:, 0])
-    f1 = replace(get_task("stand-up"), duration_s=0.4, train=starts)
-    assert np.array_equal(Evaluator(f1, 1, spec, f2_stood_bonus=80.0).run(g)[:, 0],
-                          Evaluator(f1, 1, spec).run(g)[:, 0])
+    shaped, _ = _run(task, spec, g, f2_stood_bonus=80.0)
+    assert shaped - plain == pytest.approx(-80.0 * counts, rel=1e-5)
+    assert np.array_equal(_run(task, spec, g, f1_stood_bonus=80.0)[0], plain)
+    f1, _, _ = _neutral("stand-up", duration_s=0.4)
+    assert np.array_equal(_run(f1, spec, g, f2_stood_bonus=80.0)[0], _run(f1, spec, g)[0])
 
 
 def test_f1_calm_spin_counts_only_the_steps_stood_still():
     """With ``f1_calm_spin`` S, F1's stood bonus counts only the control periods in which eqs. 8-9
     held and the torso turned slower than S rad/s: the difference to the report's F1 is the bonus
     times exactly those periods; S = 0 is the ungated bonus."""
-    from dataclasses import replace
-
-    from dog.controller import ControllerSpec, neutral_genome
     from evolution.evaluate import Evaluator
-    from evolution.kernels import A_STOOD
-    from evolution.tasks import Condition, get_task
+    from evolution.tasks import Condition
 
-    starts = (Condition("stand", jitter_deg=3.0, seed=1), Condition("lean-right", 90.0, jitter_deg=3.0))
-    task = replace(get_task("stand-up"), duration_s=1.0, train=starts)
-    spec = ControllerSpec(hidden=(4,))
-    g = neutral_genome(spec)[None]
-    stood, calm = np.zeros(2), np.zeros(2)
+    task, spec, g = _neutral("stand-up", (Condition("stand", jitter_deg=3.0, seed=1),
+                                          Condition("lean-right", 90.0, jitter_deg=3.0)))
 
-    def count(ev):
-        st = ev.acc.to_numpy()[:, A_STOOD]
-        spin = np.linalg.norm(ev.worlds.sim.qvel()[:, 3:6], axis=1)
-        stood[:] += st
-        calm[:] += st * (spin < 0.5)
+    def stood_and_calm(ev):
+        st = _stood(ev)
+        return np.stack([st, st * (np.linalg.norm(ev.worlds.sim.qvel()[:, 3:6], axis=1) < 0.5)])
 
-    plain = Evaluator(task, 1, spec).run(g, on_step=count)
+    plain, (stood, calm) = _run(task, spec, g, stood_and_calm)
     assert 0 < calm[0] < stood[0]  # standing: some stood periods are calm, some are not
-    gated = Evaluator(task, 1, spec, f1_stood_bonus=50.0, f1_calm_spin=0.5).run(g)
-    assert gated[:, 0] - plain[:, 0] == pytest.approx(-50.0 * calm, rel=1e-5)
-    ungated = Evaluator(task, 1, spec, f1_stood_bonus=50.0).run(g)
-    assert ungated[:, 0] - plain[:, 0] == pytest.approx(-50.0 * stood, rel=1e-5)
+    gated, _ = _run(task, spec, g, f1_stood_bonus=50.0, f1_calm_spin=0.5)
+    assert gated - plain == pytest.approx(-50.0 * calm, rel=1e-5)
+    ungated, _ = _run(task, spec, g, f1_stood_bonus=50.0)
+    assert ungated - plain == pytest.approx(-50.0 * stood, rel=1e-5)
     # stood_fraction: of the periods since first standing, those stood (None: it never stood)
     out = Evaluator(task, 1, spec).outcomes(g)
     assert out[0]["time_to_stand_s"] == 0.0 and out[0]["stood_fraction"] == pytest.approx(stood[0] / 50)
