@@ -29,7 +29,7 @@ nd = ti.types.ndarray()
 
 
 @ti.kernel
-def kernel_step(nsteps: int, spread: int, opt_f: nd, opt_i: nd,
+def kernel_step(nsteps: int, spread: int, maxv: ti.template(), opt_f: nd, opt_i: nd,
                 body_i: nd, body_f: nd, jnt_i: nd, jnt_f: nd, dof_i: nd, dof_f: nd, geom_i: nd, geom_f: nd,
                 hull: nd, pair_i: nd, act_i: nd, act_f: nd, world_f: nd, act_w: nd,
                 qpos: nd, qvel: nd, mom: nd, momvalid: nd, ctrl: nd, qfrc_applied: nd, xfrc: nd, failed: nd,
@@ -83,7 +83,7 @@ def kernel_step(nsteps: int, spread: int, opt_f: nd, opt_i: nd,
                     nrow = func_build_rows(w, ncon, h, opt_f[3], opt_f[4], opt_f[2], opt_f[5], opt_f[7], body_i,
                                            dof_i, jnt_i, jnt_f, world_f, qpos, cdof, M, con_f, con_i, slot_lam,
                                            J, Y, row_f, lim_dof)
-                    func_pgs(w, ncon, nrow, opt_i[0], dof_i, J, Y, row_f, vnew)
+                    func_pgs(w, ncon, nrow, opt_i[0], maxv, dof_i, J, Y, row_f, vnew)
                     func_store_warmstart(w, ncon, con_i, row_f, slot_lam)
                     ncon_out[w] = ncon
                     # integrate, unless this world diverged: then it is marked and frozen

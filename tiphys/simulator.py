@@ -137,6 +137,11 @@ class Simulator:
         self._init_water(water, nd)
         # see pipeline.kernel_step: on the CPU, spread the world loop over >= 4096 iterations
         self._spread = max(1, -(-4096 // W)) if backend.current_arch() == "cpu" else 1
+        # thread-local arrays in the step hold maxv >= nv entries: a power of two from 32, so the
+        # step compiles once for every model of up to 32 dofs (a few more times for larger ones)
+        self._maxv = 32
+        while self._maxv < nv:
+            self._maxv *= 2
         self._time = 0.0
         self.set_world_params()
         self.reset()
@@ -481,7 +486,7 @@ class Simulator:
         if n < 0:
             raise ValueError(f"step: n must be non-negative, got {n}")
         m, s = self._m, self._s
-        kernel_step(n, self._spread, self._opt_f, self._opt_i,
+        kernel_step(n, self._spread, self._maxv, self._opt_f, self._opt_i,
                     m["body_i"], m["body_f"], m["jnt_i"], m["jnt_f"], m["dof_i"], m["dof_f"], m["geom_i"],
                     m["geom_f"], m["hull"], m["pair_i"], m["act_i"], m["act_f"], s["world_f"], s["act_w"],
                     s["qpos"], s["qvel"], s["mom"], s["momvalid"], s["ctrl"], s["qfrc_applied"], s["xfrc"],

@@ -132,53 +132,69 @@ def func_build_rows(w, ncon, h, erp, slop, ang_margin, warm, max_push, body_i: t
 
 
 @ti.func
-def func_row_velocity(w, r, nv, J: ti.template(), vnew: ti.template()):
-    s = 0.0
-    for d in range(nv):
-        s += J[w, r, d] * vnew[w, 0, d]
-    return s
+def func_pgs(w, ncon, nrow, iterations, maxv: ti.template(), dof_i: ti.template(), J: ti.template(),
+             Y: ti.template(), row_f: ti.template(), vnew: ti.template()):
+    """Projected Gauss-Seidel on the rows; vnew (W, 1, nv) becomes the constrained velocity.
 
-
-@ti.func
-def func_apply(w, r, nv, dl, Y: ti.template(), vnew: ti.template()):
-    for d in range(nv):
-        vnew[w, 0, d] = vnew[w, 0, d] + Y[w, r, d] * dl
-
-
-@ti.func
-def func_pgs(w, ncon, nrow, iterations, dof_i: ti.template(), J: ti.template(), Y: ti.template(),
-             row_f: ti.template(), vnew: ti.template()):
-    """Projected Gauss-Seidel on the rows; vnew (W, 1, nv) becomes the constrained velocity."""
+    The velocity lives in a thread-local array (maxv >= nv entries) while the rows are swept: a
+    store into an ndarray may alias every other ndarray as far as the compiler knows, so with
+    vnew in an ndarray each row's J . v and v += Y dl reload everything (half the speed). The
+    sums run in the same order, so the numbers are the same bit for bit."""
     nv = dof_i.shape[0]
+    v = ti.Vector([0.0] * maxv)
+    for d in range(nv):
+        v[d] = vnew[w, 0, d]
     for r in range(nrow):
-        func_apply(w, r, nv, row_f[w, r, RF_LAMBDA], Y, vnew)
+        dl = row_f[w, r, RF_LAMBDA]
+        for d in range(nv):
+            v[d] = v[d] + Y[w, r, d] * dl
     for _ in range(iterations):
         for c in range(ncon):
             r = 3 * c
             ln = row_f[w, r, RF_LAMBDA]
-            gap = row_f[w, r, RF_TARGET] - func_row_velocity(w, r, nv, J, vnew)
-            new = ti.max(ln + gap / row_f[w, r, RF_DIAG], 0.0)
-            func_apply(w, r, nv, new - ln, Y, vnew)
+            s = 0.0
+            for d in range(nv):
+                s += J[w, r, d] * v[d]
+            new = ti.max(ln + (row_f[w, r, RF_TARGET] - s) / row_f[w, r, RF_DIAG], 0.0)
+            dl = new - ln
+            for d in range(nv):
+                v[d] = v[d] + Y[w, r, d] * dl
             row_f[w, r, RF_LAMBDA] = new
             l1 = row_f[w, r + 1, RF_LAMBDA]
             l2 = row_f[w, r + 2, RF_LAMBDA]
-            n1 = l1 - func_row_velocity(w, r + 1, nv, J, vnew) / row_f[w, r + 1, RF_DIAG]
-            n2 = l2 - func_row_velocity(w, r + 2, nv, J, vnew) / row_f[w, r + 2, RF_DIAG]
+            s1 = 0.0
+            for d in range(nv):
+                s1 += J[w, r + 1, d] * v[d]
+            s2 = 0.0
+            for d in range(nv):
+                s2 += J[w, r + 2, d] * v[d]
+            n1 = l1 - s1 / row_f[w, r + 1, RF_DIAG]
+            n2 = l2 - s2 / row_f[w, r + 2, RF_DIAG]
             lim = row_f[w, r, RF_MU] * new
             norm = ti.sqrt(n1 * n1 + n2 * n2)
             if norm > lim:
                 n1 *= lim / norm
                 n2 *= lim / norm
-            func_apply(w, r + 1, nv, n1 - l1, Y, vnew)
-            func_apply(w, r + 2, nv, n2 - l2, Y, vnew)
+            d1 = n1 - l1
+            for d in range(nv):
+                v[d] = v[d] + Y[w, r + 1, d] * d1
+            d2 = n2 - l2
+            for d in range(nv):
+                v[d] = v[d] + Y[w, r + 2, d] * d2
             row_f[w, r + 1, RF_LAMBDA] = n1
             row_f[w, r + 2, RF_LAMBDA] = n2
         for r in range(3 * ncon, nrow):
             ln = row_f[w, r, RF_LAMBDA]
-            gap = row_f[w, r, RF_TARGET] - func_row_velocity(w, r, nv, J, vnew)
-            new = ti.max(ln + gap / row_f[w, r, RF_DIAG], 0.0)
-            func_apply(w, r, nv, new - ln, Y, vnew)
+            s = 0.0
+            for d in range(nv):
+                s += J[w, r, d] * v[d]
+            new = ti.max(ln + (row_f[w, r, RF_TARGET] - s) / row_f[w, r, RF_DIAG], 0.0)
+            dl = new - ln
+            for d in range(nv):
+                v[d] = v[d] + Y[w, r, d] * dl
             row_f[w, r, RF_LAMBDA] = new
+    for d in range(nv):
+        vnew[w, 0, d] = v[d]
 
 
 @ti.func
