@@ -76,11 +76,11 @@ def kernel_step(nsteps: int, spread: int, maxv: ti.template(), opt_f: nd, opt_i:
                         func_axis_forces(w, body_i, jnt_i, dof_i, cdof, binert, cvel, sdot, cfrc, vnew, vaux)
                         for d in range(nv):
                             vnew[w, 0, d] = rhs[w, d] + h * vaux[w, 0, d]
-                        func_solve(w, 0, dof_i, M, vnew)
+                        func_solve(w, 0, maxv, dof_i, M, vnew)
                     # contacts and joint limits: detect, build rows, projected Gauss-Seidel
                     ncon = func_detect(w, opt_f[1], con_f.shape[1], pair_i, geom_i, geom_f, hull, world_f, xpos,
                                        xmat, con_f, con_i)
-                    nrow = func_build_rows(w, ncon, h, opt_f[3], opt_f[4], opt_f[2], opt_f[5], opt_f[7], body_i,
+                    nrow = func_build_rows(w, ncon, h, opt_f[3], opt_f[4], opt_f[2], opt_f[5], opt_f[7], maxv, body_i,
                                            dof_i, jnt_i, jnt_f, world_f, qpos, cdof, M, con_f, con_i, slot_lam,
                                            J, Y, row_f, lim_dof)
                     func_pgs(w, ncon, nrow, opt_i[0], maxv, dof_i, J, Y, row_f, vnew)

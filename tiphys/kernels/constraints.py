@@ -30,7 +30,7 @@ from ..layout import (
     RF_TARGET,
     WP_LIMITS,
 )
-from .dynamics import func_solve
+from .dynamics import func_tree_solve
 from .spatial import func_ang, func_lin, func_tangents
 
 
@@ -56,24 +56,28 @@ def func_target(sep, h, erp, slop, max_push):
 
 
 @ti.func
-def func_finish_row(w, r, dof_i: ti.template(), M: ti.template(), J: ti.template(), Y: ti.template(),
-                    row_f: ti.template()):
+def func_finish_row(w, r, maxv: ti.template(), dof_i: ti.template(), M: ti.template(), J: ti.template(),
+                    Y: ti.template(), row_f: ti.template()):
+    """Y_r = M^-1 J_r^T (solved in a thread-local copy) and the row's diagonal J_r Y_r."""
     nv = dof_i.shape[0]
+    y = ti.Vector([0.0] * maxv)
     for d in range(nv):
-        Y[w, r, d] = J[w, r, d]
-    func_solve(w, r, dof_i, M, Y)
+        y[d] = J[w, r, d]
+    y = func_tree_solve(w, dof_i, M, y)
     a = 0.0
     for d in range(nv):
-        a += J[w, r, d] * Y[w, r, d]
+        a += J[w, r, d] * y[d]
+    for d in range(nv):
+        Y[w, r, d] = y[d]
     row_f[w, r, RF_DIAG] = ti.max(a, 1e-12)
 
 
 @ti.func
-def func_build_rows(w, ncon, h, erp, slop, ang_margin, warm, max_push, body_i: ti.template(), dof_i: ti.template(),
-                    jnt_i: ti.template(), jnt_f: ti.template(), world_f: ti.template(), qpos: ti.template(),
-                    cdof: ti.template(), M: ti.template(), con_f: ti.template(), con_i: ti.template(),
-                    slot_lam: ti.template(), J: ti.template(), Y: ti.template(), row_f: ti.template(),
-                    lim_dof: ti.template()) -> int:
+def func_build_rows(w, ncon, h, erp, slop, ang_margin, warm, max_push, maxv: ti.template(), body_i: ti.template(),
+                    dof_i: ti.template(), jnt_i: ti.template(), jnt_f: ti.template(), world_f: ti.template(),
+                    qpos: ti.template(), cdof: ti.template(), M: ti.template(), con_f: ti.template(),
+                    con_i: ti.template(), slot_lam: ti.template(), J: ti.template(), Y: ti.template(),
+                    row_f: ti.template(), lim_dof: ti.template()) -> int:
     """Rows 0..3*ncon-1 for contacts, then one row per joint near a limit; returns the row count."""
     nv = dof_i.shape[0]
     for c in range(ncon):
@@ -94,7 +98,7 @@ def func_build_rows(w, ncon, h, erp, slop, ang_margin, warm, max_push, body_i: t
                 J[w, r, d] = 0.0
             func_point_jacobian(w, r, b2, p, dirn, 1.0, body_i, dof_i, cdof, J)
             func_point_jacobian(w, r, b1, p, dirn, -1.0, body_i, dof_i, cdof, J)
-            func_finish_row(w, r, dof_i, M, J, Y, row_f)
+            func_finish_row(w, r, maxv, dof_i, M, J, Y, row_f)
             row_f[w, r, RF_LAMBDA] = warm * slot_lam[w, slot, k]
             row_f[w, r, RF_MU] = con_f[w, c, CF_MU]
             row_f[w, r, RF_TARGET] = 0.0
@@ -122,7 +126,7 @@ def func_build_rows(w, ncon, h, erp, slop, ang_margin, warm, max_push, body_i: t
                     for d in range(nv):
                         J[w, nrow, d] = 0.0
                     J[w, nrow, d0] = sign
-                    func_finish_row(w, nrow, dof_i, M, J, Y, row_f)
+                    func_finish_row(w, nrow, maxv, dof_i, M, J, Y, row_f)
                     row_f[w, nrow, RF_LAMBDA] = 0.0
                     row_f[w, nrow, RF_MU] = 0.0
                     row_f[w, nrow, RF_TARGET] = func_target(sep, h, erp, slop, max_push)

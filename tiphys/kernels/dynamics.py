@@ -243,23 +243,38 @@ def func_factor(w, dof_i: ti.template(), M: ti.template()):
 
 
 @ti.func
-def func_solve(w, r, dof_i: ti.template(), M: ti.template(), x: ti.template()):
-    """x[w, r, :] <- M^-1 x[w, r, :] with the factor from func_factor. A constraint row's x is
-    zero off the dofs between its bodies and the root; the first pass skips those (subtracting
-    M * 0 leaves every value as it was), so a row costs its path, not the whole tree."""
+def func_tree_solve(w, dof_i: ti.template(), M: ti.template(), x):
+    """M^-1 x for a thread-local vector x (at least nv entries), with the factor from func_factor.
+    A constraint row's x is zero off the dofs between its bodies and the root; the first pass
+    skips those (subtracting M * 0 leaves every value as it was), so a row costs its path, not the
+    whole tree."""
     nv = dof_i.shape[0]
     for kk in range(nv):
         k = nv - 1 - kk
-        xk = x[w, r, k]
+        xk = x[k]
         if xk != 0.0:
             i = dof_i[k, DI_PARENT]
             while i >= 0:
-                x[w, r, i] = x[w, r, i] - M[w, k, i] * xk
+                x[i] = x[i] - M[w, k, i] * xk
                 i = dof_i[i, DI_PARENT]
     for k in range(nv):
-        x[w, r, k] = x[w, r, k] / M[w, k, k]
+        x[k] = x[k] / M[w, k, k]
     for k in range(nv):
         i = dof_i[k, DI_PARENT]
         while i >= 0:
-            x[w, r, k] = x[w, r, k] - M[w, k, i] * x[w, r, i]
+            x[k] = x[k] - M[w, k, i] * x[i]
             i = dof_i[i, DI_PARENT]
+    return x
+
+
+@ti.func
+def func_solve(w, r, maxv: ti.template(), dof_i: ti.template(), M: ti.template(), xs: ti.template()):
+    """xs[w, r, :] <- M^-1 xs[w, r, :], solved in a thread-local copy (the ndarray would be
+    reloaded after every store, since it may alias M as far as the compiler knows)."""
+    nv = dof_i.shape[0]
+    x = ti.Vector([0.0] * maxv)
+    for d in range(nv):
+        x[d] = xs[w, r, d]
+    x = func_tree_solve(w, dof_i, M, x)
+    for d in range(nv):
+        xs[w, r, d] = x[d]
