@@ -88,7 +88,7 @@ def kernel_step(nsteps: int, spread: int, maxv: ti.template(), opt_f: nd, opt_i:
                     ncon_out[w] = ncon
                     # integrate, unless this world diverged: then it is marked and frozen
                     if func_velocity_ok(w, nv, opt_f[6], vnew) == 1:
-                        func_new_momentum(w, h, nrow, rhs, vaux, adiag, J, row_f, vnew, mom)
+                        func_new_momentum(w, h, nrow, maxv, rhs, vaux, adiag, J, row_f, vnew, mom)
                         func_integrate(w, h, jnt_i, qpos, qvel, vnew)
                     else:
                         failed[w] = 1

@@ -35,14 +35,15 @@ from .spatial import func_ang, func_lin, func_tangents
 
 
 @ti.func
-def func_point_jacobian(w, r, body, p, dirn, sign, body_i: ti.template(), dof_i: ti.template(),
-                        cdof: ti.template(), J: ti.template()):
-    """J[w, r, :] += sign * dirn . (d p_body / d qdot) for the point p fixed to ``body``."""
+def func_point_jacobian(w, jr, body, p, dirn, sign, body_i: ti.template(), dof_i: ti.template(),
+                        cdof: ti.template()):
+    """jr + sign * dirn . (d p_body / d qdot) for the point p fixed to ``body`` (jr thread-local)."""
     d = body_i[body, BI_LASTDOF]
     while d >= 0:
         s = cdof[w, d]
-        J[w, r, d] = J[w, r, d] + sign * dirn.dot(func_lin(s) + func_ang(s).cross(p))
+        jr[d] = jr[d] + sign * dirn.dot(func_lin(s) + func_ang(s).cross(p))
         d = dof_i[d, DI_PARENT]
+    return jr
 
 
 @ti.func
@@ -56,19 +57,18 @@ def func_target(sep, h, erp, slop, max_push):
 
 
 @ti.func
-def func_finish_row(w, r, maxv: ti.template(), dof_i: ti.template(), M: ti.template(), J: ti.template(),
-                    Y: ti.template(), row_f: ti.template()):
-    """Y_r = M^-1 J_r^T (solved in a thread-local copy) and the row's diagonal J_r Y_r."""
+def func_finish_row(w, r, jr, dof_i: ti.template(), M: ti.template(), J: ti.template(), Y: ti.template(),
+                    row_f: ti.template()):
+    """Store row r: J_r = jr (built thread-local: the ndarray would be reloaded after every store),
+    Y_r = M^-1 J_r^T and the row's diagonal J_r Y_r."""
     nv = dof_i.shape[0]
-    y = ti.Vector([0.0] * maxv)
+    y = func_tree_solve(w, dof_i, M, jr)
     for d in range(nv):
-        y[d] = J[w, r, d]
-    y = func_tree_solve(w, dof_i, M, y)
+        J[w, r, d] = jr[d]
+        Y[w, r, d] = y[d]
     a = 0.0
     for d in range(nv):
-        a += J[w, r, d] * y[d]
-    for d in range(nv):
-        Y[w, r, d] = y[d]
+        a += J[w, r, d] * Y[w, r, d]
     row_f[w, r, RF_DIAG] = ti.max(a, 1e-12)
 
 
@@ -79,7 +79,6 @@ def func_build_rows(w, ncon, h, erp, slop, ang_margin, warm, max_push, maxv: ti.
                     con_i: ti.template(), slot_lam: ti.template(), J: ti.template(), Y: ti.template(),
                     row_f: ti.template(), lim_dof: ti.template()) -> int:
     """Rows 0..3*ncon-1 for contacts, then one row per joint near a limit; returns the row count."""
-    nv = dof_i.shape[0]
     for c in range(ncon):
         p = ti.Vector([con_f[w, c, CF_POINT], con_f[w, c, CF_POINT + 1], con_f[w, c, CF_POINT + 2]])
         n = ti.Vector([con_f[w, c, CF_NORMAL], con_f[w, c, CF_NORMAL + 1], con_f[w, c, CF_NORMAL + 2]])
@@ -94,11 +93,10 @@ def func_build_rows(w, ncon, h, erp, slop, ang_margin, warm, max_push, maxv: ti.
                 dirn = t1
             elif k == 2:
                 dirn = t2
-            for d in range(nv):
-                J[w, r, d] = 0.0
-            func_point_jacobian(w, r, b2, p, dirn, 1.0, body_i, dof_i, cdof, J)
-            func_point_jacobian(w, r, b1, p, dirn, -1.0, body_i, dof_i, cdof, J)
-            func_finish_row(w, r, maxv, dof_i, M, J, Y, row_f)
+            jr = ti.Vector([0.0] * maxv)
+            jr = func_point_jacobian(w, jr, b2, p, dirn, 1.0, body_i, dof_i, cdof)
+            jr = func_point_jacobian(w, jr, b1, p, dirn, -1.0, body_i, dof_i, cdof)
+            func_finish_row(w, r, jr, dof_i, M, J, Y, row_f)
             row_f[w, r, RF_LAMBDA] = warm * slot_lam[w, slot, k]
             row_f[w, r, RF_MU] = con_f[w, c, CF_MU]
             row_f[w, r, RF_TARGET] = 0.0
@@ -123,10 +121,9 @@ def func_build_rows(w, ncon, h, erp, slop, ang_margin, warm, max_push, maxv: ti.
                     sign = -1.0
                 if sep < ang_margin:
                     d0 = jnt_i[j, JI_DOFADR]
-                    for d in range(nv):
-                        J[w, nrow, d] = 0.0
-                    J[w, nrow, d0] = sign
-                    func_finish_row(w, nrow, maxv, dof_i, M, J, Y, row_f)
+                    jr = ti.Vector([0.0] * maxv)
+                    jr[d0] = sign
+                    func_finish_row(w, nrow, jr, dof_i, M, J, Y, row_f)
                     row_f[w, nrow, RF_LAMBDA] = 0.0
                     row_f[w, nrow, RF_MU] = 0.0
                     row_f[w, nrow, RF_TARGET] = func_target(sep, h, erp, slop, max_push)

@@ -44,13 +44,17 @@ def func_integrate(w, h, jnt_i: ti.template(), qpos: ti.template(), qvel: ti.tem
 
 
 @ti.func
-def func_new_momentum(w, h, nrow, rhs: ti.template(), vaux: ti.template(), adiag: ti.template(),
-                      J: ti.template(), row_f: ti.template(), vnew: ti.template(), mom: ti.template()):
-    """p_{n+1} = M(q_n) v' = rhs + h Q + J^T lambda - (h D + h^2 K) v'."""
+def func_new_momentum(w, h, nrow, maxv: ti.template(), rhs: ti.template(), vaux: ti.template(),
+                      adiag: ti.template(), J: ti.template(), row_f: ti.template(), vnew: ti.template(),
+                      mom: ti.template()):
+    """p_{n+1} = M(q_n) v' = rhs + h Q + J^T lambda - (h D + h^2 K) v' (summed thread-local)."""
     nv = mom.shape[1]
+    p = ti.Vector([0.0] * maxv)
     for d in range(nv):
-        mom[w, d] = rhs[w, d] + h * vaux[w, 0, d] - adiag[w, d] * vnew[w, 0, d]
+        p[d] = rhs[w, d] + h * vaux[w, 0, d] - adiag[w, d] * vnew[w, 0, d]
     for r in range(nrow):
         lam = row_f[w, r, RF_LAMBDA]
         for d in range(nv):
-            mom[w, d] = mom[w, d] + J[w, r, d] * lam
+            p[d] = p[d] + J[w, r, d] * lam
+    for d in range(nv):
+        mom[w, d] = p[d]
