@@ -30,7 +30,7 @@ from ..layout import (
     RF_TARGET,
     WP_LIMITS,
 )
-from .dynamics import func_tree_solve
+from .dynamics import func_tree_solve, func_tree_solve3
 from .spatial import func_ang, func_lin, func_tangents
 
 
@@ -61,14 +61,19 @@ def func_finish_row(w, r, jr, dof_i: ti.template(), M: ti.template(), J: ti.temp
                     row_f: ti.template()):
     """Store row r: J_r = jr (built thread-local: the ndarray would be reloaded after every store),
     Y_r = M^-1 J_r^T and the row's diagonal J_r Y_r."""
-    nv = dof_i.shape[0]
-    y = func_tree_solve(w, dof_i, M, jr)
+    func_store_row(w, r, jr, func_tree_solve(w, dof_i, M, jr), J, Y, row_f)
+
+
+@ti.func
+def func_store_row(w, r, jr, y, J: ti.template(), Y: ti.template(), row_f: ti.template()):
+    """J_r = jr, Y_r = y (= M^-1 J_r^T) and the row's diagonal J_r Y_r."""
+    nv = J.shape[2]
     for d in range(nv):
         J[w, r, d] = jr[d]
         Y[w, r, d] = y[d]
     a = 0.0
     for d in range(nv):
-        a += J[w, r, d] * Y[w, r, d]
+        a += J[w, r, d] * Y[w, r, d]  # on the stored rows: a sum over local arrays rounds differently
     row_f[w, r, RF_DIAG] = ti.max(a, 1e-12)
 
 
@@ -86,17 +91,21 @@ def func_build_rows(w, ncon, h, erp, slop, ang_margin, warm, max_push, maxv: ti.
         b1 = con_i[w, c, CI_BODY1]
         b2 = con_i[w, c, CI_BODY2]
         slot = con_i[w, c, CI_SLOT]
+        j0 = ti.Vector([0.0] * maxv)
+        j1 = ti.Vector([0.0] * maxv)
+        j2 = ti.Vector([0.0] * maxv)
+        j0 = func_point_jacobian(w, j0, b2, p, n, 1.0, body_i, dof_i, cdof)
+        j0 = func_point_jacobian(w, j0, b1, p, n, -1.0, body_i, dof_i, cdof)
+        j1 = func_point_jacobian(w, j1, b2, p, t1, 1.0, body_i, dof_i, cdof)
+        j1 = func_point_jacobian(w, j1, b1, p, t1, -1.0, body_i, dof_i, cdof)
+        j2 = func_point_jacobian(w, j2, b2, p, t2, 1.0, body_i, dof_i, cdof)
+        j2 = func_point_jacobian(w, j2, b1, p, t2, -1.0, body_i, dof_i, cdof)
+        y0, y1, y2 = func_tree_solve3(w, dof_i, M, j0, j1, j2)
+        func_store_row(w, 3 * c, j0, y0, J, Y, row_f)
+        func_store_row(w, 3 * c + 1, j1, y1, J, Y, row_f)
+        func_store_row(w, 3 * c + 2, j2, y2, J, Y, row_f)
         for k in ti.static(range(3)):
             r = 3 * c + k
-            dirn = n
-            if k == 1:
-                dirn = t1
-            elif k == 2:
-                dirn = t2
-            jr = ti.Vector([0.0] * maxv)
-            jr = func_point_jacobian(w, jr, b2, p, dirn, 1.0, body_i, dof_i, cdof)
-            jr = func_point_jacobian(w, jr, b1, p, dirn, -1.0, body_i, dof_i, cdof)
-            func_finish_row(w, r, jr, dof_i, M, J, Y, row_f)
             row_f[w, r, RF_LAMBDA] = warm * slot_lam[w, slot, k]
             row_f[w, r, RF_MU] = con_f[w, c, CF_MU]
             row_f[w, r, RF_TARGET] = 0.0

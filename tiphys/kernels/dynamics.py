@@ -268,6 +268,41 @@ def func_tree_solve(w, dof_i: ti.template(), M: ti.template(), x):
 
 
 @ti.func
+def func_tree_solve3(w, dof_i: ti.template(), M: ti.template(), x0, x1, x2):
+    """func_tree_solve for three vectors at once (a contact's normal and friction rows share
+    their nonzero dofs): one walk of the tree, whose chain of dependent parent lookups costs more
+    than the arithmetic, for three independent updates. Each vector gets the operations of
+    func_tree_solve in the same order (the first pass now also subtracts M * 0 from a vector
+    whose entry is zero when another's is not, which leaves it as it was)."""
+    nv = dof_i.shape[0]
+    for kk in range(nv):
+        k = nv - 1 - kk
+        a0, a1, a2 = x0[k], x1[k], x2[k]
+        if a0 != 0.0 or a1 != 0.0 or a2 != 0.0:
+            i = dof_i[k, DI_PARENT]
+            while i >= 0:
+                m = M[w, k, i]
+                x0[i] = x0[i] - m * a0
+                x1[i] = x1[i] - m * a1
+                x2[i] = x2[i] - m * a2
+                i = dof_i[i, DI_PARENT]
+    for k in range(nv):
+        m = M[w, k, k]
+        x0[k] = x0[k] / m
+        x1[k] = x1[k] / m
+        x2[k] = x2[k] / m
+    for k in range(nv):
+        i = dof_i[k, DI_PARENT]
+        while i >= 0:
+            m = M[w, k, i]
+            x0[k] = x0[k] - m * x0[i]
+            x1[k] = x1[k] - m * x1[i]
+            x2[k] = x2[k] - m * x2[i]
+            i = dof_i[i, DI_PARENT]
+    return x0, x1, x2
+
+
+@ti.func
 def func_solve(w, r, maxv: ti.template(), dof_i: ti.template(), M: ti.template(), xs: ti.template()):
     """xs[w, r, :] <- M^-1 xs[w, r, :], solved in a thread-local copy (the ndarray would be
     reloaded after every store, since it may alias M as far as the compiler knows)."""
