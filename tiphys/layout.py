@@ -44,8 +44,9 @@ JF_POS, JF_AXIS, JF_LO, JF_HI = 0, 3, 6, 7
 JF_N = 8
 
 # dof_i columns
-DI_BODY, DI_JNT, DI_PARENT, DI_QPOSADR = range(4)
-DI_N = 4
+DI_BODY, DI_JNT, DI_PARENT, DI_QPOSADR, DI_DEPTH = range(5)
+DI_ANC = 5  # then the dof's DI_DEPTH ancestors, parent first (padded with -1 to the deepest)
+DI_N = 5
 # dof_f columns
 DF_DAMPING, DF_ARMATURE = range(2)
 DF_N = 2

@@ -43,7 +43,19 @@ def _pack_model(m: Model) -> dict:
     for j in range(m.njnt):
         if m.jnt_type[j] in (L.JNT_HINGE, L.JNT_SLIDE):
             dof_q[m.jnt_dofadr[j]] = m.jnt_qposadr[j]
-    dof_i = np.stack([m.dof_body, m.dof_jnt, m.dof_parent, dof_q], axis=1)
+    # every dof's ancestors as a flat list: the tree walks of the solves then load indices that do
+    # not depend on one another, instead of chasing parent links (a chain of dependent loads)
+    anc = []
+    for d in range(m.nv):
+        a, p = [], int(m.dof_parent[d])
+        while p >= 0:
+            a.append(p)
+            p = int(m.dof_parent[p])
+        anc.append(a)
+    depth = max([len(a) for a in anc] + [1])
+    dof_anc = np.array([a + [-1] * (depth - len(a)) for a in anc], dtype=int).reshape(m.nv, depth)
+    dof_i = np.concatenate([np.stack([m.dof_body, m.dof_jnt, m.dof_parent, dof_q, [len(a) for a in anc]], axis=1)
+                            .reshape(m.nv, L.DI_ANC), dof_anc], axis=1)
     dof_f = np.stack([m.dof_damping, m.dof_armature], axis=1)
     geom_i = np.stack([m.geom_type, m.geom_body, m.geom_contype, m.geom_conaffinity, m.geom_hulladr,
                        m.geom_hullnum], axis=1)

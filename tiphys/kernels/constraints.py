@@ -18,7 +18,8 @@ from ..layout import (
     CI_BODY1,
     CI_BODY2,
     CI_SLOT,
-    DI_PARENT,
+    DI_ANC,
+    DI_DEPTH,
     JF_HI,
     JF_LO,
     JI_DOFADR,
@@ -38,11 +39,12 @@ from .spatial import func_ang, func_lin, func_tangents
 def func_point_jacobian(w, jr, body, p, dirn, sign, body_i: ti.template(), dof_i: ti.template(),
                         cdof: ti.template()):
     """jr + sign * dirn . (d p_body / d qdot) for the point p fixed to ``body`` (jr thread-local)."""
-    d = body_i[body, BI_LASTDOF]
-    while d >= 0:
-        s = cdof[w, d]
-        jr[d] = jr[d] + sign * dirn.dot(func_lin(s) + func_ang(s).cross(p))
-        d = dof_i[d, DI_PARENT]
+    last = body_i[body, BI_LASTDOF]
+    if last >= 0:
+        for t in range(-1, dof_i[last, DI_DEPTH]):
+            d = last if t < 0 else dof_i[last, DI_ANC + t]
+            s = cdof[w, d]
+            jr[d] = jr[d] + sign * dirn.dot(func_lin(s) + func_ang(s).cross(p))
     return jr
 
 

@@ -37,7 +37,9 @@ from ..layout import (
     BI_PARENT,
     DF_ARMATURE,
     DF_DAMPING,
+    DI_ANC,
     DI_BODY,
+    DI_DEPTH,
     DI_PARENT,
     DI_QPOSADR,
     JI_DOFADR,
@@ -231,15 +233,14 @@ def func_factor(w, dof_i: ti.template(), M: ti.template()):
     nv = dof_i.shape[0]
     for kk in range(nv):
         k = nv - 1 - kk
-        i = dof_i[k, DI_PARENT]
-        while i >= 0:
+        for t in range(dof_i[k, DI_DEPTH]):
+            i = dof_i[k, DI_ANC + t]
             a = M[w, k, i] / M[w, k, k]
-            j = i
-            while j >= 0:
+            M[w, i, i] = M[w, i, i] - M[w, k, i] * a
+            for t2 in range(dof_i[i, DI_DEPTH]):
+                j = dof_i[i, DI_ANC + t2]
                 M[w, i, j] = M[w, i, j] - M[w, k, j] * a
-                j = dof_i[j, DI_PARENT]
             M[w, k, i] = a
-            i = dof_i[i, DI_PARENT]
 
 
 @ti.func
@@ -253,17 +254,15 @@ def func_tree_solve(w, dof_i: ti.template(), M: ti.template(), x):
         k = nv - 1 - kk
         xk = x[k]
         if xk != 0.0:
-            i = dof_i[k, DI_PARENT]
-            while i >= 0:
+            for t in range(dof_i[k, DI_DEPTH]):
+                i = dof_i[k, DI_ANC + t]
                 x[i] = x[i] - M[w, k, i] * xk
-                i = dof_i[i, DI_PARENT]
     for k in range(nv):
         x[k] = x[k] / M[w, k, k]
     for k in range(nv):
-        i = dof_i[k, DI_PARENT]
-        while i >= 0:
+        for t in range(dof_i[k, DI_DEPTH]):
+            i = dof_i[k, DI_ANC + t]
             x[k] = x[k] - M[w, k, i] * x[i]
-            i = dof_i[i, DI_PARENT]
     return x
 
 
@@ -279,26 +278,24 @@ def func_tree_solve3(w, dof_i: ti.template(), M: ti.template(), x0, x1, x2):
         k = nv - 1 - kk
         a0, a1, a2 = x0[k], x1[k], x2[k]
         if a0 != 0.0 or a1 != 0.0 or a2 != 0.0:
-            i = dof_i[k, DI_PARENT]
-            while i >= 0:
+            for t in range(dof_i[k, DI_DEPTH]):
+                i = dof_i[k, DI_ANC + t]
                 m = M[w, k, i]
                 x0[i] = x0[i] - m * a0
                 x1[i] = x1[i] - m * a1
                 x2[i] = x2[i] - m * a2
-                i = dof_i[i, DI_PARENT]
     for k in range(nv):
         m = M[w, k, k]
         x0[k] = x0[k] / m
         x1[k] = x1[k] / m
         x2[k] = x2[k] / m
     for k in range(nv):
-        i = dof_i[k, DI_PARENT]
-        while i >= 0:
+        for t in range(dof_i[k, DI_DEPTH]):
+            i = dof_i[k, DI_ANC + t]
             m = M[w, k, i]
             x0[k] = x0[k] - m * x0[i]
             x1[k] = x1[k] - m * x1[i]
             x2[k] = x2[k] - m * x2[i]
-            i = dof_i[i, DI_PARENT]
     return x0, x1, x2
 
 
