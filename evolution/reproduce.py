@@ -135,7 +135,7 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str = "cpu", l
                      "stages": len(cfgs), "init": e.init, "wall_s": wall, "success_rate": s["success_rate"],
                      "dog_steps_per_s": s["dog_steps_per_s"], "video": os.path.relpath(video, out),
                      "figures": [os.path.relpath(p, out) for p in written if p.endswith(".png")]})
-    comps = []
+    comps, tuning_s = [], 0.0
     for name in ("land", "water"):
         comp = load_composition(name)
         recipes = {r.behaviour: r for r in comp.tuned}
@@ -152,6 +152,7 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str = "cpu", l
                 if quick:
                     r = replace(r, population=4, generations=1, then=tuple(replace(st, generations=1) for st in r.then))
                 tune_recipe(comp, r, d, resume=True, start=dict(comp.behaviours)[r.behaviour])  # mapped above
+            tuning_s += _tuning_wall(d)
             comp = replace(comp, behaviours=tuple((b, os.path.join(d, "best.npz") if b == r.behaviour else src)
                                                   for b, src in comp.behaviours))
         log(f"composition {name}: {' + '.join(b for b, _ in comp.behaviours)}")
@@ -163,18 +164,34 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str = "cpu", l
         comps.append({"name": name, "success_rate": sum(o["success"] for o in res) / len(res),
                       "conditions": res, "video": os.path.relpath(video, out)})
     wall = time.perf_counter() - t0
-    report = _report(rows, comps, quick, seed, wall)
+    compute = sum(r["wall_s"] for r in rows) + tuning_s
+    report = _report(rows, comps, quick, seed, wall, compute)
     _atomic(os.path.join(out, "report.md"), report)
-    result = {"experiments": rows, "compositions": comps, "wall_s": round(wall, 1)}
+    result = {"experiments": rows, "compositions": comps, "wall_s": round(wall, 1),
+              "evolution_and_tuning_s": round(compute, 1)}
     _atomic(os.path.join(out, "report.json"), json.dumps(result, indent=1, default=str))
     return result
 
 
-def _report(rows, comps, quick, seed, wall) -> str:
+def _tuning_wall(d: str) -> float:
+    """Wall seconds of a composition tuning in d (summed over its stages, resumes included)."""
+    stages = sorted(x for x in os.listdir(d) if x.startswith("stage-")) if os.path.isdir(d) else []
+    total = 0.0
+    for sub in [os.path.join(d, x) for x in stages] or [d]:
+        path = os.path.join(sub, "summary.json")
+        if os.path.exists(path):
+            with open(path, encoding="utf-8") as f:
+                total += json.load(f)["wall_s"]
+    return total
+
+
+def _report(rows, comps, quick, seed, wall, compute) -> str:
     cmd = f"dogevo reproduce --out DIR{' --quick' if quick else ''}{f' --seed {seed}' if seed else ''}"
     lines = ["# The report, reproduced", "",
-             f"Command: `{cmd}`; wall time {wall / 60:.1f} min on this machine"
-             f"{' (quick: toy sizes, not results)' if quick else ''}.", "",
+             f"Command: `{cmd}`{' (quick: toy sizes, not results)' if quick else ''}. The evolutions and "
+             f"tunings took {compute / 3600:.2f} h in all on this machine (each run's own wall time, summed "
+             f"over its stages; a run killed and resumed counts the time before the kill); this last "
+             f"invocation, which found the finished runs and did the rest, {wall / 60:.1f} min.", "",
              "## Behaviours (evaluation conditions, never trained on)", "",
              "| task | population | generations | stages | starts from | wall time | success | dog-steps/s | video |",
              "|---|---|---|---|---|---|---|---|---|"]

@@ -4,7 +4,9 @@ One fused kernel advances every world by ``nsteps`` steps: the world index is th
 parallel loop, so each world's working set stays in cache through all stages and the launch
 cost is paid once per call, not once per stage. Each stage is a ``func_*`` in ``tiphys/kernels``.
 ``opt_f`` = (h, margin, angle_margin, erp, slop, warmstart, max_speed, max_push); ``opt_i`` =
-(PGS iterations, fixed-point sweeps of the symplectic step, water on).
+(PGS iterations, fixed-point sweeps of the symplectic step, water on). ``maxv`` (a template: one
+compilation per value) sizes the thread-local arrays that hold a world's hot vectors (velocity,
+constraint rows being built, tree solves): at least nv and nbody, see Simulator.
 """
 
 import taichi as ti

@@ -1,5 +1,6 @@
 """`dogevo reproduce --quick`: every experiment end to end at toy sizes, and a rerun resumes."""
 
+import json
 import os
 import subprocess
 import sys
@@ -14,7 +15,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 def test_reproduce_quick_writes_the_report_videos_and_figures(tmp_path):
     """The quick run evolves all nine behaviours, runs both compositions, and writes report.md with
     one row each, a decodable video per behaviour and composition, and the figures it links; a
-    second run finds every behaviour done and does not evolve again."""
+    second run finds every behaviour done, does not evolve again, and reports the same evolution
+    and tuning wall time (the runs' own, summed over stages and resumes)."""
     out = tmp_path / "r"
     cmd = [sys.executable, "-m", "evolution.cli", "reproduce", "--quick", "--out", str(out)]
     r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=900)
@@ -30,5 +32,9 @@ def test_reproduce_quick_writes_the_report_videos_and_figures(tmp_path):
     for line in report.splitlines():
         if line.startswith("!["):
             assert (out / line.split("(")[-1].rstrip(")")).exists()
+    first = json.loads((out / "report.json").read_text())
     again = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=900)
     assert again.returncode == 0 and again.stderr.count("already done") == len(EXPERIMENTS)
+    # the rerun evolves nothing, and still reports the evolutions' own wall time, not its own
+    second = json.loads((out / "report.json").read_text())
+    assert second["evolution_and_tuning_s"] == first["evolution_and_tuning_s"] > 0
