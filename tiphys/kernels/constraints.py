@@ -59,16 +59,9 @@ def func_target(sep, h, erp, slop, max_push):
 
 
 @ti.func
-def func_finish_row(w, r, jr, dof_i: ti.template(), M: ti.template(), J: ti.template(), Y: ti.template(),
-                    row_f: ti.template()):
-    """Store row r: J_r = jr (built thread-local: the ndarray would be reloaded after every store),
-    Y_r = M^-1 J_r^T and the row's diagonal J_r Y_r."""
-    func_store_row(w, r, jr, func_tree_solve(w, dof_i, M, jr), J, Y, row_f)
-
-
-@ti.func
 def func_store_row(w, r, jr, y, J: ti.template(), Y: ti.template(), row_f: ti.template()):
-    """J_r = jr, Y_r = y (= M^-1 J_r^T) and the row's diagonal J_r Y_r."""
+    """Store row r: J_r = jr and Y_r = y (= M^-1 J_r^T), both built thread-local (an ndarray would
+    be reloaded after every store), and the row's diagonal J_r Y_r."""
     nv = J.shape[2]
     for d in range(nv):
         J[w, r, d] = jr[d]
@@ -134,7 +127,7 @@ def func_build_rows(w, ncon, h, erp, slop, ang_margin, warm, max_push, maxv: ti.
                     d0 = jnt_i[j, JI_DOFADR]
                     jr = ti.Vector([0.0] * maxv)
                     jr[d0] = sign
-                    func_finish_row(w, nrow, jr, dof_i, M, J, Y, row_f)
+                    func_store_row(w, nrow, jr, func_tree_solve(w, dof_i, M, jr), J, Y, row_f)
                     row_f[w, nrow, RF_LAMBDA] = 0.0
                     row_f[w, nrow, RF_MU] = 0.0
                     row_f[w, nrow, RF_TARGET] = func_target(sep, h, erp, slop, max_push)
@@ -196,6 +189,8 @@ def func_pgs(w, ncon, nrow, iterations, maxv: ti.template(), dof_i: ti.template(
             row_f[w, r + 1, RF_LAMBDA] = n1
             row_f[w, r + 2, RF_LAMBDA] = n2
         for r in range(3 * ncon, nrow):
+            # a limit row: the normal row's update above, written out again on purpose (a ti.func
+            # taking the local v copies it by value: 15% slower measured)
             ln = row_f[w, r, RF_LAMBDA]
             s = 0.0
             for d in range(nv):
