@@ -1,0 +1,96 @@
+"""The fluid stage alone, on a swimming population's state: what one call of func_fluid costs.
+
+Runs the shipped ``swim`` behaviour (64 genomes, each perturbed by N(0, 0.02), on the task's two
+training headings: 128 worlds) for ``--episode`` seconds so that the dogs are swimming, then times
+a kernel that calls only the fluid stage (buoyancy and drag on every surface triangle, as in the
+step) ``--repeat`` times per world, against a whole evaluation (step, controller, fitness) of the
+same worlds. Prints JSON: CPU µs per world-call of the fluid stage, CPU µs per dog-step of the
+evaluation, the fluid's share and triangles/s on all threads.
+
+    python -m benchmarks.bench_fluid [--genomes 64] [--episode 1.0] [--repeat 50] [--threads 2]
+"""
+
+import argparse
+import json
+import os
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from evolution.quiet import stdout_to_stderr
+
+with stdout_to_stderr():
+    import taichi as ti
+
+    import tiphys
+
+from tiphys.kernels.fluid import func_fluid
+
+nd = ti.types.ndarray()
+SHIPPED = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "evolution", "behaviours")
+
+
+@ti.kernel
+def kernel_fluid_only(reps: int, spread: int, h: float, body_i: nd, body_f: nd, world_f: nd, xpos: nd, xmat: nd,
+                      xipos: nd, cvel: nd, tri: nd, body_tri: nd, fluid_f: nd, xfrc_fluid: nd, subvol: nd, wet: nd):
+    """The step's fluid stage ``reps`` times per world, with the step's world spread."""
+    for i in range(xpos.shape[0] * spread):
+        if i % spread == 0:
+            w = i // spread
+            for _ in range(reps):
+                func_fluid(w, h, body_i, body_f, world_f, xpos, xmat, xipos, cvel, tri, body_tri, fluid_f,
+                           xfrc_fluid, subvol, wet)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--genomes", type=int, default=64)
+    ap.add_argument("--episode", type=float, default=1.0)
+    ap.add_argument("--repeat", type=int, default=50)
+    ap.add_argument("--threads", type=int, default=2)
+    a = ap.parse_args(argv)
+    with stdout_to_stderr():
+        tiphys.init("cpu", threads=a.threads)
+    from dog.controller import ControllerSpec
+    from evolution.evaluate import Evaluator
+    from evolution.tasks import get_task
+
+    with np.load(os.path.join(SHIPPED, "swim.npz")) as z:
+        genome, hidden = z["genome"], tuple(int(x) for x in z["hidden"])
+    task = replace(get_task("swim"), duration_s=a.episode)
+    ev = Evaluator(task, a.genomes, ControllerSpec(hidden=hidden))
+    G = genome[None] + np.random.default_rng(0).normal(0.0, 0.02, (a.genomes, len(genome)))
+    ev.run(G)  # compiles, and leaves the dogs swimming
+    c0 = time.process_time()
+    ev.run(G)
+    step_cpu = time.process_time() - c0
+    sim = ev.worlds.sim
+    W, steps = sim.n_worlds, ev.n_control * ev.worlds.physics_per_control
+    m, s = sim._m, sim._s
+
+    def fluid(reps):
+        kernel_fluid_only(reps, sim._spread, sim.timestep, m["body_i"], m["body_f"], s["world_f"], s["xpos"],
+                          s["xmat"], s["xipos"], s["cvel"], m["tri"], m["body_tri"], s["fluid_f"], s["xfrc_fluid"],
+                          s["subvol"], s["wet"])
+        ti.sync()
+
+    fluid(1)
+    best_cpu, best_wall = np.inf, np.inf
+    for _ in range(3):
+        t0, c0 = time.perf_counter(), time.process_time()
+        fluid(a.repeat)
+        best_wall = min(best_wall, time.perf_counter() - t0)
+        best_cpu = min(best_cpu, time.process_time() - c0)
+    fluid_us = best_cpu / (W * a.repeat) * 1e6
+    step_us = step_cpu / (W * steps) * 1e6
+    print(json.dumps({"benchmark": "fluid stage", "n_worlds": W, "triangles_per_dog": sim.n_triangles,
+                      "threads": a.threads, "fluid_cpu_us_per_world_call": round(fluid_us, 2),
+                      "evaluation_cpu_us_per_dog_step": round(step_us, 2),
+                      "fluid_share_of_evaluation": round(fluid_us / step_us, 3),
+                      "fluid_triangles_per_s": round(W * a.repeat * sim.n_triangles / best_wall),
+                      "submerged_fraction": round(float(sim.submerged_fraction()[:, 1:].mean()), 3)}, indent=1))
+
+
+if __name__ == "__main__":
+    main()
