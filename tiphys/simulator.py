@@ -25,8 +25,10 @@ from .water import (
     FL_LIN,
     FL_N,
     FL_RHO,
+    TRI_N,
     Water,
     surface_triangles,
+    triangle_rows,
 )
 
 
@@ -165,9 +167,10 @@ class Simulator:
             raise TypeError("water must be a tiphys.Water")
         self.water = water
         if water is None:
-            tri, body_tri, vol = np.zeros((1, 9)), np.zeros((m.nbody, 2), int), np.zeros(m.nbody)
+            tri, body_tri, vol = np.zeros((1, TRI_N)), np.zeros((m.nbody, 2), int), np.zeros(m.nbody)
         else:
-            tri, _, body_tri, vol = surface_triangles(m, water.resolution)
+            verts, _, body_tri, vol = surface_triangles(m, water.resolution)
+            tri = triangle_rows(verts)
         self.body_volume = vol
         self.n_triangles = int(body_tri[:, 1].sum())
         self._m["tri"] = nd(tri.shape)

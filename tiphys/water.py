@@ -26,6 +26,13 @@ from .rotations import quat_to_mat
 FL_LEVEL, FL_RHO, FL_BUOY, FL_CD, FL_CF, FL_LIN, FL_AIR_RHO, FL_CURRENT = 0, 1, 2, 3, 4, 5, 6, 7
 FL_AIR_CD, FL_AIR_CF = 10, 11
 FL_N = 12
+# columns of the model's per-triangle rows (body frame): the vertices, then what the fluid stage
+# needs for a triangle wholly under water or wholly in air, precomputed: area A (0 if degenerate),
+# unit outward normal n, centroid c, the second moment of area Q = int p p^T dA (xx, yy, zz, xy, xz,
+# yz) and A c x n. The depth field is linear, so a wholly wet triangle's pressure integrals are
+# linear in these (kernels/fluid.py); only triangles cut by the waterline need their vertices.
+TRI_VERTS, TRI_AREA, TRI_NORMAL, TRI_CENTROID, TRI_SECOND, TRI_AREA_MOMENT = 0, 9, 10, 13, 16, 22
+TRI_N = 25
 
 
 @dataclass(frozen=True)
@@ -127,6 +134,28 @@ def surface_triangles(model, resolution: int = 1, return_geom: bool = False):
     if return_geom:
         return (*out, np.concatenate(tri_geom) if tri_geom else np.zeros(1, int))
     return out
+
+
+def triangle_rows(tri: np.ndarray) -> np.ndarray:
+    """(ntri, TRI_N) rows for the fluid stage from (ntri, 9) body-frame vertex coordinates."""
+    p = np.asarray(tri, float).reshape(-1, 3, 3)
+    an = 0.5 * np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    A = np.linalg.norm(an, axis=1)
+    ok = A > 1e-14
+    n = np.where(ok[:, None], an / np.where(ok, A, 1.0)[:, None], 0.0)
+    A = np.where(ok, A, 0.0)
+    c = p.mean(axis=1)
+    s = p.sum(axis=1)
+    # int p p^T dA over a triangle = A / 12 (sum_i p_i p_i^T + (sum_i p_i)(sum_i p_i)^T)
+    Q = A[:, None, None] / 12.0 * (np.einsum("tki,tkj->tij", p, p) + np.einsum("ti,tj->tij", s, s))
+    rows = np.zeros((len(p), TRI_N))
+    rows[:, TRI_VERTS:TRI_VERTS + 9] = p.reshape(-1, 9)
+    rows[:, TRI_AREA] = A
+    rows[:, TRI_NORMAL:TRI_NORMAL + 3] = n
+    rows[:, TRI_CENTROID:TRI_CENTROID + 3] = c
+    rows[:, TRI_SECOND:TRI_SECOND + 6] = Q[:, [0, 1, 2, 0, 0, 1], [0, 1, 2, 1, 2, 2]]
+    rows[:, TRI_AREA_MOMENT:TRI_AREA_MOMENT + 3] = A[:, None] * np.cross(c, n)
+    return rows
 
 
 def _volume(tri: np.ndarray) -> float:

@@ -1,60 +1,76 @@
 """Per-triangle hydrostatics and drag of one world (see tiphys/water.py for the law).
 
-For each body, each of its surface triangles is moved to the world, clipped exactly at the
-waterline into at most two wet and two dry sub-triangles, and each sub-triangle contributes:
-wet ones the exact integral of the hydrostatic pressure rho g depth (force and moment, with the
-moment from the closed-form integral of a linear field over a triangle) and water drag; dry
-ones air drag. Forces are reduced per body by the thread that owns the world: no atomics.
-Drag is capped per body so that its impulse in one step cannot reverse the body's velocity
-relative to the fluid (quadratic drag on a light part at a large step would otherwise overshoot).
+Everything is done in each body's own frame, where its triangles do not move: the depth below the
+surface is a linear field there, d(p) = L - r3.p (L the body origin's depth, r3 the world's up
+axis seen from the body). A triangle wholly under water or wholly in air then needs only the
+rows water.triangle_rows precomputed (area A, normal n, centroid c, second moment Q): its pressure
+force is -rho g A dbar n and its moment about the body origin -rho g (L A c x n - (Q r3) x n),
+exactly the integrals of the law; drag acts at the centroid. A triangle cut by the waterline is
+clipped exactly into at most two wet and two dry sub-triangles, each integrated in closed form
+(func_patch). Forces are reduced per body by the thread that owns the world (no atomics), turned
+into the world once per body, and taken about the centre of mass through the short arm from the
+body origin. Drag is capped per body so that its impulse in one step cannot reverse the body's
+velocity relative to the fluid (quadratic drag on a light part at a large step would otherwise
+overshoot).
 """
 
 import taichi as ti
 
 from ..layout import BF_INERTIA, BF_MASS, WP_GRAVITY, WP_MASS
-from ..water import FL_AIR_CD, FL_AIR_CF, FL_AIR_RHO, FL_BUOY, FL_CD, FL_CF, FL_CURRENT, FL_LEVEL, FL_LIN, FL_RHO
+from ..water import (
+    FL_AIR_CD,
+    FL_AIR_CF,
+    FL_AIR_RHO,
+    FL_BUOY,
+    FL_CD,
+    FL_CF,
+    FL_CURRENT,
+    FL_LEVEL,
+    FL_LIN,
+    FL_RHO,
+    TRI_AREA,
+    TRI_AREA_MOMENT,
+    TRI_CENTROID,
+    TRI_NORMAL,
+    TRI_SECOND,
+)
 from .spatial import mat3, vec3
-
-vec12 = ti.types.vector(12, float)
 
 
 @ti.func
-def func_drag(xc, A, n, vel_ang, vel_lin, u, rho, cd, cf, lin):
-    """Drag force on a flat patch (area A, outward unit normal n, centroid xc) in a fluid moving at u."""
-    v = vel_lin + vel_ang.cross(xc) - u
+def func_drag(c, A, n, om_b, vo_b, kd, kf, lin):
+    """Drag force on a flat patch (area A, outward unit normal n, centroid c, body frame) of a body
+    whose origin moves at vo_b relative to the fluid and which turns at om_b; kd = rho Cd / 2,
+    kf = rho Cf / 2, lin the linear coefficient."""
+    v = vo_b + om_b.cross(c)
     vn = v.dot(n)
     F = -lin * A * v
     if vn > 0:
-        F -= 0.5 * rho * cd * A * vn * vn * n
+        F -= kd * A * vn * vn * n
     vt = v - vn * n
-    F -= 0.5 * rho * cf * A * vt.norm() * vt
+    F -= kf * A * vt.norm() * vt
     return F
 
 
 @ti.func
-def func_patch(x0, x1, x2, d0, d1, d2, wet, rho_g, vel_ang, vel_lin, u, rho, cd, cf, lin):
-    """Contributions of one sub-triangle: (buoyancy force, its moment about the origin, drag force,
-    its moment, submerged-volume integral) packed for accumulation."""
+def func_patch(x0, x1, x2, d0, d1, d2, wet, om_b, vo_b, kd, kf, lin):
+    """One sub-triangle (body frame, depths d_i at its corners, counter-clockwise seen from outside):
+    int d n dA and int d p x n dA (its pressure force and moment about the body origin over -rho g,
+    zero unless ``wet``), and its drag force and moment about the body origin."""
     an = 0.5 * (x1 - x0).cross(x2 - x0)  # area times outward normal
     A = an.norm()
-    out = vec12(0.0)
-    vol = 0.0
+    f, mo, Fd, Md = vec3(0.0), vec3(0.0), vec3(0.0), vec3(0.0)
     if A > 1e-14:
         n = an / A
         xc = (x0 + x1 + x2) / 3.0
-        Fb = vec3(0.0)
-        Mb = vec3(0.0)
         if wet:
             dsum = d0 + d1 + d2
-            Fb = -rho_g * A * dsum / 3.0 * n
-            # integral of depth * x over the triangle: A/12 (sum d_i x_i + sum d_i * sum x_i)
-            px = A / 12.0 * (d0 * x0 + d1 * x1 + d2 * x2 + dsum * (x0 + x1 + x2))
-            Mb = -rho_g * px.cross(n)
-            vol = -A * dsum / 3.0 * n[2]
-        Fd = func_drag(xc, A, n, vel_ang, vel_lin, u, rho, cd, cf, lin)
+            f = A * dsum / 3.0 * n
+            # integral of depth * p over the triangle: A/12 (sum d_i p_i + sum d_i * sum p_i)
+            mo = (A / 12.0 * (d0 * x0 + d1 * x1 + d2 * x2 + dsum * (x0 + x1 + x2))).cross(n)
+        Fd = func_drag(xc, A, n, om_b, vo_b, kd, kf, lin)
         Md = xc.cross(Fd)
-        out = vec12(Fb[0], Fb[1], Fb[2], Mb[0], Mb[1], Mb[2], Fd[0], Fd[1], Fd[2], Md[0], Md[1], Md[2])
-    return out, vol
+    return f, mo, Fd, Md
 
 
 @ti.func
@@ -75,109 +91,118 @@ def func_fluid(w, h, body_i: ti.template(), body_f: ti.template(), world_f: ti.t
     rho_w = fluid_f[w, FL_RHO]
     rho_g = rho_w * ti.max(-world_f[w, WP_GRAVITY + 2], 0.0) * fluid_f[w, FL_BUOY]
     u = vec3(fluid_f[w, FL_CURRENT], fluid_f[w, FL_CURRENT + 1], fluid_f[w, FL_CURRENT + 2])
-    cd, cf, lin = fluid_f[w, FL_CD], fluid_f[w, FL_CF], fluid_f[w, FL_LIN]
-    rho_a, cda, cfa = fluid_f[w, FL_AIR_RHO], fluid_f[w, FL_AIR_CD], fluid_f[w, FL_AIR_CF]
+    lin = fluid_f[w, FL_LIN]
+    kd_w, kf_w = 0.5 * rho_w * fluid_f[w, FL_CD], 0.5 * rho_w * fluid_f[w, FL_CF]
+    rho_a = fluid_f[w, FL_AIR_RHO]
+    kd_a, kf_a = 0.5 * rho_a * fluid_f[w, FL_AIR_CD], 0.5 * rho_a * fluid_f[w, FL_AIR_CF]
     store_wet = wet.shape[1] == tri.shape[0]
     for b in range(1, body_i.shape[0]):
-        adr = body_tri[b, 0]
         R = xmat[w, b]
         o = xpos[w, b]
         om = vec3(cvel[w, b][0], cvel[w, b][1], cvel[w, b][2])
         v0 = vec3(cvel[w, b][3], cvel[w, b][4], cvel[w, b][5])
-        acc_w = vec12(0.0)  # buoyancy F, M and water drag F, M (moments about the origin)
-        acc_a = vec12(0.0)  # air drag in the last six
-        vol = 0.0
+        Rt = R.transpose()
+        r3 = vec3(R[2, 0], R[2, 1], R[2, 2])
+        L = level - o[2]
+        om_b = Rt @ om
+        vo = v0 + om.cross(o)  # velocity of the body origin
+        vw_b = Rt @ (vo - u)
+        va_b = Rt @ vo
+        # body frame sums: int d n dA and int d p x n dA (wet parts), water drag and air drag force
+        # and moment about the body origin
+        sF, sM, fw, mw, fa, ma = vec3(0.0), vec3(0.0), vec3(0.0), vec3(0.0), vec3(0.0), vec3(0.0)
+        adr = body_tri[b, 0]
         for t in range(adr, adr + body_tri[b, 1]):
-            xs = ti.Matrix.zero(float, 3, 3)
-            ds = vec3(0.0)
-            nwet = 0
-            for k in ti.static(range(3)):
-                x = o + R @ vec3(tri[t, 3 * k], tri[t, 3 * k + 1], tri[t, 3 * k + 2])
-                for c in ti.static(range(3)):
-                    xs[k, c] = x[c]
-                ds[k] = level - x[2]
-                if ds[k] > 0:
-                    nwet += 1
+            p0 = vec3(tri[t, 0], tri[t, 1], tri[t, 2])
+            p1 = vec3(tri[t, 3], tri[t, 4], tri[t, 5])
+            p2 = vec3(tri[t, 6], tri[t, 7], tri[t, 8])
+            d0, d1, d2 = L - r3.dot(p0), L - r3.dot(p1), L - r3.dot(p2)
+            nwet = (1 if d0 > 0 else 0) + (1 if d1 > 0 else 0) + (1 if d2 > 0 else 0)
             if store_wet:
                 wet[w, t] = 1 if nwet > 0 else 0
-            if nwet == 3 or nwet == 0:
-                x0 = vec3(xs[0, 0], xs[0, 1], xs[0, 2])
-                x1 = vec3(xs[1, 0], xs[1, 1], xs[1, 2])
-                x2 = vec3(xs[2, 0], xs[2, 1], xs[2, 2])
-                if nwet == 3:
-                    c, dv = func_patch(x0, x1, x2, ds[0], ds[1], ds[2], True, rho_g, om, v0, u, rho_w, cd, cf, lin)
-                    acc_w += c
-                    vol += dv
-                else:
-                    c, dv = func_patch(x0, x1, x2, 0.0, 0.0, 0.0, False, rho_g, om, v0, vec3(0.0), rho_a, cda,
-                                       cfa, 0.0)
-                    acc_a += c
-            else:
-                # rotate (cyclically, keeping the winding) so that vertex 0 is the odd one out
-                i0 = 0
-                for k in ti.static(range(3)):
-                    if (ds[k] > 0) == (nwet == 1):
-                        i0 = k
-                ia = i0
-                ib = (i0 + 1) % 3
-                ic = (i0 + 2) % 3
-                xa = vec3(xs[ia, 0], xs[ia, 1], xs[ia, 2])
-                xb = vec3(xs[ib, 0], xs[ib, 1], xs[ib, 2])
-                xc = vec3(xs[ic, 0], xs[ic, 1], xs[ic, 2])
-                da, db, dc = ds[ia], ds[ib], ds[ic]
+            A = tri[t, TRI_AREA]
+            if nwet == 1 or nwet == 2:
+                # the odd vertex first, keeping the winding: a (b, c) in cyclic order
+                xa, xb, xc, da, db, dc = p0, p1, p2, d0, d1, d2
+                if (d1 > 0) == (nwet == 1):
+                    xa, xb, xc, da, db, dc = p1, p2, p0, d1, d2, d0
+                if (d2 > 0) == (nwet == 1):
+                    xa, xb, xc, da, db, dc = p2, p0, p1, d2, d0, d1
                 pab = func_waterline(xa, xb, da, db)
                 pac = func_waterline(xa, xc, da, dc)
                 # the lone vertex a's corner (a, pab, pac) and the quad (pab, b, c, pac); the corner is
                 # wet when a is the only wet vertex, the quad when a is the only dry one
-                u1, r1, cd1, cf1, l1 = vec3(0.0), rho_a, cda, cfa, 0.0
-                u2, r2, cd2, cf2, l2 = vec3(0.0), rho_a, cda, cfa, 0.0
+                v1, kd1, kf1, l1 = va_b, kd_a, kf_a, 0.0
+                v2, kd2, kf2, l2 = va_b, kd_a, kf_a, 0.0
                 if nwet == 1:
-                    u1, r1, cd1, cf1, l1 = u, rho_w, cd, cf, lin
+                    v1, kd1, kf1, l1 = vw_b, kd_w, kf_w, lin
                 else:
-                    u2, r2, cd2, cf2, l2 = u, rho_w, cd, cf, lin
-                c1, v1 = func_patch(xa, pab, pac, ti.max(da, 0.0), 0.0, 0.0, nwet == 1, rho_g, om, v0,
-                                    u1, r1, cd1, cf1, l1)
-                c2, v2 = func_patch(pab, xb, xc, 0.0, ti.max(db, 0.0), ti.max(dc, 0.0), nwet == 2, rho_g, om, v0,
-                                    u2, r2, cd2, cf2, l2)
-                c3, v3 = func_patch(pab, xc, pac, 0.0, ti.max(dc, 0.0), 0.0, nwet == 2, rho_g, om, v0,
-                                    u2, r2, cd2, cf2, l2)
+                    v2, kd2, kf2, l2 = vw_b, kd_w, kf_w, lin
+                f1, m1, F1, M1 = func_patch(xa, pab, pac, ti.max(da, 0.0), 0.0, 0.0, nwet == 1, om_b, v1, kd1, kf1, l1)
+                f2, m2, F2, M2 = func_patch(pab, xb, xc, 0.0, ti.max(db, 0.0), ti.max(dc, 0.0), nwet == 2, om_b, v2,
+                                            kd2, kf2, l2)
+                f3, m3, F3, M3 = func_patch(pab, xc, pac, 0.0, ti.max(dc, 0.0), 0.0, nwet == 2, om_b, v2, kd2, kf2, l2)
+                sF += f1 + f2 + f3
+                sM += m1 + m2 + m3
                 if nwet == 1:
-                    acc_w += c1
-                    acc_a += c2 + c3
-                    vol += v1
+                    fw += F1
+                    mw += M1
+                    fa += F2 + F3
+                    ma += M2 + M3
                 else:
-                    acc_a += c1
-                    acc_w += c2 + c3
-                    vol += v2 + v3
-        # about the centre of mass, with the drag cap
+                    fa += F1
+                    ma += M1
+                    fw += F2 + F3
+                    mw += M2 + M3
+            elif A > 0:
+                n = vec3(tri[t, TRI_NORMAL], tri[t, TRI_NORMAL + 1], tri[t, TRI_NORMAL + 2])
+                c = vec3(tri[t, TRI_CENTROID], tri[t, TRI_CENTROID + 1], tri[t, TRI_CENTROID + 2])
+                if nwet == 3:
+                    sF += A * (d0 + d1 + d2) / 3.0 * n
+                    q = TRI_SECOND
+                    Qr = vec3(tri[t, q] * r3[0] + tri[t, q + 3] * r3[1] + tri[t, q + 4] * r3[2],
+                              tri[t, q + 3] * r3[0] + tri[t, q + 1] * r3[1] + tri[t, q + 5] * r3[2],
+                              tri[t, q + 4] * r3[0] + tri[t, q + 5] * r3[1] + tri[t, q + 2] * r3[2])
+                    k = vec3(tri[t, TRI_AREA_MOMENT], tri[t, TRI_AREA_MOMENT + 1], tri[t, TRI_AREA_MOMENT + 2])
+                    sM += L * k - Qr.cross(n)
+                    F = func_drag(c, A, n, om_b, vw_b, kd_w, kf_w, lin)
+                    fw += F
+                    mw += c.cross(F)
+                else:
+                    F = func_drag(c, A, n, om_b, va_b, kd_a, kf_a, 0.0)
+                    fa += F
+                    ma += c.cross(F)
+        # into the world, about the centre of mass through the short arm from the body origin
         cm = xipos[w, b]
+        arm = o - cm
+        Fb = R @ (-rho_g * sF)
+        Tb = arm.cross(Fb) + R @ (-rho_g * sM)
+        Fw, Fa = R @ fw, R @ fa
+        Tw = arm.cross(Fw) + R @ mw
+        Ta = arm.cross(Fa) + R @ ma
+        # the drag cap
         ms = world_f[w, WP_MASS]
         m = body_f[b, BF_MASS] * ms
         Ib = mat3(0.0)
         for r in ti.static(range(3)):
             for c in ti.static(range(3)):
                 Ib[r, c] = body_f[b, BF_INERTIA + 3 * r + c] * ms
-        Ic = R @ Ib @ R.transpose()
+        Ic = R @ Ib @ Rt
         vcm = v0 + om.cross(cm)
-        Fb = vec3(acc_w[0], acc_w[1], acc_w[2])
-        Tb = vec3(acc_w[3], acc_w[4], acc_w[5]) - cm.cross(Fb)
-        Fw, Tw = func_capped(vec3(acc_w[6], acc_w[7], acc_w[8]), vec3(acc_w[9], acc_w[10], acc_w[11]), cm,
-                             vcm - u, om, m, Ic, h)
-        Fa, Ta = func_capped(vec3(acc_a[6], acc_a[7], acc_a[8]), vec3(acc_a[9], acc_a[10], acc_a[11]), cm, vcm,
-                             om, m, Ic, h)
+        Fw, Tw = func_capped(Fw, Tw, vcm - u, om, m, Ic, h)
+        Fa, Ta = func_capped(Fa, Ta, vcm, om, m, Ic, h)
         F = Fb + Fw + Fa
         T = Tb + Tw + Ta
         for k in ti.static(range(3)):
             xfrc_fluid[w, b, k] = F[k]
             xfrc_fluid[w, b, 3 + k] = T[k]
-        subvol[w, b] = vol
+        subvol[w, b] = -r3.dot(sF)  # int d n_z dA over the wet surface is minus the volume below
 
 
 @ti.func
-def func_capped(F, M, cm, vrel, om, m, Ic, h):
-    """Drag force F (moment M about the origin) as force and torque about the centre of mass,
-    scaled so that one step's impulse cannot reverse the velocity relative to the fluid."""
-    T = M - cm.cross(F)
+def func_capped(F, T, vrel, om, m, Ic, h):
+    """Drag force F and torque T about the centre of mass, each scaled so that one step's impulse
+    cannot reverse the velocity (vrel, om) relative to the fluid."""
     fn = F.norm()
     if fn > 1e-12 and h * fn > m * ti.abs(vrel.dot(F / fn)):
         F *= m * ti.abs(vrel.dot(F / fn)) / (h * fn)

@@ -1,0 +1,165 @@
+"""The fluid stage against an independent float64 implementation of the law, triangle by triangle."""
+
+import os
+
+import numpy as np
+import pytest
+
+import tiphys
+from tiphys.water import (
+    TRI_AREA,
+    TRI_AREA_MOMENT,
+    TRI_CENTROID,
+    TRI_NORMAL,
+    TRI_SECOND,
+    surface_triangles,
+    triangle_rows,
+)
+
+QUADRUPED = os.path.join(os.path.dirname(tiphys.__file__), "assets", "quadruped.xml")
+
+
+def _patch(x, d, wet, om, v0, u, rho, cd, cf, lin, rho_g):
+    """One sub-triangle in the world frame: buoyancy force and moment about the origin, drag force and
+    moment about the origin, submerged-volume integral (the law of tiphys/water.py, written out)."""
+    an = 0.5 * np.cross(x[1] - x[0], x[2] - x[0])
+    A = np.linalg.norm(an)
+    z = np.zeros(3)
+    if A <= 1e-14:
+        return z, z, z, z, 0.0
+    n, xc = an / A, x.mean(axis=0)
+    Fb, Mb, vol = z, z, 0.0
+    if wet:
+        Fb = -rho_g * A * d.sum() / 3.0 * n
+        px = A / 12.0 * (d @ x + d.sum() * x.sum(axis=0))
+        Mb = -rho_g * np.cross(px, n)
+        vol = -A * d.sum() / 3.0 * n[2]
+    v = v0 + np.cross(om, xc) - u
+    vn = v @ n
+    F = -lin * A * v - (0.5 * rho * cd * A * vn * vn * n if vn > 0 else 0.0)
+    vt = v - vn * n
+    F = F - 0.5 * rho * cf * A * np.linalg.norm(vt) * vt
+    return Fb, Mb, F, np.cross(xc, F), vol
+
+
+def _capped(F, T, vrel, om, m, Ic, h):
+    fn = np.linalg.norm(F)
+    if fn > 1e-12 and h * fn > m * abs(vrel @ (F / fn)):
+        F = F * m * abs(vrel @ (F / fn)) / (h * fn)
+    tn = np.linalg.norm(T)
+    if tn > 1e-12:
+        e = T / tn
+        lim = abs(om @ e) * (e @ Ic @ e)
+        if h * tn > lim:
+            T = T * lim / (h * tn)
+    return F, T
+
+
+def _reference(model, water, pos, xmat, com, vel, h):
+    """(nbody, 6) force and torque about each centre of mass, (nbody,) submerged volume, for one
+    world's body poses and velocities: every triangle moved to the world and clipped at the surface."""
+    tri, _, body_tri, _ = surface_triangles(model, water.resolution)
+    rho_g, u = water.density * 9.81, np.asarray(water.current, float)
+    out, vols, kinds = np.zeros((model.nbody, 6)), np.zeros(model.nbody), np.zeros(3, int)
+    for b in range(1, model.nbody):
+        R, o, cm = xmat[b], pos[b], com[b]
+        om, vcm = vel[b, :3], vel[b, 3:]
+        v0 = vcm - np.cross(om, cm)  # velocity of the point at the world origin
+        sums = {k: np.zeros(3) for k in ("Fb", "Mb", "Fw", "Mw", "Fa", "Ma")}
+        sums["vol"] = 0.0
+        water_args = (om, v0, u, water.density, water.cd, water.cf, water.linear, rho_g)
+        air_args = (om, v0, np.zeros(3), water.air_density, water.cd, water.cf, 0.0, rho_g)
+        for t in range(body_tri[b, 0], body_tri[b, 0] + body_tri[b, 1]):
+            x = tri[t].reshape(3, 3) @ R.T + o
+            d = water.level - x[:, 2]
+            wet = d > 0
+            kinds[int(wet.sum() == 3) if wet.all() or not wet.any() else 2] += 1  # dry, wet, cut
+            pieces = []  # (vertices, depths clipped at 0, wet)
+            if wet.all() or not wet.any():
+                pieces.append((x, np.where(wet, d, 0.0), bool(wet.all())))
+            else:
+                lone = wet if wet.sum() == 1 else ~wet
+                i0 = int(np.flatnonzero(lone)[0])
+                a, bb, c = i0, (i0 + 1) % 3, (i0 + 2) % 3
+                pab = x[a] + d[a] / (d[a] - d[bb]) * (x[bb] - x[a])
+                pac = x[a] + d[a] / (d[a] - d[c]) * (x[c] - x[a])
+                dp = np.maximum(d, 0.0)
+                pieces.append((np.array([x[a], pab, pac]), np.array([dp[a], 0, 0]), bool(wet[a])))
+                pieces.append((np.array([pab, x[bb], x[c]]), np.array([0, dp[bb], dp[c]]), not wet[a]))
+                pieces.append((np.array([pab, x[c], pac]), np.array([0, dp[c], 0]), not wet[a]))
+            for xs, ds, w in pieces:
+                Fb, Mb, F, M, vol = _patch(xs, ds, w, *(water_args if w else air_args))
+                key = "w" if w else "a"
+                sums["Fb"] += Fb
+                sums["Mb"] += Mb
+                sums["F" + key] += F
+                sums["M" + key] += M
+                sums["vol"] += vol
+        Ic = R @ model.body_inertia[b] @ R.T
+        m = model.body_mass[b]
+        Fb = sums["Fb"]
+        Fw, Tw = _capped(sums["Fw"], sums["Mw"] - np.cross(cm, sums["Fw"]), vcm - u, om, m, Ic, h)
+        Fa, Ta = _capped(sums["Fa"], sums["Ma"] - np.cross(cm, sums["Fa"]), vcm, om, m, Ic, h)
+        out[b, :3] = Fb + Fw + Fa
+        out[b, 3:] = sums["Mb"] - np.cross(cm, Fb) + Tw + Ta
+        vols[b] = sums["vol"]
+    return out, vols, kinds
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_fluid_forces_match_a_float64_reference_of_the_law(seed):
+    """A quadruped (16 capsule and sphere geoms, 1,040 triangles) in a random pose across the surface,
+    with random joint and body velocities, some 2 m from the origin: every body's fluid force,
+    torque about its centre of mass and submerged volume equal an independent float64
+    implementation of the law (each triangle moved to the world and clipped there) to float32
+    precision: 1e-4 of the largest force, of the largest torque, and of the body's volume."""
+    model = tiphys.load_mjcf(QUADRUPED)
+    water = tiphys.Water(level=0.2, current=(0.1, -0.05, 0.0), linear=2.0)
+    sim = tiphys.Simulator(model, 1, water=water)
+    rng = np.random.default_rng(seed)
+    q = sim.qpos()
+    q[0, :3] = (2.0 * rng.standard_normal(), 2.0 * rng.standard_normal(), 0.22 + 0.05 * rng.standard_normal())
+    quat = rng.standard_normal(4)
+    q[0, 3:7] = quat / np.linalg.norm(quat)
+    lo, hi = model.jnt_range[1:, 0], model.jnt_range[1:, 1]
+    q[0, 7:] = rng.uniform(np.maximum(lo, -1.0), np.minimum(hi, 1.0))
+    sim.set_qpos(q)
+    sim.set_qvel(rng.normal(0.0, 1.5, sim.qvel().shape))
+    pos, xmat, com, vel = sim.body_pos()[0], sim.body_xmat()[0], sim.body_com()[0], sim.body_velocity()[0]
+    sim.step(1)  # the fluid stage runs on the state before the step
+    ref, vol, kinds = _reference(model, water, *(a.astype(float) for a in (pos, xmat, com, vel)), model.timestep)
+    got = sim.fluid_force()[0]
+    assert np.all(kinds >= 20), kinds  # across the surface: dry, wet and cut triangles all occur
+    np.testing.assert_array_equal(sim.wet_triangles()[0].sum(), kinds[1] + kinds[2])
+    fscale, tscale = np.abs(ref[:, :3]).max(), np.abs(ref[:, 3:]).max()
+    np.testing.assert_allclose(got[:, :3], ref[:, :3], rtol=0, atol=1e-4 * fscale)
+    np.testing.assert_allclose(got[:, 3:], ref[:, 3:], rtol=0, atol=1e-4 * tscale)
+    np.testing.assert_allclose(sim.submerged_fraction()[0] * sim.body_volume, np.clip(vol, 0, sim.body_volume),
+                               rtol=0, atol=1e-4 * sim.body_volume.max())
+
+
+def test_triangle_rows_are_the_triangles_integrals():
+    """The precomputed rows of random triangles: area, unit normal (perpendicular to the edges,
+    right-handed), centroid with A c = int p dA, Q = int p p^T dA and A c x n, against the edge
+    midpoint rule (exact for polynomials of degree 2 on a triangle), 1e-12 relative."""
+    rng = np.random.default_rng(3)
+    tri = rng.normal(size=(20, 9))
+    rows = triangle_rows(tri)
+    for r, t in zip(rows, tri):
+        a, b, c = t.reshape(3, 3)
+        an = 0.5 * np.cross(b - a, c - a)
+        A = np.linalg.norm(an)
+        mids = np.array([(a + b) / 2, (b + c) / 2, (c + a) / 2])
+        first = A / 3.0 * mids.sum(axis=0)
+        second = A / 3.0 * np.einsum("ki,kj->ij", mids, mids)
+        n = r[TRI_NORMAL:TRI_NORMAL + 3]
+        cen = r[TRI_CENTROID:TRI_CENTROID + 3]
+        Q = np.empty((3, 3))
+        for col, (i, j) in enumerate([(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)]):
+            Q[i, j] = Q[j, i] = r[TRI_SECOND + col]
+        assert r[TRI_AREA] == pytest.approx(A, rel=1e-12)
+        np.testing.assert_allclose(n, an / A, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(A * cen, first, rtol=0, atol=1e-12 * np.abs(first).max())
+        np.testing.assert_allclose(Q, second, rtol=0, atol=1e-12 * np.abs(second).max())
+        np.testing.assert_allclose(r[TRI_AREA_MOMENT:TRI_AREA_MOMENT + 3], A * np.cross(cen, n), rtol=1e-12)
+    assert triangle_rows(np.zeros((1, 9)))[0, TRI_AREA] == 0.0  # degenerate: skipped by the fluid stage
