@@ -28,11 +28,11 @@ FL_AIR_CD, FL_AIR_CF = 10, 11
 FL_N = 12
 # columns of the model's per-triangle rows (body frame): the vertices, then what the fluid stage
 # needs for a triangle wholly under water or wholly in air, precomputed: area A (0 if degenerate),
-# unit outward normal n, centroid c, the second moment of area Q = int p p^T dA (xx, yy, zz, xy, xz,
-# yz) and A c x n. The depth field is linear, so a wholly wet triangle's pressure integrals are
+# unit outward normal n, centroid c, n x Q with Q = int p p^T dA its second moment of area (3x3, row
+# by row) and A c x n. The depth field is linear, so a wholly wet triangle's pressure integrals are
 # linear in these (kernels/fluid.py); only triangles cut by the waterline need their vertices.
-TRI_VERTS, TRI_AREA, TRI_NORMAL, TRI_CENTROID, TRI_SECOND, TRI_AREA_MOMENT = 0, 9, 10, 13, 16, 22
-TRI_N = 25
+TRI_VERTS, TRI_AREA, TRI_NORMAL, TRI_CENTROID, TRI_NXQ, TRI_AREA_MOMENT = 0, 9, 10, 13, 16, 25
+TRI_N = 28
 
 
 @dataclass(frozen=True)
@@ -153,7 +153,7 @@ def triangle_rows(tri: np.ndarray) -> np.ndarray:
     rows[:, TRI_AREA] = A
     rows[:, TRI_NORMAL:TRI_NORMAL + 3] = n
     rows[:, TRI_CENTROID:TRI_CENTROID + 3] = c
-    rows[:, TRI_SECOND:TRI_SECOND + 6] = Q[:, [0, 1, 2, 0, 0, 1], [0, 1, 2, 1, 2, 2]]
+    rows[:, TRI_NXQ:TRI_NXQ + 9] = np.cross(n[:, :, None], Q, axisa=1, axisb=1, axisc=1).reshape(-1, 9)
     rows[:, TRI_AREA_MOMENT:TRI_AREA_MOMENT + 3] = A[:, None] * np.cross(c, n)
     return rows
 

@@ -11,7 +11,7 @@ from tiphys.water import (
     TRI_AREA_MOMENT,
     TRI_CENTROID,
     TRI_NORMAL,
-    TRI_SECOND,
+    TRI_NXQ,
     surface_triangles,
     triangle_rows,
 )
@@ -140,8 +140,9 @@ def test_fluid_forces_match_a_float64_reference_of_the_law(seed):
 
 def test_triangle_rows_are_the_triangles_integrals():
     """The precomputed rows of random triangles: area, unit normal (perpendicular to the edges,
-    right-handed), centroid with A c = int p dA, Q = int p p^T dA and A c x n, against the edge
-    midpoint rule (exact for polynomials of degree 2 on a triangle), 1e-12 relative."""
+    right-handed), centroid with A c = int p dA, n x Q with Q = int p p^T dA (so that (n x Q) r =
+    n x (Q r)), and A c x n, against the edge midpoint rule (exact for polynomials of degree 2 on
+    a triangle), 1e-12 relative."""
     rng = np.random.default_rng(3)
     tri = rng.normal(size=(20, 9))
     rows = triangle_rows(tri)
@@ -154,12 +155,11 @@ def test_triangle_rows_are_the_triangles_integrals():
         second = A / 3.0 * np.einsum("ki,kj->ij", mids, mids)
         n = r[TRI_NORMAL:TRI_NORMAL + 3]
         cen = r[TRI_CENTROID:TRI_CENTROID + 3]
-        Q = np.empty((3, 3))
-        for col, (i, j) in enumerate([(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)]):
-            Q[i, j] = Q[j, i] = r[TRI_SECOND + col]
+        nxq = r[TRI_NXQ:TRI_NXQ + 9].reshape(3, 3)
         assert r[TRI_AREA] == pytest.approx(A, rel=1e-12)
         np.testing.assert_allclose(n, an / A, rtol=0, atol=1e-12)
         np.testing.assert_allclose(A * cen, first, rtol=0, atol=1e-12 * np.abs(first).max())
-        np.testing.assert_allclose(Q, second, rtol=0, atol=1e-12 * np.abs(second).max())
+        for v in np.eye(3):
+            np.testing.assert_allclose(nxq @ v, np.cross(n, second @ v), rtol=0, atol=1e-12 * np.abs(second).max())
         np.testing.assert_allclose(r[TRI_AREA_MOMENT:TRI_AREA_MOMENT + 3], A * np.cross(cen, n), rtol=1e-12)
     assert triangle_rows(np.zeros((1, 9)))[0, TRI_AREA] == 0.0  # degenerate: skipped by the fluid stage

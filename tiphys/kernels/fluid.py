@@ -3,9 +3,10 @@
 Everything is done in each body's own frame, where its triangles do not move: the depth below the
 surface is a linear field there, d(p) = L - r3.p (L the body origin's depth, r3 the world's up
 axis seen from the body). A triangle wholly under water or wholly in air then needs only the
-rows water.triangle_rows precomputed (area A, normal n, centroid c, second moment Q): its pressure
-force is -rho g A dbar n and its moment about the body origin -rho g (L A c x n - (Q r3) x n),
-exactly the integrals of the law; drag acts at the centroid. A triangle cut by the waterline is
+rows water.triangle_rows precomputed (area A, normal n, centroid c, n x Q with Q the second
+moment, A c x n): its pressure force is -rho g A dbar n and its moment about the body origin
+-rho g (L A c x n + (n x Q) r3), exactly the integrals of the law, so a body sums the constants
+of its wholly wet triangles and applies L and r3 once; drag acts at the centroid. A triangle cut by the waterline is
 clipped exactly into at most two wet and two dry sub-triangles, each integrated in closed form
 (func_patch). Forces are reduced per body by the thread that owns the world (no atomics), turned
 into the world once per body, and taken about the centre of mass through the short arm from the
@@ -32,7 +33,7 @@ from ..water import (
     TRI_AREA_MOMENT,
     TRI_CENTROID,
     TRI_NORMAL,
-    TRI_SECOND,
+    TRI_NXQ,
 )
 from .spatial import mat3, vec3
 
@@ -111,6 +112,7 @@ def func_fluid(w, h, body_i: ti.template(), body_f: ti.template(), world_f: ti.t
         # body frame sums: int d n dA and int d p x n dA (wet parts), water drag and air drag force
         # and moment about the body origin
         sF, sM, fw, mw, fa, ma = vec3(0.0), vec3(0.0), vec3(0.0), vec3(0.0), vec3(0.0), vec3(0.0)
+        sK, sX = vec3(0.0), mat3(0.0)  # wholly wet triangles: sums of A c x n and of n x Q
         adr = body_tri[b, 0]
         for t in range(adr, adr + body_tri[b, 1]):
             p0 = vec3(tri[t, 0], tri[t, 1], tri[t, 2])
@@ -159,12 +161,11 @@ def func_fluid(w, h, body_i: ti.template(), body_f: ti.template(), world_f: ti.t
                 c = vec3(tri[t, TRI_CENTROID], tri[t, TRI_CENTROID + 1], tri[t, TRI_CENTROID + 2])
                 if nwet == 3:
                     sF += A * (d0 + d1 + d2) / 3.0 * n
-                    q = TRI_SECOND
-                    Qr = vec3(tri[t, q] * r3[0] + tri[t, q + 3] * r3[1] + tri[t, q + 4] * r3[2],
-                              tri[t, q + 3] * r3[0] + tri[t, q + 1] * r3[1] + tri[t, q + 5] * r3[2],
-                              tri[t, q + 4] * r3[0] + tri[t, q + 5] * r3[1] + tri[t, q + 2] * r3[2])
-                    k = vec3(tri[t, TRI_AREA_MOMENT], tri[t, TRI_AREA_MOMENT + 1], tri[t, TRI_AREA_MOMENT + 2])
-                    sM += L * k - Qr.cross(n)
+                    # the moment is linear in the triangle's constants: summed first, applied per body
+                    for i in ti.static(range(3)):
+                        sK[i] += tri[t, TRI_AREA_MOMENT + i]
+                        for j in ti.static(range(3)):
+                            sX[i, j] += tri[t, TRI_NXQ + 3 * i + j]
                     F = func_drag(c, A, n, om_b, vw_b, kd_w, kf_w, lin)
                     fw += F
                     mw += c.cross(F)
@@ -172,6 +173,7 @@ def func_fluid(w, h, body_i: ti.template(), body_f: ti.template(), world_f: ti.t
                     F = func_drag(c, A, n, om_b, va_b, kd_a, kf_a, 0.0)
                     fa += F
                     ma += c.cross(F)
+        sM += L * sK + sX @ r3  # int d p x n dA = L A c x n + (n x Q) r3 for d = L - r3.p
         # into the world, about the centre of mass through the short arm from the body origin
         cm = xipos[w, b]
         arm = o - cm
