@@ -434,6 +434,8 @@ def cmd_show(a) -> int:
 
 def cmd_reproduce(a) -> int:
     """Every experiment of the report end to end: evolve, compose, evaluate, render, DIR/report.md."""
+    from tqdm import tqdm
+
     import tiphys
     from evolution.quiet import stdout_to_stderr
     from evolution.reproduce import reproduce
@@ -441,12 +443,24 @@ def cmd_reproduce(a) -> int:
     with stdout_to_stderr():
         tiphys.init(a.arch)
     t0 = time.perf_counter()
+    bar = []  # one bar over every generation of the run, made at the first call
 
     def log(msg):
-        print(f"[{time.perf_counter() - t0:7.0f} s] {msg}", file=sys.stderr, flush=True)
+        tqdm.write(f"[{time.perf_counter() - t0:7.0f} s] {msg}", file=sys.stderr)
+
+    def progress(done, total, label):
+        if not bar:
+            # the work is simulated dog-seconds (population x conditions x episode), so the time
+            # left is estimated from how fast this machine simulates, not from generations of any size
+            bar.append(tqdm(total=total, initial=done, desc="reproduce", unit="dog-s", unit_scale=True,
+                            file=sys.stderr))
+        bar[0].update(done - bar[0].n)
+        bar[0].set_postfix_str(label)
 
     with stdout_to_stderr():
-        res = reproduce(a.out, quick=a.quick, seed=a.seed, arch=a.arch, log=log)
+        res = reproduce(a.out, quick=a.quick, seed=a.seed, arch=a.arch, log=log, progress=progress)
+    if bar:
+        bar[0].close()
     print(f"wrote {os.path.join(a.out, 'report.md')} ({len(res['experiments'])} behaviours, "
           f"{len(res['compositions'])} compositions, {res['wall_s'] / 60:.1f} min); videos in "
           f"{os.path.join(a.out, 'videos')}, figures in {os.path.join(a.out, 'figures')}")

@@ -88,7 +88,59 @@ def experiment_configs(e: Experiment, runs_dir: str, quick: bool, seed: int = 0,
     return cfgs
 
 
-def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str = "cpu", log=print) -> dict:
+def _tuning(r, quick: bool, seed: int):
+    """A composition's tuning recipe as reproduce runs it: seeds offset by ``seed``; toy sizes if quick."""
+    r = replace(r, seed=seed + r.seed, then=tuple(replace(st, seed=seed + st.seed) for st in r.then))
+    if quick:
+        r = replace(r, population=4, generations=1, then=tuple(replace(st, generations=1) for st in r.then))
+    return r
+
+
+def _tuning_dirs(r, d: str) -> list:
+    """Run directories of a tuning's stages (evolution.tune.tune_recipe's layout)."""
+    n = len(r.stages())
+    return [d] if n == 1 else [os.path.join(d, f"stage-{k + 1}") for k in range(n)]
+
+
+def _generations_done(d: str, gens: int) -> int:
+    """Generations already run in the stage directory d: all once it has a summary, else its log's lines."""
+    if os.path.exists(os.path.join(d, "summary.json")):
+        return gens
+    path = os.path.join(d, "log.jsonl")
+    if not os.path.exists(path):
+        return 0
+    with open(path, encoding="utf-8") as f:
+        return min(sum(1 for line in f if line.strip()), gens)
+
+
+def plan(out: str, quick: bool = False, seed: int = 0, arch: str = "cpu") -> list:
+    """Every evolution stage reproduce runs, in order, the behaviours' then the compositions'
+    tunings: (label, run directory, generations, simulated dog-seconds per generation: population x
+    training conditions x episode), the last as the measure of work for the progress bar."""
+    from .compose import load_composition
+    from .tasks import get_task
+
+    runs, rows = os.path.join(out, "runs"), []
+    for e in EXPERIMENTS:
+        cfgs, dirs = experiment_configs(e, runs, quick, seed, arch), stage_dirs(e, runs)
+        task = get_task(e.task)
+        for k, (c, d) in enumerate(zip(cfgs, dirs)):
+            work = c.population * len(task.train) * (c.episode_s or task.duration_s)
+            rows.append((f"{e.task} {k + 1}/{len(cfgs)}", d, c.generations, work))
+    for name in ("land", "water"):
+        comp = load_composition(name)
+        for r in comp.tuned:
+            r = _tuning(r, quick, seed)
+            dirs = _tuning_dirs(r, os.path.join(runs, f"compose-{name}-{r.behaviour}"))
+            work = r.population * len(comp.train) * (2 * QUICK["episode_s"] if quick else comp.duration_s)
+            rows += [(f"{name}: tune {r.behaviour} {k + 1}/{len(dirs)}", d, st.generations, work)
+                     for k, (st, d) in enumerate(zip(r.stages(), dirs))]
+    return rows
+
+
+def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str = "cpu", log=print, progress=None) -> dict:
+    """``progress(done, total, label)``, if given, is called at the start and after every generation
+    of every evolution and tuning, with generations counted over the whole run (resumes included)."""
     from renders import figures as F
     from renders.recording import collect_worlds, record_worlds
     from renders.video import write_video
@@ -103,6 +155,20 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str = "cpu", l
     for d in (runs, videos, figs):
         os.makedirs(d, exist_ok=True)
     size = dict(width=320, height=180, fps=10.0) if quick else {}
+    stages = plan(out, quick, seed, arch)
+    total = sum(g * work for _, _, g, work in stages)
+    count = [sum(_generations_done(d, g) * work for _, d, g, work in stages)]
+    cost = {d: (lab, work) for lab, d, _, work in stages}
+
+    def ticker(label, work):
+        def tick(_m):
+            count[0] += work
+            if progress:
+                progress(count[0], total, label)
+        return tick
+
+    if progress:
+        progress(count[0], total, "starting")
     rows = []
     for k, e in enumerate(EXPERIMENTS):
         cfgs, dirs = experiment_configs(e, runs, quick, seed, arch), stage_dirs(e, runs)
@@ -117,7 +183,7 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str = "cpu", l
                 with open(os.path.join(d, "summary.json"), encoding="utf-8") as f:
                     s = json.load(f)
             else:
-                s = evolve(c, d, resume=os.path.exists(os.path.join(d, "checkpoint.npz")))
+                s = evolve(c, d, resume=os.path.exists(os.path.join(d, "checkpoint.npz")), progress=ticker(*cost[d]))
             wall += s["wall_s"]
         task, spec, genome = load_behaviour(run_dir)
         if quick:
@@ -148,10 +214,10 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str = "cpu", l
             if not os.path.exists(os.path.join(d, "summary.json")):
                 log(f"composition {name}: tuning {r.behaviour} inside it (from {r.start}, "
                     f"{len(r.stages())} stage(s))")
-                r = replace(r, seed=seed + r.seed, then=tuple(replace(st, seed=seed + st.seed) for st in r.then))
-                if quick:
-                    r = replace(r, population=4, generations=1, then=tuple(replace(st, generations=1) for st in r.then))
-                tune_recipe(comp, r, d, resume=True, start=dict(comp.behaviours)[r.behaviour])  # mapped above
+                r = _tuning(r, quick, seed)
+                work = cost[_tuning_dirs(r, d)[0]][1]  # every stage of a tuning costs the same per generation
+                tune_recipe(comp, r, d, resume=True, start=dict(comp.behaviours)[r.behaviour],  # mapped above
+                            progress=ticker(f"{name}: tune {r.behaviour}", work))
             tuning_s += _tuning_wall(d)
             comp = replace(comp, behaviours=tuple((b, os.path.join(d, "best.npz") if b == r.behaviour else src)
                                                   for b, src in comp.behaviours))
