@@ -454,8 +454,8 @@ def cmd_reproduce(a) -> int:
             # left is estimated from how fast this machine simulates, not from generations of any size
             bar.append(tqdm(total=total, initial=done, desc="reproduce", unit="dog-s", unit_scale=True,
                             file=sys.stderr))
+        bar[0].set_postfix_str(label, refresh=False)
         bar[0].update(done - bar[0].n)
-        bar[0].set_postfix_str(label)
 
     with stdout_to_stderr():
         res = reproduce(a.out, quick=a.quick, seed=a.seed, arch=a.arch, log=log, progress=progress)
