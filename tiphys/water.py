@@ -29,10 +29,11 @@ FL_N = 12
 # columns of the model's per-triangle rows (body frame): the vertices, then what the fluid stage
 # needs for a triangle wholly under water or wholly in air, precomputed: area A (0 if degenerate),
 # unit outward normal n, centroid c, n x Q with Q = int p p^T dA its second moment of area (3x3, row
-# by row) and A c x n. The depth field is linear, so a wholly wet triangle's pressure integrals are
-# linear in these (kernels/fluid.py); only triangles cut by the waterline need their vertices.
-TRI_VERTS, TRI_AREA, TRI_NORMAL, TRI_CENTROID, TRI_NXQ, TRI_AREA_MOMENT = 0, 9, 10, 13, 16, 25
-TRI_N = 28
+# by row), A c x n, and the largest distance of a corner from c (a little over, for rounding). The
+# depth field is linear, so a wholly wet triangle's pressure integrals are linear in these
+# (kernels/fluid.py); only triangles within that distance of the surface need their corners.
+TRI_VERTS, TRI_AREA, TRI_NORMAL, TRI_CENTROID, TRI_NXQ, TRI_AREA_MOMENT, TRI_RADIUS = 0, 9, 10, 13, 16, 25, 28
+TRI_N = 29
 
 
 @dataclass(frozen=True)
@@ -155,6 +156,8 @@ def triangle_rows(tri: np.ndarray) -> np.ndarray:
     rows[:, TRI_CENTROID:TRI_CENTROID + 3] = c
     rows[:, TRI_NXQ:TRI_NXQ + 9] = np.cross(n[:, :, None], Q, axisa=1, axisb=1, axisc=1).reshape(-1, 9)
     rows[:, TRI_AREA_MOMENT:TRI_AREA_MOMENT + 3] = A[:, None] * np.cross(c, n)
+    rad = np.linalg.norm(p - c[:, None, :], axis=2).max(axis=1)
+    rows[:, TRI_RADIUS] = rad * (1.0 + 1e-4) + 1e-7  # float32 corners and centroid must stay inside
     return rows
 
 

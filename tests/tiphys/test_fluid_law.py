@@ -12,6 +12,7 @@ from tiphys.water import (
     TRI_CENTROID,
     TRI_NORMAL,
     TRI_NXQ,
+    TRI_RADIUS,
     surface_triangles,
     triangle_rows,
 )
@@ -142,7 +143,7 @@ def test_triangle_rows_are_the_triangles_integrals():
     """The precomputed rows of random triangles: area, unit normal (perpendicular to the edges,
     right-handed), centroid with A c = int p dA, n x Q with Q = int p p^T dA (so that (n x Q) r =
     n x (Q r)), and A c x n, against the edge midpoint rule (exact for polynomials of degree 2 on
-    a triangle), 1e-12 relative."""
+    a triangle), 1e-12 relative; the radius just over the farthest corner's distance from c."""
     rng = np.random.default_rng(3)
     tri = rng.normal(size=(20, 9))
     rows = triangle_rows(tri)
@@ -162,4 +163,6 @@ def test_triangle_rows_are_the_triangles_integrals():
         for v in np.eye(3):
             np.testing.assert_allclose(nxq @ v, np.cross(n, second @ v), rtol=0, atol=1e-12 * np.abs(second).max())
         np.testing.assert_allclose(r[TRI_AREA_MOMENT:TRI_AREA_MOMENT + 3], A * np.cross(cen, n), rtol=1e-12)
+        far = np.linalg.norm(t.reshape(3, 3) - cen, axis=1).max()
+        assert far < r[TRI_RADIUS] < 1.001 * far  # every corner within it: the centroid's depth can decide
     assert triangle_rows(np.zeros((1, 9)))[0, TRI_AREA] == 0.0  # degenerate: skipped by the fluid stage

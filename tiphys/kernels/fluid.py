@@ -6,7 +6,9 @@ axis seen from the body). A triangle wholly under water or wholly in air then ne
 rows water.triangle_rows precomputed (area A, normal n, centroid c, n x Q with Q the second
 moment, A c x n): its pressure force is -rho g A dbar n and its moment about the body origin
 -rho g (L A c x n + (n x Q) r3), exactly the integrals of the law, so a body sums the constants
-of its wholly wet triangles and applies L and r3 once; drag acts at the centroid. A triangle cut by the waterline is
+of its wholly wet triangles and applies L and r3 once; drag acts at the centroid. The centroid's
+depth settles whether a triangle is wholly wet or dry unless the surface passes within the
+triangle's radius (precomputed), and only then are its corners read. A triangle cut by the waterline is
 clipped exactly into at most two wet and two dry sub-triangles, each integrated in closed form
 (func_patch). Forces are reduced per body by the thread that owns the world (no atomics), turned
 into the world once per body, and taken about the centre of mass through the short arm from the
@@ -34,6 +36,7 @@ from ..water import (
     TRI_CENTROID,
     TRI_NORMAL,
     TRI_NXQ,
+    TRI_RADIUS,
 )
 from .spatial import mat3, vec3
 
@@ -115,14 +118,23 @@ def func_fluid(w, h, body_i: ti.template(), body_f: ti.template(), world_f: ti.t
         sK, sX = vec3(0.0), mat3(0.0)  # wholly wet triangles: sums of A c x n and of n x Q
         adr = body_tri[b, 0]
         for t in range(adr, adr + body_tri[b, 1]):
-            p0 = vec3(tri[t, 0], tri[t, 1], tri[t, 2])
-            p1 = vec3(tri[t, 3], tri[t, 4], tri[t, 5])
-            p2 = vec3(tri[t, 6], tri[t, 7], tri[t, 8])
-            d0, d1, d2 = L - r3.dot(p0), L - r3.dot(p1), L - r3.dot(p2)
-            nwet = (1 if d0 > 0 else 0) + (1 if d1 > 0 else 0) + (1 if d2 > 0 else 0)
+            A = tri[t, TRI_AREA]
+            c = vec3(tri[t, TRI_CENTROID], tri[t, TRI_CENTROID + 1], tri[t, TRI_CENTROID + 2])
+            dbar = L - r3.dot(c)  # the mean of the corners' depths (the field is linear)
+            rad = tri[t, TRI_RADIUS]
+            # no corner is farther than rad from the centroid: the centroid's depth alone settles
+            # most triangles, and only those within rad of the surface need their corners
+            nwet = 3 if dbar > 0 else 0
+            p0, p1, p2 = vec3(0.0), vec3(0.0), vec3(0.0)
+            d0, d1, d2 = dbar, dbar, dbar
+            if ti.abs(dbar) <= rad:
+                p0 = vec3(tri[t, 0], tri[t, 1], tri[t, 2])
+                p1 = vec3(tri[t, 3], tri[t, 4], tri[t, 5])
+                p2 = vec3(tri[t, 6], tri[t, 7], tri[t, 8])
+                d0, d1, d2 = L - r3.dot(p0), L - r3.dot(p1), L - r3.dot(p2)
+                nwet = (1 if d0 > 0 else 0) + (1 if d1 > 0 else 0) + (1 if d2 > 0 else 0)
             if store_wet:
                 wet[w, t] = 1 if nwet > 0 else 0
-            A = tri[t, TRI_AREA]
             if nwet == 1 or nwet == 2:
                 # the odd vertex first, keeping the winding: a (b, c) in cyclic order
                 xa, xb, xc, da, db, dc = p0, p1, p2, d0, d1, d2
@@ -158,9 +170,8 @@ def func_fluid(w, h, body_i: ti.template(), body_f: ti.template(), world_f: ti.t
                     mw += M2 + M3
             elif A > 0:
                 n = vec3(tri[t, TRI_NORMAL], tri[t, TRI_NORMAL + 1], tri[t, TRI_NORMAL + 2])
-                c = vec3(tri[t, TRI_CENTROID], tri[t, TRI_CENTROID + 1], tri[t, TRI_CENTROID + 2])
                 if nwet == 3:
-                    sF += A * (d0 + d1 + d2) / 3.0 * n
+                    sF += A * dbar * n
                     # the moment is linear in the triangle's constants: summed first, applied per body
                     for i in ti.static(range(3)):
                         sK[i] += tri[t, TRI_AREA_MOMENT + i]
