@@ -8,8 +8,8 @@ moment, A c x n): its pressure force is -rho g A dbar n and its moment about the
 -rho g (L A c x n + (n x Q) r3), exactly the integrals of the law, so a body sums the constants
 of its wholly wet triangles and applies L and r3 once; drag acts at the centroid. The centroid's
 depth settles whether a triangle is wholly wet or dry unless the surface passes within the
-triangle's radius (precomputed), and only then are its corners read. A triangle cut by the waterline is
-clipped exactly into at most two wet and two dry sub-triangles, each integrated in closed form
+triangle's radius (precomputed); only then are its corners read. A triangle cut by the waterline
+is clipped exactly into at most two wet and two dry sub-triangles, each integrated in closed form
 (func_patch). Forces are reduced per body by the thread that owns the world (no atomics), turned
 into the world once per body, and taken about the centre of mass through the short arm from the
 body origin. Drag is capped per body so that its impulse in one step cannot reverse the body's
