@@ -441,7 +441,7 @@ def cmd_reproduce(a) -> int:
     from evolution.reproduce import reproduce
 
     with stdout_to_stderr():
-        tiphys.init(a.arch)
+        tiphys.init(a.arch, threads=a.threads)
     t0 = time.perf_counter()
     bar = []  # one bar over every generation of the run, made at the first call
 
@@ -458,9 +458,13 @@ def cmd_reproduce(a) -> int:
         bar[0].update(done - bar[0].n)
 
     with stdout_to_stderr():
-        res = reproduce(a.out, quick=a.quick, seed=a.seed, arch=a.arch, log=log, progress=progress)
+        res = reproduce(a.out, quick=a.quick, seed=a.seed, arch=a.arch, log=log, progress=progress, part=a.part)
     if bar:
         bar[0].close()
+    if a.part:
+        print(f"{a.part}: evolved and tuned in {a.out} ({res['wall_s'] / 60:.1f} min); "
+              "run without --part for the report")
+        return 0
     print(f"wrote {os.path.join(a.out, 'report.md')} ({len(res['experiments'])} behaviours, "
           f"{len(res['compositions'])} compositions, {res['wall_s'] / 60:.1f} min); videos in "
           f"{os.path.join(a.out, 'videos')}, figures in {os.path.join(a.out, 'figures')}")
@@ -644,6 +648,10 @@ def build_parser() -> argparse.ArgumentParser:
     rr.add_argument("--quick", action="store_true", help="toy sizes, in minutes (not results)")
     rr.add_argument("--seed", type=int, default=0)
     rr.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
+    rr.add_argument("--part", choices=["land", "water"],
+                    help="evolve and tune only this half (to share the work between two processes or machines "
+                         "on the same --out); then run without --part for the videos, compositions and report")
+    rr.add_argument("--threads", type=int, help="CPU threads (default: all cores; 1 each for two --part runs)")
     ab = sub.add_parser("ablate", help=cmd_ablate.__doc__)
     ab.add_argument("what", help="a behaviour (run directory or shipped name); with --evolve also a task name")
     ab.add_argument("--grid", action="append", default=[], help="NAME=V1,V2,... (repeatable); see docs/ablations.md")

@@ -113,21 +113,37 @@ def _generations_done(d: str, gens: int) -> int:
         return min(sum(1 for line in f if line.strip()), gens)
 
 
-def plan(out: str, quick: bool = False, seed: int = 0, arch: str = "cpu") -> list:
-    """Every evolution stage reproduce runs, in order, the behaviours' then the compositions'
-    tunings: (label, run directory, generations, simulated dog-seconds per generation: population x
-    training conditions x episode), the last as the measure of work for the progress bar."""
+PARTS = ("land", "water")
+
+
+def _in_part(task: str, part) -> bool:
+    from .tasks import get_task
+
+    return part is None or get_task(task).env == part
+
+
+def _compositions(part) -> list:
+    from .compose import load_composition
+
+    return [n for n in ("land", "water") if part is None or load_composition(n).env == part]
+
+
+def plan(out: str, quick: bool = False, seed: int = 0, arch: str = "cpu", part=None) -> list:
+    """Every evolution stage reproduce runs (of ``part``'s tasks and composition only, if given), in
+    order, the behaviours' then the compositions' tunings: (label, run directory, generations,
+    simulated dog-seconds per generation: population x training conditions x episode), the last as
+    the measure of work for the progress bar."""
     from .compose import load_composition
     from .tasks import get_task
 
     runs, rows = os.path.join(out, "runs"), []
-    for e in EXPERIMENTS:
+    for e in [e for e in EXPERIMENTS if _in_part(e.task, part)]:
         cfgs, dirs = experiment_configs(e, runs, quick, seed, arch), stage_dirs(e, runs)
         task = get_task(e.task)
         for k, (c, d) in enumerate(zip(cfgs, dirs)):
             work = c.population * len(task.train) * (c.episode_s or task.duration_s)
             rows.append((f"{e.task} {k + 1}/{len(cfgs)}", d, c.generations, work))
-    for name in ("land", "water"):
+    for name in _compositions(part):
         comp = load_composition(name)
         for r in comp.tuned:
             r = _tuning(r, quick, seed)
@@ -138,9 +154,15 @@ def plan(out: str, quick: bool = False, seed: int = 0, arch: str = "cpu") -> lis
     return rows
 
 
-def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str = "cpu", log=print, progress=None) -> dict:
+def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str = "cpu", log=print, progress=None,
+              part=None) -> dict:
     """``progress(done, total, label)``, if given, is called at the start and after every generation
-    of every evolution and tuning, with generations counted over the whole run (resumes included)."""
+    of every evolution and tuning, with generations counted over the whole run (resumes included).
+    ``part`` ("land" or "water") evolves and tunes only that half's behaviours and composition, and
+    renders and reports nothing: two processes or machines can share the work on the same DIR (its
+    run directories are disjoint), then a run without ``part`` finds them done and does the rest."""
+    if part is not None and part not in PARTS:
+        raise ValueError(f"reproduce: part must be one of {', '.join(PARTS)}, not {part!r}")
     from renders import figures as F
     from renders.recording import collect_worlds, record_worlds
     from renders.video import write_video
@@ -155,7 +177,7 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str = "cpu", l
     for d in (runs, videos, figs):
         os.makedirs(d, exist_ok=True)
     size = dict(width=320, height=180, fps=10.0) if quick else {}
-    stages = plan(out, quick, seed, arch)
+    stages = plan(out, quick, seed, arch, part)
     total = sum(g * work for _, _, g, work in stages)
     count = [sum(_generations_done(d, g) * work for _, d, g, work in stages)]
     cost = {d: (lab, work) for lab, d, _, work in stages}
@@ -171,6 +193,8 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str = "cpu", l
         progress(count[0], total, "starting")
     rows = []
     for k, e in enumerate(EXPERIMENTS):
+        if not _in_part(e.task, part):
+            continue
         cfgs, dirs = experiment_configs(e, runs, quick, seed, arch), stage_dirs(e, runs)
         cfg, run_dir = cfgs[-1], dirs[-1]
         done = os.path.exists(os.path.join(run_dir, "summary.json"))
@@ -185,6 +209,8 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str = "cpu", l
             else:
                 s = evolve(c, d, resume=os.path.exists(os.path.join(d, "checkpoint.npz")), progress=ticker(*cost[d]))
             wall += s["wall_s"]
+        if part is not None:
+            continue  # evolution only: videos, figures and the report come from a run without part
         task, spec, genome = load_behaviour(run_dir)
         if quick:
             task = replace(task, duration_s=cfg.episode_s)
@@ -202,7 +228,7 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str = "cpu", l
                      "dog_steps_per_s": s["dog_steps_per_s"], "video": os.path.relpath(video, out),
                      "figures": [os.path.relpath(p, out) for p in written if p.endswith(".png")]})
     comps, tuning_s = [], 0.0
-    for name in ("land", "water"):
+    for name in _compositions(part):
         comp = load_composition(name)
         recipes = {r.behaviour: r for r in comp.tuned}
         comp = replace(comp, behaviours=tuple((b, os.path.join(runs, recipes[b].start if b in recipes else src))
@@ -221,6 +247,8 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str = "cpu", l
             tuning_s += _tuning_wall(d)
             comp = replace(comp, behaviours=tuple((b, os.path.join(d, "best.npz") if b == r.behaviour else src)
                                                   for b, src in comp.behaviours))
+        if part is not None:
+            continue
         log(f"composition {name}: {' + '.join(b for b, _ in comp.behaviours)}")
         composer = Composer(comp)
         frames, keep = collect_worlds(composer.ev)
@@ -230,6 +258,10 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str = "cpu", l
         comps.append({"name": name, "success_rate": sum(o["success"] for o in res) / len(res),
                       "conditions": res, "video": os.path.relpath(video, out)})
     wall = time.perf_counter() - t0
+    if part is not None:
+        log(f"{part}: every evolution and tuning done; run reproduce without --part for the videos, "
+            "figures, compositions and report")
+        return {"part": part, "wall_s": round(wall, 1)}
     compute = sum(r["wall_s"] for r in rows) + tuning_s
     report = _report(rows, comps, quick, seed, wall, compute)
     _atomic(os.path.join(out, "report.md"), report)

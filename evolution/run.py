@@ -9,6 +9,7 @@ DIR/summary.json    at the end: success on the evaluation conditions, wall time,
 
 from __future__ import annotations
 
+import fcntl
 import json
 import os
 import time
@@ -65,11 +66,30 @@ def save_best(path, cfg: EvolveConfig, genome, value):
     os.replace(tmp, path)
 
 
-def open_run(opt, out: str, resume: bool):
-    """Create ``out``; with ``resume`` load its checkpoint into ``opt`` and cut the log back to the
-    generations the checkpoint holds, else start an empty log. Returns (checkpoint path, log path,
-    seconds already spent)."""
+_LOCKS: dict = {}  # run directory -> its open lock file, held until the process ends
+
+
+def lock_run(out: str) -> None:
+    """Take ``out``'s lock for this process (again is a no-op); a run directory another live
+    process is evolving raises RuntimeError instead of both writing its checkpoint and log."""
+    key = os.path.realpath(out)
+    if key in _LOCKS:
+        return
     os.makedirs(out, exist_ok=True)
+    f = open(os.path.join(out, ".lock"), "a+", encoding="utf-8")
+    try:
+        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        f.close()
+        raise RuntimeError(f"{out}: another process is evolving this run directory") from None
+    _LOCKS[key] = f
+
+
+def open_run(opt, out: str, resume: bool):
+    """Create and lock ``out`` (lock_run); with ``resume`` load its checkpoint into ``opt`` and cut
+    the log back to the generations the checkpoint holds, else start an empty log. Returns
+    (checkpoint path, log path, seconds already spent)."""
+    lock_run(out)
     ck, log_path = os.path.join(out, "checkpoint.npz"), os.path.join(out, "log.jsonl")
     lines = []
     if resume and os.path.exists(ck):

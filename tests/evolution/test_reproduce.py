@@ -13,16 +13,25 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 
 
 def test_reproduce_quick_writes_the_report_videos_and_figures(tmp_path):
-    """The quick run evolves all nine behaviours, runs both compositions, and writes report.md with
-    one row each, a decodable video per behaviour and composition, and the figures it links, its
-    progress bar reaching 100% of the planned work exactly; a second run finds every behaviour
-    done, does not evolve again, starts its bar at 100%, and reports the same evolution and tuning
-    wall time (the runs' own, summed over stages and resumes)."""
+    """A quick run with --part water evolves and tunes the water half only and renders nothing; the
+    full quick run then finds those done, evolves the rest, runs both compositions, and writes
+    report.md with one row per behaviour, a decodable video per behaviour and composition and the
+    figures it links, its progress bar ending at 100% of the planned work exactly; a second run finds
+    every behaviour done, does not evolve again, starts its bar at 100%, and reports the same
+    evolution and tuning wall time (the runs' own, summed over stages and resumes)."""
     out = tmp_path / "r"
     cmd = [sys.executable, "-m", "evolution.cli", "reproduce", "--quick", "--out", str(out)]
+    water = [e.task for e in EXPERIMENTS if e.task.startswith("swim")]
+    half = subprocess.run(cmd + ["--part", "water", "--threads", "1"], cwd=ROOT, capture_output=True, text=True,
+                          timeout=900)
+    assert half.returncode == 0, half.stderr[-2000:]
+    assert not (out / "report.md").exists() and not list((out / "videos").iterdir())
+    assert sorted(p.name for p in (out / "runs").iterdir() if "stage" not in p.name) == sorted(
+        water + ["compose-water-swim-to-light"])
     r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=900)
     assert r.returncode == 0, r.stderr[-2000:]
-    assert "reproduce:   0%" in r.stderr and "reproduce: 100%" in r.stderr
+    assert r.stderr.count("already done") == len(water)  # the water half was done by the --part run
+    assert "reproduce: 100%" in r.stderr and "reproduce:   0%" not in r.stderr
     report = (out / "report.md").read_text()
     for e in EXPERIMENTS:
         assert f"| {e.task} | 4 | {len(e.stages)} | {len(e.stages)} |" in report  # one generation per stage
@@ -41,3 +50,25 @@ def test_reproduce_quick_writes_the_report_videos_and_figures(tmp_path):
     # the rerun evolves nothing, and still reports the evolutions' own wall time, not its own
     second = json.loads((out / "report.json").read_text())
     assert second["evolution_and_tuning_s"] == first["evolution_and_tuning_s"] > 0
+
+
+def test_a_run_directory_is_evolved_by_one_process_at_a_time(tmp_path):
+    """While this process holds a run directory's lock, another process that tries to evolve it gets
+    a clear error instead of sharing its checkpoint and log; taking it again here is a no-op."""
+    from evolution.run import lock_run
+
+    lock_run(str(tmp_path))
+    lock_run(str(tmp_path))
+    code = f"from evolution.run import lock_run; lock_run({str(tmp_path)!r})"
+    r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert r.returncode != 0 and "another process is evolving this run directory" in r.stderr
+
+
+def test_reproduce_parts_split_the_plan():
+    """--part land and --part water plan disjoint run directories that together are the whole plan."""
+    from evolution.reproduce import plan
+
+    whole, land, water = (plan("D", quick=True, part=p) for p in (None, "land", "water"))
+    assert {d for _, d, _, _ in land}.isdisjoint(d for _, d, _, _ in water)
+    assert sorted(land + water) == sorted(whole)
+    assert all("swim" in d or "water" in d for _, d, _, _ in water)
