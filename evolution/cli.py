@@ -438,7 +438,19 @@ def cmd_reproduce(a) -> int:
 
     import tiphys
     from evolution.quiet import stdout_to_stderr
-    from evolution.reproduce import reproduce
+    from evolution.reproduce import reproduce, status
+
+    if a.status:
+        st = status(a.out, quick=a.quick, seed=a.seed, part=a.part)
+        if a.json:
+            print(json.dumps(st, indent=1))
+            return 0
+        for r in st["stages"]:
+            ok = "" if r.get("success_rate") is None else f"  success {100 * r['success_rate']:.0f}%"
+            print(f"{r['stage']:<34} {r['done']:>3} / {r['generations']:<3} generations{ok}")
+        print(f"{100 * st['fraction']:.0f}% of the planned work ({st['work_done']:,.0f} of {st['work_total']:,.0f} "
+              f"simulated dog-seconds); report.md {'written' if st['report'] else 'not yet written'}")
+        return 0
 
     with stdout_to_stderr():
         tiphys.init(a.arch, threads=a.threads)
@@ -652,6 +664,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="evolve and tune only this half (to share the work between two processes or machines "
                          "on the same --out); then run without --part for the videos, compositions and report")
     rr.add_argument("--threads", type=int, help="CPU threads (default: all cores; 1 each for two --part runs)")
+    rr.add_argument("--status", action="store_true", help="print where the run in --out stands and exit")
+    rr.add_argument("--json", action="store_true", help="with --status: as JSON")
     ab = sub.add_parser("ablate", help=cmd_ablate.__doc__)
     ab.add_argument("what", help="a behaviour (run directory or shipped name); with --evolve also a task name")
     ab.add_argument("--grid", action="append", default=[], help="NAME=V1,V2,... (repeatable); see docs/ablations.md")

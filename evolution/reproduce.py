@@ -154,6 +154,24 @@ def plan(out: str, quick: bool = False, seed: int = 0, arch: str = "cpu", part=N
     return rows
 
 
+def status(out: str, quick: bool = False, seed: int = 0, part=None) -> dict:
+    """Where a reproduce run in ``out`` stands, from its files alone (nothing is run): every stage of
+    the plan with its generations done, the finished stages' success rates on their evaluation
+    conditions, and the share of the planned work (simulated dog-seconds) done."""
+    rows, done, total = [], 0.0, 0.0
+    for label, d, gens, work in plan(out, quick, seed, part=part):
+        g = _generations_done(d, gens)
+        row = {"stage": label, "generations": gens, "done": g, "dir": d}
+        path = os.path.join(d, "summary.json")
+        if os.path.exists(path):
+            with open(path, encoding="utf-8") as f:
+                row["success_rate"] = json.load(f).get("success_rate")
+        rows.append(row)
+        done, total = done + g * work, total + gens * work
+    return {"stages": rows, "work_done": done, "work_total": total, "fraction": done / total if total else 1.0,
+            "report": os.path.exists(os.path.join(out, "report.md"))}
+
+
 def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str = "cpu", log=print, progress=None,
               part=None) -> dict:
     """``progress(done, total, label)``, if given, is called at the start and after every generation

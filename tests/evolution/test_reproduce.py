@@ -18,7 +18,8 @@ def test_reproduce_quick_writes_the_report_videos_and_figures(tmp_path):
     report.md with one row per behaviour, a decodable video per behaviour and composition and the
     figures it links, its progress bar ending at 100% of the planned work exactly; a second run finds
     every behaviour done, does not evolve again, starts its bar at 100%, and reports the same
-    evolution and tuning wall time (the runs' own, summed over stages and resumes)."""
+    evolution and tuning wall time (the runs' own, summed over stages and resumes); --status then
+    shows every stage done and the report written."""
     out = tmp_path / "r"
     cmd = [sys.executable, "-m", "evolution.cli", "reproduce", "--quick", "--out", str(out)]
     water = [e.task for e in EXPERIMENTS if e.task.startswith("swim")]
@@ -50,6 +51,9 @@ def test_reproduce_quick_writes_the_report_videos_and_figures(tmp_path):
     # the rerun evolves nothing, and still reports the evolutions' own wall time, not its own
     second = json.loads((out / "report.json").read_text())
     assert second["evolution_and_tuning_s"] == first["evolution_and_tuning_s"] > 0
+    st = subprocess.run(cmd + ["--status", "--json"], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    st = json.loads(st.stdout)
+    assert st["fraction"] == 1.0 and st["report"] and all(r["done"] == r["generations"] for r in st["stages"])
 
 
 def test_a_run_directory_is_evolved_by_one_process_at_a_time(tmp_path):
@@ -62,6 +66,14 @@ def test_a_run_directory_is_evolved_by_one_process_at_a_time(tmp_path):
     code = f"from evolution.run import lock_run; lock_run({str(tmp_path)!r})"
     r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert r.returncode != 0 and "another process is evolving this run directory" in r.stderr
+
+
+def test_reproduce_status_of_a_fresh_directory(tmp_path):
+    """--status reads a run's files only: for an empty --out every stage is at 0 generations."""
+    cmd = [sys.executable, "-m", "evolution.cli", "reproduce", "--quick", "--out", str(tmp_path), "--status"]
+    r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and "0% of the planned work" in r.stdout and "not yet written" in r.stdout
+    assert not list(tmp_path.iterdir())  # nothing created
 
 
 def test_reproduce_parts_split_the_plan():
