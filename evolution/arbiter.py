@@ -12,7 +12,6 @@ end DIR/summary.json (success on the evaluation conditions, the behaviours each 
 
 from __future__ import annotations
 
-import json
 import os
 from dataclasses import dataclass, replace
 
@@ -63,7 +62,7 @@ def evolve_arbiter(comp, out: str, population: int = 16, generations: int = 10, 
     from evolution.optim import make_optimizer
 
     from .compose import Composer, CompositionError
-    from .run import _atomic
+    from .run import finish_run
     from .tune import evolve_candidates
 
     if not comp.train:
@@ -82,5 +81,4 @@ def evolve_arbiter(comp, out: str, population: int = 16, generations: int = 10, 
     summary = {"composition": comp.name, "generations": opt.generation, "evaluations": opt.evaluations,
                "best_fitness": opt.best[1], "success_rate": float(np.mean([o["success"] for o in outcomes])),
                "evaluation_conditions": outcomes, "wall_s": round(wall, 2)}
-    _atomic(os.path.join(out, "summary.json"), json.dumps(summary, indent=1, default=float))
-    return summary
+    return finish_run(out, summary)

@@ -66,12 +66,13 @@ def save_best(path, cfg: EvolveConfig, genome, value):
     os.replace(tmp, path)
 
 
-_LOCKS: dict = {}  # run directory -> its open lock file, held until the process ends
+_LOCKS: dict = {}  # run directory -> its open lock file, held until finish_run (or the process ends)
 
 
 def lock_run(out: str) -> None:
-    """Take ``out``'s lock for this process (again is a no-op); a run directory another live
-    process is evolving raises RuntimeError instead of both writing its checkpoint and log."""
+    """Take ``out``'s lock for this process (again is a no-op) until finish_run; a run directory
+    another live process is evolving raises RuntimeError instead of both writing its checkpoint
+    and log."""
     key = os.path.realpath(out)
     if key in _LOCKS:
         return
@@ -83,6 +84,15 @@ def lock_run(out: str) -> None:
         f.close()
         raise RuntimeError(f"{out}: another process is evolving this run directory") from None
     _LOCKS[key] = f
+
+
+def finish_run(out: str, summary: dict) -> dict:
+    """Write ``out``'s summary.json (atomically), which marks the run finished, and release its lock."""
+    _atomic(os.path.join(out, "summary.json"), json.dumps(summary, indent=1, default=float))
+    f = _LOCKS.pop(os.path.realpath(out), None)
+    if f is not None:
+        f.close()
+    return summary
 
 
 def open_run(opt, out: str, resume: bool):
@@ -145,5 +155,4 @@ def evolve(cfg: EvolveConfig, out: str, resume: bool = False, progress=None, ray
                "best_fitness": opt.best[1], "success_rate": float(np.mean([o["success"] for o in outcomes])),
                "evaluation_conditions": outcomes, "wall_s": round(wall, 2),
                "dog_steps_per_s": round(evaluator.steps_done / max(time.perf_counter() - t0, 1e-9))}
-    _atomic(os.path.join(out, "summary.json"), json.dumps(summary, indent=1))
-    return summary
+    return finish_run(out, summary)

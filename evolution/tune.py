@@ -75,7 +75,7 @@ def evolve_behaviour(comp, name: str, out: str, population: int = 32, generation
 
     from .behaviours import load_behaviour
     from .compose import Composer
-    from .run import _atomic
+    from .run import finish_run
 
     check_tunable(comp, name, population, generations)
     sources = dict(comp.behaviours)
@@ -94,8 +94,7 @@ def evolve_behaviour(comp, name: str, out: str, population: int = 32, generation
                "generations": opt.generation, "evaluations": opt.evaluations, "best_fitness": opt.best[1],
                "success_rate": float(np.mean([o["success"] for o in outcomes])),
                "evaluation_conditions": outcomes, "wall_s": round(wall, 2)}
-    _atomic(os.path.join(out, "summary.json"), json.dumps(summary, indent=1, default=float))
-    return summary
+    return finish_run(out, summary)
 
 
 def tune_recipe(comp, recipe, out: str, resume: bool = False, progress=None, start: str | None = None,

@@ -58,14 +58,19 @@ def test_reproduce_quick_writes_the_report_videos_and_figures(tmp_path):
 
 def test_a_run_directory_is_evolved_by_one_process_at_a_time(tmp_path):
     """While this process holds a run directory's lock, another process that tries to evolve it gets
-    a clear error instead of sharing its checkpoint and log; taking it again here is a no-op."""
-    from evolution.run import lock_run
+    a clear error instead of sharing its checkpoint and log; taking it again here is a no-op; once
+    finish_run has written the summary, the other process can take it."""
+    from evolution.run import finish_run, lock_run
 
     lock_run(str(tmp_path))
     lock_run(str(tmp_path))
     code = f"from evolution.run import lock_run; lock_run({str(tmp_path)!r})"
     r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert r.returncode != 0 and "another process is evolving this run directory" in r.stderr
+    finish_run(str(tmp_path), {"wall_s": 1.0})
+    assert json.loads((tmp_path / "summary.json").read_text()) == {"wall_s": 1.0}
+    r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr[-500:]
 
 
 def test_reproduce_status_of_a_fresh_directory(tmp_path):
