@@ -15,6 +15,7 @@ import numpy as np
 import taichi as ti
 
 import tiphys
+from tiphys.launch import BoundKernel
 from tiphys.rotations import quat_mul
 
 from . import controller as C
@@ -97,6 +98,7 @@ class DogWorlds:
         self._a["cpg_f"].from_numpy(self._cpg_constants().astype(self._np))
         self.use_ann = True
         self.time = 0.0
+        self._control_launch = None
         self.set_lights(fixed(2.0, 0.0))
 
     def _cpg_constants(self) -> np.ndarray:
@@ -164,10 +166,13 @@ class DogWorlds:
     def control_step(self, after_control=None) -> None:
         """One control period: the control kernel, ``after_control(self)`` if given (it may change the
         servo targets, e.g. to blend controllers), then physics_per_control physics steps."""
-        a, d = self._a, self.sim.device_arrays()
-        kernel_control(self.time, self.control_dt, self.cpg_params.substeps, int(self.use_ann), a["dmap"],
-                       a["layers"], a["cpg_f"], a["genome"], a["act"], a["raw"], a["sens"], a["cpg"], a["light_f"],
-                       a["lightpos"], d["qpos"], d["xpos"], d["xmat"], d["subvol"], d["con_i"], d["ncon"], d["ctrl"])
+        if self._control_launch is None:
+            a, d = self._a, self.sim.device_arrays()
+            self._control_launch = BoundKernel(kernel_control, (
+                self.time, self.control_dt, self.cpg_params.substeps, int(self.use_ann), a["dmap"], a["layers"],
+                a["cpg_f"], a["genome"], a["act"], a["raw"], a["sens"], a["cpg"], a["light_f"], a["lightpos"],
+                d["qpos"], d["xpos"], d["xmat"], d["subvol"], d["con_i"], d["ncon"], d["ctrl"]))
+        self._control_launch(self.time, self.control_dt, self.cpg_params.substeps, int(self.use_ann))
         if after_control is not None:
             after_control(self)
         self.sim.step(self.physics_per_control)

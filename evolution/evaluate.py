@@ -14,6 +14,7 @@ import numpy as np
 import tiphys
 from dog.controller import ControllerSpec
 from dog.worlds import DogWorlds
+from tiphys.launch import BoundKernel
 
 from .config import EvolveConfig
 from .kernels import (
@@ -115,17 +116,18 @@ class Evaluator:
         d = self.worlds.sim.device_arrays()
         if hooks is not None:
             hooks.start(self)
+        scalars = [kind, self.fall_after_stand, 0.0, level, self.head, *self.head_axes, self.f1_tilt_weight,
+                   self.f3_head_penalty, bonus, self.task.duration_s if self.f1_stood_ramp and kind == KIND_F1 else 0.0,
+                   self.f1_calm_spin if kind == KIND_F1 else 0.0]
+        accumulate = BoundKernel(kernel_accumulate, (*scalars, self.worlds._a["dmap"], self.worlds._a["sens"],
+                                                     d["qvel"], d["xpos"], d["xmat"], self.worlds._a["lightpos"],
+                                                     self.acc))
         for _ in range(self.n_control):
-            t = self.worlds.time
+            scalars[2] = self.worlds.time  # the time at the start of the period, when the sensors were read
             if hooks is not None:
                 hooks.before(self)
             self.worlds.control_step(None if hooks is None else hooks.after_control)
-            kernel_accumulate(kind, self.fall_after_stand, t, level, self.head, *self.head_axes, self.f1_tilt_weight,
-                              self.f3_head_penalty, bonus,
-                              self.task.duration_s if self.f1_stood_ramp and kind == KIND_F1 else 0.0,
-                              self.f1_calm_spin if kind == KIND_F1 else 0.0, self.worlds._a["dmap"],
-                              self.worlds._a["sens"], d["qvel"], d["xpos"], d["xmat"], self.worlds._a["lightpos"],
-                              self.acc)
+            accumulate(*scalars)
             if on_step is not None:
                 on_step(self)
         self.steps_done += self.n_control * self.worlds.physics_per_control * self.worlds.n_worlds

@@ -13,6 +13,7 @@ import taichi as ti
 from . import backend
 from . import layout as L
 from .config import SolverOptions
+from .launch import BoundKernel
 from .model import Model
 from .pipeline import kernel_forward, kernel_step
 from .water import (
@@ -157,6 +158,7 @@ class Simulator:
         while self._maxv < nv:
             self._maxv *= 2
         self._time = 0.0
+        self._step_launch = None
         self.set_world_params()
         self.reset()
 
@@ -500,13 +502,17 @@ class Simulator:
         n = int(n)
         if n < 0:
             raise ValueError(f"step: n must be non-negative, got {n}")
-        m, s = self._m, self._s
-        kernel_step(n, self._spread, self._maxv, self._opt_f, self._opt_i,
-                    m["body_i"], m["body_f"], m["jnt_i"], m["jnt_f"], m["dof_i"], m["dof_f"], m["geom_i"],
-                    m["geom_f"], m["hull"], m["pair_i"], m["act_i"], m["act_f"], s["world_f"], s["act_w"],
-                    s["qpos"], s["qvel"], s["mom"], s["momvalid"], s["ctrl"], s["qfrc_applied"], s["xfrc"],
-                    s["failed"], s["xpos"], s["xquat"], s["xmat"], s["xipos"], s["cdof"], s["cvel"], s["sdot"],
-                    s["cfrc"], s["binert"], s["crb"], s["M"], s["qfrc"], s["rhs"], s["adiag"], s["vnew"], s["vaux"],
-                    s["act_force"], s["con_f"], s["con_i"], s["ncon"], s["J"], s["Y"], s["row_f"], s["lim_dof"],
-                    s["slot_lam"], m["tri"], m["body_tri"], s["fluid_f"], s["xfrc_fluid"], s["subvol"], s["wet"])
+        if self._step_launch is None:
+            m, s = self._m, self._s
+            self._step_launch = BoundKernel(kernel_step, (
+                n, self._spread, self._maxv, self._opt_f, self._opt_i,
+                m["body_i"], m["body_f"], m["jnt_i"], m["jnt_f"], m["dof_i"], m["dof_f"], m["geom_i"],
+                m["geom_f"], m["hull"], m["pair_i"], m["act_i"], m["act_f"], s["world_f"], s["act_w"],
+                s["qpos"], s["qvel"], s["mom"], s["momvalid"], s["ctrl"], s["qfrc_applied"], s["xfrc"],
+                s["failed"], s["xpos"], s["xquat"], s["xmat"], s["xipos"], s["cdof"], s["cvel"], s["sdot"],
+                s["cfrc"], s["binert"], s["crb"], s["M"], s["qfrc"], s["rhs"], s["adiag"], s["vnew"], s["vaux"],
+                s["act_force"], s["con_f"], s["con_i"], s["ncon"], s["J"], s["Y"], s["row_f"], s["lim_dof"],
+                s["slot_lam"], m["tri"], m["body_tri"], s["fluid_f"], s["xfrc_fluid"], s["subvol"], s["wet"]))
+        # the arrays are allocated once, so the launch is bound to them once (tiphys.launch)
+        self._step_launch(n)
         self._time += n * self.timestep
