@@ -7,12 +7,14 @@ are allocated once), so :class:`BoundKernel` builds the launch context once and,
 rewrites the leading scalar arguments (a step count, the time) before handing it to Taichi's
 launcher. The compiled kernel and the arguments are the same, so the results are bit-identical
 to a plain call (tests/tiphys/test_launch.py). Where Taichi's internals are not the ones this was
-written against, it falls back to the plain call.
+written against, and on a GPU (not checked there yet), it falls back to the plain call.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+
+import taichi as ti
 
 _DISABLED = False  # set by tests to compare against Taichi's own call path
 
@@ -55,6 +57,8 @@ def _bind(kernel, args):
         from taichi.lang.kernel_impl import template
         from taichi.types import primitive_types
 
+        if impl.current_cfg().arch not in (ti.x64, ti.arm64):
+            return False  # checked on the CPU backend only; a GPU takes Taichi's own path
         primal = kernel._primal
         key = primal.ensure_compiled(*args)
         t_kernel = primal.compiled_kernels[key]
