@@ -54,6 +54,7 @@ import taichi as ti
 import tomllib
 
 from dog import light as L
+from tiphys.launch import BoundKernel
 
 from .behaviours import load_behaviour
 from .compose_kernels import (
@@ -379,21 +380,24 @@ class Composer:
         self.active.from_numpy(np.full(self.active.shape, -1, np.int32))
         ev.worlds.sense()
         self.history = []
+        w, d = ev.worlds, ev.worlds.sim.device_arrays()
+        tail = (w._a["sens"], d["qvel"], self.bank, self.active, self.t_switch, d["ctrl"], self.ctrl_hold,
+                w._a["genome"])
+        if self.arbiter is not None:
+            self._arbitrate = BoundKernel(kernel_arbitrate_net, (
+                w.time, self.comp.dwell_s, self.comp.duration_s, len(self.names), self.arbiter.hidden, self.arb,
+                *tail))
+        else:
+            self._arbitrate = BoundKernel(kernel_arbitrate, (w.time, self.comp.dwell_s, self.default, self.rule_i,
+                                                             self.rule_f, *tail))
+        self._blend = BoundKernel(kernel_blend, (w.time, self.comp.blend_s, self.t_switch, self.ctrl_hold, d["ctrl"]))
 
     def before(self, ev):
-        w, d = ev.worlds, ev.worlds.sim.device_arrays()
-        if self.arbiter is not None:
-            kernel_arbitrate_net(w.time, self.comp.dwell_s, self.comp.duration_s, len(self.names), self.arbiter.hidden,
-                                 self.arb, w._a["sens"], d["qvel"], self.bank, self.active, self.t_switch, d["ctrl"],
-                                 self.ctrl_hold, w._a["genome"])
-        else:
-            kernel_arbitrate(w.time, self.comp.dwell_s, self.default, self.rule_i, self.rule_f, w._a["sens"],
-                             d["qvel"], self.bank, self.active, self.t_switch, d["ctrl"], self.ctrl_hold,
-                             w._a["genome"])
+        self._arbitrate(ev.worlds.time)
         self.history.append(self.active.to_numpy().copy())
 
     def after_control(self, worlds):
-        kernel_blend(worlds.time, self.comp.blend_s, self.t_switch, self.ctrl_hold, worlds.sim.device_arrays()["ctrl"])
+        self._blend(worlds.time)
 
     def fitness(self, candidates) -> np.ndarray:
         """(n,) the composition task's fitness (minimisation form; F2 on land, F3 in water), each
