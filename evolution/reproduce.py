@@ -281,7 +281,7 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str = "cpu", l
             "figures, compositions and report")
         return {"part": part, "wall_s": round(wall, 1)}
     compute = sum(r["wall_s"] for r in rows) + tuning_s
-    report = _report(rows, comps, quick, seed, wall, compute)
+    report = _report(rows, comps, quick, seed, wall, compute, _stage_rows(out, quick, seed))
     _atomic(os.path.join(out, "report.md"), report)
     result = {"experiments": rows, "compositions": comps, "wall_s": round(wall, 1),
               "evolution_and_tuning_s": round(compute, 1)}
@@ -301,7 +301,18 @@ def _tuning_wall(d: str) -> float:
     return total
 
 
-def _report(rows, comps, quick, seed, wall, compute) -> str:
+def _stage_rows(out: str, quick: bool, seed: int) -> list:
+    """status()'s stages with each finished stage's wall time (from its summary.json)."""
+    rows = status(out, quick, seed)["stages"]
+    for r in rows:
+        path = os.path.join(r["dir"], "summary.json")
+        if os.path.exists(path):
+            with open(path, encoding="utf-8") as f:
+                r["wall_s"] = json.load(f).get("wall_s")
+    return rows
+
+
+def _report(rows, comps, quick, seed, wall, compute, stages=()) -> str:
     cmd = f"dogevo reproduce --out DIR{' --quick' if quick else ''}{f' --seed {seed}' if seed else ''}"
     lines = ["# The report, reproduced", "",
              f"Command: `{cmd}`{' (quick: toy sizes, not results)' if quick else ''}. The evolutions and "
@@ -321,6 +332,16 @@ def _report(rows, comps, quick, seed, wall, compute) -> str:
         seqs = "; ".join(" > ".join(b for b, _ in o["behaviours"]) for o in c["conditions"])
         lines.append(f"| {c['name']} | {100 * c['success_rate']:.0f}% | {seqs} | "
                      f"[{os.path.basename(c['video'])}]({c['video']}) |")
+    lines += ["", "## Every stage", "",
+              "Each experiment's stages run in order, each from the one before's best; a composition's "
+              "tuning evolves one behaviour inside the sequence. Success is each stage's best on the "
+              "evaluation conditions.", "",
+              "| stage | generations | wall time | success |", "|---|---|---|---|"]
+    for st in stages:
+        wall_s, rate = st.get("wall_s"), st.get("success_rate")
+        lines.append(f"| {st['stage']} | {st['done']} / {st['generations']} | "
+                     f"{'' if wall_s is None else f'{wall_s / 60:.1f} min'} | "
+                     f"{'' if rate is None else f'{100 * rate:.0f}%'} |")
     lines += ["", "## Figures", ""]
     for r in rows:
         for p in r["figures"]:

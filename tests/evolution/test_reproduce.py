@@ -19,7 +19,7 @@ def test_reproduce_quick_writes_the_report_videos_and_figures(tmp_path):
     figures it links, its progress bar ending at 100% of the planned work exactly; a second run finds
     every behaviour done, does not evolve again, starts its bar at 100%, and reports the same
     evolution and tuning wall time (the runs' own, summed over stages and resumes); --status then
-    shows every stage done and the report written."""
+    shows every stage done and the report written, and the report has a row for every stage."""
     out = tmp_path / "r"
     cmd = [sys.executable, "-m", "evolution.cli", "reproduce", "--quick", "--out", str(out)]
     water = [e.task for e in EXPERIMENTS if e.task.startswith("swim")]
@@ -54,6 +54,10 @@ def test_reproduce_quick_writes_the_report_videos_and_figures(tmp_path):
     st = subprocess.run(cmd + ["--status", "--json"], cwd=ROOT, capture_output=True, text=True, timeout=120)
     st = json.loads(st.stdout)
     assert st["fraction"] == 1.0 and st["report"] and all(r["done"] == r["generations"] for r in st["stages"])
+    report = (out / "report.md").read_text()  # every stage of the plan has its row, done, with a success rate
+    for r in st["stages"]:
+        assert f"| {r['stage']} | {r['generations']} / {r['generations']} | " in report
+        assert f"{100 * r['success_rate']:.0f}% |" in report.split(f"| {r['stage']} |")[1].splitlines()[0]
 
 
 def test_a_run_directory_is_evolved_by_one_process_at_a_time(tmp_path):
