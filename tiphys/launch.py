@@ -41,11 +41,12 @@ class BoundKernel:
         elif self._fast is False or _DISABLED:
             self._kernel(*args)
         else:
-            self._fast(args)
+            self._fast(args, len(scalars))
 
 
 def _bind(kernel, args):
-    """A launcher ``f(args)`` for ``kernel`` with ``args``' ndarrays, or False where unsupported.
+    """A launcher ``f(args, n)`` for ``kernel`` with ``args``' ndarrays (the first n of ``args`` just
+    replaced), or False where unsupported.
 
     A launch context cannot be reused (the CPU launcher rewrites its array entries), so each
     launch makes a new one and sets the arguments straight into it: the per-argument type checks
@@ -87,9 +88,9 @@ def _bind(kernel, args):
     except Exception:  # noqa: BLE001 -- any surprise in Taichi's internals: use the plain call
         return False
 
-    def launch(a):
-        for i, v in fixed.items():
-            if a[i] is not v:
+    def launch(a, n):
+        for i in range(n):
+            if i in fixed and not (a[i] is fixed[i] or a[i] == fixed[i]):
                 raise ValueError(f"BoundKernel: argument {i} of {primal.func.__name__} changed; "
                                  "only the leading scalars may")
         ctx = t_kernel.make_launch_context()
