@@ -345,6 +345,7 @@ class Composer:
         self.default = self.names.index(comp.default)
         self.history = []  # per control period: active behaviour per world (filled by run)
         self.arbiter = None  # evolution.arbiter.ArbiterSpec while arbiters drive the choice
+        self._arbitrate = self._blend = None  # BoundKernels, made at the first run (start)
         if comp.arbiter or evolving == "arbiter":
             from .arbiter import ArbiterSpec, load_arbiter
 
@@ -380,24 +381,30 @@ class Composer:
         self.active.from_numpy(np.full(self.active.shape, -1, np.int32))
         ev.worlds.sense()
         self.history = []
-        w, d = ev.worlds, ev.worlds.sim.device_arrays()
-        tail = (w._a["sens"], d["qvel"], self.bank, self.active, self.t_switch, d["ctrl"], self.ctrl_hold,
-                w._a["genome"])
+        if self._arbitrate is None:  # the arrays are fixed from construction on: bind them once
+            w, d = ev.worlds, ev.worlds.sim.device_arrays()
+            tail = (w._a["sens"], d["qvel"], self.bank, self.active, self.t_switch, d["ctrl"], self.ctrl_hold,
+                    w._a["genome"])
+            if self.arbiter is not None:
+                self._arbitrate = BoundKernel(kernel_arbitrate_net, (*self._arbitrate_scalars(w.time), self.arb, *tail))
+            else:
+                self._arbitrate = BoundKernel(kernel_arbitrate, (*self._arbitrate_scalars(w.time), self.rule_i,
+                                                                 self.rule_f, *tail))
+            self._blend = BoundKernel(kernel_blend, (w.time, self.comp.blend_s, self.t_switch, self.ctrl_hold,
+                                                     d["ctrl"]))
+
+    def _arbitrate_scalars(self, t) -> tuple:
+        """The leading scalar arguments of the arbitration kernel at time t."""
         if self.arbiter is not None:
-            self._arbitrate = BoundKernel(kernel_arbitrate_net, (
-                w.time, self.comp.dwell_s, self.comp.duration_s, len(self.names), self.arbiter.hidden, self.arb,
-                *tail))
-        else:
-            self._arbitrate = BoundKernel(kernel_arbitrate, (w.time, self.comp.dwell_s, self.default, self.rule_i,
-                                                             self.rule_f, *tail))
-        self._blend = BoundKernel(kernel_blend, (w.time, self.comp.blend_s, self.t_switch, self.ctrl_hold, d["ctrl"]))
+            return t, self.comp.dwell_s, self.comp.duration_s, len(self.names), self.arbiter.hidden
+        return t, self.comp.dwell_s, self.default
 
     def before(self, ev):
-        self._arbitrate(ev.worlds.time)
+        self._arbitrate(*self._arbitrate_scalars(ev.worlds.time))
         self.history.append(self.active.to_numpy().copy())
 
     def after_control(self, worlds):
-        self._blend(worlds.time)
+        self._blend(worlds.time, self.comp.blend_s)
 
     def fitness(self, candidates) -> np.ndarray:
         """(n,) the composition task's fitness (minimisation form; F2 on land, F3 in water), each

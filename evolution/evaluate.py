@@ -73,6 +73,7 @@ class Evaluator:
 
         self._np = np.float32 if real == ti.f32 else np.float64
         self.acc = ti.ndarray(real, (W, A_N))
+        self._accumulate = None  # the fitness kernel bound to its arrays, at the first run
         lights = np.array([world_light(c.light, c.yaw_deg) for c in self.conds])
         self.worlds.set_lights(np.tile(lights, (self.max_individuals, 1)))
         self.yaw = np.tile([c.yaw_deg for c in self.conds], self.max_individuals)
@@ -119,15 +120,16 @@ class Evaluator:
         scalars = [kind, self.fall_after_stand, 0.0, level, self.head, *self.head_axes, self.f1_tilt_weight,
                    self.f3_head_penalty, bonus, self.task.duration_s if self.f1_stood_ramp and kind == KIND_F1 else 0.0,
                    self.f1_calm_spin if kind == KIND_F1 else 0.0]
-        accumulate = BoundKernel(kernel_accumulate, (*scalars, self.worlds._a["dmap"], self.worlds._a["sens"],
-                                                     d["qvel"], d["xpos"], d["xmat"], self.worlds._a["lightpos"],
-                                                     self.acc))
+        if self._accumulate is None:  # the arrays are fixed from construction on: bind them once
+            self._accumulate = BoundKernel(kernel_accumulate, (
+                *scalars, self.worlds._a["dmap"], self.worlds._a["sens"], d["qvel"], d["xpos"], d["xmat"],
+                self.worlds._a["lightpos"], self.acc))
         for _ in range(self.n_control):
             scalars[2] = self.worlds.time  # the time at the start of the period, when the sensors were read
             if hooks is not None:
                 hooks.before(self)
             self.worlds.control_step(None if hooks is None else hooks.after_control)
-            accumulate(*scalars)
+            self._accumulate(*scalars)
             if on_step is not None:
                 on_step(self)
         self.steps_done += self.n_control * self.worlds.physics_per_control * self.worlds.n_worlds

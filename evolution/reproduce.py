@@ -157,7 +157,7 @@ def plan(out: str, quick: bool = False, seed: int = 0, arch: str = "cpu", part=N
 def status(out: str, quick: bool = False, seed: int = 0, part=None) -> dict:
     """Where a reproduce run in ``out`` stands, from its files alone (nothing is run): every stage of
     the plan with its generations done, the finished stages' success rates on their evaluation
-    conditions, and the share of the planned work (simulated dog-seconds) done."""
+    conditions and wall times, and the share of the planned work (simulated dog-seconds) done."""
     rows, done, total = [], 0.0, 0.0
     for label, d, gens, work in plan(out, quick, seed, part=part):
         g = _generations_done(d, gens)
@@ -165,7 +165,8 @@ def status(out: str, quick: bool = False, seed: int = 0, part=None) -> dict:
         path = os.path.join(d, "summary.json")
         if os.path.exists(path):
             with open(path, encoding="utf-8") as f:
-                row["success_rate"] = json.load(f).get("success_rate")
+                summary = json.load(f)
+            row["success_rate"], row["wall_s"] = summary.get("success_rate"), summary.get("wall_s")
         rows.append(row)
         done, total = done + g * work, total + gens * work
     return {"stages": rows, "work_done": done, "work_total": total, "fraction": done / total if total else 1.0,
@@ -281,7 +282,7 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str = "cpu", l
             "figures, compositions and report")
         return {"part": part, "wall_s": round(wall, 1)}
     compute = sum(r["wall_s"] for r in rows) + tuning_s
-    report = _report(rows, comps, quick, seed, wall, compute, _stage_rows(out, quick, seed))
+    report = _report(rows, comps, quick, seed, wall, compute, status(out, quick, seed)["stages"])
     _atomic(os.path.join(out, "report.md"), report)
     result = {"experiments": rows, "compositions": comps, "wall_s": round(wall, 1),
               "evolution_and_tuning_s": round(compute, 1)}
@@ -299,17 +300,6 @@ def _tuning_wall(d: str) -> float:
             with open(path, encoding="utf-8") as f:
                 total += json.load(f)["wall_s"]
     return total
-
-
-def _stage_rows(out: str, quick: bool, seed: int) -> list:
-    """status()'s stages with each finished stage's wall time (from its summary.json)."""
-    rows = status(out, quick, seed)["stages"]
-    for r in rows:
-        path = os.path.join(r["dir"], "summary.json")
-        if os.path.exists(path):
-            with open(path, encoding="utf-8") as f:
-                r["wall_s"] = json.load(f).get("wall_s")
-    return rows
 
 
 def _report(rows, comps, quick, seed, wall, compute, stages=()) -> str:
