@@ -9,7 +9,10 @@ from dataclasses import dataclass, fields, replace
 class SolverOptions:
     """Constraint-solver settings. Lengths in metres, angles in radians.
 
-    iterations: projected Gauss-Seidel sweeps per step.
+    iterations: projected Gauss-Seidel sweeps per step, at most.
+    tolerance: the sweeps stop early once no row's velocity changed by more than this in a sweep
+        (m/s at contacts, rad/s at joint limits); 0 stops only when a sweep changed nothing at all,
+        which gives exactly the numbers of running every sweep.
     erp: fraction of a penetration (beyond ``slop``) removed per step (Baumgarte).
     slop: penetration (m, or rad at joint limits) left uncorrected, so resting contact does not jitter.
     margin: contacts are created when closer than this (speculative contacts).
@@ -23,6 +26,7 @@ class SolverOptions:
     """
 
     iterations: int = 30
+    tolerance: float = 0.0
     erp: float = 0.2
     slop: float = 2e-4
     margin: float = 0.01

@@ -3,7 +3,7 @@
 One fused kernel advances every world by ``nsteps`` steps: the world index is the outer
 parallel loop, so each world's working set stays in cache through all stages and the launch
 cost is paid once per call, not once per stage. Each stage is a ``func_*`` in ``tiphys/kernels``.
-``opt_f`` = (h, margin, angle_margin, erp, slop, warmstart, max_speed, max_push); ``opt_i`` =
+``opt_f`` = (h, margin, angle_margin, erp, slop, warmstart, max_speed, max_push, PGS tolerance); ``opt_i`` =
 (PGS iterations, fixed-point sweeps of the symplectic step, water on). ``maxv`` (a template: one
 compilation per value) sizes the thread-local arrays that hold a world's hot vectors (velocity,
 constraint rows being built, tree solves): at least nv and nbody, see Simulator.
@@ -23,7 +23,7 @@ from .kernels.dynamics import (
     func_momentum,
     func_solve,
 )
-from .kernels.fluid import func_fluid
+from .kernels.fluid import func_fluid, func_wet
 from .kernels.integrate import func_integrate, func_new_momentum, func_velocity_ok
 from .kernels.kinematics import func_kinematics
 
@@ -37,8 +37,8 @@ def kernel_step(nsteps: int, spread: int, maxv: ti.template(), opt_f: nd, opt_i:
                 qpos: nd, qvel: nd, mom: nd, momvalid: nd, ctrl: nd, qfrc_applied: nd, xfrc: nd, failed: nd,
                 xpos: nd, xquat: nd, xmat: nd, xipos: nd, cdof: nd, cvel: nd, sdot: nd, cfrc: nd,
                 binert: nd, crb: nd, M: nd, qfrc: nd, rhs: nd, adiag: nd, vnew: nd, vaux: nd, act_force: nd,
-                con_f: nd, con_i: nd, ncon_out: nd, J: nd, Y: nd, row_f: nd, lim_dof: nd, slot_lam: nd,
-                tri: nd, body_tri: nd, fluid_f: nd, xfrc_fluid: nd, subvol: nd, wet: nd):
+                con_f: nd, con_i: nd, ncon_out: nd, niter: nd, J: nd, Y: nd, row_f: nd, lim_dof: nd, slot_lam: nd,
+                tri: nd, body_tri: nd, fluid_f: nd, xfrc_fluid: nd, subvol: nd, ncut: nd):
     h = opt_f[0]
     # Taichi's CPU backend hands out a range loop in blocks of up to 512 iterations (block_dim is
     # ignored there), so a population of a few hundred heavy worlds would run on one core. The
@@ -56,7 +56,7 @@ def kernel_step(nsteps: int, spread: int, maxv: ti.template(), opt_f: nd, opt_i:
                     # fluid: buoyancy and drag on every surface triangle (when there is water)
                     if opt_i[2] != 0:
                         func_fluid(w, h, body_i, body_f, world_f, xpos, xmat, xipos, cvel, tri, body_tri, fluid_f,
-                                   xfrc_fluid, subvol, wet)
+                                   xfrc_fluid, subvol, ncut)
                     # inertia: body and composite inertias, joint-space M (CRBA), momentum if unknown
                     func_body_inertias(w, body_i, body_f, world_f, xipos, xmat, binert, crb)
                     func_crba(w, dof_i, dof_f, cdof, crb, M)
@@ -85,7 +85,7 @@ def kernel_step(nsteps: int, spread: int, maxv: ti.template(), opt_f: nd, opt_i:
                     nrow = func_build_rows(w, ncon, h, opt_f[3], opt_f[4], opt_f[2], opt_f[5], opt_f[7], maxv, body_i,
                                            dof_i, jnt_i, jnt_f, world_f, qpos, cdof, M, con_f, con_i, slot_lam,
                                            J, Y, row_f, lim_dof)
-                    func_pgs(w, ncon, nrow, opt_i[0], maxv, dof_i, J, Y, row_f, vnew)
+                    niter[w] = func_pgs(w, ncon, nrow, opt_i[0], opt_f[8], maxv, dof_i, J, Y, row_f, vnew)
                     func_store_warmstart(w, ncon, con_i, row_f, slot_lam)
                     ncon_out[w] = ncon
                     # integrate, unless this world diverged: then it is marked and frozen
@@ -104,3 +104,10 @@ def kernel_forward(body_i: nd, body_f: nd, jnt_i: nd, jnt_f: nd, qpos: nd, qvel:
     """Kinematics only: body poses and velocities for the current qpos, qvel."""
     for w in range(qpos.shape[0]):
         func_kinematics(w, body_i, body_f, jnt_i, jnt_f, qpos, qvel, xpos, xquat, xmat, xipos, cdof, cvel)
+
+
+@ti.kernel
+def kernel_wet(body_i: nd, xpos: nd, xmat: nd, tri: nd, body_tri: nd, fluid_f: nd, wet: nd):
+    """Which surface triangles are at least partly under water, for the current poses."""
+    for w in range(xpos.shape[0]):
+        func_wet(w, body_i, xpos, xmat, tri, body_tri, fluid_f, wet)

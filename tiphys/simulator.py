@@ -15,7 +15,7 @@ from . import layout as L
 from .config import SolverOptions
 from .launch import BoundKernel
 from .model import Model
-from .pipeline import kernel_forward, kernel_step
+from .pipeline import kernel_forward, kernel_step, kernel_wet
 from .water import (
     FL_AIR_RHO,
     FL_BUOY,
@@ -136,6 +136,7 @@ class Simulator:
         s["failed"] = nd((W,), ti.i32)
         s["momvalid"] = nd((W,), ti.i32)
         s["ncon"] = nd((W,), ti.i32)
+        s["niter"] = nd((W,), ti.i32)
         s["con_i"] = nd((W, C, L.CI_N), ti.i32)
         s["lim_dof"] = nd((W, nlim), ti.i32)
         for k, dt in (("xpos", vec3), ("xquat", vec4), ("xmat", mat3), ("xipos", vec3), ("cvel", vec6),
@@ -144,9 +145,9 @@ class Simulator:
         s["cdof"] = nd((W, nv), vec6)
         s["sdot"] = nd((W, nv), vec6)
         o = self.options
-        self._opt_f = nd((8,))
+        self._opt_f = nd((9,))
         self._opt_f.from_numpy(np.array([self.timestep, o.margin, o.angle_margin, o.erp, o.slop, o.warmstart,
-                                         o.max_speed, o.max_push], dtype=self._np_real))
+                                         o.max_speed, o.max_push, o.tolerance], dtype=self._np_real))
         self._opt_i = nd((3,), ti.i32)
         self._opt_i.from_numpy(np.array([o.iterations, o.sweeps, 0 if water is None else 1], dtype=np.int32))
         self._init_water(water, nd)
@@ -175,8 +176,10 @@ class Simulator:
             tri = triangle_rows(verts)
         self.body_volume = vol
         self.n_triangles = int(body_tri[:, 1].sum())
-        self._m["tri"] = nd(tri.shape)
-        self._m["tri"].from_numpy(tri.astype(self._np_real))
+        # stored column by column (TRI_N, ntri): the fluid stage's first pass over a body's
+        # triangles then reads contiguous values and vectorises
+        self._m["tri"] = nd(tri.T.shape)
+        self._m["tri"].from_numpy(np.ascontiguousarray(tri.T, dtype=self._np_real))
         self._m["body_tri"] = nd(body_tri.shape, ti.i32)
         self._m["body_tri"].from_numpy(body_tri.astype(np.int32))
         s = self._s
@@ -184,6 +187,7 @@ class Simulator:
         s["xfrc_fluid"] = nd((W, m.nbody, 6))
         s["subvol"] = nd((W, m.nbody))
         s["wet"] = nd((W, max(self.n_triangles, 1)), ti.i32)
+        s["ncut"] = nd((W,), ti.i32)
         if water is not None:
             self.set_fluid_params()
 
@@ -382,8 +386,18 @@ class Simulator:
         return np.clip(f, 0.0, 1.0)
 
     def wet_triangles(self) -> np.ndarray:
-        """(n_worlds, n_triangles) bool: surface triangles at least partly under water."""
-        return self._s["wet"].to_numpy()[:, : self.n_triangles].astype(bool)
+        """(n_worlds, n_triangles) bool: surface triangles at least partly under water in the current
+        poses (classified as the fluid stage does; computed on request, not in every step)."""
+        if self.water is None:
+            return np.zeros((self.n_worlds, 0), bool)
+        m, s = self._m, self._s
+        kernel_wet(m["body_i"], s["xpos"], s["xmat"], m["tri"], m["body_tri"], s["fluid_f"], s["wet"])
+        return s["wet"].to_numpy()[:, : self.n_triangles].astype(bool)
+
+    def waterline_triangles(self) -> np.ndarray:
+        """(n_worlds,): surface triangles the waterline cut at the last step (clipped exactly; a
+        finer ``Water.resolution`` makes more of them)."""
+        return self._s["ncut"].to_numpy()
 
     def fluid_force(self) -> np.ndarray:
         """(n_worlds, nbody, 6): fluid force and torque (about the centre of mass) of the last step."""
@@ -452,6 +466,11 @@ class Simulator:
         """Active contacts of the last step, (n_worlds,)."""
         return self._s["ncon"].to_numpy()
 
+    def solver_iterations(self) -> np.ndarray:
+        """Projected Gauss-Seidel sweeps the last step took, (n_worlds,): ``iterations`` unless the
+        sweeps met ``tolerance`` earlier (0 where a world had no constraint rows)."""
+        return self._s["niter"].to_numpy()
+
     def contacts(self, world: int = 0) -> list:
         """Active contacts of the last step in one world: dicts with point, normal, separation,
         bodies, geoms and the normal impulse (N s)."""
@@ -511,8 +530,8 @@ class Simulator:
                 s["qpos"], s["qvel"], s["mom"], s["momvalid"], s["ctrl"], s["qfrc_applied"], s["xfrc"],
                 s["failed"], s["xpos"], s["xquat"], s["xmat"], s["xipos"], s["cdof"], s["cvel"], s["sdot"],
                 s["cfrc"], s["binert"], s["crb"], s["M"], s["qfrc"], s["rhs"], s["adiag"], s["vnew"], s["vaux"],
-                s["act_force"], s["con_f"], s["con_i"], s["ncon"], s["J"], s["Y"], s["row_f"], s["lim_dof"],
-                s["slot_lam"], m["tri"], m["body_tri"], s["fluid_f"], s["xfrc_fluid"], s["subvol"], s["wet"]))
+                s["act_force"], s["con_f"], s["con_i"], s["ncon"], s["niter"], s["J"], s["Y"], s["row_f"], s["lim_dof"],
+                s["slot_lam"], m["tri"], m["body_tri"], s["fluid_f"], s["xfrc_fluid"], s["subvol"], s["ncut"]))
         # the arrays are allocated once, so the launch is bound to them once (tiphys.launch)
         self._step_launch(n)
         self._time += n * self.timestep

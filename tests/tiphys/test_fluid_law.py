@@ -127,11 +127,12 @@ def test_fluid_forces_match_a_float64_reference_of_the_law(seed):
     sim.set_qpos(q)
     sim.set_qvel(rng.normal(0.0, 1.5, sim.qvel().shape))
     pos, xmat, com, vel = sim.body_pos()[0], sim.body_xmat()[0], sim.body_com()[0], sim.body_velocity()[0]
+    wet = sim.wet_triangles()[0]  # in the current poses, on which the step's fluid stage runs
     sim.step(1)  # the fluid stage runs on the state before the step
     ref, vol, kinds = _reference(model, water, *(a.astype(float) for a in (pos, xmat, com, vel)), model.timestep)
     got = sim.fluid_force()[0]
     assert np.all(kinds >= 20), kinds  # across the surface: dry, wet and cut triangles all occur
-    np.testing.assert_array_equal(sim.wet_triangles()[0].sum(), kinds[1] + kinds[2])
+    np.testing.assert_array_equal(wet.sum(), kinds[1] + kinds[2])
     fscale, tscale = np.abs(ref[:, :3]).max(), np.abs(ref[:, 3:]).max()
     np.testing.assert_allclose(got[:, :3], ref[:, :3], rtol=0, atol=1e-4 * fscale)
     np.testing.assert_allclose(got[:, 3:], ref[:, 3:], rtol=0, atol=1e-4 * tscale)

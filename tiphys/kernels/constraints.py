@@ -137,8 +137,8 @@ def func_build_rows(w, ncon, h, erp, slop, ang_margin, warm, max_push, maxv: ti.
 
 
 @ti.func
-def func_pgs(w, ncon, nrow, iterations, maxv: ti.template(), dof_i: ti.template(), J: ti.template(),
-             Y: ti.template(), row_f: ti.template(), vnew: ti.template()):
+def func_pgs(w, ncon, nrow, iterations, tol, maxv: ti.template(), dof_i: ti.template(), J: ti.template(),
+             Y: ti.template(), row_f: ti.template(), vnew: ti.template()) -> int:
     """Projected Gauss-Seidel on the rows; vnew (W, 1, nv) becomes the constrained velocity.
 
     The velocity lives in a thread-local array (maxv >= nv entries) while the rows are swept: a
@@ -153,7 +153,9 @@ def func_pgs(w, ncon, nrow, iterations, maxv: ti.template(), dof_i: ti.template(
         dl = row_f[w, r, RF_LAMBDA]
         for d in range(nv):
             v[d] = v[d] + Y[w, r, d] * dl
+    done = 0
     for _ in range(iterations):
+        change = 0.0  # the largest row-velocity change of this sweep (m/s, rad/s at limits)
         for c in range(ncon):
             r = 3 * c
             ln = row_f[w, r, RF_LAMBDA]
@@ -162,6 +164,7 @@ def func_pgs(w, ncon, nrow, iterations, maxv: ti.template(), dof_i: ti.template(
                 s += J[w, r, d] * v[d]
             new = ti.max(ln + (row_f[w, r, RF_TARGET] - s) / row_f[w, r, RF_DIAG], 0.0)
             dl = new - ln
+            change = ti.max(change, ti.abs(dl) * row_f[w, r, RF_DIAG])
             for d in range(nv):
                 v[d] = v[d] + Y[w, r, d] * dl
             row_f[w, r, RF_LAMBDA] = new
@@ -184,6 +187,7 @@ def func_pgs(w, ncon, nrow, iterations, maxv: ti.template(), dof_i: ti.template(
             for d in range(nv):
                 v[d] = v[d] + Y[w, r + 1, d] * d1
             d2 = n2 - l2
+            change = ti.max(change, ti.abs(d1) * row_f[w, r + 1, RF_DIAG], ti.abs(d2) * row_f[w, r + 2, RF_DIAG])
             for d in range(nv):
                 v[d] = v[d] + Y[w, r + 2, d] * d2
             row_f[w, r + 1, RF_LAMBDA] = n1
@@ -197,11 +201,16 @@ def func_pgs(w, ncon, nrow, iterations, maxv: ti.template(), dof_i: ti.template(
                 s += J[w, r, d] * v[d]
             new = ti.max(ln + (row_f[w, r, RF_TARGET] - s) / row_f[w, r, RF_DIAG], 0.0)
             dl = new - ln
+            change = ti.max(change, ti.abs(dl) * row_f[w, r, RF_DIAG])
             for d in range(nv):
                 v[d] = v[d] + Y[w, r, d] * dl
             row_f[w, r, RF_LAMBDA] = new
+        done += 1
+        if change <= tol:
+            break
     for d in range(nv):
         vnew[w, 0, d] = v[d]
+    return done
 
 
 @ti.func

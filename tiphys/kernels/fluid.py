@@ -6,11 +6,13 @@ axis seen from the body). A triangle wholly under water or wholly in air then ne
 rows water.triangle_rows precomputed (area A, normal n, centroid c, n x Q with Q the second
 moment, A c x n): its pressure force is -rho g A dbar n and its moment about the body origin
 -rho g (L A c x n + (n x Q) r3), exactly the integrals of the law, so a body sums the constants
-of its wholly wet triangles and applies L and r3 once; drag acts at the centroid. The centroid's
-depth settles whether a triangle is wholly wet or dry unless the surface passes within the
-triangle's radius (precomputed); only then are its corners read. A triangle cut by the waterline
-is clipped exactly into at most two wet and two dry sub-triangles, each integrated in closed form
-(func_patch). Forces are reduced per body by the thread that owns the world (no atomics), turned
+of its wholly wet triangles and applies L and r3 once; drag acts at the centroid. A body's
+triangles are therefore swept twice: first all of them as if wholly wet or wholly dry by their
+centroid's depth, without a branch, over rows stored column by column, so that the loop
+vectorises (8 triangles at a time); then only those within their radius (precomputed) of the
+surface have their corners read, and one that the waterline cuts has its first-pass terms taken
+back and is clipped exactly into at most two wet and two dry sub-triangles, each integrated in
+closed form (func_patch). Forces are reduced per body by the thread that owns the world (no atomics), turned
 into the world once per body, and taken about the centre of mass through the short arm from the
 body origin. Drag is capped per body so that its impulse in one step cannot reverse the body's
 velocity relative to the fluid (quadratic drag on a light part at a large step would otherwise
@@ -57,6 +59,18 @@ def func_drag(c, A, n, om_b, vo_b, kd, kf, lin):
 
 
 @ti.func
+def func_drag_whole(c, A, n, ww, om_b, vw_b, va_b, kd_w, kf_w, lin, kd_a, kf_a):
+    """func_drag on a whole triangle, in water (ww = 1) or in air (ww = 0), written without a
+    branch so that the loop over a body's triangles vectorises."""
+    v = ww * vw_b + (1.0 - ww) * va_b + om_b.cross(c)
+    vn = v.dot(n)
+    vp = ti.max(vn, 0.0)
+    vt = v - vn * n
+    return -(ww * lin * A) * v - (((ww * kd_w + (1.0 - ww) * kd_a) * A) * vp * vp) * n \
+        - (((ww * kf_w + (1.0 - ww) * kf_a) * A) * vt.norm()) * vt
+
+
+@ti.func
 def func_patch(x0, x1, x2, d0, d1, d2, wet, om_b, vo_b, kd, kf, lin):
     """One sub-triangle (body frame, depths d_i at its corners, counter-clockwise seen from outside):
     int d n dA and int d p x n dA (its pressure force and moment about the body origin over -rho g,
@@ -88,9 +102,11 @@ def func_waterline(xa, xb, da, db):
 def func_fluid(w, h, body_i: ti.template(), body_f: ti.template(), world_f: ti.template(), xpos: ti.template(),
                xmat: ti.template(), xipos: ti.template(), cvel: ti.template(), tri: ti.template(),
                body_tri: ti.template(), fluid_f: ti.template(), xfrc_fluid: ti.template(), subvol: ti.template(),
-               wet: ti.template()):
+               ncut: ti.template()):
     """xfrc_fluid[w, b] <- fluid force and torque about each body's centre of mass; subvol <- the
-    submerged volume of each body; wet[w, t] <- 1 where triangle t is at least partly under water."""
+    submerged volume of each body; ncut[w] <- the triangles cut by the waterline. ``tri`` is
+    (TRI_N, ntri), column by column."""
+    ncut[w] = 0
     level = fluid_f[w, FL_LEVEL]
     rho_w = fluid_f[w, FL_RHO]
     rho_g = rho_w * ti.max(-world_f[w, WP_GRAVITY + 2], 0.0) * fluid_f[w, FL_BUOY]
@@ -99,7 +115,6 @@ def func_fluid(w, h, body_i: ti.template(), body_f: ti.template(), world_f: ti.t
     kd_w, kf_w = 0.5 * rho_w * fluid_f[w, FL_CD], 0.5 * rho_w * fluid_f[w, FL_CF]
     rho_a = fluid_f[w, FL_AIR_RHO]
     kd_a, kf_a = 0.5 * rho_a * fluid_f[w, FL_AIR_CD], 0.5 * rho_a * fluid_f[w, FL_AIR_CF]
-    store_wet = wet.shape[1] == tri.shape[0]
     for b in range(1, body_i.shape[0]):
         R = xmat[w, b]
         o = xpos[w, b]
@@ -117,73 +132,99 @@ def func_fluid(w, h, body_i: ti.template(), body_f: ti.template(), world_f: ti.t
         sF, sM, fw, mw, fa, ma = vec3(0.0), vec3(0.0), vec3(0.0), vec3(0.0), vec3(0.0), vec3(0.0)
         sK, sX = vec3(0.0), mat3(0.0)  # wholly wet triangles: sums of A c x n and of n x Q
         adr = body_tri[b, 0]
-        for t in range(adr, adr + body_tri[b, 1]):
-            A = tri[t, TRI_AREA]
-            c = vec3(tri[t, TRI_CENTROID], tri[t, TRI_CENTROID + 1], tri[t, TRI_CENTROID + 2])
+        # pass 1, over every triangle without a branch (so that it vectorises): each one as if wholly
+        # wet (ww = 1, centroid below the surface) or wholly dry (ww = 0), from its precomputed rows
+        end = adr + body_tri[b, 1]
+        near = 0.0  # triangles within 1.02 radii of the surface: where pass 2 has to look
+        for t in range(adr, end):
+            A = tri[TRI_AREA, t]
+            c = vec3(tri[TRI_CENTROID, t], tri[TRI_CENTROID + 1, t], tri[TRI_CENTROID + 2, t])
+            n = vec3(tri[TRI_NORMAL, t], tri[TRI_NORMAL + 1, t], tri[TRI_NORMAL + 2, t])
             dbar = L - r3.dot(c)  # the mean of the corners' depths (the field is linear)
-            rad = tri[t, TRI_RADIUS]
-            # no corner is farther than rad from the centroid: the centroid's depth alone settles
-            # most triangles, and only those within rad of the surface need their corners
-            nwet = 3 if dbar > 0 else 0
-            p0, p1, p2 = vec3(0.0), vec3(0.0), vec3(0.0)
-            d0, d1, d2 = dbar, dbar, dbar
-            if ti.abs(dbar) <= rad:
-                p0 = vec3(tri[t, 0], tri[t, 1], tri[t, 2])
-                p1 = vec3(tri[t, 3], tri[t, 4], tri[t, 5])
-                p2 = vec3(tri[t, 6], tri[t, 7], tri[t, 8])
-                d0, d1, d2 = L - r3.dot(p0), L - r3.dot(p1), L - r3.dot(p2)
-                nwet = (1 if d0 > 0 else 0) + (1 if d1 > 0 else 0) + (1 if d2 > 0 else 0)
-            if store_wet:
-                wet[w, t] = 1 if nwet > 0 else 0
-            if nwet == 1 or nwet == 2:
-                # the odd vertex first, keeping the winding: a (b, c) in cyclic order
-                xa, xb, xc, da, db, dc = p0, p1, p2, d0, d1, d2
-                if (d1 > 0) == (nwet == 1):
-                    xa, xb, xc, da, db, dc = p1, p2, p0, d1, d2, d0
-                if (d2 > 0) == (nwet == 1):
-                    xa, xb, xc, da, db, dc = p2, p0, p1, d2, d0, d1
-                pab = func_waterline(xa, xb, da, db)
-                pac = func_waterline(xa, xc, da, dc)
-                # the lone vertex a's corner (a, pab, pac) and the quad (pab, b, c, pac); the corner is
-                # wet when a is the only wet vertex, the quad when a is the only dry one
-                v1, kd1, kf1, l1 = va_b, kd_a, kf_a, 0.0
-                v2, kd2, kf2, l2 = va_b, kd_a, kf_a, 0.0
-                if nwet == 1:
-                    v1, kd1, kf1, l1 = vw_b, kd_w, kf_w, lin
-                else:
-                    v2, kd2, kf2, l2 = vw_b, kd_w, kf_w, lin
-                f1, m1, F1, M1 = func_patch(xa, pab, pac, ti.max(da, 0.0), 0.0, 0.0, nwet == 1, om_b, v1, kd1, kf1, l1)
-                f2, m2, F2, M2 = func_patch(pab, xb, xc, 0.0, ti.max(db, 0.0), ti.max(dc, 0.0), nwet == 2, om_b, v2,
-                                            kd2, kf2, l2)
-                f3, m3, F3, M3 = func_patch(pab, xc, pac, 0.0, ti.max(dc, 0.0), 0.0, nwet == 2, om_b, v2, kd2, kf2, l2)
-                sF += f1 + f2 + f3
-                sM += m1 + m2 + m3
-                if nwet == 1:
-                    fw += F1
-                    mw += M1
-                    fa += F2 + F3
-                    ma += M2 + M3
-                else:
-                    fa += F1
-                    ma += M1
-                    fw += F2 + F3
-                    mw += M2 + M3
-            elif A > 0:
-                n = vec3(tri[t, TRI_NORMAL], tri[t, TRI_NORMAL + 1], tri[t, TRI_NORMAL + 2])
-                if nwet == 3:
-                    sF += A * dbar * n
-                    # the moment is linear in the triangle's constants: summed first, applied per body
-                    for i in ti.static(range(3)):
-                        sK[i] += tri[t, TRI_AREA_MOMENT + i]
-                        for j in ti.static(range(3)):
-                            sX[i, j] += tri[t, TRI_NXQ + 3 * i + j]
-                    F = func_drag(c, A, n, om_b, vw_b, kd_w, kf_w, lin)
-                    fw += F
-                    mw += c.cross(F)
-                else:
-                    F = func_drag(c, A, n, om_b, va_b, kd_a, kf_a, 0.0)
-                    fa += F
-                    ma += c.cross(F)
+            near += ti.select(ti.abs(dbar) <= 1.02 * tri[TRI_RADIUS, t], 1.0, 0.0)
+            ww = ti.select(dbar > 0, 1.0, 0.0)
+            sF += (ww * A * dbar) * n
+            # the moment is linear in the triangle's constants: summed first, applied per body
+            for i in ti.static(range(3)):
+                sK[i] += ww * tri[TRI_AREA_MOMENT + i, t]
+                for j in ti.static(range(3)):
+                    sX[i, j] += ww * tri[TRI_NXQ + 3 * i + j, t]
+            F = func_drag_whole(c, A, n, ww, om_b, vw_b, va_b, kd_w, kf_w, lin, kd_a, kf_a)
+            Mo = c.cross(F)
+            fw += ww * F
+            mw += ww * Mo
+            fa += (1.0 - ww) * F
+            ma += (1.0 - ww) * Mo
+        # pass 2: a triangle cut by the waterline (always within its radius of the surface) has its
+        # pass-1 terms replaced by its exact clipping; the others are already exact
+        if near > 0.0:
+            # a scan that stops after the last triangle pass 1 counted near: besides saving the rest,
+            # the early exit keeps this loop scalar (vectorised, every lane would pay for the clipping).
+            # A triangle counts here within 1.01 radii, within 1.02 in pass 1, so rounding can never
+            # end the scan before a triangle within its radius has been seen
+            t = adr
+            seen = 0.0
+            while t < end and seen < near:
+                c = vec3(tri[TRI_CENTROID, t], tri[TRI_CENTROID + 1, t], tri[TRI_CENTROID + 2, t])
+                dbar = L - r3.dot(c)
+                if ti.abs(dbar) <= 1.01 * tri[TRI_RADIUS, t]:
+                    seen += 1.0
+                    p0 = vec3(tri[0, t], tri[1, t], tri[2, t])
+                    p1 = vec3(tri[3, t], tri[4, t], tri[5, t])
+                    p2 = vec3(tri[6, t], tri[7, t], tri[8, t])
+                    d0, d1, d2 = L - r3.dot(p0), L - r3.dot(p1), L - r3.dot(p2)
+                    nwet = (1 if d0 > 0 else 0) + (1 if d1 > 0 else 0) + (1 if d2 > 0 else 0)
+                    if nwet == 1 or nwet == 2:
+                        ncut[w] = ncut[w] + 1
+                        A = tri[TRI_AREA, t]
+                        n = vec3(tri[TRI_NORMAL, t], tri[TRI_NORMAL + 1, t], tri[TRI_NORMAL + 2, t])
+                        ww = ti.select(dbar > 0, 1.0, 0.0)
+                        sF -= (ww * A * dbar) * n
+                        for i in ti.static(range(3)):
+                            sK[i] -= ww * tri[TRI_AREA_MOMENT + i, t]
+                            for j in ti.static(range(3)):
+                                sX[i, j] -= ww * tri[TRI_NXQ + 3 * i + j, t]
+                        F = func_drag_whole(c, A, n, ww, om_b, vw_b, va_b, kd_w, kf_w, lin, kd_a, kf_a)
+                        Mo = c.cross(F)
+                        fw -= ww * F
+                        mw -= ww * Mo
+                        fa -= (1.0 - ww) * F
+                        ma -= (1.0 - ww) * Mo
+                        # the odd vertex first, keeping the winding: a (b, c) in cyclic order
+                        xa, xb, xc, da, db, dc = p0, p1, p2, d0, d1, d2
+                        if (d1 > 0) == (nwet == 1):
+                            xa, xb, xc, da, db, dc = p1, p2, p0, d1, d2, d0
+                        if (d2 > 0) == (nwet == 1):
+                            xa, xb, xc, da, db, dc = p2, p0, p1, d2, d0, d1
+                        pab = func_waterline(xa, xb, da, db)
+                        pac = func_waterline(xa, xc, da, dc)
+                        # the lone vertex a's corner (a, pab, pac) and the quad (pab, b, c, pac); the
+                        # corner is wet when a is the only wet vertex, the quad when a is the only dry one
+                        v1, kd1, kf1, l1 = va_b, kd_a, kf_a, 0.0
+                        v2, kd2, kf2, l2 = va_b, kd_a, kf_a, 0.0
+                        if nwet == 1:
+                            v1, kd1, kf1, l1 = vw_b, kd_w, kf_w, lin
+                        else:
+                            v2, kd2, kf2, l2 = vw_b, kd_w, kf_w, lin
+                        f1, m1, F1, M1 = func_patch(xa, pab, pac, ti.max(da, 0.0), 0.0, 0.0, nwet == 1, om_b, v1,
+                                                    kd1, kf1, l1)
+                        f2, m2, F2, M2 = func_patch(pab, xb, xc, 0.0, ti.max(db, 0.0), ti.max(dc, 0.0), nwet == 2,
+                                                    om_b, v2, kd2, kf2, l2)
+                        f3, m3, F3, M3 = func_patch(pab, xc, pac, 0.0, ti.max(dc, 0.0), 0.0, nwet == 2, om_b, v2,
+                                                    kd2, kf2, l2)
+                        sF += f1 + f2 + f3
+                        sM += m1 + m2 + m3
+                        if nwet == 1:
+                            fw += F1
+                            mw += M1
+                            fa += F2 + F3
+                            ma += M2 + M3
+                        else:
+                            fa += F1
+                            ma += M1
+                            fw += F2 + F3
+                            mw += M2 + M3
+                t += 1
         sM += L * sK + sX @ r3  # int d p x n dA = L A c x n + (n x Q) r3 for d = L - r3.p
         # into the world, about the centre of mass through the short arm from the body origin
         cm = xipos[w, b]
@@ -226,3 +267,25 @@ def func_capped(F, T, vrel, om, m, Ic, h):
         if h * tn > lim:
             T *= lim / (h * tn)
     return F, T
+
+
+@ti.func
+def func_wet(w, body_i: ti.template(), xpos: ti.template(), xmat: ti.template(), tri: ti.template(),
+             body_tri: ti.template(), fluid_f: ti.template(), wet: ti.template()):
+    """wet[w, t] <- 1 where triangle t is at least partly under water (as func_fluid decides it)."""
+    level = fluid_f[w, FL_LEVEL]
+    for b in range(1, body_i.shape[0]):
+        R = xmat[w, b]
+        r3 = vec3(R[2, 0], R[2, 1], R[2, 2])
+        L = level - xpos[w, b][2]
+        adr = body_tri[b, 0]
+        for t in range(adr, adr + body_tri[b, 1]):
+            c = vec3(tri[TRI_CENTROID, t], tri[TRI_CENTROID + 1, t], tri[TRI_CENTROID + 2, t])
+            dbar = L - r3.dot(c)
+            nwet = 3 if dbar > 0 else 0
+            if ti.abs(dbar) <= tri[TRI_RADIUS, t]:
+                nwet = 0
+                for k in ti.static(range(3)):
+                    if L - r3.dot(vec3(tri[3 * k, t], tri[3 * k + 1, t], tri[3 * k + 2, t])) > 0:
+                        nwet += 1
+            wet[w, t] = 1 if nwet > 0 else 0
