@@ -8,6 +8,9 @@ JSON: dog-steps/s and triangles/s for tiphys, dog-steps/s for each MuJoCo settin
 to MuJoCo's fastest.
 
     python -m benchmarks.bench_water [--worlds 64,256] [--steps 300] [--threads 2] [--resolution 1]
+                                     [--iterations 30]
+
+``--iterations``: tiphys's PGS iterations (the engine's default 30; the dog evolves with 10).
 """
 
 from __future__ import annotations
@@ -24,9 +27,10 @@ with stdout_to_stderr():
     import tiphys
 
 
-def bench_tiphys(path, n_worlds, n_steps, resolution, chunk=10):
+def bench_tiphys(path, n_worlds, n_steps, resolution, chunk=10, iterations=30):
     model = tiphys.load_mjcf(path)
-    sim = tiphys.Simulator(model, n_worlds, water=tiphys.Water(level=0.2, resolution=resolution))
+    sim = tiphys.Simulator(model, n_worlds, water=tiphys.Water(level=0.2, resolution=resolution),
+                           iterations=iterations)
     u = controls(model, n_worlds, n_steps, model.timestep)
     sim.set_ctrl(u[:, 0])
     sim.compile()
@@ -56,12 +60,14 @@ def main(argv=None):
     ap.add_argument("--steps", type=int, default=300)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--resolution", type=int, default=1)
+    ap.add_argument("--iterations", type=int, default=30)
     ap.add_argument("--arch", default="cpu")
     ap.add_argument("--model", default=DEFAULT_MODEL)
     a = ap.parse_args(argv)
     with stdout_to_stderr():
         arch = tiphys.init(a.arch, threads=a.threads)
-    out = {"benchmark": "water quadruped", "arch": arch, "threads": a.threads, "steps": a.steps, "results": []}
+    out = {"benchmark": "water quadruped", "arch": arch, "threads": a.threads, "steps": a.steps,
+           "tiphys_iterations": a.iterations, "results": []}
     try:
         import mujoco
         integrators = {"euler": mujoco.mjtIntegrator.mjINT_EULER,
@@ -69,7 +75,7 @@ def main(argv=None):
     except ImportError:
         integrators = {}
     for n in (int(x) for x in a.worlds.split(",")):
-        tp, ntri, frac = bench_tiphys(a.model, n, a.steps, a.resolution)
+        tp, ntri, frac = bench_tiphys(a.model, n, a.steps, a.resolution, iterations=a.iterations)
         row = {"n_worlds": n, "triangles_per_dog": ntri, "tiphys_steps_per_s": round(tp),
                "tiphys_triangles_per_s": round(tp * ntri), "mean_submerged_fraction": round(frac, 3)}
         best = 0.0

@@ -111,3 +111,31 @@ def test_friction_scales_per_world():
     sim.step(500)
     v = np.linalg.norm(sim.qvel()[:, :3], axis=1)
     assert v[0] < 1e-3 and v[1] > 0.5
+
+
+def test_pgs_tolerance_stops_early_with_the_same_physics():
+    """With a tolerance the projected Gauss-Seidel sweeps stop once no row's velocity changes by more
+    than it: a box on a 20 degree slope (static friction holds it) and one sliding at mu = 0.2
+    take fewer sweeps than without (where they stop only on a sweep that changed nothing, never
+    over the cap of 30); the held box still holds within 1 mm in 2 s, at the same place as without
+    (1 mm), and the sliding one keeps its Coulomb acceleration (1%)."""
+    out = {}
+    for tol in (0.0, 1e-5):
+        for mu, angle in ((0.5, 20.0), (0.2, 30.0)):
+            m, q0 = box_on_plane(mu, angle)
+            sim = tiphys.Simulator(m, 1, tolerance=tol)
+            sim.set_qpos(q0)
+            sim.step(100)
+            x0, v0 = sim.qpos()[0, :3].copy(), sim.qvel()[0, :3].copy()
+            iters = []
+            for _ in range(100):
+                sim.step(10)
+                iters.append(int(sim.solver_iterations()[0]))
+            out[tol, mu] = (x0, v0, sim.qpos()[0, :3], sim.qvel()[0, :3], np.mean(iters))
+    for mu in (0.5, 0.2):
+        assert out[1e-5, mu][4] < out[0.0, mu][4] <= 30
+    x0, _, x1, _, _ = out[1e-5, 0.5]
+    assert np.linalg.norm(x1 - x0) < 1e-3
+    assert np.linalg.norm(x1 - out[0.0, 0.5][2]) < 1e-3
+    a = [np.linalg.norm(out[tol, 0.2][3] - out[tol, 0.2][1]) / 2.0 for tol in (0.0, 1e-5)]
+    assert a[1] == pytest.approx(a[0], rel=0.01)

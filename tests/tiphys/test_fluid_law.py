@@ -133,6 +133,7 @@ def test_fluid_forces_match_a_float64_reference_of_the_law(seed):
     got = sim.fluid_force()[0]
     assert np.all(kinds >= 20), kinds  # across the surface: dry, wet and cut triangles all occur
     np.testing.assert_array_equal(wet.sum(), kinds[1] + kinds[2])
+    assert sim.waterline_triangles()[0] == kinds[2]  # the triangles the step clipped
     fscale, tscale = np.abs(ref[:, :3]).max(), np.abs(ref[:, 3:]).max()
     np.testing.assert_allclose(got[:, :3], ref[:, :3], rtol=0, atol=1e-4 * fscale)
     np.testing.assert_allclose(got[:, 3:], ref[:, 3:], rtol=0, atol=1e-4 * tscale)
