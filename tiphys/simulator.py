@@ -107,6 +107,14 @@ class Simulator:
         cap = self.options.max_contacts
         self.max_contacts = C = max(1, min(model.nslot, 64) if cap is None else int(cap))
         nlim = max(int(model.jnt_limited.sum()), 1)
+        # thread-local arrays in the step hold maxv >= nv entries: a power of two from 32, so the
+        # step compiles once for every model of up to 32 dofs (a few more times for larger ones).
+        # The constraint rows J and Y are padded with zeros to maxv columns: loops of a trip count
+        # known at compile time vectorise (with nv = 28 a vectorised loop, 32 at a time, never ran)
+        maxv = 32
+        while maxv < max(nv, nb):
+            maxv *= 2
+        self._maxv = maxv
         R = 3 * C + nlim
         vec3 = ti.types.vector(3, real)
         vec4 = ti.types.vector(4, real)
@@ -130,8 +138,8 @@ class Simulator:
                          ("qfrc_applied", (W, nv)), ("xfrc", (W, nb, 6)), ("qfrc", (W, nv)),
                          ("vnew", (W, 1, nv)), ("vaux", (W, 1, nv)), ("act_force", (W, nu)),
                          ("M", (W, nv, nv)), ("mom", (W, nv)), ("rhs", (W, nv)), ("adiag", (W, nv)),
-                         ("con_f", (W, C, L.CF_N)), ("J", (W, R, nv)),
-                         ("Y", (W, R, nv)), ("row_f", (W, R, L.RF_N)), ("slot_lam", (W, nslot, 3))):
+                         ("con_f", (W, C, L.CF_N)), ("J", (W, R, maxv)),
+                         ("Y", (W, R, maxv)), ("row_f", (W, R, L.RF_N)), ("slot_lam", (W, nslot, 3))):
             s[k] = nd(shape)
         s["failed"] = nd((W,), ti.i32)
         s["momvalid"] = nd((W,), ti.i32)
@@ -153,11 +161,6 @@ class Simulator:
         self._init_water(water, nd)
         # see pipeline.kernel_step: on the CPU, spread the world loop over >= 4096 iterations
         self._spread = max(1, -(-4096 // W)) if backend.current_arch() == "cpu" else 1
-        # thread-local arrays in the step hold maxv >= nv entries: a power of two from 32, so the
-        # step compiles once for every model of up to 32 dofs (a few more times for larger ones)
-        self._maxv = 32
-        while self._maxv < nv:
-            self._maxv *= 2
         self._time = 0.0
         self._step_launch = None
         self.set_world_params()

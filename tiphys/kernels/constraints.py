@@ -61,13 +61,14 @@ def func_target(sep, h, erp, slop, max_push):
 @ti.func
 def func_store_row(w, r, jr, y, J: ti.template(), Y: ti.template(), row_f: ti.template()):
     """Store row r: J_r = jr and Y_r = y (= M^-1 J_r^T), both built thread-local (an ndarray would
-    be reloaded after every store), and the row's diagonal J_r Y_r."""
-    nv = J.shape[2]
-    for d in range(nv):
+    be reloaded after every store), and the row's diagonal J_r Y_r. Rows have maxv columns, zero
+    past nv."""
+    ncol = J.shape[2]
+    for d in range(ncol):
         J[w, r, d] = jr[d]
         Y[w, r, d] = y[d]
     a = 0.0
-    for d in range(nv):
+    for d in range(ncol):
         a += J[w, r, d] * Y[w, r, d]  # on the stored rows: a sum over local arrays rounds differently
     row_f[w, r, RF_DIAG] = ti.max(a, 1e-12)
 
@@ -144,14 +145,17 @@ def func_pgs(w, ncon, nrow, iterations, tol, maxv: ti.template(), dof_i: ti.temp
     The velocity lives in a thread-local array (maxv >= nv entries) while the rows are swept: a
     store into an ndarray may alias every other ndarray as far as the compiler knows, so with
     vnew in an ndarray each row's J . v and v += Y dl reload everything (half the speed). The
-    sums run in the same order, so the numbers are the same bit for bit."""
+    loops run over all maxv columns of the rows (zero past nv): with nv = 28 a loop vectorised
+    32 at a time would never run its vector body."""
     nv = dof_i.shape[0]
+    ncol = J.shape[2]  # maxv, but read at run time: a loop of a constant trip count would be unrolled
+    # and its loads turned into gathers; this one vectorises
     v = ti.Vector([0.0] * maxv)
     for d in range(nv):
         v[d] = vnew[w, 0, d]
     for r in range(nrow):
         dl = row_f[w, r, RF_LAMBDA]
-        for d in range(nv):
+        for d in range(ncol):
             v[d] = v[d] + Y[w, r, d] * dl
     done = 0
     for _ in range(iterations):
@@ -160,21 +164,21 @@ def func_pgs(w, ncon, nrow, iterations, tol, maxv: ti.template(), dof_i: ti.temp
             r = 3 * c
             ln = row_f[w, r, RF_LAMBDA]
             s = 0.0
-            for d in range(nv):
+            for d in range(ncol):
                 s += J[w, r, d] * v[d]
             new = ti.max(ln + (row_f[w, r, RF_TARGET] - s) / row_f[w, r, RF_DIAG], 0.0)
             dl = new - ln
             change = ti.max(change, ti.abs(dl) * row_f[w, r, RF_DIAG])
-            for d in range(nv):
+            for d in range(ncol):
                 v[d] = v[d] + Y[w, r, d] * dl
             row_f[w, r, RF_LAMBDA] = new
             l1 = row_f[w, r + 1, RF_LAMBDA]
             l2 = row_f[w, r + 2, RF_LAMBDA]
             s1 = 0.0
-            for d in range(nv):
+            for d in range(ncol):
                 s1 += J[w, r + 1, d] * v[d]
             s2 = 0.0
-            for d in range(nv):
+            for d in range(ncol):
                 s2 += J[w, r + 2, d] * v[d]
             n1 = l1 - s1 / row_f[w, r + 1, RF_DIAG]
             n2 = l2 - s2 / row_f[w, r + 2, RF_DIAG]
@@ -184,11 +188,11 @@ def func_pgs(w, ncon, nrow, iterations, tol, maxv: ti.template(), dof_i: ti.temp
                 n1 *= lim / norm
                 n2 *= lim / norm
             d1 = n1 - l1
-            for d in range(nv):
+            for d in range(ncol):
                 v[d] = v[d] + Y[w, r + 1, d] * d1
             d2 = n2 - l2
             change = ti.max(change, ti.abs(d1) * row_f[w, r + 1, RF_DIAG], ti.abs(d2) * row_f[w, r + 2, RF_DIAG])
-            for d in range(nv):
+            for d in range(ncol):
                 v[d] = v[d] + Y[w, r + 2, d] * d2
             row_f[w, r + 1, RF_LAMBDA] = n1
             row_f[w, r + 2, RF_LAMBDA] = n2
@@ -197,12 +201,12 @@ def func_pgs(w, ncon, nrow, iterations, tol, maxv: ti.template(), dof_i: ti.temp
             # taking the local v copies it by value: 15% slower measured)
             ln = row_f[w, r, RF_LAMBDA]
             s = 0.0
-            for d in range(nv):
+            for d in range(ncol):
                 s += J[w, r, d] * v[d]
             new = ti.max(ln + (row_f[w, r, RF_TARGET] - s) / row_f[w, r, RF_DIAG], 0.0)
             dl = new - ln
             change = ti.max(change, ti.abs(dl) * row_f[w, r, RF_DIAG])
-            for d in range(nv):
+            for d in range(ncol):
                 v[d] = v[d] + Y[w, r, d] * dl
             row_f[w, r, RF_LAMBDA] = new
         done += 1

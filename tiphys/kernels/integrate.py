@@ -54,7 +54,7 @@ def func_new_momentum(w, h, nrow, maxv: ti.template(), rhs: ti.template(), vaux:
         p[d] = rhs[w, d] + h * vaux[w, 0, d] - adiag[w, d] * vnew[w, 0, d]
     for r in range(nrow):
         lam = row_f[w, r, RF_LAMBDA]
-        for d in range(nv):
+        for d in range(J.shape[2]):  # maxv columns, zero past nv: vectorises (see func_pgs)
             p[d] = p[d] + J[w, r, d] * lam
     for d in range(nv):
         mom[w, d] = p[d]
