@@ -35,7 +35,7 @@ def kernel_step(nsteps: int, spread: int, maxv: ti.template(), opt_f: nd, opt_i:
                 body_i: nd, body_f: nd, jnt_i: nd, jnt_f: nd, dof_i: nd, dof_f: nd, geom_i: nd, geom_f: nd,
                 hull: nd, pair_i: nd, act_i: nd, act_f: nd, world_f: nd, act_w: nd,
                 qpos: nd, qvel: nd, mom: nd, momvalid: nd, ctrl: nd, qfrc_applied: nd, xfrc: nd, failed: nd,
-                xpos: nd, xquat: nd, xmat: nd, xipos: nd, cdof: nd, cvel: nd, sdot: nd, cfrc: nd,
+                xpos: nd, xquat: nd, xmat: nd, xipos: nd, gxpos: nd, gxmat: nd, cdof: nd, cvel: nd, sdot: nd, cfrc: nd,
                 binert: nd, crb: nd, M: nd, qfrc: nd, rhs: nd, adiag: nd, vnew: nd, vaux: nd, act_force: nd,
                 con_f: nd, con_i: nd, ncon_out: nd, niter: nd, J: nd, Y: nd, row_f: nd, lim_dof: nd, slot_lam: nd,
                 tri: nd, body_tri: nd, fluid_f: nd, xfrc_fluid: nd, subvol: nd, ncut: nd):
@@ -81,7 +81,7 @@ def kernel_step(nsteps: int, spread: int, maxv: ti.template(), opt_f: nd, opt_i:
                         func_solve(w, 0, maxv, dof_i, M, vnew)
                     # contacts and joint limits: detect, build rows, projected Gauss-Seidel
                     ncon = func_detect(w, opt_f[1], con_f.shape[1], pair_i, geom_i, geom_f, hull, world_f, xpos,
-                                       xmat, con_f, con_i)
+                                       xmat, gxpos, gxmat, con_f, con_i)
                     nrow = func_build_rows(w, ncon, h, opt_f[3], opt_f[4], opt_f[2], opt_f[5], opt_f[7], maxv, body_i,
                                            dof_i, jnt_i, jnt_f, world_f, qpos, cdof, M, con_f, con_i, slot_lam,
                                            J, Y, row_f, lim_dof)

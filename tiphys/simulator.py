@@ -150,6 +150,8 @@ class Simulator:
         for k, dt in (("xpos", vec3), ("xquat", vec4), ("xmat", mat3), ("xipos", vec3), ("cvel", vec6),
                       ("cfrc", vec6), ("binert", vec13), ("crb", vec13)):
             s[k] = nd((W, nb), dt)
+        s["gxpos"] = nd((W, max(model.ngeom, 1)), vec3)
+        s["gxmat"] = nd((W, max(model.ngeom, 1)), mat3)
         s["cdof"] = nd((W, nv), vec6)
         s["sdot"] = nd((W, nv), vec6)
         o = self.options
@@ -531,10 +533,11 @@ class Simulator:
                 m["body_i"], m["body_f"], m["jnt_i"], m["jnt_f"], m["dof_i"], m["dof_f"], m["geom_i"],
                 m["geom_f"], m["hull"], m["pair_i"], m["act_i"], m["act_f"], s["world_f"], s["act_w"],
                 s["qpos"], s["qvel"], s["mom"], s["momvalid"], s["ctrl"], s["qfrc_applied"], s["xfrc"],
-                s["failed"], s["xpos"], s["xquat"], s["xmat"], s["xipos"], s["cdof"], s["cvel"], s["sdot"],
-                s["cfrc"], s["binert"], s["crb"], s["M"], s["qfrc"], s["rhs"], s["adiag"], s["vnew"], s["vaux"],
-                s["act_force"], s["con_f"], s["con_i"], s["ncon"], s["niter"], s["J"], s["Y"], s["row_f"], s["lim_dof"],
-                s["slot_lam"], m["tri"], m["body_tri"], s["fluid_f"], s["xfrc_fluid"], s["subvol"], s["ncut"]))
+                s["failed"], s["xpos"], s["xquat"], s["xmat"], s["xipos"], s["gxpos"], s["gxmat"], s["cdof"],
+                s["cvel"], s["sdot"], s["cfrc"], s["binert"], s["crb"], s["M"], s["qfrc"], s["rhs"], s["adiag"],
+                s["vnew"], s["vaux"], s["act_force"], s["con_f"], s["con_i"], s["ncon"], s["niter"], s["J"], s["Y"],
+                s["row_f"], s["lim_dof"], s["slot_lam"], m["tri"], m["body_tri"], s["fluid_f"], s["xfrc_fluid"],
+                s["subvol"], s["ncut"]))
         # the arrays are allocated once, so the launch is bound to them once (tiphys.launch)
         self._step_launch(n)
         self._time += n * self.timestep

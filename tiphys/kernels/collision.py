@@ -50,11 +50,15 @@ BIG = 1e6
 
 
 @ti.func
-def func_geom_pose(w, g, geom_i: ti.template(), geom_f: ti.template(), xpos: ti.template(),
-                   xmat: ti.template()):
-    b = geom_i[g, GI_BODY]
-    R = xmat[w, b]
-    return xpos[w, b] + R @ func_vec3_at(geom_f, g, GF_POS), R @ func_quat_mat(func_vec4_at(geom_f, g, GF_QUAT))
+def func_geom_poses(w, geom_i: ti.template(), geom_f: ti.template(), xpos: ti.template(), xmat: ti.template(),
+                    gxpos: ti.template(), gxmat: ti.template()):
+    """gxpos, gxmat (W, ngeom) <- every geom's world position and orientation, once per step (a
+    geom takes part in several pairs and candidate points)."""
+    for g in range(geom_i.shape[0]):
+        b = geom_i[g, GI_BODY]
+        R = xmat[w, b]
+        gxpos[w, g] = xpos[w, b] + R @ func_vec3_at(geom_f, g, GF_POS)
+        gxmat[w, g] = R @ func_quat_mat(func_vec4_at(geom_f, g, GF_QUAT))
 
 
 @ti.func
@@ -139,13 +143,9 @@ def func_box_point(bpos, bR, size, p):
 
 
 @ti.func
-def func_slot(kind, k, g1, g2, w, geom_i: ti.template(), geom_f: ti.template(), hull: ti.template(),
-              xpos: ti.template(), xmat: ti.template()):
-    """Candidate k of the pair (g1, g2): separation, contact point and normal (g1 -> g2)."""
-    p1, R1 = func_geom_pose(w, g1, geom_i, geom_f, xpos, xmat)
-    p2, R2 = func_geom_pose(w, g2, geom_i, geom_f, xpos, xmat)
-    s1 = func_vec3_at(geom_f, g1, GF_SIZE)
-    s2 = func_vec3_at(geom_f, g2, GF_SIZE)
+def func_slot(kind, k, g2, p1, R1, s1, p2, R2, s2, geom_i: ti.template(), hull: ti.template()):
+    """Candidate k of the pair (g1, g2) at world poses (p1, R1), (p2, R2) with sizes s1, s2:
+    separation, contact point and normal (g1 -> g2)."""
     sep = BIG
     point = p2
     n = vec3(R1[0, 2], R1[1, 2], R1[2, 2])  # plane normal; replaced for geom-geom kinds
@@ -222,8 +222,9 @@ def func_slot(kind, k, g1, g2, w, geom_i: ti.template(), geom_f: ti.template(), 
 @ti.func
 def func_detect(w, margin, max_con, pair_i: ti.template(), geom_i: ti.template(), geom_f: ti.template(),
                 hull: ti.template(), world_f: ti.template(), xpos: ti.template(), xmat: ti.template(),
-                con_f: ti.template(), con_i: ti.template()) -> int:
+                gxpos: ti.template(), gxmat: ti.template(), con_f: ti.template(), con_i: ti.template()) -> int:
     """Fill the active-contact list of world w; returns how many (at most max_con)."""
+    func_geom_poses(w, geom_i, geom_f, xpos, xmat, gxpos, gxmat)
     ncon = 0
     selfcoll = world_f[w, WP_SELFCOLL] > 0.5
     for pr in range(pair_i.shape[0]):
@@ -234,15 +235,16 @@ def func_detect(w, margin, max_con, pair_i: ti.template(), geom_i: ti.template()
         kind = pair_i[pr, PI_KIND]
         if pair_i[pr, PI_SLOTNUM] == 0 or (b1 > 0 and b2 > 0 and not selfcoll):
             continue
+        p1, p2 = gxpos[w, g1], gxpos[w, g2]
         if kind >= PAIR_SPHERE_SPHERE:
             # broad phase on bounding spheres
-            d = (xpos[w, b1] + xmat[w, b1] @ func_vec3_at(geom_f, g1, GF_POS)) - (
-                xpos[w, b2] + xmat[w, b2] @ func_vec3_at(geom_f, g2, GF_POS))
-            if d.norm() > geom_f[g1, GF_RBOUND] + geom_f[g2, GF_RBOUND] + margin:
+            if (p1 - p2).norm() > geom_f[g1, GF_RBOUND] + geom_f[g2, GF_RBOUND] + margin:
                 continue
+        R1, R2 = gxmat[w, g1], gxmat[w, g2]
+        s1, s2 = func_vec3_at(geom_f, g1, GF_SIZE), func_vec3_at(geom_f, g2, GF_SIZE)
         mu = ti.max(geom_f[g1, GF_FRICTION], geom_f[g2, GF_FRICTION]) * world_f[w, WP_FRICTION]
         for k in range(pair_i[pr, PI_SLOTNUM]):
-            sep, point, n = func_slot(kind, k, g1, g2, w, geom_i, geom_f, hull, xpos, xmat)
+            sep, point, n = func_slot(kind, k, g2, p1, R1, s1, p2, R2, s2, geom_i, hull)
             if sep < margin and ncon < max_con:
                 for a in ti.static(range(3)):
                     con_f[w, ncon, CF_POINT + a] = point[a]

@@ -36,16 +36,21 @@ from .spatial import func_ang, func_lin, func_tangents
 
 
 @ti.func
-def func_point_jacobian(w, jr, body, p, dirn, sign, body_i: ti.template(), dof_i: ti.template(),
-                        cdof: ti.template()):
-    """jr + sign * dirn . (d p_body / d qdot) for the point p fixed to ``body`` (jr thread-local)."""
+def func_point_jacobian3(w, j0: ti.template(), j1: ti.template(), j2: ti.template(), body, p, n, t1, t2, sign,
+                         body_i: ti.template(), dof_i: ti.template(), cdof: ti.template()):
+    """j_k += sign * dir_k . (d p_body / d qdot) for the point p fixed to ``body`` and the directions
+    n, t1, t2 (a contact's normal and tangents; j0..j2 thread-local, by reference): one walk of the
+    body's path to the root, forming the point's velocity per unit of each dof, lin + ang x p,
+    once for the three rows."""
     last = body_i[body, BI_LASTDOF]
     if last >= 0:
         for t in range(-1, dof_i[last, DI_DEPTH]):
             d = last if t < 0 else dof_i[last, DI_ANC + t]
             s = cdof[w, d]
-            jr[d] = jr[d] + sign * dirn.dot(func_lin(s) + func_ang(s).cross(p))
-    return jr
+            u = func_lin(s) + func_ang(s).cross(p)
+            j0[d] = j0[d] + sign * n.dot(u)
+            j1[d] = j1[d] + sign * t1.dot(u)
+            j2[d] = j2[d] + sign * t2.dot(u)
 
 
 @ti.func
@@ -90,12 +95,8 @@ def func_build_rows(w, ncon, h, erp, slop, ang_margin, warm, max_push, maxv: ti.
         j0 = ti.Vector([0.0] * maxv)
         j1 = ti.Vector([0.0] * maxv)
         j2 = ti.Vector([0.0] * maxv)
-        j0 = func_point_jacobian(w, j0, b2, p, n, 1.0, body_i, dof_i, cdof)
-        j0 = func_point_jacobian(w, j0, b1, p, n, -1.0, body_i, dof_i, cdof)
-        j1 = func_point_jacobian(w, j1, b2, p, t1, 1.0, body_i, dof_i, cdof)
-        j1 = func_point_jacobian(w, j1, b1, p, t1, -1.0, body_i, dof_i, cdof)
-        j2 = func_point_jacobian(w, j2, b2, p, t2, 1.0, body_i, dof_i, cdof)
-        j2 = func_point_jacobian(w, j2, b1, p, t2, -1.0, body_i, dof_i, cdof)
+        func_point_jacobian3(w, j0, j1, j2, b2, p, n, t1, t2, 1.0, body_i, dof_i, cdof)
+        func_point_jacobian3(w, j0, j1, j2, b1, p, n, t1, t2, -1.0, body_i, dof_i, cdof)
         y0, y1, y2 = func_tree_solve3(w, dof_i, M, j0, j1, j2)
         func_store_row(w, 3 * c, j0, y0, J, Y, row_f)
         func_store_row(w, 3 * c + 1, j1, y1, J, Y, row_f)
