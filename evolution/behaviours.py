@@ -95,3 +95,28 @@ def ship(run_dir: str, command: str) -> dict:
         json.dump(m, f, indent=1, sort_keys=True)
     os.replace(tmp, os.path.join(SHIPPED, "manifest.json"))
     return entry
+
+
+def rerecord(note: str) -> dict:
+    """Re-measure every shipped behaviour's outcomes on its evaluation conditions with the engine as
+    it is now, for when an engine change alters the rounding (the shipped genomes stay as they
+    are). Where an outcome changes, the run's own outcomes are kept as ``success_at_evolution``
+    and ``note`` says why; returns {name: (old, new)} for the changed ones."""
+    import json
+
+    from .evaluate import Evaluator
+
+    m, changed = manifest(), {}
+    for name, entry in sorted(m.items()):
+        task, spec, genome = load_behaviour(name)
+        out = Evaluator(task, 1, spec, conditions="evaluate").outcomes(genome[None])
+        new = [bool(o["success"]) for o in out]
+        if new != entry["success"]:
+            changed[name] = (entry["success"], new)
+            entry.setdefault("success_at_evolution", entry["success"])
+            entry.update(success=new, success_rate=float(np.mean(new)), rerecorded=note)
+    tmp = os.path.join(SHIPPED, f"manifest.json.tmp{os.getpid()}")
+    with open(tmp, "w", encoding="utf-8") as f:
+        json.dump(m, f, indent=1, sort_keys=True)
+    os.replace(tmp, os.path.join(SHIPPED, "manifest.json"))
+    return changed
