@@ -109,8 +109,8 @@ class Simulator:
         nlim = max(int(model.jnt_limited.sum()), 1)
         # thread-local arrays in the step hold maxv >= nv entries: a power of two from 32, so the
         # step compiles once for every model of up to 32 dofs (a few more times for larger ones).
-        # The constraint rows J and Y are padded with zeros to maxv columns: loops of a trip count
-        # known at compile time vectorise (with nv = 28 a vectorised loop, 32 at a time, never ran)
+        # The constraint rows J and Y are padded with zeros to maxv columns, so that their loops run
+        # a full vector body (with nv = 28 a loop vectorised 32 at a time never ran it; func_pgs)
         maxv = 32
         while maxv < max(nv, nb):
             maxv *= 2
@@ -473,7 +473,8 @@ class Simulator:
 
     def solver_iterations(self) -> np.ndarray:
         """Projected Gauss-Seidel sweeps the last step took, (n_worlds,): ``iterations`` unless the
-        sweeps met ``tolerance`` earlier (0 where a world had no constraint rows)."""
+        sweeps met ``tolerance`` earlier (1 where a world had no constraint rows: a sweep over
+        nothing changes nothing)."""
         return self._s["niter"].to_numpy()
 
     def contacts(self, world: int = 0) -> list:

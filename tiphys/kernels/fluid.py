@@ -47,27 +47,35 @@ from .spatial import mat3, vec3
 def func_drag(c, A, n, om_b, vo_b, kd, kf, lin):
     """Drag force on a flat patch (area A, outward unit normal n, centroid c, body frame) of a body
     whose origin moves at vo_b relative to the fluid and which turns at om_b; kd = rho Cd / 2,
-    kf = rho Cf / 2, lin the linear coefficient."""
+    kf = rho Cf / 2, lin the linear coefficient. Without a branch (pressure drag only on the side
+    facing the flow, through max(v.n, 0)), so that the loop over a body's triangles vectorises."""
     v = vo_b + om_b.cross(c)
-    vn = v.dot(n)
-    F = -lin * A * v
-    if vn > 0:
-        F -= kd * A * vn * vn * n
-    vt = v - vn * n
-    F -= kf * A * vt.norm() * vt
-    return F
-
-
-@ti.func
-def func_drag_whole(c, A, n, ww, om_b, vw_b, va_b, kd_w, kf_w, lin, kd_a, kf_a):
-    """func_drag on a whole triangle, in water (ww = 1) or in air (ww = 0), written without a
-    branch so that the loop over a body's triangles vectorises."""
-    v = ww * vw_b + (1.0 - ww) * va_b + om_b.cross(c)
     vn = v.dot(n)
     vp = ti.max(vn, 0.0)
     vt = v - vn * n
-    return -(ww * lin * A) * v - (((ww * kd_w + (1.0 - ww) * kd_a) * A) * vp * vp) * n \
-        - (((ww * kf_w + (1.0 - ww) * kf_a) * A) * vt.norm()) * vt
+    return -(lin * A) * v - ((kd * A) * vp * vp) * n - ((kf * A) * vt.norm()) * vt
+
+
+@ti.func
+def func_add_whole(t, sign, c, A, n, dbar, tri: ti.template(), om_b, vw_b, va_b, kd_w, kf_w, lin, kd_a, kf_a,
+                   sF: ti.template(), sK: ti.template(), sX: ti.template(), fw: ti.template(), mw: ti.template(),
+                   fa: ti.template(), ma: ti.template()):
+    """Add sign times triangle t's terms as a whole triangle, wholly wet (centroid depth dbar > 0) or
+    wholly dry, to a body's sums (by reference): its pressure integrals from the precomputed rows
+    (the moment's constants summed, applied per body) and its drag at the centroid."""
+    ww = ti.select(dbar > 0, 1.0, 0.0)
+    sF += (sign * ww * A * dbar) * n
+    for i in ti.static(range(3)):
+        sK[i] += sign * ww * tri[TRI_AREA_MOMENT + i, t]
+        for j in ti.static(range(3)):
+            sX[i, j] += sign * ww * tri[TRI_NXQ + 3 * i + j, t]
+    F = sign * func_drag(c, A, n, om_b, ww * vw_b + (1.0 - ww) * va_b, ww * kd_w + (1.0 - ww) * kd_a,
+                         ww * kf_w + (1.0 - ww) * kf_a, ww * lin)
+    Mo = c.cross(F)
+    fw += ww * F
+    mw += ww * Mo
+    fa += (1.0 - ww) * F
+    ma += (1.0 - ww) * Mo
 
 
 @ti.func
@@ -142,19 +150,8 @@ def func_fluid(w, h, body_i: ti.template(), body_f: ti.template(), world_f: ti.t
             n = vec3(tri[TRI_NORMAL, t], tri[TRI_NORMAL + 1, t], tri[TRI_NORMAL + 2, t])
             dbar = L - r3.dot(c)  # the mean of the corners' depths (the field is linear)
             near += ti.select(ti.abs(dbar) <= 1.02 * tri[TRI_RADIUS, t], 1.0, 0.0)
-            ww = ti.select(dbar > 0, 1.0, 0.0)
-            sF += (ww * A * dbar) * n
-            # the moment is linear in the triangle's constants: summed first, applied per body
-            for i in ti.static(range(3)):
-                sK[i] += ww * tri[TRI_AREA_MOMENT + i, t]
-                for j in ti.static(range(3)):
-                    sX[i, j] += ww * tri[TRI_NXQ + 3 * i + j, t]
-            F = func_drag_whole(c, A, n, ww, om_b, vw_b, va_b, kd_w, kf_w, lin, kd_a, kf_a)
-            Mo = c.cross(F)
-            fw += ww * F
-            mw += ww * Mo
-            fa += (1.0 - ww) * F
-            ma += (1.0 - ww) * Mo
+            func_add_whole(t, 1.0, c, A, n, dbar, tri, om_b, vw_b, va_b, kd_w, kf_w, lin, kd_a, kf_a,
+                           sF, sK, sX, fw, mw, fa, ma)
         # pass 2: a triangle cut by the waterline (always within its radius of the surface) has its
         # pass-1 terms replaced by its exact clipping; the others are already exact
         if near > 0.0:
@@ -178,18 +175,8 @@ def func_fluid(w, h, body_i: ti.template(), body_f: ti.template(), world_f: ti.t
                         ncut[w] = ncut[w] + 1
                         A = tri[TRI_AREA, t]
                         n = vec3(tri[TRI_NORMAL, t], tri[TRI_NORMAL + 1, t], tri[TRI_NORMAL + 2, t])
-                        ww = ti.select(dbar > 0, 1.0, 0.0)
-                        sF -= (ww * A * dbar) * n
-                        for i in ti.static(range(3)):
-                            sK[i] -= ww * tri[TRI_AREA_MOMENT + i, t]
-                            for j in ti.static(range(3)):
-                                sX[i, j] -= ww * tri[TRI_NXQ + 3 * i + j, t]
-                        F = func_drag_whole(c, A, n, ww, om_b, vw_b, va_b, kd_w, kf_w, lin, kd_a, kf_a)
-                        Mo = c.cross(F)
-                        fw -= ww * F
-                        mw -= ww * Mo
-                        fa -= (1.0 - ww) * F
-                        ma -= (1.0 - ww) * Mo
+                        func_add_whole(t, -1.0, c, A, n, dbar, tri, om_b, vw_b, va_b, kd_w, kf_w, lin, kd_a, kf_a,
+                                       sF, sK, sX, fw, mw, fa, ma)
                         # the odd vertex first, keeping the winding: a (b, c) in cyclic order
                         xa, xb, xc, da, db, dc = p0, p1, p2, d0, d1, d2
                         if (d1 > 0) == (nwet == 1):
