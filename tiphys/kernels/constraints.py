@@ -175,6 +175,11 @@ def func_pgs(w, ncon, nrow, iterations, tol, maxv: ti.template(), dof_i: ti.temp
             row_f[w, r, RF_LAMBDA] = new
             l1 = row_f[w, r + 1, RF_LAMBDA]
             l2 = row_f[w, r + 2, RF_LAMBDA]
+            if new == 0.0 and l1 == 0.0 and l2 == 0.0:
+                # a contact without normal impulse whose friction impulses are zero: its disk has
+                # radius 0, so they stay zero and v is unchanged (most of the dog's speculative
+                # contacts: ~4.6 of 7 per step); skip their two dot products and updates
+                continue
             s1 = 0.0
             for d in range(ncol):
                 s1 += J[w, r + 1, d] * v[d]
