@@ -80,7 +80,7 @@ def kernel_step(nsteps: int, spread: int, maxv: ti.template(), opt_f: nd, opt_i:
                             vnew[w, 0, d] = rhs[w, d] + h * vaux[w, 0, d]
                         func_solve(w, 0, maxv, dof_i, M, vnew)
                     # contacts and joint limits: detect, build rows, projected Gauss-Seidel
-                    ncon = func_detect(w, opt_f[1], con_f.shape[1], pair_i, geom_i, geom_f, hull, world_f, xpos,
+                    ncon = func_detect(w, opt_f[1], pair_i, geom_i, geom_f, hull, world_f, xpos,
                                        xmat, gxpos, gxmat, con_f, con_i)
                     nrow = func_build_rows(w, ncon, h, opt_f[3], opt_f[4], opt_f[2], opt_f[5], opt_f[7], maxv, body_i,
                                            dof_i, jnt_i, jnt_f, world_f, qpos, cdof, M, con_f, con_i, slot_lam,

@@ -181,9 +181,6 @@ def func_slot(kind, k, g2, p1, R1, s1, p2, R2, s2, geom_i: ti.template(), hull: 
         sep = n.dot(point - p1)
     elif kind == PAIR_SPHERE_SPHERE:
         sep, point, n = func_sphere_sphere(p1, s1[0], p2, s2[0])
-    elif kind == PAIR_SPHERE_CAPSULE:
-        c = func_closest_on_segment(p2 - ax2 * s2[1], p2 + ax2 * s2[1], p1)
-        sep, point, n = func_sphere_sphere(p1, s1[0], c, s2[0])
     elif kind == PAIR_CAPSULE_CAPSULE:
         ax1 = vec3(R1[0, 2], R1[1, 2], R1[2, 2])
         a1, b1 = p1 - ax1 * s1[1], p1 + ax1 * s1[1]
@@ -197,6 +194,9 @@ def func_slot(kind, k, g2, p1, R1, s1, p2, R2, s2, geom_i: ti.template(), hull: 
                 c1 = b1
             c2 = func_closest_on_segment(a2, b2, c1)
         sep, point, n = func_sphere_sphere(c1, s1[0], c2, s2[0])
+    elif kind == PAIR_SPHERE_CAPSULE:
+        c = func_closest_on_segment(p2 - ax2 * s2[1], p2 + ax2 * s2[1], p1)
+        sep, point, n = func_sphere_sphere(p1, s1[0], c, s2[0])
     elif kind == PAIR_BOX_SPHERE or kind == PAIR_BOX_CAPSULE:
         c = p2
         if kind == PAIR_BOX_CAPSULE:
@@ -220,10 +220,30 @@ def func_slot(kind, k, g2, p1, R1, s1, p2, R2, s2, geom_i: ti.template(), hull: 
 
 
 @ti.func
-def func_detect(w, margin, max_con, pair_i: ti.template(), geom_i: ti.template(), geom_f: ti.template(),
+def func_add_contact(w, ncon, margin, sep, point, n, mu, slot, b1, b2, g1, g2, con_f: ti.template(),
+                     con_i: ti.template()):
+    """Append the candidate to the world's active contacts if closer than the margin and there is
+    room; returns the new count."""
+    if sep < margin and ncon < con_f.shape[1]:
+        for a in ti.static(range(3)):
+            con_f[w, ncon, CF_POINT + a] = point[a]
+            con_f[w, ncon, CF_NORMAL + a] = n[a]
+        con_f[w, ncon, CF_SEP] = sep
+        con_f[w, ncon, CF_MU] = mu
+        con_i[w, ncon, CI_SLOT] = slot
+        con_i[w, ncon, CI_BODY1] = b1
+        con_i[w, ncon, CI_BODY2] = b2
+        con_i[w, ncon, CI_GEOM1] = g1
+        con_i[w, ncon, CI_GEOM2] = g2
+        ncon += 1
+    return ncon
+
+
+@ti.func
+def func_detect(w, margin, pair_i: ti.template(), geom_i: ti.template(), geom_f: ti.template(),
                 hull: ti.template(), world_f: ti.template(), xpos: ti.template(), xmat: ti.template(),
                 gxpos: ti.template(), gxmat: ti.template(), con_f: ti.template(), con_i: ti.template()) -> int:
-    """Fill the active-contact list of world w; returns how many (at most max_con)."""
+    """Fill the active-contact list of world w; returns how many (at most con_f.shape[1])."""
     func_geom_poses(w, geom_i, geom_f, xpos, xmat, gxpos, gxmat)
     ncon = 0
     selfcoll = world_f[w, WP_SELFCOLL] > 0.5
@@ -243,18 +263,8 @@ def func_detect(w, margin, max_con, pair_i: ti.template(), geom_i: ti.template()
         R1, R2 = gxmat[w, g1], gxmat[w, g2]
         s1, s2 = func_vec3_at(geom_f, g1, GF_SIZE), func_vec3_at(geom_f, g2, GF_SIZE)
         mu = ti.max(geom_f[g1, GF_FRICTION], geom_f[g2, GF_FRICTION]) * world_f[w, WP_FRICTION]
+        slot = pair_i[pr, PI_SLOTADR]
         for k in range(pair_i[pr, PI_SLOTNUM]):
             sep, point, n = func_slot(kind, k, g2, p1, R1, s1, p2, R2, s2, geom_i, hull)
-            if sep < margin and ncon < max_con:
-                for a in ti.static(range(3)):
-                    con_f[w, ncon, CF_POINT + a] = point[a]
-                    con_f[w, ncon, CF_NORMAL + a] = n[a]
-                con_f[w, ncon, CF_SEP] = sep
-                con_f[w, ncon, CF_MU] = mu
-                con_i[w, ncon, CI_SLOT] = pair_i[pr, PI_SLOTADR] + k
-                con_i[w, ncon, CI_BODY1] = b1
-                con_i[w, ncon, CI_BODY2] = b2
-                con_i[w, ncon, CI_GEOM1] = g1
-                con_i[w, ncon, CI_GEOM2] = g2
-                ncon += 1
+            ncon = func_add_contact(w, ncon, margin, sep, point, n, mu, slot + k, b1, b2, g1, g2, con_f, con_i)
     return ncon
