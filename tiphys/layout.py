@@ -76,9 +76,10 @@ WP_N = 8
 AW_KP, AW_KV, AW_FSCALE = range(3)
 AW_N = 3
 
-# contact rows: per active contact three rows (normal, two tangents); row_f columns
-RF_TARGET, RF_DIAG, RF_LAMBDA, RF_MU = range(4)
-RF_N = 4
+# contact rows: per active contact three rows (normal, two tangents); row_f columns (RF_INV is
+# 1 / RF_DIAG: Gauss-Seidel multiplies by it, keeping a division off its critical path)
+RF_TARGET, RF_DIAG, RF_LAMBDA, RF_MU, RF_INV = range(5)
+RF_N = 5
 # active contact record (con_f): point(3) normal(3) separation(1) mu(1)
 CF_POINT, CF_NORMAL, CF_SEP, CF_MU = 0, 3, 6, 7
 CF_N = 8

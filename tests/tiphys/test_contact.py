@@ -82,9 +82,9 @@ def test_mesh_rests_on_the_ground():
     assert speed < 0.01
 
 
-def test_capsule_self_collision_stacks():
-    """A capsule dropped across another (both free) comes to rest on it: centre distance equals the
-    sum of radii within 1 mm; with self-collision switched off in that world it falls through."""
+def _drop_on_capsule(gtype, size, quat=(1, 0, 0, 0)):
+    """A geom dropped from 0.3 m onto a capsule lying along x (radius 0.05) on the ground, in two
+    worlds, self-collision on in the first and off in the second: its final height in each."""
     b = tiphys.ModelBuilder(timestep=0.002)
     b.add_ground()
     lower = b.add_body(pos=(0, 0, 0.05))
@@ -92,11 +92,26 @@ def test_capsule_self_collision_stacks():
     b.add_geom(lower, "capsule", size=(0.05, 0.3), quat=(np.cos(np.pi / 4), 0, np.sin(np.pi / 4), 0))
     upper = b.add_body(pos=(0, 0, 0.3))
     b.add_free_joint(upper)
-    b.add_geom(upper, "capsule", size=(0.04, 0.2), quat=(np.cos(np.pi / 4), np.sin(np.pi / 4), 0, 0))
+    b.add_geom(upper, gtype, size=size, quat=quat)
     sim = tiphys.Simulator(b.finalize(), 2)
     sim.set_world_params(self_collision=[1, 0])
     sim.step(1000)
-    z = sim.qpos()[:, 9]
+    return sim.qpos()[:, 9]
+
+
+def test_capsule_self_collision_stacks():
+    """A capsule dropped across another (both free) comes to rest on it: centre distance equals the
+    sum of radii within 1 mm; with self-collision switched off in that world it falls through."""
+    z = _drop_on_capsule("capsule", (0.04, 0.2), quat=(np.cos(np.pi / 4), np.sin(np.pi / 4), 0, 0))
+    assert z[0] == pytest.approx(0.05 + 0.05 + 0.04, abs=1e-3)
+    assert z[1] == pytest.approx(0.04, abs=1e-3)
+
+
+def test_sphere_rests_on_a_capsule():
+    """A sphere dropped onto a lying capsule (the sphere-capsule pair) comes to rest on top of it:
+    centre height = ground to capsule axis + both radii, within 1 mm; without self-collision it
+    falls through to the ground."""
+    z = _drop_on_capsule("sphere", (0.04,))
     assert z[0] == pytest.approx(0.05 + 0.05 + 0.04, abs=1e-3)
     assert z[1] == pytest.approx(0.04, abs=1e-3)
 

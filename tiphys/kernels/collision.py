@@ -145,7 +145,7 @@ def func_box_point(bpos, bR, size, p):
 @ti.func
 def func_slot(kind, k, g2, p1, R1, s1, p2, R2, s2, geom_i: ti.template(), hull: ti.template()):
     """Candidate k of the pair (g1, g2) at world poses (p1, R1), (p2, R2) with sizes s1, s2:
-    separation, contact point and normal (g1 -> g2)."""
+    separation, contact point and normal (g1 -> g2). Capsule pairs: func_capsule_capsule."""
     sep = BIG
     point = p2
     n = vec3(R1[0, 2], R1[1, 2], R1[2, 2])  # plane normal; replaced for geom-geom kinds
@@ -181,19 +181,6 @@ def func_slot(kind, k, g2, p1, R1, s1, p2, R2, s2, geom_i: ti.template(), hull: 
         sep = n.dot(point - p1)
     elif kind == PAIR_SPHERE_SPHERE:
         sep, point, n = func_sphere_sphere(p1, s1[0], p2, s2[0])
-    elif kind == PAIR_CAPSULE_CAPSULE:
-        ax1 = vec3(R1[0, 2], R1[1, 2], R1[2, 2])
-        a1, b1 = p1 - ax1 * s1[1], p1 + ax1 * s1[1]
-        a2, b2 = p2 - ax2 * s2[1], p2 + ax2 * s2[1]
-        c1, c2 = func_segment_segment(a1, b1, a2, b2)
-        if k == 1:
-            # the end of segment 1 farther from the closest point: a second point for parallel capsules
-            if (c1 - a1).norm() > (c1 - b1).norm():
-                c1 = a1
-            else:
-                c1 = b1
-            c2 = func_closest_on_segment(a2, b2, c1)
-        sep, point, n = func_sphere_sphere(c1, s1[0], c2, s2[0])
     elif kind == PAIR_SPHERE_CAPSULE:
         c = func_closest_on_segment(p2 - ax2 * s2[1], p2 + ax2 * s2[1], p1)
         sep, point, n = func_sphere_sphere(p1, s1[0], c, s2[0])
@@ -217,6 +204,24 @@ def func_slot(kind, k, g2, p1, R1, s1, p2, R2, s2, geom_i: ti.template(), hull: 
             sep, n, point = func_box_point(p2, R2, s2, p1 + R1 @ corner)
             n = -n
     return sep, point, n
+
+
+@ti.func
+def func_capsule_capsule(p1, R1, s1, p2, R2, s2):
+    """Both candidates of a capsule pair (separation, point, normal of each): the closest points
+    of the axes, and the end of capsule 1's axis farther from its closest point against capsule
+    2's axis (a second point, for parallel capsules). The axes' closest points are found once."""
+    ax1 = vec3(R1[0, 2], R1[1, 2], R1[2, 2])
+    ax2 = vec3(R2[0, 2], R2[1, 2], R2[2, 2])
+    a1, b1 = p1 - ax1 * s1[1], p1 + ax1 * s1[1]
+    a2, b2 = p2 - ax2 * s2[1], p2 + ax2 * s2[1]
+    c1, c2 = func_segment_segment(a1, b1, a2, b2)
+    sep0, point0, n0 = func_sphere_sphere(c1, s1[0], c2, s2[0])
+    e1 = b1
+    if (c1 - a1).norm() > (c1 - b1).norm():
+        e1 = a1
+    sep1, point1, n1 = func_sphere_sphere(e1, s1[0], func_closest_on_segment(a2, b2, e1), s2[0])
+    return sep0, point0, n0, sep1, point1, n1
 
 
 @ti.func
@@ -264,7 +269,12 @@ def func_detect(w, margin, pair_i: ti.template(), geom_i: ti.template(), geom_f:
         s1, s2 = func_vec3_at(geom_f, g1, GF_SIZE), func_vec3_at(geom_f, g2, GF_SIZE)
         mu = ti.max(geom_f[g1, GF_FRICTION], geom_f[g2, GF_FRICTION]) * world_f[w, WP_FRICTION]
         slot = pair_i[pr, PI_SLOTADR]
-        for k in range(pair_i[pr, PI_SLOTNUM]):
-            sep, point, n = func_slot(kind, k, g2, p1, R1, s1, p2, R2, s2, geom_i, hull)
-            ncon = func_add_contact(w, ncon, margin, sep, point, n, mu, slot + k, b1, b2, g1, g2, con_f, con_i)
+        if kind == PAIR_CAPSULE_CAPSULE:
+            sep0, point0, n0, sep1, point1, n1 = func_capsule_capsule(p1, R1, s1, p2, R2, s2)
+            ncon = func_add_contact(w, ncon, margin, sep0, point0, n0, mu, slot, b1, b2, g1, g2, con_f, con_i)
+            ncon = func_add_contact(w, ncon, margin, sep1, point1, n1, mu, slot + 1, b1, b2, g1, g2, con_f, con_i)
+        else:
+            for k in range(pair_i[pr, PI_SLOTNUM]):
+                sep, point, n = func_slot(kind, k, g2, p1, R1, s1, p2, R2, s2, geom_i, hull)
+                ncon = func_add_contact(w, ncon, margin, sep, point, n, mu, slot + k, b1, b2, g1, g2, con_f, con_i)
     return ncon

@@ -26,6 +26,7 @@ from ..layout import (
     JI_LIMITED,
     JI_QPOSADR,
     RF_DIAG,
+    RF_INV,
     RF_LAMBDA,
     RF_MU,
     RF_TARGET,
@@ -75,7 +76,9 @@ def func_store_row(w, r, jr, y, J: ti.template(), Y: ti.template(), row_f: ti.te
     a = 0.0
     for d in range(ncol):
         a += J[w, r, d] * Y[w, r, d]  # on the stored rows: a sum over local arrays rounds differently
-    row_f[w, r, RF_DIAG] = ti.max(a, 1e-12)
+    a = ti.max(a, 1e-12)
+    row_f[w, r, RF_DIAG] = a
+    row_f[w, r, RF_INV] = 1.0 / a
 
 
 @ti.func
@@ -167,7 +170,7 @@ def func_pgs(w, ncon, nrow, iterations, tol, maxv: ti.template(), dof_i: ti.temp
             s = 0.0
             for d in range(ncol):
                 s += J[w, r, d] * v[d]
-            new = ti.max(ln + (row_f[w, r, RF_TARGET] - s) / row_f[w, r, RF_DIAG], 0.0)
+            new = ti.max(ln + (row_f[w, r, RF_TARGET] - s) * row_f[w, r, RF_INV], 0.0)
             dl = new - ln
             change = ti.max(change, ti.abs(dl) * row_f[w, r, RF_DIAG])
             for d in range(ncol):
@@ -186,13 +189,14 @@ def func_pgs(w, ncon, nrow, iterations, tol, maxv: ti.template(), dof_i: ti.temp
             s2 = 0.0
             for d in range(ncol):
                 s2 += J[w, r + 2, d] * v[d]
-            n1 = l1 - s1 / row_f[w, r + 1, RF_DIAG]
-            n2 = l2 - s2 / row_f[w, r + 2, RF_DIAG]
+            n1 = l1 - s1 * row_f[w, r + 1, RF_INV]
+            n2 = l2 - s2 * row_f[w, r + 2, RF_INV]
             lim = row_f[w, r, RF_MU] * new
             norm = ti.sqrt(n1 * n1 + n2 * n2)
             if norm > lim:
-                n1 *= lim / norm
-                n2 *= lim / norm
+                scale = lim / norm
+                n1 *= scale
+                n2 *= scale
             d1 = n1 - l1
             for d in range(ncol):
                 v[d] = v[d] + Y[w, r + 1, d] * d1
@@ -209,7 +213,7 @@ def func_pgs(w, ncon, nrow, iterations, tol, maxv: ti.template(), dof_i: ti.temp
             s = 0.0
             for d in range(ncol):
                 s += J[w, r, d] * v[d]
-            new = ti.max(ln + (row_f[w, r, RF_TARGET] - s) / row_f[w, r, RF_DIAG], 0.0)
+            new = ti.max(ln + (row_f[w, r, RF_TARGET] - s) * row_f[w, r, RF_INV], 0.0)
             dl = new - ln
             change = ti.max(change, ti.abs(dl) * row_f[w, r, RF_DIAG])
             for d in range(ncol):

@@ -229,18 +229,21 @@ def func_actuation(w, h, dof_i: ti.template(), dof_f: ti.template(), act_i: ti.t
 
 @ti.func
 def func_factor(w, dof_i: ti.template(), M: ti.template()):
-    """In-place L^T D L factorization of M along the tree (D on the diagonal, L below it)."""
+    """In-place L^T D L factorization of M along the tree: D^-1 on the diagonal (the solves
+    multiply by it: one division per dof here instead of one per dof in every solve), L below it."""
     nv = dof_i.shape[0]
     for kk in range(nv):
         k = nv - 1 - kk
+        dinv = 1.0 / M[w, k, k]
         for t in range(dof_i[k, DI_DEPTH]):
             i = dof_i[k, DI_ANC + t]
-            a = M[w, k, i] / M[w, k, k]
+            a = M[w, k, i] * dinv
             M[w, i, i] = M[w, i, i] - M[w, k, i] * a
             for t2 in range(dof_i[i, DI_DEPTH]):
                 j = dof_i[i, DI_ANC + t2]
                 M[w, i, j] = M[w, i, j] - M[w, k, j] * a
             M[w, k, i] = a
+        M[w, k, k] = dinv
 
 
 @ti.func
@@ -258,7 +261,7 @@ def func_tree_solve(w, dof_i: ti.template(), M: ti.template(), x):
                 i = dof_i[k, DI_ANC + t]
                 x[i] = x[i] - M[w, k, i] * xk
     for k in range(nv):
-        x[k] = x[k] / M[w, k, k]
+        x[k] = x[k] * M[w, k, k]  # D^-1 (func_factor)
     for k in range(nv):
         for t in range(dof_i[k, DI_DEPTH]):
             i = dof_i[k, DI_ANC + t]
@@ -285,10 +288,10 @@ def func_tree_solve3(w, dof_i: ti.template(), M: ti.template(), x0, x1, x2):
                 x1[i] = x1[i] - m * a1
                 x2[i] = x2[i] - m * a2
     for k in range(nv):
-        m = M[w, k, k]
-        x0[k] = x0[k] / m
-        x1[k] = x1[k] / m
-        x2[k] = x2[k] / m
+        m = M[w, k, k]  # D^-1 (func_factor)
+        x0[k] = x0[k] * m
+        x1[k] = x1[k] * m
+        x2[k] = x2[k] * m
     for k in range(nv):
         for t in range(dof_i[k, DI_DEPTH]):
             i = dof_i[k, DI_ANC + t]
