@@ -36,9 +36,11 @@ def controls(model, n_worlds, n_steps, dt):
     return np.broadcast_to(u, (n_worlds, n_steps, model.nu))
 
 
-def bench_tiphys(path, n_worlds, n_steps, chunk=10, iterations=None, solver=None, world_params=None):
+def bench_tiphys(path, n_worlds, n_steps, chunk=10, iterations=None, solver=None, world_params=None,
+                 clock=time.perf_counter):
     """tiphys dog-steps/s and failed worlds: ``path`` an MJCF file or a tiphys.Model; ``solver``
-    SolverOptions fields (``iterations`` is one), ``world_params`` for Simulator.set_world_params."""
+    SolverOptions fields (``iterations`` is one), ``world_params`` for Simulator.set_world_params;
+    ``clock`` times it (time.process_time: CPU seconds of all threads, see bench_cputime)."""
     model = tiphys.load_mjcf(path) if isinstance(path, str) else path
     solver = {**({} if iterations is None else {"iterations": iterations}), **(solver or {})}
     sim = tiphys.Simulator(model, n_worlds, **solver)
@@ -48,12 +50,12 @@ def bench_tiphys(path, n_worlds, n_steps, chunk=10, iterations=None, solver=None
     sim.set_ctrl(u[:, 0])
     sim.step(chunk)  # compile and warm up
     sim.reset()
-    t0 = time.perf_counter()
+    t0 = clock()
     for k in range(0, n_steps, chunk):
         sim.set_ctrl(u[:, k])
         sim.step(chunk)
     sim.qpos()  # synchronise
-    dt = time.perf_counter() - t0
+    dt = clock() - t0
     return n_worlds * n_steps / dt, int(sim.failed().sum())
 
 

@@ -6,7 +6,9 @@ world on that frozen state. A stage's cost is its CPU time (all threads together
 out the time a shared machine's neighbours take) per world and repetition, less that of the same
 kernel with no stage: thread-microseconds per dog-step, directly comparable with bench_profile.
 Stages that change their inputs are timed together with the stage that restores them (PGS with
-building the rows, the factorization with CRBA) and reported as the difference. Prints JSON.
+building the rows, the factorization with CRBA) and reported as the difference. PGS starts there
+from the state's own velocity, already constrained, so it stops after few sweeps: its figure is a
+lower bound (bench_profile's 1 against 10 iterations gives the step's). Prints JSON.
 
     python -m benchmarks.bench_stages [--worlds 256] [--reps 40] [--repeat 3] [--model FILE]
 """
