@@ -3,8 +3,9 @@
 Rows are velocity-level: contact normals (J v >= target, impulse >= 0), two friction rows per
 contact (impulse inside the Coulomb disk mu * normal impulse) and joint limits (one-sided).
 For each row r we keep J_r and Y_r = M^-1 J_r^T, so an impulse change dl updates the velocity
-as v += Y_r dl in O(nv). Penetration is corrected by a Baumgarte bias beyond a small slop;
-separated but close contacts are speculative (they allow the gap to close, not to overlap).
+as v += Y_r dl in O(nv); Y_r is solved only once the row needs an impulse. Penetration is
+corrected by a Baumgarte bias beyond a small slop; separated but close contacts are speculative
+(they allow the gap to close, not to overlap).
 """
 
 import taichi as ti
@@ -65,13 +66,20 @@ def func_target(sep, h, erp, slop, max_push):
 
 
 @ti.func
-def func_store_row(w, r, jr, y, J: ti.template(), Y: ti.template(), row_f: ti.template()):
-    """Store row r: J_r = jr and Y_r = y (= M^-1 J_r^T), both built thread-local (an ndarray would
-    be reloaded after every store), and the row's diagonal J_r Y_r. Rows have maxv columns, zero
-    past nv."""
+def func_store_j(w, r, jr, J: ti.template(), row_f: ti.template()):
+    """Store J_r = jr (built thread-local: an ndarray would be reloaded after every store) and mark
+    the row unsolved (diagonal 0): its Y_r and diagonal wait until it first needs an impulse
+    (func_solve_row). Rows have maxv columns, zero past nv."""
+    for d in range(J.shape[2]):
+        J[w, r, d] = jr[d]
+    row_f[w, r, RF_DIAG] = 0.0
+
+
+@ti.func
+def func_store_y(w, r, y, J: ti.template(), Y: ti.template(), row_f: ti.template()):
+    """Store Y_r = y (= M^-1 J_r^T) and the row's diagonal J_r Y_r (> 0: the row is solved)."""
     ncol = J.shape[2]
     for d in range(ncol):
-        J[w, r, d] = jr[d]
         Y[w, r, d] = y[d]
     a = 0.0
     for d in range(ncol):
@@ -79,6 +87,34 @@ def func_store_row(w, r, jr, y, J: ti.template(), Y: ti.template(), row_f: ti.te
     a = ti.max(a, 1e-12)
     row_f[w, r, RF_DIAG] = a
     row_f[w, r, RF_INV] = 1.0 / a
+
+
+@ti.func
+def func_solve_contact(w, r, maxv: ti.template(), dof_i: ti.template(), M: ti.template(), J: ti.template(),
+                       Y: ti.template(), row_f: ti.template()):
+    """Y and the diagonals of a contact's three rows r, r+1, r+2 (normal and tangents), from their
+    stored J in one tree solve."""
+    j0 = ti.Vector([0.0] * maxv)
+    j1 = ti.Vector([0.0] * maxv)
+    j2 = ti.Vector([0.0] * maxv)
+    for d in range(J.shape[2]):
+        j0[d] = J[w, r, d]
+        j1[d] = J[w, r + 1, d]
+        j2[d] = J[w, r + 2, d]
+    y0, y1, y2 = func_tree_solve3(w, dof_i, M, j0, j1, j2)
+    func_store_y(w, r, y0, J, Y, row_f)
+    func_store_y(w, r + 1, y1, J, Y, row_f)
+    func_store_y(w, r + 2, y2, J, Y, row_f)
+
+
+@ti.func
+def func_solve_limit(w, r, maxv: ti.template(), dof_i: ti.template(), M: ti.template(), J: ti.template(),
+                     Y: ti.template(), row_f: ti.template()):
+    """Y and the diagonal of the joint-limit row r, from its stored J."""
+    jr = ti.Vector([0.0] * maxv)
+    for d in range(J.shape[2]):
+        jr[d] = J[w, r, d]
+    func_store_y(w, r, func_tree_solve(w, dof_i, M, jr), J, Y, row_f)
 
 
 @ti.func
@@ -100,10 +136,10 @@ def func_build_rows(w, ncon, h, erp, slop, ang_margin, warm, max_push, maxv: ti.
         j2 = ti.Vector([0.0] * maxv)
         func_point_jacobian3(w, j0, j1, j2, b2, p, n, t1, t2, 1.0, body_i, dof_i, cdof)
         func_point_jacobian3(w, j0, j1, j2, b1, p, n, t1, t2, -1.0, body_i, dof_i, cdof)
-        y0, y1, y2 = func_tree_solve3(w, dof_i, M, j0, j1, j2)
-        func_store_row(w, 3 * c, j0, y0, J, Y, row_f)
-        func_store_row(w, 3 * c + 1, j1, y1, J, Y, row_f)
-        func_store_row(w, 3 * c + 2, j2, y2, J, Y, row_f)
+        func_store_j(w, 3 * c, j0, J, row_f)
+        func_store_j(w, 3 * c + 1, j1, J, row_f)
+        func_store_j(w, 3 * c + 2, j2, J, row_f)
+        warm_started = False
         for k in ti.static(range(3)):
             r = 3 * c + k
             row_f[w, r, RF_LAMBDA] = warm * slot_lam[w, slot, k]
@@ -111,6 +147,10 @@ def func_build_rows(w, ncon, h, erp, slop, ang_margin, warm, max_push, maxv: ti.
             row_f[w, r, RF_TARGET] = 0.0
             if k == 0:
                 row_f[w, r, RF_TARGET] = func_target(con_f[w, c, CF_SEP], h, erp, slop, max_push)
+            if row_f[w, r, RF_LAMBDA] != 0.0:
+                warm_started = True
+        if warm_started:
+            func_solve_contact(w, 3 * c, maxv, dof_i, M, J, Y, row_f)
     nrow = 3 * ncon
     widen = world_f[w, WP_LIMITS]  # 0: no limits, 1: the model's, else the range's half-width times this
     if widen > 0.0:
@@ -132,7 +172,7 @@ def func_build_rows(w, ncon, h, erp, slop, ang_margin, warm, max_push, maxv: ti.
                     d0 = jnt_i[j, JI_DOFADR]
                     jr = ti.Vector([0.0] * maxv)
                     jr[d0] = sign
-                    func_store_row(w, nrow, jr, func_tree_solve(w, dof_i, M, jr), J, Y, row_f)
+                    func_store_j(w, nrow, jr, J, row_f)
                     row_f[w, nrow, RF_LAMBDA] = 0.0
                     row_f[w, nrow, RF_MU] = 0.0
                     row_f[w, nrow, RF_TARGET] = func_target(sep, h, erp, slop, max_push)
@@ -142,15 +182,20 @@ def func_build_rows(w, ncon, h, erp, slop, ang_margin, warm, max_push, maxv: ti.
 
 
 @ti.func
-def func_pgs(w, ncon, nrow, iterations, tol, maxv: ti.template(), dof_i: ti.template(), J: ti.template(),
-             Y: ti.template(), row_f: ti.template(), vnew: ti.template()) -> int:
+def func_pgs(w, ncon, nrow, iterations, tol, maxv: ti.template(), dof_i: ti.template(), M: ti.template(),
+             J: ti.template(), Y: ti.template(), row_f: ti.template(), vnew: ti.template()) -> int:
     """Projected Gauss-Seidel on the rows; vnew (W, 1, nv) becomes the constrained velocity.
 
     The velocity lives in a thread-local array (maxv >= nv entries) while the rows are swept: a
     store into an ndarray may alias every other ndarray as far as the compiler knows, so with
     vnew in an ndarray each row's J . v and v += Y dl reload everything (half the speed). The
     loops run over all maxv columns of the rows (zero past nv): with nv = 28 a loop vectorised
-    32 at a time would never run its vector body."""
+    32 at a time would never run its vector body.
+
+    A row without impulse is solved (Y_r, its diagonal) only when it first needs one: most of the
+    dog's contacts are speculative (inside the margin, not touching) and never do. Skipping them
+    changes no number: with no impulse yet, the update is max(0 + (target - J v) / diag, 0), zero
+    whatever the diagonal when target <= J v."""
     nv = dof_i.shape[0]
     ncol = J.shape[2]  # maxv, but read at run time: a loop of a constant trip count would be unrolled
     # and its loads turned into gathers; this one vectorises
@@ -159,8 +204,9 @@ def func_pgs(w, ncon, nrow, iterations, tol, maxv: ti.template(), dof_i: ti.temp
         v[d] = vnew[w, 0, d]
     for r in range(nrow):
         dl = row_f[w, r, RF_LAMBDA]
-        for d in range(ncol):
-            v[d] = v[d] + Y[w, r, d] * dl
+        if dl != 0.0:  # rows without a warm start may be unsolved (no Y yet)
+            for d in range(ncol):
+                v[d] = v[d] + Y[w, r, d] * dl
     done = 0
     for _ in range(iterations):
         change = 0.0  # the largest row-velocity change of this sweep (m/s, rad/s at limits)
@@ -170,6 +216,11 @@ def func_pgs(w, ncon, nrow, iterations, tol, maxv: ti.template(), dof_i: ti.temp
             s = 0.0
             for d in range(ncol):
                 s += J[w, r, d] * v[d]
+            if row_f[w, r, RF_DIAG] == 0.0:
+                # unsolved, so no impulse on any of its rows yet: it stays so unless J v < target
+                if row_f[w, r, RF_TARGET] - s <= 0.0:
+                    continue
+                func_solve_contact(w, r, maxv, dof_i, M, J, Y, row_f)
             new = ti.max(ln + (row_f[w, r, RF_TARGET] - s) * row_f[w, r, RF_INV], 0.0)
             dl = new - ln
             change = ti.max(change, ti.abs(dl) * row_f[w, r, RF_DIAG])
@@ -213,6 +264,10 @@ def func_pgs(w, ncon, nrow, iterations, tol, maxv: ti.template(), dof_i: ti.temp
             s = 0.0
             for d in range(ncol):
                 s += J[w, r, d] * v[d]
+            if row_f[w, r, RF_DIAG] == 0.0:
+                if row_f[w, r, RF_TARGET] - s <= 0.0:
+                    continue
+                func_solve_limit(w, r, maxv, dof_i, M, J, Y, row_f)
             new = ti.max(ln + (row_f[w, r, RF_TARGET] - s) * row_f[w, r, RF_INV], 0.0)
             dl = new - ln
             change = ti.max(change, ti.abs(dl) * row_f[w, r, RF_DIAG])
