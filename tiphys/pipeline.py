@@ -38,7 +38,7 @@ def kernel_step(nsteps: int, spread: int, maxv: ti.template(), opt_f: nd, opt_i:
                 xpos: nd, xquat: nd, xmat: nd, xipos: nd, gxpos: nd, gxmat: nd, cdof: nd, cvel: nd, sdot: nd, cfrc: nd,
                 binert: nd, crb: nd, M: nd, qfrc: nd, rhs: nd, adiag: nd, vnew: nd, vaux: nd, act_force: nd,
                 con_f: nd, con_i: nd, ncon_out: nd, niter: nd, J: nd, Y: nd, row_f: nd, lim_dof: nd, slot_lam: nd,
-                tri: nd, body_tri: nd, fluid_f: nd, xfrc_fluid: nd, subvol: nd, ncut: nd):
+                warm_slot: nd, tri: nd, body_tri: nd, fluid_f: nd, xfrc_fluid: nd, subvol: nd, ncut: nd):
     h = opt_f[0]
     # Taichi's CPU backend hands out a range loop in blocks of up to 512 iterations (block_dim is
     # ignored there), so a population of a few hundred heavy worlds would run on one core. The
@@ -86,7 +86,7 @@ def kernel_step(nsteps: int, spread: int, maxv: ti.template(), opt_f: nd, opt_i:
                                            dof_i, jnt_i, jnt_f, world_f, qpos, cdof, M, con_f, con_i, slot_lam,
                                            J, Y, row_f, lim_dof)
                     niter[w] = func_pgs(w, ncon, nrow, opt_i[0], opt_f[8], maxv, dof_i, M, J, Y, row_f, vnew)
-                    func_store_warmstart(w, ncon, con_i, row_f, slot_lam)
+                    func_store_warmstart(w, ncon, ncon_out[w], con_i, row_f, slot_lam, warm_slot)
                     ncon_out[w] = ncon
                     # integrate, unless this world diverged: then it is marked and frozen
                     if func_velocity_ok(w, nv, opt_f[6], vnew) == 1:

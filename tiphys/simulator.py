@@ -146,6 +146,7 @@ class Simulator:
         s["ncon"] = nd((W,), ti.i32)
         s["niter"] = nd((W,), ti.i32)
         s["con_i"] = nd((W, C, L.CI_N), ti.i32)
+        s["warm_slot"] = nd((W, C), ti.i32)  # the slots of the last step's contacts (warm starts)
         s["lim_dof"] = nd((W, nlim), ti.i32)
         for k, dt in (("xpos", vec3), ("xquat", vec4), ("xmat", mat3), ("xipos", vec3), ("cvel", vec6),
                       ("cfrc", vec6), ("binert", vec13), ("crb", vec13)):
@@ -537,8 +538,8 @@ class Simulator:
                 s["failed"], s["xpos"], s["xquat"], s["xmat"], s["xipos"], s["gxpos"], s["gxmat"], s["cdof"],
                 s["cvel"], s["sdot"], s["cfrc"], s["binert"], s["crb"], s["M"], s["qfrc"], s["rhs"], s["adiag"],
                 s["vnew"], s["vaux"], s["act_force"], s["con_f"], s["con_i"], s["ncon"], s["niter"], s["J"], s["Y"],
-                s["row_f"], s["lim_dof"], s["slot_lam"], m["tri"], m["body_tri"], s["fluid_f"], s["xfrc_fluid"],
-                s["subvol"], s["ncut"]))
+                s["row_f"], s["lim_dof"], s["slot_lam"], s["warm_slot"], m["tri"], m["body_tri"], s["fluid_f"],
+                s["xfrc_fluid"], s["subvol"], s["ncut"]))
         # the arrays are allocated once, so the launch is bound to them once (tiphys.launch)
         self._step_launch(n)
         self._time += n * self.timestep

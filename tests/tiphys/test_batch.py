@@ -79,6 +79,26 @@ def test_reset_restores_initial_state():
     assert np.allclose(sim.qpos(), q_start, atol=1e-7) and np.all(sim.qvel() == 0) and sim.time == 0.0
 
 
+def test_a_reset_world_keeps_no_warm_start():
+    """A world reset in the middle of a contact-rich run then continues bit-identical to the same
+    world of a batch that was only ever reset: none of its old contacts' impulses warm-start the
+    new ones (full and partial reset alike)."""
+    sim, fresh = scene(2), scene(2)
+    sim.step(150)
+    assert sim.ncon()[1] > 0
+    sim.reset(worlds=[1])
+    fresh.reset()
+    for s in (sim, fresh):
+        s.set_ctrl(np.full((2, s.model.nu), 0.5))
+        s.step(150)
+    assert np.array_equal(sim.qpos()[1], fresh.qpos()[1])
+    assert np.array_equal(sim.qvel()[1], fresh.qvel()[1])
+    sim.reset()
+    sim.set_ctrl(np.full((2, sim.model.nu), 0.5))
+    sim.step(150)
+    assert np.array_equal(sim.qpos(), fresh.qpos())
+
+
 def test_memory_per_world_is_the_state_and_independent_of_the_batch():
     """Every state array has the world axis, so a world's bytes do not depend on n_worlds; and they
     include at least the generalised state (qpos, qvel, ctrl, M) at 4 bytes per real."""

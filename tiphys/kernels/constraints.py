@@ -283,11 +283,16 @@ def func_pgs(w, ncon, nrow, iterations, tol, maxv: ti.template(), dof_i: ti.temp
 
 
 @ti.func
-def func_store_warmstart(w, ncon, con_i: ti.template(), row_f: ti.template(), slot_lam: ti.template()):
-    """Keep this step's contact impulses per slot, for warm-starting the next step."""
-    for s in range(slot_lam.shape[1]):
+def func_store_warmstart(w, ncon, nprev, con_i: ti.template(), row_f: ti.template(), slot_lam: ti.template(),
+                         warm_slot: ti.template()):
+    """Keep this step's contact impulses per slot, for warm-starting the next step. Only the slots
+    of the previous step's nprev contacts (warm_slot) can hold impulses, so only those are cleared
+    (not all of the model's slots: 243 for the dog)."""
+    for c in range(nprev):
         for k in ti.static(range(3)):
-            slot_lam[w, s, k] = 0.0
+            slot_lam[w, warm_slot[w, c], k] = 0.0
     for c in range(ncon):
+        slot = con_i[w, c, CI_SLOT]
+        warm_slot[w, c] = slot
         for k in ti.static(range(3)):
-            slot_lam[w, con_i[w, c, CI_SLOT], k] = row_f[w, 3 * c + k, RF_LAMBDA]
+            slot_lam[w, slot, k] = row_f[w, 3 * c + k, RF_LAMBDA]
