@@ -47,6 +47,9 @@ from ..layout import (
 from .spatial import func_quat_mat, func_vec3_at, func_vec4_at, vec3
 
 BIG = 1e6
+# distance tests done on squares (no square root) are widened by this (m), so that they pass a
+# superset of what the exact test would; the narrow phase then decides as before
+GUARD = 1e-4
 
 
 @ti.func
@@ -207,20 +210,27 @@ def func_slot(kind, k, g2, p1, R1, s1, p2, R2, s2, geom_i: ti.template(), hull: 
 
 
 @ti.func
-def func_capsule_capsule(p1, R1, s1, p2, R2, s2):
+def func_capsule_capsule(p1, R1, s1, p2, R2, s2, margin):
     """Both candidates of a capsule pair (separation, point, normal of each): the closest points
     of the axes, and the end of capsule 1's axis farther from its closest point against capsule
-    2's axis (a second point, for parallel capsules). The axes' closest points are found once."""
+    2's axis (a second point, for parallel capsules). The axes' closest points are found once.
+    When the axes are farther apart than the radii and the margin (most of the dog's pairs that
+    pass the bounding spheres), neither candidate can be a contact (the second point is no
+    closer than the closest points): both are returned at separation BIG without more work."""
     ax1 = vec3(R1[0, 2], R1[1, 2], R1[2, 2])
     ax2 = vec3(R2[0, 2], R2[1, 2], R2[2, 2])
     a1, b1 = p1 - ax1 * s1[1], p1 + ax1 * s1[1]
     a2, b2 = p2 - ax2 * s2[1], p2 + ax2 * s2[1]
     c1, c2 = func_segment_segment(a1, b1, a2, b2)
-    sep0, point0, n0 = func_sphere_sphere(c1, s1[0], c2, s2[0])
-    e1 = b1
-    if (c1 - a1).norm() > (c1 - b1).norm():
-        e1 = a1
-    sep1, point1, n1 = func_sphere_sphere(e1, s1[0], func_closest_on_segment(a2, b2, e1), s2[0])
+    sep0, point0, n0 = BIG, c1, ax1
+    sep1, point1, n1 = BIG, c1, ax1
+    reach = s1[0] + s2[0] + margin + GUARD
+    if (c2 - c1).dot(c2 - c1) <= reach * reach:
+        sep0, point0, n0 = func_sphere_sphere(c1, s1[0], c2, s2[0])
+        e1 = b1
+        if (c1 - a1).norm() > (c1 - b1).norm():
+            e1 = a1
+        sep1, point1, n1 = func_sphere_sphere(e1, s1[0], func_closest_on_segment(a2, b2, e1), s2[0])
     return sep0, point0, n0, sep1, point1, n1
 
 
@@ -263,14 +273,15 @@ def func_detect(w, margin, pair_i: ti.template(), geom_i: ti.template(), geom_f:
         p1, p2 = gxpos[w, g1], gxpos[w, g2]
         if kind >= PAIR_SPHERE_SPHERE:
             # broad phase on bounding spheres
-            if (p1 - p2).norm() > geom_f[g1, GF_RBOUND] + geom_f[g2, GF_RBOUND] + margin:
+            reach = geom_f[g1, GF_RBOUND] + geom_f[g2, GF_RBOUND] + margin + GUARD
+            if (p1 - p2).dot(p1 - p2) > reach * reach:
                 continue
         R1, R2 = gxmat[w, g1], gxmat[w, g2]
         s1, s2 = func_vec3_at(geom_f, g1, GF_SIZE), func_vec3_at(geom_f, g2, GF_SIZE)
         mu = ti.max(geom_f[g1, GF_FRICTION], geom_f[g2, GF_FRICTION]) * world_f[w, WP_FRICTION]
         slot = pair_i[pr, PI_SLOTADR]
         if kind == PAIR_CAPSULE_CAPSULE:
-            sep0, point0, n0, sep1, point1, n1 = func_capsule_capsule(p1, R1, s1, p2, R2, s2)
+            sep0, point0, n0, sep1, point1, n1 = func_capsule_capsule(p1, R1, s1, p2, R2, s2, margin)
             ncon = func_add_contact(w, ncon, margin, sep0, point0, n0, mu, slot, b1, b2, g1, g2, con_f, con_i)
             ncon = func_add_contact(w, ncon, margin, sep1, point1, n1, mu, slot + 1, b1, b2, g1, g2, con_f, con_i)
         else:
