@@ -8,7 +8,10 @@ kernel with no stage: thread-microseconds per dog-step, directly comparable with
 Stages that change their inputs are timed together with the stage that restores them (PGS with
 building the rows, the factorization with CRBA) and reported as the difference. PGS starts there
 from the state's own velocity, already constrained, so it stops after few sweeps: its figure is a
-lower bound (bench_profile's 1 against 10 iterations gives the step's). Prints JSON.
+lower bound (bench_profile's 1 against 10 iterations gives the step's). The rows and detection
+are understated too: the frozen state's warm starts are converged and the same branches repeat.
+Writing a stage twice inside the real step is the better measure of those (docs/performance.md,
+sixth session: rows 2.7 against 1.2 here, detection 2.8 against 2.2). Prints JSON.
 
     python -m benchmarks.bench_stages [--worlds 256] [--reps 40] [--repeat 3] [--model FILE]
 """
