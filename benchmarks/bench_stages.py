@@ -86,7 +86,7 @@ def kernel_stage(stage: int, reps: int, spread: int, maxv: ti.template(), opt_f:
                     if stage == 8:
                         for d in range(qvel.shape[1]):
                             vnew[w, 0, d] = qvel[w, d]
-                        func_pgs(w, ncon, nrow, opt_i[0], opt_f[8], maxv, dof_i, M, J, Y, row_f, vnew)
+                        func_pgs(w, ncon, nrow, opt_i[0], opt_f[8], maxv, dof_i, M, J, Y, row_f, lim_dof, vnew)
                 elif stage == 9:
                     func_axis_forces(w, body_i, jnt_i, dof_i, cdof, binert, cvel, sdot, cfrc, vnew, vaux)
                 elif stage == 10:

@@ -85,7 +85,7 @@ def kernel_step(nsteps: int, spread: int, maxv: ti.template(), opt_f: nd, opt_i:
                     nrow = func_build_rows(w, ncon, h, opt_f[3], opt_f[4], opt_f[2], opt_f[5], opt_f[7], maxv, body_i,
                                            dof_i, jnt_i, jnt_f, world_f, qpos, cdof, M, con_f, con_i, slot_lam,
                                            J, Y, row_f, lim_dof)
-                    niter[w] = func_pgs(w, ncon, nrow, opt_i[0], opt_f[8], maxv, dof_i, M, J, Y, row_f, vnew)
+                    niter[w] = func_pgs(w, ncon, nrow, opt_i[0], opt_f[8], maxv, dof_i, M, J, Y, row_f, lim_dof, vnew)
                     func_store_warmstart(w, ncon, ncon_out[w], con_i, row_f, slot_lam, warm_slot)
                     ncon_out[w] = ncon
                     # integrate, unless this world diverged: then it is marked and frozen

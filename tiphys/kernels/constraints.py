@@ -183,7 +183,8 @@ def func_build_rows(w, ncon, h, erp, slop, ang_margin, warm, max_push, maxv: ti.
 
 @ti.func
 def func_pgs(w, ncon, nrow, iterations, tol, maxv: ti.template(), dof_i: ti.template(), M: ti.template(),
-             J: ti.template(), Y: ti.template(), row_f: ti.template(), vnew: ti.template()) -> int:
+             J: ti.template(), Y: ti.template(), row_f: ti.template(), lim_dof: ti.template(),
+             vnew: ti.template()) -> int:
     """Projected Gauss-Seidel on the rows; vnew (W, 1, nv) becomes the constrained velocity.
 
     The velocity lives in a thread-local array (maxv >= nv entries) while the rows are swept: a
@@ -259,11 +260,12 @@ def func_pgs(w, ncon, nrow, iterations, tol, maxv: ti.template(), dof_i: ti.temp
             row_f[w, r + 2, RF_LAMBDA] = n2
         for r in range(3 * ncon, nrow):
             # a limit row: the normal row's update above, written out again on purpose (a ti.func
-            # taking the local v copies it by value: 15% slower measured)
+            # taking the local v copies it by value: 15% slower measured). Its J is +-1 at the
+            # joint's dof and zero elsewhere, so J v is that one product: the dense sum would add
+            # only zeros to it, which leaves it as it is
             ln = row_f[w, r, RF_LAMBDA]
-            s = 0.0
-            for d in range(ncol):
-                s += J[w, r, d] * v[d]
+            d0 = lim_dof[w, r - 3 * ncon]
+            s = J[w, r, d0] * v[d0]
             if row_f[w, r, RF_DIAG] == 0.0:
                 if row_f[w, r, RF_TARGET] - s <= 0.0:
                     continue
