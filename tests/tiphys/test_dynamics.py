@@ -163,3 +163,35 @@ def test_hinge_chain_matches_mujoco_rk4():
             mujoco.mj_step(mm, md)
         worst = max(worst, np.max(np.abs(sim.qpos()[0] - md.qpos)))
     assert np.rad2deg(worst) < 1.0
+
+
+OFFSET_CHAIN_XML = (CHAIN_XML
+                    .replace('<joint name="j1" type="hinge" axis="0 1 0"/>',
+                             '<joint name="j1" type="hinge" pos="0.1 0 0.05" axis="0 1 0"/>')
+                    .replace('<joint name="j3" type="hinge" axis="0 0.6 0.8"/>',
+                             '<joint name="j3" type="hinge" pos="0.05 0.02 0" axis="0 0.6 0.8"/>'))
+
+
+def test_hinges_off_the_body_origin_match_mujoco():
+    """The chain with two hinges placed away from their bodies' origins (the body turns about the
+    joint's anchor, not its origin) gives MuJoCo's body positions at the start (within 1e-5 m)
+    and its joint angles within 1 degree over 0.5 s."""
+    mujoco = pytest.importorskip("mujoco")
+    assert OFFSET_CHAIN_XML.count('pos="0.1 0 0.05"') == 1 and OFFSET_CHAIN_XML.count('pos="0.05 0.02 0"') == 1
+    mm = mujoco.MjModel.from_xml_string(OFFSET_CHAIN_XML)
+    mm.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    mm.opt.timestep = 1e-4
+    md = mujoco.MjData(mm)
+    q0 = np.array([0.3, -0.5, 0.8])
+    md.qpos[:] = q0
+    mujoco.mj_forward(mm, md)
+    sim = tiphys.Simulator(tiphys.load_mjcf(OFFSET_CHAIN_XML), 1)
+    sim.set_qpos(q0)
+    np.testing.assert_allclose(sim.body_pos()[0], md.xpos, atol=1e-5)
+    worst = 0.0
+    for _ in range(50):
+        sim.step(20)
+        for _ in range(100):
+            mujoco.mj_step(mm, md)
+        worst = max(worst, np.max(np.abs(sim.qpos()[0] - md.qpos)))
+    assert np.rad2deg(worst) < 1.0

@@ -96,11 +96,18 @@ def func_kinematics(w, body_i: ti.template(), body_f: ti.template(), jnt_i: ti.t
                 vel = func_add_rotation_dofs(w, da, R, anchor, vel, qvel, cdof)
             elif jt == JNT_HINGE:
                 R = func_quat_mat(q)
-                anchor = pos + R @ jpos
+                # a joint at the body's origin (every joint of the dog) leaves pos where it is: adding
+                # R @ 0 = 0 would not change it, so the two rotations of jpos are skipped
+                off = jpos[0] != 0.0 or jpos[1] != 0.0 or jpos[2] != 0.0
+                anchor = pos
+                if off:
+                    anchor = pos + R @ jpos
                 a = R @ axis
                 vel = func_add_dof(w, da, func_sv(a, anchor.cross(a)), vel, qvel, cdof)
                 q = func_quat_normalize(func_quat_mul(q, func_axis_quat(axis, qpos[w, qa])))
-                pos = anchor - func_quat_mat(q) @ jpos
+                pos = anchor
+                if off:
+                    pos = anchor - func_quat_mat(q) @ jpos
             elif jt == JNT_SLIDE:
                 a = func_quat_mat(q) @ axis
                 vel = func_add_dof(w, da, func_sv(vec3(0.0), a), vel, qvel, cdof)
