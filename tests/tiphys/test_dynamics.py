@@ -142,27 +142,38 @@ def test_double_pendulum_energy_drift():
     assert np.max(np.abs(errs)) < 0.01 * scale
 
 
-def test_hinge_chain_matches_mujoco_rk4():
-    """A three-link hinge chain (one skewed axis) loaded from one MJCF file (0.5 ms steps) in tiphys
-    and in MuJoCo (RK4, 0.1 ms) gives the same joint angles within 1 degree over the first 0.5 s."""
+def _chain_pair(xml, q0=(0.3, -0.5, 0.8)):
+    """The chain ``xml`` in tiphys (its own 0.5 ms steps) and in MuJoCo (RK4 at 0.1 ms), both at q0:
+    (mujoco, MjModel, MjData, Simulator)."""
     mujoco = pytest.importorskip("mujoco")
-    mm = mujoco.MjModel.from_xml_string(CHAIN_XML)
+    mm = mujoco.MjModel.from_xml_string(xml)
     mm.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
     mm.opt.timestep = 1e-4
     md = mujoco.MjData(mm)
-    q0 = np.array([0.3, -0.5, 0.8])
     md.qpos[:] = q0
-    model = tiphys.load_mjcf(CHAIN_XML)
-    np.testing.assert_allclose(model.body_mass, mm.body_mass, rtol=1e-9)
-    sim = tiphys.Simulator(model, 1)
-    sim.set_qpos(q0)
+    mujoco.mj_forward(mm, md)
+    sim = tiphys.Simulator(tiphys.load_mjcf(xml), 1)
+    sim.set_qpos(np.array(q0))
+    return mujoco, mm, md, sim
+
+
+def _worst_angle_deg(mujoco, mm, md, sim):
+    """The largest joint-angle difference (degrees) over the first 0.5 s, compared every 10 ms."""
     worst = 0.0
     for _ in range(50):
         sim.step(20)
         for _ in range(100):
             mujoco.mj_step(mm, md)
         worst = max(worst, np.max(np.abs(sim.qpos()[0] - md.qpos)))
-    assert np.rad2deg(worst) < 1.0
+    return np.rad2deg(worst)
+
+
+def test_hinge_chain_matches_mujoco_rk4():
+    """A three-link hinge chain (one skewed axis) loaded from one MJCF file (0.5 ms steps) in tiphys
+    and in MuJoCo (RK4, 0.1 ms) gives the same joint angles within 1 degree over the first 0.5 s."""
+    mujoco, mm, md, sim = _chain_pair(CHAIN_XML)
+    np.testing.assert_allclose(sim.model.body_mass, mm.body_mass, rtol=1e-9)
+    assert _worst_angle_deg(mujoco, mm, md, sim) < 1.0
 
 
 OFFSET_CHAIN_XML = (CHAIN_XML
@@ -176,22 +187,7 @@ def test_hinges_off_the_body_origin_match_mujoco():
     """The chain with two hinges placed away from their bodies' origins (the body turns about the
     joint's anchor, not its origin) gives MuJoCo's body positions at the start (within 1e-5 m)
     and its joint angles within 1 degree over 0.5 s."""
-    mujoco = pytest.importorskip("mujoco")
     assert OFFSET_CHAIN_XML.count('pos="0.1 0 0.05"') == 1 and OFFSET_CHAIN_XML.count('pos="0.05 0.02 0"') == 1
-    mm = mujoco.MjModel.from_xml_string(OFFSET_CHAIN_XML)
-    mm.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
-    mm.opt.timestep = 1e-4
-    md = mujoco.MjData(mm)
-    q0 = np.array([0.3, -0.5, 0.8])
-    md.qpos[:] = q0
-    mujoco.mj_forward(mm, md)
-    sim = tiphys.Simulator(tiphys.load_mjcf(OFFSET_CHAIN_XML), 1)
-    sim.set_qpos(q0)
+    mujoco, mm, md, sim = _chain_pair(OFFSET_CHAIN_XML)
     np.testing.assert_allclose(sim.body_pos()[0], md.xpos, atol=1e-5)
-    worst = 0.0
-    for _ in range(50):
-        sim.step(20)
-        for _ in range(100):
-            mujoco.mj_step(mm, md)
-        worst = max(worst, np.max(np.abs(sim.qpos()[0] - md.qpos)))
-    assert np.rad2deg(worst) < 1.0
+    assert _worst_angle_deg(mujoco, mm, md, sim) < 1.0

@@ -142,12 +142,13 @@ def func_build_rows(w, ncon, h, erp, slop, ang_margin, warm, max_push, maxv: ti.
         warm_started = False
         for k in ti.static(range(3)):
             r = 3 * c + k
-            row_f[w, r, RF_LAMBDA] = warm * slot_lam[w, slot, k]
+            lam = warm * slot_lam[w, slot, k]
+            row_f[w, r, RF_LAMBDA] = lam
             row_f[w, r, RF_MU] = con_f[w, c, CF_MU]
             row_f[w, r, RF_TARGET] = 0.0
             if k == 0:
                 row_f[w, r, RF_TARGET] = func_target(con_f[w, c, CF_SEP], h, erp, slop, max_push)
-            if row_f[w, r, RF_LAMBDA] != 0.0:
+            if lam != 0.0:
                 warm_started = True
         if warm_started:
             func_solve_contact(w, 3 * c, maxv, dof_i, M, J, Y, row_f)
