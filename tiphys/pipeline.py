@@ -38,7 +38,7 @@ def kernel_step(nsteps: int, spread: int, maxv: ti.template(), opt_f: nd, opt_i:
                 xpos: nd, xquat: nd, xmat: nd, xipos: nd, gxpos: nd, gxmat: nd, cdof: nd, cvel: nd, sdot: nd, cfrc: nd,
                 binert: nd, crb: nd, M: nd, qfrc: nd, rhs: nd, adiag: nd, vnew: nd, vaux: nd, act_force: nd,
                 con_f: nd, con_i: nd, ncon_out: nd, niter: nd, J: nd, Y: nd, row_f: nd, lim_dof: nd, slot_lam: nd,
-                warm_slot: nd, tri: nd, body_tri: nd, fluid_f: nd, xfrc_fluid: nd, subvol: nd, ncut: nd):
+                warm_slot: nd, tri: nd, body_tri: nd, body_fl: nd, fluid_f: nd, xfrc_fluid: nd, subvol: nd, ncut: nd):
     h = opt_f[0]
     # Taichi's CPU backend hands out a range loop in blocks of up to 512 iterations (block_dim is
     # ignored there), so a population of a few hundred heavy worlds would run on one core. The
@@ -55,8 +55,8 @@ def kernel_step(nsteps: int, spread: int, maxv: ti.template(), opt_f: nd, opt_i:
                     func_kinematics(w, body_i, body_f, jnt_i, jnt_f, qpos, qvel, xpos, xquat, xmat, xipos, cdof, cvel)
                     # fluid: buoyancy and drag on every surface triangle (when there is water)
                     if opt_i[2] != 0:
-                        func_fluid(w, h, body_i, body_f, world_f, xpos, xmat, xipos, cvel, tri, body_tri, fluid_f,
-                                   xfrc_fluid, subvol, ncut)
+                        func_fluid(w, h, body_i, body_f, world_f, xpos, xmat, xipos, cvel, tri, body_tri, body_fl,
+                                   fluid_f, xfrc_fluid, subvol, ncut)
                     # inertia: body and composite inertias, joint-space M (CRBA), momentum if unknown
                     func_body_inertias(w, body_i, body_f, world_f, xipos, xmat, binert, crb)
                     func_crba(w, dof_i, dof_f, cdof, crb, M)

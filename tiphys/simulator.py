@@ -17,6 +17,7 @@ from .launch import BoundKernel
 from .model import Model
 from .pipeline import kernel_forward, kernel_step, kernel_wet
 from .water import (
+    BFL_N,
     FL_AIR_RHO,
     FL_BUOY,
     FL_CD,
@@ -28,6 +29,7 @@ from .water import (
     FL_RHO,
     TRI_N,
     Water,
+    body_rows,
     surface_triangles,
     triangle_rows,
 )
@@ -180,6 +182,7 @@ class Simulator:
         else:
             verts, _, body_tri, vol = surface_triangles(m, water.resolution)
             tri = triangle_rows(verts)
+        bfl = body_rows(tri, body_tri) if water is not None else np.zeros((m.nbody, BFL_N))
         self.body_volume = vol
         self.n_triangles = int(body_tri[:, 1].sum())
         # stored column by column (TRI_N, ntri): the fluid stage's first pass over a body's
@@ -188,6 +191,8 @@ class Simulator:
         self._m["tri"].from_numpy(np.ascontiguousarray(tri.T, dtype=self._np_real))
         self._m["body_tri"] = nd(body_tri.shape, ti.i32)
         self._m["body_tri"].from_numpy(body_tri.astype(np.int32))
+        self._m["body_fl"] = nd(bfl.shape)
+        self._m["body_fl"].from_numpy(bfl.astype(self._np_real))
         s = self._s
         s["fluid_f"] = nd((W, FL_N))
         s["xfrc_fluid"] = nd((W, m.nbody, 6))
@@ -538,8 +543,8 @@ class Simulator:
                 s["failed"], s["xpos"], s["xquat"], s["xmat"], s["xipos"], s["gxpos"], s["gxmat"], s["cdof"],
                 s["cvel"], s["sdot"], s["cfrc"], s["binert"], s["crb"], s["M"], s["qfrc"], s["rhs"], s["adiag"],
                 s["vnew"], s["vaux"], s["act_force"], s["con_f"], s["con_i"], s["ncon"], s["niter"], s["J"], s["Y"],
-                s["row_f"], s["lim_dof"], s["slot_lam"], s["warm_slot"], m["tri"], m["body_tri"], s["fluid_f"],
-                s["xfrc_fluid"], s["subvol"], s["ncut"]))
+                s["row_f"], s["lim_dof"], s["slot_lam"], s["warm_slot"], m["tri"], m["body_tri"], m["body_fl"],
+                s["fluid_f"], s["xfrc_fluid"], s["subvol"], s["ncut"]))
         # the arrays are allocated once, so the launch is bound to them once (tiphys.launch)
         self._step_launch(n)
         self._time += n * self.timestep

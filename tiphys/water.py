@@ -34,6 +34,11 @@ FL_N = 12
 # (kernels/fluid.py); only triangles within that distance of the surface need their corners.
 TRI_VERTS, TRI_AREA, TRI_NORMAL, TRI_CENTROID, TRI_NXQ, TRI_AREA_MOMENT, TRI_RADIUS = 0, 9, 10, 13, 16, 25, 28
 TRI_N = 29
+# columns of the model's per-body rows (body frame), for a body wholly under water or wholly in air:
+# the centre and radius of a sphere around its corners, and the sums over its triangles of what a
+# wholly wet triangle adds to the pressure integrals: A n, A n c^T (row by row), A c x n, n x Q
+BFL_CENTER, BFL_RADIUS, BFL_AN, BFL_ANC, BFL_AREA_MOMENT, BFL_NXQ = 0, 3, 4, 7, 16, 19
+BFL_N = 28
 
 
 @dataclass(frozen=True)
@@ -159,6 +164,29 @@ def triangle_rows(tri: np.ndarray) -> np.ndarray:
     rad = np.linalg.norm(p - c[:, None, :], axis=2).max(axis=1)
     rows[:, TRI_RADIUS] = rad * (1.0 + 1e-4) + 1e-7  # float32 corners and centroid must stay inside
     return rows
+
+
+def body_rows(rows: np.ndarray, body_tri: np.ndarray) -> np.ndarray:
+    """(nbody, BFL_N) per-body rows from the triangle rows (ntri, TRI_N) and body_tri (nbody, 2).
+
+    The sums are taken in float64 here, once: a wholly wet body's pressure integrals are then
+    L * sum(A n) - sum(A n c^T) r3 and L * sum(A c x n) + sum(n x Q) r3 (kernels/fluid.py)."""
+    out = np.zeros((len(body_tri), BFL_N))
+    for b, (adr, num) in enumerate(body_tri):
+        if num == 0:
+            continue
+        r = rows[adr:adr + num]
+        p = r[:, TRI_VERTS:TRI_VERTS + 9].reshape(-1, 3)
+        center = 0.5 * (p.min(axis=0) + p.max(axis=0))
+        A, n, c = r[:, TRI_AREA], r[:, TRI_NORMAL:TRI_NORMAL + 3], r[:, TRI_CENTROID:TRI_CENTROID + 3]
+        out[b, BFL_CENTER:BFL_CENTER + 3] = center
+        # a little over, as for a triangle: float32 corners must stay inside
+        out[b, BFL_RADIUS] = np.linalg.norm(p - center, axis=1).max() * (1.0 + 1e-4) + 1e-7
+        out[b, BFL_AN:BFL_AN + 3] = (A[:, None] * n).sum(axis=0)
+        out[b, BFL_ANC:BFL_ANC + 9] = np.einsum("t,ti,tj->ij", A, n, c).reshape(9)
+        out[b, BFL_AREA_MOMENT:BFL_AREA_MOMENT + 3] = r[:, TRI_AREA_MOMENT:TRI_AREA_MOMENT + 3].sum(axis=0)
+        out[b, BFL_NXQ:BFL_NXQ + 9] = r[:, TRI_NXQ:TRI_NXQ + 9].sum(axis=0)
+    return out
 
 
 def _volume(tri: np.ndarray) -> float:

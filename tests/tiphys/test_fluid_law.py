@@ -107,19 +107,16 @@ def _reference(model, water, pos, xmat, com, vel, h):
     return out, vols, kinds
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
-def test_fluid_forces_match_a_float64_reference_of_the_law(seed):
-    """A quadruped (16 capsule and sphere geoms, 1,040 triangles) in a random pose across the surface,
-    with random joint and body velocities, some 2 m from the origin: every body's fluid force,
-    torque about its centre of mass and submerged volume equal an independent float64
-    implementation of the law (each triangle moved to the world and clipped there) to float32
-    precision: 1e-4 of the largest force, of the largest torque, and of the body's volume."""
+def _compare(seed, height):
+    """The step's fluid stage against _reference for the quadruped in a random pose with its root
+    ``height`` above the surface (0.2), random joint and body velocities; returns the triangle
+    kinds (dry, wet, cut)."""
     model = tiphys.load_mjcf(QUADRUPED)
     water = tiphys.Water(level=0.2, current=(0.1, -0.05, 0.0), linear=2.0)
     sim = tiphys.Simulator(model, 1, water=water)
     rng = np.random.default_rng(seed)
     q = sim.qpos()
-    q[0, :3] = (2.0 * rng.standard_normal(), 2.0 * rng.standard_normal(), 0.22 + 0.05 * rng.standard_normal())
+    q[0, :3] = (2.0 * rng.standard_normal(), 2.0 * rng.standard_normal(), 0.2 + height + 0.05 * rng.standard_normal())
     quat = rng.standard_normal(4)
     q[0, 3:7] = quat / np.linalg.norm(quat)
     lo, hi = model.jnt_range[1:, 0], model.jnt_range[1:, 1]
@@ -131,7 +128,6 @@ def test_fluid_forces_match_a_float64_reference_of_the_law(seed):
     sim.step(1)  # the fluid stage runs on the state before the step
     ref, vol, kinds = _reference(model, water, *(a.astype(float) for a in (pos, xmat, com, vel)), model.timestep)
     got = sim.fluid_force()[0]
-    assert np.all(kinds >= 20), kinds  # across the surface: dry, wet and cut triangles all occur
     np.testing.assert_array_equal(wet.sum(), kinds[1] + kinds[2])
     assert sim.waterline_triangles()[0] == kinds[2]  # the triangles the step clipped
     fscale, tscale = np.abs(ref[:, :3]).max(), np.abs(ref[:, 3:]).max()
@@ -139,6 +135,26 @@ def test_fluid_forces_match_a_float64_reference_of_the_law(seed):
     np.testing.assert_allclose(got[:, 3:], ref[:, 3:], rtol=0, atol=1e-4 * tscale)
     np.testing.assert_allclose(sim.submerged_fraction()[0] * sim.body_volume, np.clip(vol, 0, sim.body_volume),
                                rtol=0, atol=1e-4 * sim.body_volume.max())
+    return kinds
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_fluid_forces_match_a_float64_reference_of_the_law(seed):
+    """A quadruped (16 capsule and sphere geoms, 1,040 triangles) in a random pose across the surface,
+    with random joint and body velocities, some 2 m from the origin: every body's fluid force,
+    torque about its centre of mass and submerged volume equal an independent float64
+    implementation of the law (each triangle moved to the world and clipped there) to float32
+    precision: 1e-4 of the largest force, of the largest torque, and of the body's volume."""
+    kinds = _compare(seed, 0.02)
+    assert np.all(kinds >= 20), kinds  # across the surface: dry, wet and cut triangles all occur
+
+
+@pytest.mark.parametrize("height", [-3.0, 3.0])
+def test_a_body_clear_of_the_surface_matches_the_reference(height):
+    """Wholly under water (its pressure integrals summed once per body) or wholly in air (drag
+    only): the same agreement with the float64 reference, and no triangle clipped."""
+    kinds = _compare(0, height)
+    assert kinds[2] == 0 and kinds[1 if height > 0 else 0] == 0, kinds
 
 
 def test_triangle_rows_are_the_triangles_integrals():

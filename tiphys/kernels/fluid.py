@@ -1,28 +1,38 @@
 """Per-triangle hydrostatics and drag of one world (see tiphys/water.py for the law).
 
 Everything is done in each body's own frame, where its triangles do not move: the depth below the
-surface is a linear field there, d(p) = L - r3.p (L the body origin's depth, r3 the world's up
-axis seen from the body). A triangle wholly under water or wholly in air then needs only the
-rows water.triangle_rows precomputed (area A, normal n, centroid c, n x Q with Q the second
-moment, A c x n): its pressure force is -rho g A dbar n and its moment about the body origin
--rho g (L A c x n + (n x Q) r3), exactly the integrals of the law, so a body sums the constants
-of its wholly wet triangles and applies L and r3 once; drag acts at the centroid. A body's
-triangles are therefore swept twice: first all of them as if wholly wet or wholly dry by their
-centroid's depth, without a branch, over rows stored column by column, so that the loop
-vectorises (8 triangles at a time); then only those within their radius (precomputed) of the
-surface have their corners read, and one that the waterline cuts has its first-pass terms taken
-back and is clipped exactly into at most two wet and two dry sub-triangles, each integrated in
-closed form (func_patch). Forces are reduced per body by the thread that owns the world (no atomics), turned
-into the world once per body, and taken about the centre of mass through the short arm from the
-body origin. Drag is capped per body so that its impulse in one step cannot reverse the body's
-velocity relative to the fluid (quadratic drag on a light part at a large step would otherwise
-overshoot).
+surface is a linear field there, d(p) = L - r3.p (L the body origin's depth, r3 the world's up axis
+seen from the body). A triangle wholly under water or wholly in air then needs only the rows
+water.triangle_rows precomputed (area A, normal n, centroid c, n x Q with Q the second moment, A c
+x n): its pressure force is -rho g A dbar n and its moment about the body origin -rho g (L A c x n
++ (n x Q) r3), exactly the integrals of the law, so a body sums the constants of its wholly wet
+triangles and applies L and r3 once; drag acts at the centroid. A body whose corners' bounding
+sphere is clear of the surface (most of a swimming dog's) cuts no triangle: wholly wet, those sums
+are the body's own, precomputed (water.body_rows), and only the drag is swept per triangle; wholly
+dry, only the air drag. The triangles of a body the surface may cut are swept twice: first all of
+them as if wholly wet or wholly dry by their centroid's depth, without a branch, over rows stored
+column by column, so that the loop vectorises (8 triangles at a time); then only those within their
+radius (precomputed) of the surface have their corners read, and one that the waterline cuts has
+its first-pass terms taken back and is replaced by its exact clipping (func_clip): the waterline
+cuts two edges at known fractions, so the pieces' areas and centroids follow without a cross
+product, and the depth field is linear, so the wet part's pressure integrals are the lone corner's
+or the whole triangle's less that corner's. Forces are reduced per body by the thread that owns the
+world (no atomics), turned into the world once per body, and taken about the centre of mass through
+the short arm from the body origin. Drag is capped per body so that its impulse in one step cannot
+reverse the body's velocity relative to the fluid (quadratic drag on a light part at a large step
+would otherwise overshoot).
 """
 
 import taichi as ti
 
 from ..layout import BF_INERTIA, BF_MASS, WP_GRAVITY, WP_MASS
 from ..water import (
+    BFL_AN,
+    BFL_ANC,
+    BFL_AREA_MOMENT,
+    BFL_CENTER,
+    BFL_NXQ,
+    BFL_RADIUS,
     FL_AIR_CD,
     FL_AIR_CF,
     FL_AIR_RHO,
@@ -57,6 +67,21 @@ def func_drag(c, A, n, om_b, vo_b, kd, kf, lin):
 
 
 @ti.func
+def func_drag_sweep(adr, end, tri: ti.template(), om_b, v_b, kd, kf, lin):
+    """Drag force and moment about the body origin on triangles adr..end-1 of a body wholly in one
+    fluid (coefficients kd, kf, lin; v_b the body origin's velocity relative to it, body frame)."""
+    F, Mo = vec3(0.0), vec3(0.0)
+    for t in range(adr, end):
+        A = tri[TRI_AREA, t]
+        c = vec3(tri[TRI_CENTROID, t], tri[TRI_CENTROID + 1, t], tri[TRI_CENTROID + 2, t])
+        n = vec3(tri[TRI_NORMAL, t], tri[TRI_NORMAL + 1, t], tri[TRI_NORMAL + 2, t])
+        f = func_drag(c, A, n, om_b, v_b, kd, kf, lin)
+        F += f
+        Mo += c.cross(f)
+    return F, Mo
+
+
+@ti.func
 def func_add_whole(t, sign, c, A, n, dbar, tri: ti.template(), om_b, vw_b, va_b, kd_w, kf_w, lin, kd_a, kf_a,
                    sF: ti.template(), sK: ti.template(), sX: ti.template(), fw: ti.template(), mw: ti.template(),
                    fa: ti.template(), ma: ti.template()):
@@ -79,38 +104,117 @@ def func_add_whole(t, sign, c, A, n, dbar, tri: ti.template(), om_b, vw_b, va_b,
 
 
 @ti.func
-def func_patch(x0, x1, x2, d0, d1, d2, wet, om_b, vo_b, kd, kf, lin):
-    """One sub-triangle (body frame, depths d_i at its corners, counter-clockwise seen from outside):
-    int d n dA and int d p x n dA (its pressure force and moment about the body origin over -rho g,
-    zero unless ``wet``), and its drag force and moment about the body origin."""
-    an = 0.5 * (x1 - x0).cross(x2 - x0)  # area times outward normal
-    A = an.norm()
-    f, mo, Fd, Md = vec3(0.0), vec3(0.0), vec3(0.0), vec3(0.0)
-    if A > 1e-14:
-        n = an / A
-        xc = (x0 + x1 + x2) / 3.0
-        if wet:
-            dsum = d0 + d1 + d2
-            f = A * dsum / 3.0 * n
-            # integral of depth * p over the triangle: A/12 (sum d_i p_i + sum d_i * sum p_i)
-            mo = (A / 12.0 * (d0 * x0 + d1 * x1 + d2 * x2 + dsum * (x0 + x1 + x2))).cross(n)
-        Fd = func_drag(xc, A, n, om_b, vo_b, kd, kf, lin)
-        Md = xc.cross(Fd)
-    return f, mo, Fd, Md
+def func_cut_body(w, adr, end, L, r3, tri: ti.template(), om_b, vw_b, va_b, kd_w, kf_w, lin, kd_a, kf_a,
+                  sF: ti.template(), sM: ti.template(), sK: ti.template(), sX: ti.template(), fw: ti.template(),
+                  mw: ti.template(), fa: ti.template(), ma: ti.template(), ncut: ti.template()):
+    """Add the fluid terms of a body that the surface may cut (triangles adr..end-1) to its sums."""
+    # pass 1, over every triangle without a branch (so that it vectorises): each one as if wholly
+    # wet (ww = 1, centroid below the surface) or wholly dry (ww = 0), from its precomputed rows
+    near = 0.0  # triangles within 1.02 radii of the surface: where pass 2 has to look
+    for t in range(adr, end):
+        A = tri[TRI_AREA, t]
+        c = vec3(tri[TRI_CENTROID, t], tri[TRI_CENTROID + 1, t], tri[TRI_CENTROID + 2, t])
+        n = vec3(tri[TRI_NORMAL, t], tri[TRI_NORMAL + 1, t], tri[TRI_NORMAL + 2, t])
+        dbar = L - r3.dot(c)  # the mean of the corners' depths (the field is linear)
+        near += ti.select(ti.abs(dbar) <= 1.02 * tri[TRI_RADIUS, t], 1.0, 0.0)
+        func_add_whole(t, 1.0, c, A, n, dbar, tri, om_b, vw_b, va_b, kd_w, kf_w, lin, kd_a, kf_a,
+                       sF, sK, sX, fw, mw, fa, ma)
+    # pass 2: a triangle cut by the waterline (always within its radius of the surface) has its
+    # pass-1 terms replaced by its exact clipping; the others are already exact. A scan that stops
+    # after the last triangle pass 1 counted near: besides saving the rest, the early exit keeps
+    # this loop scalar (vectorised, every lane would pay for the clipping). A triangle counts here
+    # within 1.01 radii, within 1.02 in pass 1, so rounding can never end the scan before a
+    # triangle within its radius has been seen
+    t = adr
+    seen = 0.0
+    while t < end and seen < near:
+        c = vec3(tri[TRI_CENTROID, t], tri[TRI_CENTROID + 1, t], tri[TRI_CENTROID + 2, t])
+        dbar = L - r3.dot(c)
+        if ti.abs(dbar) <= 1.01 * tri[TRI_RADIUS, t]:
+            seen += 1.0
+            p0 = vec3(tri[0, t], tri[1, t], tri[2, t])
+            p1 = vec3(tri[3, t], tri[4, t], tri[5, t])
+            p2 = vec3(tri[6, t], tri[7, t], tri[8, t])
+            d0, d1, d2 = L - r3.dot(p0), L - r3.dot(p1), L - r3.dot(p2)
+            nwet = (1 if d0 > 0 else 0) + (1 if d1 > 0 else 0) + (1 if d2 > 0 else 0)
+            if nwet == 1 or nwet == 2:
+                ncut[w] = ncut[w] + 1
+                # the lone vertex first, keeping the winding: a (b, c) in cyclic order
+                xa, xb, xc, da, db, dc = p0, p1, p2, d0, d1, d2
+                if (d1 > 0) == (nwet == 1):
+                    xa, xb, xc, da, db, dc = p1, p2, p0, d1, d2, d0
+                if (d2 > 0) == (nwet == 1):
+                    xa, xb, xc, da, db, dc = p2, p0, p1, d2, d0, d1
+                func_clip(t, nwet, c, dbar, xa, xb, xc, da, db, dc, tri, om_b, vw_b, va_b, kd_w, kf_w, lin,
+                          kd_a, kf_a, sF, sM, sK, sX, fw, mw, fa, ma)
+        t += 1
 
 
 @ti.func
-def func_waterline(xa, xb, da, db):
-    """Point on segment ab where the depth crosses zero (da and db of opposite signs)."""
-    t = da / (da - db)
-    return xa + t * (xb - xa)
+def func_clip(t, nwet, c, dbar, xa, xb, xc, da, db, dc, tri: ti.template(), om_b, vw_b, va_b, kd_w, kf_w, lin,
+              kd_a, kf_a, sF: ti.template(), sM: ti.template(), sK: ti.template(), sX: ti.template(),
+              fw: ti.template(), mw: ti.template(), fa: ti.template(), ma: ti.template()):
+    """Replace cut triangle t's pass-1 terms (whole, in the fluid of its centroid c at depth dbar) by
+    its exact clipping, given its lone vertex a (the only wet one when nwet == 1, the only dry one
+    when nwet == 2) and then b, c in cyclic order, with their depths. The waterline cuts ab and ac
+    at fractions tb and tc, so the corner (a, pab, pac) has area tb tc A and the quad (pab, b, c,
+    pac), split into (pab, b, c) and (pab, c, pac), (1 - tb) A and tb (1 - tc) A, all with the
+    triangle's normal n."""
+    A = tri[TRI_AREA, t]
+    n = vec3(tri[TRI_NORMAL, t], tri[TRI_NORMAL + 1, t], tri[TRI_NORMAL + 2, t])
+    ww = ti.select(dbar > 0, 1.0, 0.0)
+    tb = da / (da - db)
+    tc = da / (da - dc)
+    pab = xa + tb * (xb - xa)
+    pac = xa + tc * (xc - xa)
+    A1 = tb * tc * A
+    # pressure: the depth field is linear, so the wet part's integrals are the corner's (a wet
+    # corner) or the whole triangle's less the corner's, each with its own signed depths: the
+    # whole triangle's from its rows (taking back pass 1's ww of it), the corner's in closed form
+    wet_quad = ti.select(nwet == 2, 1.0, 0.0)
+    cw = wet_quad - ww
+    sF += (cw * A * dbar) * n
+    for i in ti.static(range(3)):
+        sK[i] += cw * tri[TRI_AREA_MOMENT + i, t]
+        for j in ti.static(range(3)):
+            sX[i, j] += cw * tri[TRI_NXQ + 3 * i + j, t]
+    sc = 1.0 - 2.0 * wet_quad
+    sF += (sc * A1 * da / 3.0) * n
+    sM += ((sc * A1 * da / 12.0) * (2.0 * xa + pab + pac)).cross(n)
+    # drag: pass 1's for the whole triangle taken back, then each piece's at its centroid
+    Fo = func_drag(c, A, n, om_b, ww * vw_b + (1.0 - ww) * va_b, ww * kd_w + (1.0 - ww) * kd_a,
+                   ww * kf_w + (1.0 - ww) * kf_a, ww * lin)
+    Mo = c.cross(Fo)
+    fw -= ww * Fo
+    mw -= ww * Mo
+    fa -= (1.0 - ww) * Fo
+    ma -= (1.0 - ww) * Mo
+    x1 = (xa + pab + pac) / 3.0
+    x2 = (pab + xb + xc) / 3.0
+    x3 = (pab + xc + pac) / 3.0
+    if nwet == 1:
+        F1 = func_drag(x1, A1, n, om_b, vw_b, kd_w, kf_w, lin)
+        F2 = func_drag(x2, (1.0 - tb) * A, n, om_b, va_b, kd_a, kf_a, 0.0)
+        F3 = func_drag(x3, tb * (1.0 - tc) * A, n, om_b, va_b, kd_a, kf_a, 0.0)
+        fw += F1
+        mw += x1.cross(F1)
+        fa += F2 + F3
+        ma += x2.cross(F2) + x3.cross(F3)
+    else:
+        F1 = func_drag(x1, A1, n, om_b, va_b, kd_a, kf_a, 0.0)
+        F2 = func_drag(x2, (1.0 - tb) * A, n, om_b, vw_b, kd_w, kf_w, lin)
+        F3 = func_drag(x3, tb * (1.0 - tc) * A, n, om_b, vw_b, kd_w, kf_w, lin)
+        fa += F1
+        ma += x1.cross(F1)
+        fw += F2 + F3
+        mw += x2.cross(F2) + x3.cross(F3)
 
 
 @ti.func
 def func_fluid(w, h, body_i: ti.template(), body_f: ti.template(), world_f: ti.template(), xpos: ti.template(),
                xmat: ti.template(), xipos: ti.template(), cvel: ti.template(), tri: ti.template(),
-               body_tri: ti.template(), fluid_f: ti.template(), xfrc_fluid: ti.template(), subvol: ti.template(),
-               ncut: ti.template()):
+               body_tri: ti.template(), body_fl: ti.template(), fluid_f: ti.template(), xfrc_fluid: ti.template(),
+               subvol: ti.template(), ncut: ti.template()):
     """xfrc_fluid[w, b] <- fluid force and torque about each body's centre of mass; subvol <- the
     submerged volume of each body; ncut[w] <- the triangles cut by the waterline. ``tri`` is
     (TRI_N, ntri), column by column."""
@@ -140,78 +244,28 @@ def func_fluid(w, h, body_i: ti.template(), body_f: ti.template(), world_f: ti.t
         sF, sM, fw, mw, fa, ma = vec3(0.0), vec3(0.0), vec3(0.0), vec3(0.0), vec3(0.0), vec3(0.0)
         sK, sX = vec3(0.0), mat3(0.0)  # wholly wet triangles: sums of A c x n and of n x Q
         adr = body_tri[b, 0]
-        # pass 1, over every triangle without a branch (so that it vectorises): each one as if wholly
-        # wet (ww = 1, centroid below the surface) or wholly dry (ww = 0), from its precomputed rows
         end = adr + body_tri[b, 1]
-        near = 0.0  # triangles within 1.02 radii of the surface: where pass 2 has to look
-        for t in range(adr, end):
-            A = tri[TRI_AREA, t]
-            c = vec3(tri[TRI_CENTROID, t], tri[TRI_CENTROID + 1, t], tri[TRI_CENTROID + 2, t])
-            n = vec3(tri[TRI_NORMAL, t], tri[TRI_NORMAL + 1, t], tri[TRI_NORMAL + 2, t])
-            dbar = L - r3.dot(c)  # the mean of the corners' depths (the field is linear)
-            near += ti.select(ti.abs(dbar) <= 1.02 * tri[TRI_RADIUS, t], 1.0, 0.0)
-            func_add_whole(t, 1.0, c, A, n, dbar, tri, om_b, vw_b, va_b, kd_w, kf_w, lin, kd_a, kf_a,
-                           sF, sK, sX, fw, mw, fa, ma)
-        # pass 2: a triangle cut by the waterline (always within its radius of the surface) has its
-        # pass-1 terms replaced by its exact clipping; the others are already exact
-        if near > 0.0:
-            # a scan that stops after the last triangle pass 1 counted near: besides saving the rest,
-            # the early exit keeps this loop scalar (vectorised, every lane would pay for the clipping).
-            # A triangle counts here within 1.01 radii, within 1.02 in pass 1, so rounding can never
-            # end the scan before a triangle within its radius has been seen
-            t = adr
-            seen = 0.0
-            while t < end and seen < near:
-                c = vec3(tri[TRI_CENTROID, t], tri[TRI_CENTROID + 1, t], tri[TRI_CENTROID + 2, t])
-                dbar = L - r3.dot(c)
-                if ti.abs(dbar) <= 1.01 * tri[TRI_RADIUS, t]:
-                    seen += 1.0
-                    p0 = vec3(tri[0, t], tri[1, t], tri[2, t])
-                    p1 = vec3(tri[3, t], tri[4, t], tri[5, t])
-                    p2 = vec3(tri[6, t], tri[7, t], tri[8, t])
-                    d0, d1, d2 = L - r3.dot(p0), L - r3.dot(p1), L - r3.dot(p2)
-                    nwet = (1 if d0 > 0 else 0) + (1 if d1 > 0 else 0) + (1 if d2 > 0 else 0)
-                    if nwet == 1 or nwet == 2:
-                        ncut[w] = ncut[w] + 1
-                        A = tri[TRI_AREA, t]
-                        n = vec3(tri[TRI_NORMAL, t], tri[TRI_NORMAL + 1, t], tri[TRI_NORMAL + 2, t])
-                        func_add_whole(t, -1.0, c, A, n, dbar, tri, om_b, vw_b, va_b, kd_w, kf_w, lin, kd_a, kf_a,
-                                       sF, sK, sX, fw, mw, fa, ma)
-                        # the odd vertex first, keeping the winding: a (b, c) in cyclic order
-                        xa, xb, xc, da, db, dc = p0, p1, p2, d0, d1, d2
-                        if (d1 > 0) == (nwet == 1):
-                            xa, xb, xc, da, db, dc = p1, p2, p0, d1, d2, d0
-                        if (d2 > 0) == (nwet == 1):
-                            xa, xb, xc, da, db, dc = p2, p0, p1, d2, d0, d1
-                        pab = func_waterline(xa, xb, da, db)
-                        pac = func_waterline(xa, xc, da, dc)
-                        # the lone vertex a's corner (a, pab, pac) and the quad (pab, b, c, pac); the
-                        # corner is wet when a is the only wet vertex, the quad when a is the only dry one
-                        v1, kd1, kf1, l1 = va_b, kd_a, kf_a, 0.0
-                        v2, kd2, kf2, l2 = va_b, kd_a, kf_a, 0.0
-                        if nwet == 1:
-                            v1, kd1, kf1, l1 = vw_b, kd_w, kf_w, lin
-                        else:
-                            v2, kd2, kf2, l2 = vw_b, kd_w, kf_w, lin
-                        f1, m1, F1, M1 = func_patch(xa, pab, pac, ti.max(da, 0.0), 0.0, 0.0, nwet == 1, om_b, v1,
-                                                    kd1, kf1, l1)
-                        f2, m2, F2, M2 = func_patch(pab, xb, xc, 0.0, ti.max(db, 0.0), ti.max(dc, 0.0), nwet == 2,
-                                                    om_b, v2, kd2, kf2, l2)
-                        f3, m3, F3, M3 = func_patch(pab, xc, pac, 0.0, ti.max(dc, 0.0), 0.0, nwet == 2, om_b, v2,
-                                                    kd2, kf2, l2)
-                        sF += f1 + f2 + f3
-                        sM += m1 + m2 + m3
-                        if nwet == 1:
-                            fw += F1
-                            mw += M1
-                            fa += F2 + F3
-                            ma += M2 + M3
-                        else:
-                            fa += F1
-                            ma += M1
-                            fw += F2 + F3
-                            mw += M2 + M3
-                t += 1
+        # a body whose corners' sphere is clear of the surface has no triangle cut: wholly wet, its
+        # pressure integrals are its summed rows (exactly what pass 1 would add up); either way only
+        # the drag is per triangle
+        cb = vec3(body_fl[b, BFL_CENTER], body_fl[b, BFL_CENTER + 1], body_fl[b, BFL_CENTER + 2])
+        dcb = L - r3.dot(cb)
+        rb = 1.01 * body_fl[b, BFL_RADIUS]
+        if dcb > rb:
+            for i in ti.static(range(3)):
+                sK[i] = body_fl[b, BFL_AREA_MOMENT + i]
+                sF[i] = L * body_fl[b, BFL_AN + i]
+                for j in ti.static(range(3)):
+                    sF[i] -= body_fl[b, BFL_ANC + 3 * i + j] * r3[j]
+                    sX[i, j] = body_fl[b, BFL_NXQ + 3 * i + j]
+            if kd_w + kf_w + lin > 0.0:
+                fw, mw = func_drag_sweep(adr, end, tri, om_b, vw_b, kd_w, kf_w, lin)
+        elif dcb < -rb:
+            if kd_a + kf_a > 0.0:
+                fa, ma = func_drag_sweep(adr, end, tri, om_b, va_b, kd_a, kf_a, 0.0)
+        else:
+            func_cut_body(w, adr, end, L, r3, tri, om_b, vw_b, va_b, kd_w, kf_w, lin, kd_a, kf_a,
+                          sF, sM, sK, sX, fw, mw, fa, ma, ncut)
         sM += L * sK + sX @ r3  # int d p x n dA = L A c x n + (n x Q) r3 for d = L - r3.p
         # into the world, about the centre of mass through the short arm from the body origin
         cm = xipos[w, b]
