@@ -25,7 +25,7 @@ would otherwise overshoot).
 
 import taichi as ti
 
-from ..layout import BF_INERTIA, BF_MASS, WP_GRAVITY, WP_MASS
+from ..layout import BF_INERTIA, BF_IPOS, BF_MASS, WP_GRAVITY, WP_MASS
 from ..water import (
     BFL_AN,
     BFL_ANC,
@@ -267,27 +267,22 @@ def func_fluid(w, h, body_i: ti.template(), body_f: ti.template(), world_f: ti.t
             func_cut_body(w, adr, end, L, r3, tri, om_b, vw_b, va_b, kd_w, kf_w, lin, kd_a, kf_a,
                           sF, sM, sK, sX, fw, mw, fa, ma, ncut)
         sM += L * sK + sX @ r3  # int d p x n dA = L A c x n + (n x Q) r3 for d = L - r3.p
-        # into the world, about the centre of mass through the short arm from the body origin
-        cm = xipos[w, b]
-        arm = o - cm
-        Fb = R @ (-rho_g * sF)
-        Tb = arm.cross(Fb) + R @ (-rho_g * sM)
-        Fw, Fa = R @ fw, R @ fa
-        Tw = arm.cross(Fw) + R @ mw
-        Ta = arm.cross(Fa) + R @ ma
-        # the drag cap
+        # about the centre of mass (ipos from the body origin) and capped, still in the body frame
+        # (the cap depends only on norms and projections), then into the world once
+        ipos = vec3(body_f[b, BF_IPOS], body_f[b, BF_IPOS + 1], body_f[b, BF_IPOS + 2])
+        Fb = -rho_g * sF
+        Tb = Fb.cross(ipos) - rho_g * sM
         ms = world_f[w, WP_MASS]
         m = body_f[b, BF_MASS] * ms
         Ib = mat3(0.0)
         for r in ti.static(range(3)):
             for c in ti.static(range(3)):
                 Ib[r, c] = body_f[b, BF_INERTIA + 3 * r + c] * ms
-        Ic = R @ Ib @ Rt
-        vcm = v0 + om.cross(cm)
-        Fw, Tw = func_capped(Fw, Tw, vcm - u, om, m, Ic, h)
-        Fa, Ta = func_capped(Fa, Ta, vcm, om, m, Ic, h)
-        F = Fb + Fw + Fa
-        T = Tb + Tw + Ta
+        vi = om_b.cross(ipos)  # the centre of mass's velocity less the origin's
+        Fw, Tw = func_capped(fw, fw.cross(ipos) + mw, vw_b + vi, om_b, m, Ib, h)
+        Fa, Ta = func_capped(fa, fa.cross(ipos) + ma, va_b + vi, om_b, m, Ib, h)
+        F = R @ (Fb + Fw + Fa)
+        T = R @ (Tb + Tw + Ta)
         for k in ti.static(range(3)):
             xfrc_fluid[w, b, k] = F[k]
             xfrc_fluid[w, b, 3 + k] = T[k]
@@ -297,7 +292,8 @@ def func_fluid(w, h, body_i: ti.template(), body_f: ti.template(), world_f: ti.t
 @ti.func
 def func_capped(F, T, vrel, om, m, Ic, h):
     """Drag force F and torque T about the centre of mass, each scaled so that one step's impulse
-    cannot reverse the velocity (vrel, om) relative to the fluid."""
+    cannot reverse the velocity (vrel, om) relative to the fluid (Ic the inertia about the centre
+    of mass, all in one frame)."""
     fn = F.norm()
     if fn > 1e-12 and h * fn > m * ti.abs(vrel.dot(F / fn)):
         F *= m * ti.abs(vrel.dot(F / fn)) / (h * fn)
