@@ -101,7 +101,9 @@ def rerecord(note: str) -> dict:
     """Re-measure every shipped behaviour's outcomes on its evaluation conditions with the engine as
     it is now, for when an engine change alters the rounding (the shipped genomes stay as they
     are). Where an outcome changes, the run's own outcomes are kept as ``success_at_evolution``
-    and ``note`` says why; returns {name: (old, new)} for the changed ones."""
+    and ``note`` says why; returns {name: (old, new)} for the changed ones. The manifest holds one
+    machine's outcomes; the tests check each machine's own (``python -m evolution.platform record``,
+    which an engine change that alters the rounding needs on every machine kept on record)."""
     import json
 
     from .evaluate import Evaluator
