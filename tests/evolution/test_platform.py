@@ -12,7 +12,7 @@ def test_the_fingerprint_is_a_deterministic_hash_of_the_step():
     """Computed twice from scratch in one process (new simulators, same inputs), the fingerprint is
     the same 16 hex digits: the step is deterministic on one machine, which is what makes a
     per-platform record of outcomes exact."""
-    a = fingerprint(cached=False)
+    a = fingerprint()  # computed here, or earlier in this session, and kept for test_shipped*
     assert a == fingerprint(cached=False)
     assert len(a) == 16 and int(a, 16) >= 0
     assert cpu_name()
