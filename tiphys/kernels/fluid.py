@@ -82,20 +82,20 @@ def func_drag_sweep(adr, end, tri: ti.template(), om_b, v_b, kd, kf, lin):
 
 
 @ti.func
-def func_add_whole(t, sign, c, A, n, dbar, tri: ti.template(), om_b, vw_b, va_b, kd_w, kf_w, lin, kd_a, kf_a,
+def func_add_whole(t, c, A, n, dbar, tri: ti.template(), om_b, vw_b, va_b, kd_w, kf_w, lin, kd_a, kf_a,
                    sF: ti.template(), sK: ti.template(), sX: ti.template(), fw: ti.template(), mw: ti.template(),
                    fa: ti.template(), ma: ti.template()):
-    """Add sign times triangle t's terms as a whole triangle, wholly wet (centroid depth dbar > 0) or
-    wholly dry, to a body's sums (by reference): its pressure integrals from the precomputed rows
+    """Add triangle t's terms as a whole triangle, wholly wet (centroid depth dbar > 0) or wholly
+    dry, to a body's sums (by reference): its pressure integrals from the precomputed rows
     (the moment's constants summed, applied per body) and its drag at the centroid."""
     ww = ti.select(dbar > 0, 1.0, 0.0)
-    sF += (sign * ww * A * dbar) * n
+    sF += (ww * A * dbar) * n
     for i in ti.static(range(3)):
-        sK[i] += sign * ww * tri[TRI_AREA_MOMENT + i, t]
+        sK[i] += ww * tri[TRI_AREA_MOMENT + i, t]
         for j in ti.static(range(3)):
-            sX[i, j] += sign * ww * tri[TRI_NXQ + 3 * i + j, t]
-    F = sign * func_drag(c, A, n, om_b, ww * vw_b + (1.0 - ww) * va_b, ww * kd_w + (1.0 - ww) * kd_a,
-                         ww * kf_w + (1.0 - ww) * kf_a, ww * lin)
+            sX[i, j] += ww * tri[TRI_NXQ + 3 * i + j, t]
+    F = func_drag(c, A, n, om_b, ww * vw_b + (1.0 - ww) * va_b, ww * kd_w + (1.0 - ww) * kd_a,
+                  ww * kf_w + (1.0 - ww) * kf_a, ww * lin)
     Mo = c.cross(F)
     fw += ww * F
     mw += ww * Mo
@@ -117,7 +117,7 @@ def func_cut_body(w, adr, end, L, r3, tri: ti.template(), om_b, vw_b, va_b, kd_w
         n = vec3(tri[TRI_NORMAL, t], tri[TRI_NORMAL + 1, t], tri[TRI_NORMAL + 2, t])
         dbar = L - r3.dot(c)  # the mean of the corners' depths (the field is linear)
         near += ti.select(ti.abs(dbar) <= 1.02 * tri[TRI_RADIUS, t], 1.0, 0.0)
-        func_add_whole(t, 1.0, c, A, n, dbar, tri, om_b, vw_b, va_b, kd_w, kf_w, lin, kd_a, kf_a,
+        func_add_whole(t, c, A, n, dbar, tri, om_b, vw_b, va_b, kd_w, kf_w, lin, kd_a, kf_a,
                        sF, sK, sX, fw, mw, fa, ma)
     # pass 2: a triangle cut by the waterline (always within its radius of the surface) has its
     # pass-1 terms replaced by its exact clipping; the others are already exact. A scan that stops
