@@ -55,7 +55,7 @@ def kernel_step(nsteps: int, spread: int, maxv: ti.template(), opt_f: nd, opt_i:
                     func_kinematics(w, body_i, body_f, jnt_i, jnt_f, qpos, qvel, xpos, xquat, xmat, xipos, cdof, cvel)
                     # fluid: buoyancy and drag on every surface triangle (when there is water)
                     if opt_i[2] != 0:
-                        func_fluid(w, h, body_i, body_f, world_f, xpos, xmat, xipos, cvel, tri, body_tri, body_fl,
+                        func_fluid(w, h, body_i, body_f, world_f, xpos, xmat, cvel, tri, body_tri, body_fl,
                                    fluid_f, xfrc_fluid, subvol, ncut)
                     # inertia: body and composite inertias, joint-space M (CRBA), momentum if unknown
                     func_body_inertias(w, body_i, body_f, world_f, xipos, xmat, binert, crb)

@@ -17,7 +17,6 @@ from .launch import BoundKernel
 from .model import Model
 from .pipeline import kernel_forward, kernel_step, kernel_wet
 from .water import (
-    BFL_N,
     FL_AIR_RHO,
     FL_BUOY,
     FL_CD,
@@ -182,7 +181,7 @@ class Simulator:
         else:
             verts, _, body_tri, vol = surface_triangles(m, water.resolution)
             tri = triangle_rows(verts)
-        bfl = body_rows(tri, body_tri) if water is not None else np.zeros((m.nbody, BFL_N))
+        bfl = body_rows(tri, body_tri)  # zeros without water: no body has a triangle
         self.body_volume = vol
         self.n_triangles = int(body_tri[:, 1].sum())
         # stored column by column (TRI_N, ntri): the fluid stage's first pass over a body's

@@ -212,7 +212,7 @@ def func_clip(t, nwet, c, dbar, xa, xb, xc, da, db, dc, tri: ti.template(), om_b
 
 @ti.func
 def func_fluid(w, h, body_i: ti.template(), body_f: ti.template(), world_f: ti.template(), xpos: ti.template(),
-               xmat: ti.template(), xipos: ti.template(), cvel: ti.template(), tri: ti.template(),
+               xmat: ti.template(), cvel: ti.template(), tri: ti.template(),
                body_tri: ti.template(), body_fl: ti.template(), fluid_f: ti.template(), xfrc_fluid: ti.template(),
                subvol: ti.template(), ncut: ti.template()):
     """xfrc_fluid[w, b] <- fluid force and torque about each body's centre of mass; subvol <- the
