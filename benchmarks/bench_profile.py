@@ -1,6 +1,6 @@
 """Where a land step's time goes, by switching stages off at run time (no recompilation).
 
-The report's dog (or ``--model``), 256 worlds, the dog's evolution setting (10 PGS iterations, 3
+The report's dog (or ``--model``), 256 worlds, the dog's evolution setting (10 PGS iterations, 2
 symplectic sweeps), the same open-loop controls as bench_core; then the same with one thing changed
 at a time. Prints JSON: dog-steps/s per configuration and the microseconds per dog-step (on all
 threads together) that each stage costs, as differences from the full step. Every configuration is
@@ -22,12 +22,12 @@ with stdout_to_stderr():
 from .bench_core import bench_tiphys
 
 CONFIGS = {  # name -> (solver options, world params)
-    "full (10 PGS iterations, 3 sweeps, self-collision)": ({"iterations": 10, "sweeps": 3}, {}),
-    "PGS iterations 1": ({"iterations": 1, "sweeps": 3}, {}),
+    "full (10 PGS iterations, 2 sweeps, self-collision)": ({"iterations": 10, "sweeps": 2}, {}),
+    "PGS iterations 1": ({"iterations": 1, "sweeps": 2}, {}),
     "symplectic sweeps 1": ({"iterations": 10, "sweeps": 1}, {}),
-    "no self-collision": ({"iterations": 10, "sweeps": 3}, {"self_collision": 0}),
-    "no joint limits": ({"iterations": 10, "sweeps": 3}, {"limits": 0}),
-    "no ground (no contacts)": ({"iterations": 10, "sweeps": 3}, "no-ground"),
+    "no self-collision": ({"iterations": 10, "sweeps": 2}, {"self_collision": 0}),
+    "no joint limits": ({"iterations": 10, "sweeps": 2}, {"limits": 0}),
+    "no ground (no contacts)": ({"iterations": 10, "sweeps": 2}, "no-ground"),
 }
 
 

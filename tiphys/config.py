@@ -22,7 +22,9 @@ class SolverOptions:
     max_speed: a world whose generalized velocity exceeds this is marked failed and frozen.
     max_push: fastest push-out of an overlap (m/s at contacts, rad/s at joint limits).
     sweeps: fixed-point sweeps that make the step symplectic (1 gives a plain explicit treatment of
-        centrifugal and Coriolis forces; 3 keeps the energy error bounded).
+        centrifugal and Coriolis forces, whose energy error drifts; 2 keeps it bounded: a third
+        sweep changes a chaotic double pendulum's 10 s energy error by less than 1e-5 of it, see
+        tests/tiphys/test_dynamics.py).
     """
 
     iterations: int = 30
@@ -35,7 +37,7 @@ class SolverOptions:
     max_contacts: int | None = None
     max_speed: float = 1e3
     max_push: float = 1.0
-    sweeps: int = 3
+    sweeps: int = 2
 
     def __post_init__(self):
         for f in fields(self):

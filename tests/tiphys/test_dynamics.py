@@ -117,9 +117,7 @@ def test_pendulum_small_angle_period():
     assert T == pytest.approx(T_exact, rel=0.005)
 
 
-def test_double_pendulum_energy_drift():
-    """An undamped double pendulum (chaotic, large swings) keeps its total energy within 1% of the
-    energy it started with over 10 s at the default 2 ms timestep."""
+def _double_pendulum():
     b = tiphys.ModelBuilder(timestep=0.002)
     l1 = b.add_body(pos=(0, 0, 2.0))
     b.add_hinge(l1, axis=(0, 1, 0))
@@ -127,7 +125,13 @@ def test_double_pendulum_energy_drift():
     l2 = b.add_body(l1, pos=(0, 0, -0.5))
     b.add_hinge(l2, axis=(0, 1, 0))
     b.add_geom(l2, "capsule", size=(0.03, 0.25), pos=(0, 0, -0.25), density=1000)
-    m = b.finalize()
+    return b.finalize()
+
+
+def test_double_pendulum_energy_drift():
+    """An undamped double pendulum (chaotic, large swings) keeps its total energy within 1% of the
+    energy it started with over 10 s at the default 2 ms timestep."""
+    m = _double_pendulum()
     sim = tiphys.Simulator(m, 1)
     sim.set_qpos([np.deg2rad(100), np.deg2rad(-40)])
     ke, pe = kinetic_potential(sim)
@@ -140,6 +144,24 @@ def test_double_pendulum_energy_drift():
         ke, pe = kinetic_potential(sim)
         errs.append(ke + pe - E0)
     assert np.max(np.abs(errs)) < 0.01 * scale
+
+
+def test_default_sweeps_reach_the_symplectic_fixed_point():
+    """The default number of fixed-point sweeps solves the implicit step (1) to within 3% of how far
+    the explicit treatment (one sweep) stays from it: after 0.5 s of the chaotic double pendulum
+    the state differs from the 8-sweep solution by 1% of the one-sweep difference (measured)."""
+    m = _double_pendulum()
+
+    def state(sweeps):
+        sim = tiphys.Simulator(m, 1) if sweeps is None else tiphys.Simulator(m, 1, sweeps=sweeps)
+        sim.set_qpos([np.deg2rad(100), np.deg2rad(-40)])
+        sim.step(250)
+        return np.concatenate([sim.qpos()[0], sim.qvel()[0]])
+
+    converged = state(8)
+    explicit = np.abs(state(1) - converged).max()
+    assert explicit > 0.05  # the sweeps matter here at all
+    assert np.abs(state(None) - converged).max() < 0.03 * explicit
 
 
 def _chain_pair(xml, q0=(0.3, -0.5, 0.8)):
