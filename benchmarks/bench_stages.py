@@ -6,7 +6,7 @@ world on that frozen state. A stage's cost is its CPU time (all threads together
 out the time a shared machine's neighbours take) per world and repetition, less that of the same
 kernel with no stage: thread-microseconds per dog-step, directly comparable with bench_profile.
 Stages that change their inputs are timed together with the stage that restores them (PGS with
-building the rows, the factorization with CRBA) and reported as the difference. PGS starts there
+building the rows, the fused CRBA and factorization reported whole). PGS starts there
 from the state's own velocity, already constrained, so it stops after few sweeps: its figure is a
 lower bound (bench_profile's 1 against 10 iterations gives the step's). The rows and detection
 are understated too: the frozen state's warm starts are converged and the same branches repeat.
@@ -34,8 +34,8 @@ from tiphys.kernels.dynamics import (
     func_axis_forces,
     func_body_inertias,
     func_crba,
-    func_factor,
     func_gravity_forces,
+    func_mass_factor,
     func_solve,
 )
 from tiphys.kernels.kinematics import func_kinematics
@@ -45,7 +45,7 @@ from .bench_core import DEFAULT_MODEL, controls
 nd = ti.types.ndarray()
 
 STAGES = ("none", "kinematics", "geom poses", "detect (with geom poses)", "body inertias", "crba",
-          "crba + factor", "rows", "rows + pgs", "axis forces", "tree solve", "gravity + actuation")
+          "crba + factor (fused)", "rows", "rows + pgs", "axis forces", "tree solve", "gravity + actuation")
 
 
 @ti.kernel
@@ -53,7 +53,7 @@ def kernel_stage(stage: int, reps: int, spread: int, maxv: ti.template(), opt_f:
                  body_i: nd, body_f: nd, jnt_i: nd, jnt_f: nd, dof_i: nd, dof_f: nd, geom_i: nd, geom_f: nd,
                  hull: nd, pair_i: nd, act_i: nd, act_f: nd, world_f: nd, act_w: nd,
                  qpos: nd, qvel: nd, ctrl: nd, qfrc_applied: nd, xfrc: nd,
-                 xpos: nd, xquat: nd, xmat: nd, xipos: nd, gxpos: nd, gxmat: nd, cdof: nd, cvel: nd, sdot: nd,
+                 xpos: nd, xquat: nd, xmat: nd, xipos: nd, gxpos: nd, gxmat: nd, cdof: nd, cvel: nd,
                  cfrc: nd, binert: nd, crb: nd, M: nd, qfrc: nd, rhs: nd, adiag: nd, vnew: nd, vaux: nd,
                  act_force: nd, con_f: nd, con_i: nd, ncon_out: nd, J: nd, Y: nd, row_f: nd, lim_dof: nd,
                  slot_lam: nd, xfrc_fluid: nd):
@@ -75,10 +75,10 @@ def kernel_stage(stage: int, reps: int, spread: int, maxv: ti.template(), opt_f:
                                        xmat, gxpos, gxmat, con_f, con_i)
                 elif stage == 4:
                     func_body_inertias(w, body_i, body_f, world_f, xipos, xmat, binert, crb)
-                elif stage == 5 or stage == 6:
+                elif stage == 5:
                     func_crba(w, dof_i, dof_f, cdof, crb, M)
-                    if stage == 6:
-                        func_factor(w, dof_i, M)
+                elif stage == 6:
+                    func_mass_factor(w, maxv, dof_i, dof_f, cdof, crb, adiag, M)
                 elif stage == 7 or stage == 8:
                     nrow = func_build_rows(w, ncon, h, opt_f[3], opt_f[4], opt_f[2], opt_f[5], opt_f[7], maxv,
                                            body_i, dof_i, jnt_i, jnt_f, world_f, qpos, cdof, M, con_f, con_i,
@@ -88,7 +88,12 @@ def kernel_stage(stage: int, reps: int, spread: int, maxv: ti.template(), opt_f:
                             vnew[w, 0, d] = qvel[w, d]
                         func_pgs(w, ncon, nrow, opt_i[0], opt_f[8], maxv, dof_i, M, J, Y, row_f, lim_dof, vnew)
                 elif stage == 9:
-                    func_axis_forces(w, body_i, jnt_i, dof_i, cdof, binert, cvel, sdot, cfrc, vnew, vaux)
+                    x = ti.Vector([0.0] * maxv)
+                    for d in range(qvel.shape[1]):
+                        x[d] = qvel[w, d]
+                    q = func_axis_forces(w, maxv, body_i, jnt_i, dof_i, cdof, binert, x)
+                    for d in range(qvel.shape[1]):
+                        vaux[w, 0, d] = q[d]
                 elif stage == 10:
                     for d in range(qvel.shape[1]):
                         vaux[w, 0, d] = qvel[w, d]
@@ -124,7 +129,7 @@ def main(argv=None):
     args = (sim._spread, sim._maxv, sim._opt_f, sim._opt_i, m["body_i"], m["body_f"], m["jnt_i"], m["jnt_f"],
             m["dof_i"], m["dof_f"], m["geom_i"], m["geom_f"], m["hull"], m["pair_i"], m["act_i"], m["act_f"],
             s["world_f"], s["act_w"], s["qpos"], s["qvel"], s["ctrl"], s["qfrc_applied"], s["xfrc"], s["xpos"],
-            s["xquat"], s["xmat"], s["xipos"], s["gxpos"], s["gxmat"], s["cdof"], s["cvel"], s["sdot"], s["cfrc"],
+            s["xquat"], s["xmat"], s["xipos"], s["gxpos"], s["gxmat"], s["cdof"], s["cvel"], s["cfrc"],
             s["binert"], s["crb"], s["M"], s["qfrc"], s["rhs"], s["adiag"], s["vnew"], s["vaux"], s["act_force"],
             s["con_f"], s["con_i"], s["ncon"], s["J"], s["Y"], s["row_f"], s["lim_dof"], s["slot_lam"],
             s["xfrc_fluid"])
@@ -140,7 +145,6 @@ def main(argv=None):
     base = cost["none"]
     us = {k: round(v - base, 2) for k, v in cost.items() if k != "none"}
     us["pgs (rows + pgs less rows)"] = round(us["rows + pgs"] - us["rows"], 2)
-    us["factor (crba + factor less crba)"] = round(us["crba + factor"] - us["crba"], 2)
     print(json.dumps({"benchmark": "cost of each stage of a land step", "model": a.model, "n_worlds": W,
                       "threads": a.threads, "mean_contacts": float(sim._get("ncon").mean()),
                       "baseline_us": round(base, 3), "thread_us_per_dog_step": us}, indent=1))

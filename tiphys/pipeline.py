@@ -15,13 +15,12 @@ from .kernels.collision import func_detect
 from .kernels.constraints import func_build_rows, func_pgs, func_store_warmstart
 from .kernels.dynamics import (
     func_actuation,
-    func_axis_forces,
     func_body_inertias,
     func_crba,
-    func_factor,
     func_gravity_forces,
+    func_mass_factor,
     func_momentum,
-    func_solve,
+    func_symplectic,
 )
 from .kernels.fluid import func_fluid, func_wet
 from .kernels.integrate import func_integrate, func_new_momentum, func_velocity_ok
@@ -35,7 +34,7 @@ def kernel_step(nsteps: int, spread: int, maxv: ti.template(), opt_f: nd, opt_i:
                 body_i: nd, body_f: nd, jnt_i: nd, jnt_f: nd, dof_i: nd, dof_f: nd, geom_i: nd, geom_f: nd,
                 hull: nd, pair_i: nd, act_i: nd, act_f: nd, world_f: nd, act_w: nd,
                 qpos: nd, qvel: nd, mom: nd, momvalid: nd, ctrl: nd, qfrc_applied: nd, xfrc: nd, failed: nd,
-                xpos: nd, xquat: nd, xmat: nd, xipos: nd, gxpos: nd, gxmat: nd, cdof: nd, cvel: nd, sdot: nd, cfrc: nd,
+                xpos: nd, xquat: nd, xmat: nd, xipos: nd, gxpos: nd, gxmat: nd, cdof: nd, cvel: nd, cfrc: nd,
                 binert: nd, crb: nd, M: nd, qfrc: nd, rhs: nd, adiag: nd, vnew: nd, vaux: nd, act_force: nd,
                 con_f: nd, con_i: nd, ncon_out: nd, niter: nd, J: nd, Y: nd, row_f: nd, lim_dof: nd, slot_lam: nd,
                 warm_slot: nd, tri: nd, body_tri: nd, body_fl: nd, fluid_f: nd, xfrc_fluid: nd, subvol: nd, ncut: nd):
@@ -57,10 +56,10 @@ def kernel_step(nsteps: int, spread: int, maxv: ti.template(), opt_f: nd, opt_i:
                     if opt_i[2] != 0:
                         func_fluid(w, h, body_i, body_f, world_f, xpos, xmat, cvel, tri, body_tri, body_fl,
                                    fluid_f, xfrc_fluid, subvol, ncut)
-                    # inertia: body and composite inertias, joint-space M (CRBA), momentum if unknown
+                    # inertia: body and composite inertias, the momentum if unknown
                     func_body_inertias(w, body_i, body_f, world_f, xipos, xmat, binert, crb)
-                    func_crba(w, dof_i, dof_f, cdof, crb, M)
                     if momvalid[w] == 0:
+                        func_crba(w, dof_i, dof_f, cdof, crb, M)
                         func_momentum(w, dof_i, M, qvel, mom)
                         momvalid[w] = 1
                     # forces: gravity and external, actuators and damping (implicit part into M)
@@ -69,16 +68,11 @@ def kernel_step(nsteps: int, spread: int, maxv: ti.template(), opt_f: nd, opt_i:
                                    qfrc_applied, rhs, adiag, act_force)
                     for d in range(nv):
                         rhs[w, d] = rhs[w, d] + (mom[w, d] + h * qfrc[w, d])
-                        M[w, d, d] = M[w, d, d] + adiag[w, d]
-                    func_factor(w, dof_i, M)
+                    # joint-space M (CRBA) with the implicit part, factored
+                    func_mass_factor(w, maxv, dof_i, dof_f, cdof, crb, adiag, M)
                     # symplectic Euler: fixed-point sweeps for the axis-motion forces at the new velocity
-                    for d in range(nv):
-                        vnew[w, 0, d] = qvel[w, d]
-                    for _sweep in range(opt_i[1]):
-                        func_axis_forces(w, body_i, jnt_i, dof_i, cdof, binert, cvel, sdot, cfrc, vnew, vaux)
-                        for d in range(nv):
-                            vnew[w, 0, d] = rhs[w, d] + h * vaux[w, 0, d]
-                        func_solve(w, 0, maxv, dof_i, M, vnew)
+                    func_symplectic(w, h, opt_i[1], maxv, body_i, jnt_i, dof_i, cdof, binert, M, qvel, rhs,
+                                    vnew, vaux)
                     # contacts and joint limits: detect, build rows, projected Gauss-Seidel
                     ncon = func_detect(w, opt_f[1], pair_i, geom_i, geom_f, hull, world_f, xpos,
                                        xmat, gxpos, gxmat, con_f, con_i)

@@ -58,8 +58,13 @@ def _pack_model(m: Model) -> dict:
         anc.append(a)
     depth = max([len(a) for a in anc] + [1])
     dof_anc = np.array([a + [-1] * (depth - len(a)) for a in anc], dtype=int).reshape(m.nv, depth)
-    dof_i = np.concatenate([np.stack([m.dof_body, m.dof_jnt, m.dof_parent, dof_q, [len(a) for a in anc]], axis=1)
-                            .reshape(m.nv, L.DI_ANC), dof_anc], axis=1)
+    # and its descendants (the rows that update its own in the factorization), in increasing order
+    desc = [[k for k in range(m.nv) if d in anc[k]] for d in range(m.nv)]
+    ndesc = max([len(a) for a in desc] + [1])
+    dof_desc = np.array([a + [-1] * (ndesc - len(a)) for a in desc], dtype=int).reshape(m.nv, ndesc)
+    dof_i = np.concatenate([np.stack([m.dof_body, m.dof_jnt, m.dof_parent, dof_q, [len(a) for a in anc],
+                                      [len(a) for a in desc], np.full(m.nv, L.DI_ANC + depth)], axis=1)
+                            .reshape(m.nv, L.DI_ANC), dof_anc, dof_desc], axis=1)
     dof_f = np.stack([m.dof_damping, m.dof_armature], axis=1)
     geom_i = np.stack([m.geom_type, m.geom_body, m.geom_contype, m.geom_conaffinity, m.geom_hulladr,
                        m.geom_hullnum], axis=1)
@@ -155,7 +160,6 @@ class Simulator:
         s["gxpos"] = nd((W, max(model.ngeom, 1)), vec3)
         s["gxmat"] = nd((W, max(model.ngeom, 1)), mat3)
         s["cdof"] = nd((W, nv), vec6)
-        s["sdot"] = nd((W, nv), vec6)
         o = self.options
         self._opt_f = nd((9,))
         self._opt_f.from_numpy(np.array([self.timestep, o.margin, o.angle_margin, o.erp, o.slop, o.warmstart,
@@ -540,7 +544,7 @@ class Simulator:
                 m["geom_f"], m["hull"], m["pair_i"], m["act_i"], m["act_f"], s["world_f"], s["act_w"],
                 s["qpos"], s["qvel"], s["mom"], s["momvalid"], s["ctrl"], s["qfrc_applied"], s["xfrc"],
                 s["failed"], s["xpos"], s["xquat"], s["xmat"], s["xipos"], s["gxpos"], s["gxmat"], s["cdof"],
-                s["cvel"], s["sdot"], s["cfrc"], s["binert"], s["crb"], s["M"], s["qfrc"], s["rhs"], s["adiag"],
+                s["cvel"], s["cfrc"], s["binert"], s["crb"], s["M"], s["qfrc"], s["rhs"], s["adiag"],
                 s["vnew"], s["vaux"], s["act_force"], s["con_f"], s["con_i"], s["ncon"], s["niter"], s["J"], s["Y"],
                 s["row_f"], s["lim_dof"], s["slot_lam"], s["warm_slot"], m["tri"], m["body_tri"], m["body_fl"],
                 s["fluid_f"], s["xfrc_fluid"], s["subvol"], s["ncut"]))

@@ -1,4 +1,4 @@
-"""The tree tables the step's kernels walk: per-dof ancestor lists and the local-array size class."""
+"""The tree tables the step's kernels walk: per-dof ancestor and descendant lists and the local-array size class."""
 
 import os
 import warnings
@@ -36,7 +36,31 @@ def test_ancestor_lists_are_the_parent_chains():
             n = int(dof_i[d, L.DI_DEPTH])
             assert n == len(chain)
             assert list(dof_i[d, L.DI_ANC:L.DI_ANC + n]) == chain
-            assert np.all(dof_i[d, L.DI_ANC + n:] == -1)
+            assert np.all(dof_i[d, L.DI_ANC + n:dof_i[d, L.DI_DESC]] == -1)
+
+
+def test_descendant_lists_are_the_dofs_whose_chains_contain_it():
+    """Every dof's DI_NDESC descendants (from column DI_DESC on) are exactly the dofs that have it
+    among their ancestors, in increasing order: the factorization takes the updates of a row from
+    them and must miss none. Also where dofs are not numbered by subtrees (bodies added to the
+    builder out of depth-first order)."""
+    b = tiphys.ModelBuilder()
+    a1 = b.add_body(pos=(0, 0, 1))
+    b.add_hinge(a1, axis=(0, 1, 0))
+    a2 = b.add_body(pos=(1, 0, 1))
+    b.add_hinge(a2, axis=(0, 1, 0))
+    c1 = b.add_body(a1, pos=(0, 0, -0.5))  # a child of the first body, numbered after the second
+    b.add_hinge(c1, axis=(1, 0, 0))
+    for body in (a1, a2, c1):
+        b.add_geom(body, "sphere", size=(0.1,), density=1000)
+    for m in _models() + [b.finalize()]:
+        dof_i = _pack_model(m)["dof_i"]
+        for d in range(m.nv):
+            anc = [list(dof_i[k, L.DI_ANC:L.DI_ANC + dof_i[k, L.DI_DEPTH]]) for k in range(m.nv)]
+            expect = [k for k in range(m.nv) if d in anc[k]]
+            n, c0 = int(dof_i[d, L.DI_NDESC]), int(dof_i[d, L.DI_DESC])
+            assert list(dof_i[d, c0:c0 + n]) == expect
+            assert np.all(dof_i[d, c0 + n:] == -1)
 
 
 def test_a_free_body_and_its_leg_chain_have_the_expected_depths():

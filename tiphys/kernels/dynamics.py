@@ -40,6 +40,8 @@ from ..layout import (
     DI_ANC,
     DI_BODY,
     DI_DEPTH,
+    DI_DESC,
+    DI_NDESC,
     DI_PARENT,
     DI_QPOSADR,
     JI_DOFADR,
@@ -50,7 +52,7 @@ from ..layout import (
     WP_GRAVITY,
     WP_MASS,
 )
-from .spatial import func_cross_motion, func_sv, func_vec3_at, mat3, vec3
+from .spatial import func_cross_motion, func_sv, func_vec3_at, mat3, vec3, vec6
 
 inert13 = ti.types.vector(13, float)
 
@@ -108,7 +110,8 @@ def func_body_inertias(w, body_i: ti.template(), body_f: ti.template(), world_f:
 @ti.func
 def func_crba(w, dof_i: ti.template(), dof_f: ti.template(), cdof: ti.template(), crb: ti.template(),
               M: ti.template()):
-    """M <- joint-space inertia (lower triangle, tree sparsity) plus armature."""
+    """M <- joint-space inertia (lower triangle, tree sparsity) plus armature, unfactored: for the
+    momentum of a velocity set from outside (the step itself uses func_mass_factor)."""
     for i in range(dof_i.shape[0]):
         F = func_inertia_times(crb[w, dof_i[i, DI_BODY]], cdof[w, i])
         j = i
@@ -152,17 +155,23 @@ def func_gravity_forces(w, body_i: ti.template(), dof_i: ti.template(), world_f:
 
 
 @ti.func
-def func_axis_forces(w, body_i: ti.template(), jnt_i: ti.template(), dof_i: ti.template(), cdof: ti.template(),
-                     binert: ti.template(), vel: ti.template(), sdot: ti.template(), cfrc: ti.template(),
-                     v: ti.template(), out: ti.template()):
-    """out[w, 0, d] <- Sdot_d . H_subtree(d) for the velocity v[w, 0, :]: the rate of change of the
-    momentum p_d caused by the motion of the joint axes (centrifugal and Coriolis effects).
+def func_axis_forces(w, maxv: ti.template(), body_i: ti.template(), jnt_i: ti.template(), dof_i: ti.template(),
+                     cdof: ti.template(), binert: ti.template(), v):
+    """Q_d = Sdot_d . H_subtree(d) for the thread-local velocity v (nv entries), returned as a
+    thread-local vector: the rate of change of the momentum p_d caused by the motion of the joint
+    axes (centrifugal and Coriolis effects).
 
     Sdot = (velocity of the frame carrying the axis) x axis: the frame before the joint for
-    hinges and slides, the body itself for the body-frame axes of ball and free joints."""
+    hinges and slides, the body itself for the body-frame axes of ball and free joints. The body
+    velocities, momenta and Sdot live in thread-local arrays, 6 entries per body or dof: nothing is
+    stored to an ndarray, after which the compiler would reload every array's address."""
     nb = body_i.shape[0]
+    V = ti.Vector([0.0] * (6 * maxv))  # body velocities (the world's, body 0, stays zero)
+    H = ti.Vector([0.0] * (6 * maxv))  # body momenta, then summed over subtrees
+    S = ti.Vector([0.0] * (6 * maxv))  # Sdot of every dof
     for b in range(1, nb):
-        vb = vel[w, body_i[b, BI_PARENT]]
+        p = body_i[b, BI_PARENT]
+        vb = vec6(V[6 * p], V[6 * p + 1], V[6 * p + 2], V[6 * p + 3], V[6 * p + 4], V[6 * p + 5])
         ja = body_i[b, BI_JNTADR]
         for j in range(ja, ja + body_i[b, BI_JNTNUM]):
             jt = jnt_i[j, JI_TYPE]
@@ -171,19 +180,38 @@ def func_axis_forces(w, body_i: ti.template(), jnt_i: ti.template(), dof_i: ti.t
                 n = 6 if jt == JNT_FREE else 3
                 r0 = n - 3  # the translational axes of a free joint are fixed in the parent frame
                 for k in range(r0):
-                    sdot[w, da + k] = func_cross_motion(vb, cdof[w, da + k])
+                    sd = func_cross_motion(vb, cdof[w, da + k])
+                    for c in ti.static(range(6)):
+                        S[6 * (da + k) + c] = sd[c]
                 for k in range(n):
-                    vb += cdof[w, da + k] * v[w, 0, da + k]
+                    vb += cdof[w, da + k] * v[da + k]
                 for k in range(r0, n):
-                    sdot[w, da + k] = func_cross_motion(vb, cdof[w, da + k])
+                    sd = func_cross_motion(vb, cdof[w, da + k])
+                    for c in ti.static(range(6)):
+                        S[6 * (da + k) + c] = sd[c]
             else:
-                sdot[w, da] = func_cross_motion(vb, cdof[w, da])
-                vb += cdof[w, da] * v[w, 0, da]
-        vel[w, b] = vb
-        cfrc[w, b] = func_inertia_times(binert[w, b], vb)
-    func_subtree_sum(w, body_i, cfrc)
+                sd = func_cross_motion(vb, cdof[w, da])
+                for c in ti.static(range(6)):
+                    S[6 * da + c] = sd[c]
+                vb += cdof[w, da] * v[da]
+        hb = func_inertia_times(binert[w, b], vb)
+        for c in ti.static(range(6)):
+            V[6 * b + c] = vb[c]
+            H[6 * b + c] = hb[c]
+    for k in range(nb - 1):
+        b = nb - 1 - k
+        p = body_i[b, BI_PARENT]
+        if p > 0:
+            for c in ti.static(range(6)):
+                H[6 * p + c] = H[6 * p + c] + H[6 * b + c]
+    q = ti.Vector([0.0] * maxv)
     for d in range(dof_i.shape[0]):
-        out[w, 0, d] = sdot[w, d].dot(cfrc[w, dof_i[d, DI_BODY]])
+        b = dof_i[d, DI_BODY]
+        acc = 0.0
+        for c in ti.static(range(6)):
+            acc += S[6 * d + c] * H[6 * b + c]
+        q[d] = acc
+    return q
 
 
 @ti.func
@@ -228,27 +256,43 @@ def func_actuation(w, h, dof_i: ti.template(), dof_f: ti.template(), act_i: ti.t
 
 
 @ti.func
-def func_factor(w, dof_i: ti.template(), M: ti.template()):
-    """In-place L^T D L factorization of M along the tree: D^-1 on the diagonal (the solves
-    multiply by it: one division per dof here instead of one per dof in every solve), L below it."""
+def func_mass_factor(w, maxv: ti.template(), dof_i: ti.template(), dof_f: ti.template(), cdof: ti.template(),
+                     crb: ti.template(), adiag: ti.template(), M: ti.template()):
+    """M <- the L^T D L factor of (CRBA's joint-space inertia + armature + adiag) along the tree:
+    D^-1 on the diagonal (the solves multiply by it), L below it. Left-looking, from the leaves: row
+    i is built from the composite inertias, takes the updates of its (already factored) descendants
+    in a thread-local copy and is written once. Nothing is stored while a row is worked on, so the
+    compiler keeps the arrays' addresses in registers instead of reloading them after every store
+    (as the right-looking form, which updates every ancestor's row in place, had to)."""
     nv = dof_i.shape[0]
-    for kk in range(nv):
-        k = nv - 1 - kk
-        dinv = 1.0 / M[w, k, k]
-        for t in range(dof_i[k, DI_DEPTH]):
-            i = dof_i[k, DI_ANC + t]
-            a = M[w, k, i] * dinv
-            M[w, i, i] = M[w, i, i] - M[w, k, i] * a
-            for t2 in range(dof_i[i, DI_DEPTH]):
-                j = dof_i[i, DI_ANC + t2]
-                M[w, i, j] = M[w, i, j] - M[w, k, j] * a
-            M[w, k, i] = a
-        M[w, k, k] = dinv
+    piv = ti.Vector([0.0] * maxv)  # D of the rows done
+    for ii in range(nv):
+        i = nv - 1 - ii
+        di = dof_i[i, DI_DEPTH]
+        F = func_inertia_times(crb[w, dof_i[i, DI_BODY]], cdof[w, i])
+        r = ti.Vector([0.0] * maxv)  # r[0]: the diagonal, r[1 + t]: the column of the t-th ancestor
+        r[0] = cdof[w, i].dot(F) + dof_f[i, DF_ARMATURE] + adiag[w, i]
+        for t in range(di):
+            r[1 + t] = cdof[w, dof_i[i, DI_ANC + t]].dot(F)
+        d0 = dof_i[i, DI_DESC]
+        for q in range(dof_i[i, DI_NDESC]):
+            k = dof_i[i, d0 + q]
+            s = dof_i[k, DI_DEPTH] - di  # i is k's ancestor number s - 1, i's own follow it
+            lki = M[w, k, i]
+            c = lki * piv[k]
+            r[0] = r[0] - c * lki
+            for t in range(di):
+                r[1 + t] = r[1 + t] - c * M[w, k, dof_i[k, DI_ANC + s + t]]
+        piv[i] = r[0]
+        dinv = 1.0 / r[0]
+        M[w, i, i] = dinv
+        for t in range(di):
+            M[w, i, dof_i[i, DI_ANC + t]] = r[1 + t] * dinv
 
 
 @ti.func
 def func_tree_solve(w, dof_i: ti.template(), M: ti.template(), x):
-    """M^-1 x for a thread-local vector x (at least nv entries), with the factor from func_factor.
+    """M^-1 x for a thread-local vector x (at least nv entries), with the factor from func_mass_factor.
     A constraint row's x is zero off the dofs between its bodies and the root; the first pass
     skips those (subtracting M * 0 leaves every value as it was), so a row costs its path, not the
     whole tree."""
@@ -261,7 +305,7 @@ def func_tree_solve(w, dof_i: ti.template(), M: ti.template(), x):
                 i = dof_i[k, DI_ANC + t]
                 x[i] = x[i] - M[w, k, i] * xk
     for k in range(nv):
-        x[k] = x[k] * M[w, k, k]  # D^-1 (func_factor)
+        x[k] = x[k] * M[w, k, k]  # D^-1 (func_mass_factor)
     for k in range(nv):
         for t in range(dof_i[k, DI_DEPTH]):
             i = dof_i[k, DI_ANC + t]
@@ -288,7 +332,7 @@ def func_tree_solve3(w, dof_i: ti.template(), M: ti.template(), x0, x1, x2):
                 x1[i] = x1[i] - m * a1
                 x2[i] = x2[i] - m * a2
     for k in range(nv):
-        m = M[w, k, k]  # D^-1 (func_factor)
+        m = M[w, k, k]  # D^-1 (func_mass_factor)
         x0[k] = x0[k] * m
         x1[k] = x1[k] * m
         x2[k] = x2[k] * m
@@ -313,3 +357,25 @@ def func_solve(w, r, maxv: ti.template(), dof_i: ti.template(), M: ti.template()
     x = func_tree_solve(w, dof_i, M, x)
     for d in range(nv):
         xs[w, r, d] = x[d]
+
+
+@ti.func
+def func_symplectic(w, h, sweeps, maxv: ti.template(), body_i: ti.template(), jnt_i: ti.template(),
+                    dof_i: ti.template(), cdof: ti.template(), binert: ti.template(), M: ti.template(),
+                    qvel: ti.template(), rhs: ti.template(), vnew: ti.template(), vaux: ti.template()):
+    """vnew[w, 0, :] <- v' of (1) by ``sweeps`` fixed-point sweeps v <- M^-1 (rhs + h Q(v)) from
+    v_n = qvel, with the factor of func_mass_factor; vaux[w, 0, :] <- Q at the last sweep's
+    velocity (the new momentum needs it). The iterate stays thread-local throughout."""
+    nv = dof_i.shape[0]
+    x = ti.Vector([0.0] * maxv)
+    for d in range(nv):
+        x[d] = qvel[w, d]
+    q = ti.Vector([0.0] * maxv)
+    for _ in range(sweeps):
+        q = func_axis_forces(w, maxv, body_i, jnt_i, dof_i, cdof, binert, x)
+        for d in range(nv):
+            x[d] = rhs[w, d] + h * q[d]
+        x = func_tree_solve(w, dof_i, M, x)
+    for d in range(nv):
+        vnew[w, 0, d] = x[d]
+        vaux[w, 0, d] = q[d]
