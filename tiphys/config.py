@@ -23,8 +23,8 @@ class SolverOptions:
     max_push: fastest push-out of an overlap (m/s at contacts, rad/s at joint limits).
     sweeps: fixed-point sweeps that make the step symplectic (1 gives a plain explicit treatment of
         centrifugal and Coriolis forces, whose energy error drifts; 2 keeps it bounded: a third
-        sweep changes a chaotic double pendulum's 10 s energy error by less than 1e-5 of it, see
-        tests/tiphys/test_dynamics.py).
+        moves a chaotic double pendulum's state after 0.5 s by 3e-5 (the second by 3e-3) and its
+        10 s energy error by less than 1e-5 of its energy scale; see tests/tiphys/test_dynamics.py).
     """
 
     iterations: int = 30

@@ -46,7 +46,7 @@ JF_N = 8
 # dof_i columns
 DI_BODY, DI_JNT, DI_PARENT, DI_QPOSADR, DI_DEPTH, DI_NDESC, DI_DESC = range(7)
 DI_ANC = 7  # then the dof's DI_DEPTH ancestors, parent first (padded with -1 to the deepest);
-# from column dof_i[d, DI_DESC] on (past the ancestors), its DI_NDESC descendants, nearest first
+# from column dof_i[d, DI_DESC] on (past the ancestors), its DI_NDESC descendants in increasing order
 DI_N = 7
 # dof_f columns
 DF_DAMPING, DF_ARMATURE = range(2)
