@@ -163,6 +163,18 @@ def shipped_compositions() -> list:
     return sorted(f[:-5] for f in os.listdir(SHIPPED) if f.endswith(".toml")) if os.path.isdir(SHIPPED) else []
 
 
+def composition_manifest() -> dict:
+    """SHIPPED/manifest.json: per shipped composition with outcomes on record, how it was tuned and
+    its success per evaluation condition on the machine it was tuned on ({} if there is none)."""
+    import json
+
+    path = os.path.join(SHIPPED, "manifest.json")
+    if not os.path.exists(path):
+        return {}
+    with open(path, encoding="utf-8") as f:
+        return json.load(f)
+
+
 def load_composition(what: str) -> Composition:
     """A composition from a TOML file or a shipped name (``land``, ``water``)."""
     path = what if what.endswith(".toml") else os.path.join(SHIPPED, f"{what}.toml")

@@ -91,7 +91,7 @@ def record(note: str) -> dict:
     """Run every shipped behaviour and composition on its evaluation conditions here and record the
     outcomes under this machine's fingerprint (written atomically); returns the entry."""
     from .behaviours import load_behaviour, shipped_names
-    from .compose import SHIPPED, Composer, load_composition
+    from .compose import Composer, composition_manifest, load_composition
     from .evaluate import Evaluator
 
     entry = {"cpu": cpu_name(), "note": note, "behaviours": {}, "compositions": {}}
@@ -99,9 +99,7 @@ def record(note: str) -> dict:
         task, spec, genome = load_behaviour(name)
         out = Evaluator(task, 1, spec, conditions="evaluate").outcomes(genome[None])
         entry["behaviours"][name] = [bool(o["success"]) for o in out]
-    with open(os.path.join(SHIPPED, "manifest.json"), encoding="utf-8") as f:
-        compositions = sorted(json.load(f))  # those with outcomes on record
-    for name in compositions:
+    for name in sorted(composition_manifest()):  # those with outcomes on record
         out = Composer(load_composition(name)).run()
         entry["compositions"][name] = {"success": [bool(o["success"]) for o in out],
                                        "behaviours": [[b for b, _ in o["behaviours"]] for o in out]}

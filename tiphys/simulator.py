@@ -59,7 +59,10 @@ def _pack_model(m: Model) -> dict:
     depth = max([len(a) for a in anc] + [1])
     dof_anc = np.array([a + [-1] * (depth - len(a)) for a in anc], dtype=int).reshape(m.nv, depth)
     # and its descendants (the rows that update its own in the factorization), in increasing order
-    desc = [[k for k in range(m.nv) if d in anc[k]] for d in range(m.nv)]
+    desc = [[] for _ in range(m.nv)]
+    for k in range(m.nv):
+        for a in anc[k]:
+            desc[a].append(k)
     ndesc = max([len(a) for a in desc] + [1])
     dof_desc = np.array([a + [-1] * (ndesc - len(a)) for a in desc], dtype=int).reshape(m.nv, ndesc)
     dof_i = np.concatenate([np.stack([m.dof_body, m.dof_jnt, m.dof_parent, dof_q, [len(a) for a in anc],

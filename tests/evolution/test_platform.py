@@ -1,10 +1,7 @@
 """The platform fingerprint under which shipped outcomes are recorded (evolution/platform.py)."""
 
-import json
-import os
-
 from evolution.behaviours import manifest
-from evolution.compose import SHIPPED
+from evolution.compose import composition_manifest
 from evolution.platform import cpu_name, fingerprint, platforms
 
 
@@ -21,8 +18,7 @@ def test_the_fingerprint_is_a_deterministic_hash_of_the_step():
 def test_every_recorded_platform_covers_every_shipped_outcome():
     """Each platform on record has the outcomes of every shipped behaviour and every composition
     with a manifest entry, one per evaluation condition, as many as the manifests list."""
-    with open(os.path.join(SHIPPED, "manifest.json"), encoding="utf-8") as f:
-        compositions = json.load(f)
+    compositions = composition_manifest()
     behaviours = manifest()
     assert platforms(), "no platform recorded: python -m evolution.platform record NOTE"
     for fp, entry in platforms().items():

@@ -2,15 +2,11 @@
 conditions recorded for this platform (evolution/platforms.json; evolution/compositions/manifest.json
 and docs/results.md hold those of the machine they were tuned on)."""
 
-import json
-import os
-
 import pytest
 
-from evolution.compose import SHIPPED, Composer, load_composition
+from evolution.compose import Composer, composition_manifest, load_composition
 
-MANIFEST = os.path.join(SHIPPED, "manifest.json")
-RECORDED = json.load(open(MANIFEST, encoding="utf-8")) if os.path.exists(MANIFEST) else {}
+RECORDED = composition_manifest()
 
 
 @pytest.mark.skipif(not RECORDED, reason="no composition outcomes recorded yet")

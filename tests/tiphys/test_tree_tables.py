@@ -55,8 +55,8 @@ def test_descendant_lists_are_the_dofs_whose_chains_contain_it():
         b.add_geom(body, "sphere", size=(0.1,), density=1000)
     for m in _models() + [b.finalize()]:
         dof_i = _pack_model(m)["dof_i"]
+        anc = [list(dof_i[k, L.DI_ANC:L.DI_ANC + dof_i[k, L.DI_DEPTH]]) for k in range(m.nv)]
         for d in range(m.nv):
-            anc = [list(dof_i[k, L.DI_ANC:L.DI_ANC + dof_i[k, L.DI_DEPTH]]) for k in range(m.nv)]
             expect = [k for k in range(m.nv) if d in anc[k]]
             n, c0 = int(dof_i[d, L.DI_NDESC]), int(dof_i[d, L.DI_DESC])
             assert list(dof_i[d, c0:c0 + n]) == expect
