@@ -27,7 +27,7 @@ from evolution.quiet import stdout_to_stderr
 with stdout_to_stderr():
     import tiphys
 
-from tiphys.kernels.collision import func_detect, func_geom_poses
+from tiphys.kernels.collision import func_detect, func_geom_pose
 from tiphys.kernels.constraints import func_build_rows, func_pgs
 from tiphys.kernels.dynamics import (
     func_actuation,
@@ -49,7 +49,7 @@ STAGES = ("none", "kinematics", "geom poses", "detect (with geom poses)", "body 
 
 
 @ti.kernel
-def kernel_stage(stage: int, reps: int, spread: int, maxv: ti.template(), opt_f: nd, opt_i: nd,
+def kernel_stage(stage: int, reps: int, spread: int, maxv: ti.template(), maxg: ti.template(), opt_f: nd, opt_i: nd,
                  body_i: nd, body_f: nd, jnt_i: nd, jnt_f: nd, dof_i: nd, dof_f: nd, geom_i: nd, geom_f: nd,
                  hull: nd, pair_i: nd, act_i: nd, act_f: nd, world_f: nd, act_w: nd,
                  qpos: nd, qvel: nd, ctrl: nd, qfrc_applied: nd, xfrc: nd,
@@ -69,9 +69,10 @@ def kernel_stage(stage: int, reps: int, spread: int, maxv: ti.template(), opt_f:
                     func_kinematics(w, body_i, body_f, jnt_i, jnt_f, qpos, qvel, xpos, xquat, xmat, xipos, cdof,
                                     cvel)
                 elif stage == 2:
-                    func_geom_poses(w, geom_i, geom_f, xpos, xmat, gxpos, gxmat)
+                    for g in range(geom_i.shape[0]):
+                        func_geom_pose(w, g, geom_i, geom_f, xpos, xmat, gxpos, gxmat)
                 elif stage == 3:
-                    ncon = func_detect(w, opt_f[1], pair_i, geom_i, geom_f, hull, world_f, xpos,
+                    ncon = func_detect(w, opt_f[1], maxg, pair_i, geom_i, geom_f, hull, world_f, xpos,
                                        xmat, gxpos, gxmat, con_f, con_i)
                 elif stage == 4:
                     func_body_inertias(w, body_i, body_f, world_f, xipos, xmat, binert, crb)
@@ -126,7 +127,7 @@ def main(argv=None):
         sim.step(10)
     # the state after a step: M holds the factor of the last step, the rows and contacts its own
     m, s = sim._m, sim._s
-    args = (sim._spread, sim._maxv, sim._opt_f, sim._opt_i, m["body_i"], m["body_f"], m["jnt_i"], m["jnt_f"],
+    args = (sim._spread, sim._maxv, sim._maxg, sim._opt_f, sim._opt_i, m["body_i"], m["body_f"], m["jnt_i"], m["jnt_f"],
             m["dof_i"], m["dof_f"], m["geom_i"], m["geom_f"], m["hull"], m["pair_i"], m["act_i"], m["act_f"],
             s["world_f"], s["act_w"], s["qpos"], s["qvel"], s["ctrl"], s["qfrc_applied"], s["xfrc"], s["xpos"],
             s["xquat"], s["xmat"], s["xipos"], s["gxpos"], s["gxmat"], s["cdof"], s["cvel"], s["cfrc"],

@@ -6,7 +6,8 @@ cost is paid once per call, not once per stage. Each stage is a ``func_*`` in ``
 ``opt_f`` = (h, margin, angle_margin, erp, slop, warmstart, max_speed, max_push, PGS tolerance); ``opt_i`` =
 (PGS iterations, fixed-point sweeps of the symplectic step, water on). ``maxv`` (a template: one
 compilation per value) sizes the thread-local arrays that hold a world's hot vectors (velocity,
-constraint rows being built, tree solves): at least nv and nbody, see Simulator.
+constraint rows being built, tree solves): at least nv and nbody; ``maxg`` those of the geoms'
+bounding spheres (at least ngeom). See Simulator.
 """
 
 import taichi as ti
@@ -30,7 +31,7 @@ nd = ti.types.ndarray()
 
 
 @ti.kernel
-def kernel_step(nsteps: int, spread: int, maxv: ti.template(), opt_f: nd, opt_i: nd,
+def kernel_step(nsteps: int, spread: int, maxv: ti.template(), maxg: ti.template(), opt_f: nd, opt_i: nd,
                 body_i: nd, body_f: nd, jnt_i: nd, jnt_f: nd, dof_i: nd, dof_f: nd, geom_i: nd, geom_f: nd,
                 hull: nd, pair_i: nd, act_i: nd, act_f: nd, world_f: nd, act_w: nd,
                 qpos: nd, qvel: nd, mom: nd, momvalid: nd, ctrl: nd, qfrc_applied: nd, xfrc: nd, failed: nd,
@@ -74,7 +75,7 @@ def kernel_step(nsteps: int, spread: int, maxv: ti.template(), opt_f: nd, opt_i:
                     func_symplectic(w, h, opt_i[1], maxv, body_i, jnt_i, dof_i, cdof, binert, M, qvel, rhs,
                                     vnew, vaux)
                     # contacts and joint limits: detect, build rows, projected Gauss-Seidel
-                    ncon = func_detect(w, opt_f[1], pair_i, geom_i, geom_f, hull, world_f, xpos,
+                    ncon = func_detect(w, opt_f[1], maxg, pair_i, geom_i, geom_f, hull, world_f, xpos,
                                        xmat, gxpos, gxmat, con_f, con_i)
                     nrow = func_build_rows(w, ncon, h, opt_f[3], opt_f[4], opt_f[2], opt_f[5], opt_f[7], maxv, body_i,
                                            dof_i, jnt_i, jnt_f, world_f, qpos, cdof, M, con_f, con_i, slot_lam,

@@ -124,6 +124,10 @@ class Simulator:
         while maxv < max(nv, nb):
             maxv *= 2
         self._maxv = maxv
+        # the broad phase's thread-local bounding spheres: likewise a power of two from 32
+        self._maxg = 32
+        while self._maxg < model.ngeom:
+            self._maxg *= 2
         R = 3 * C + nlim
         vec3 = ti.types.vector(3, real)
         vec4 = ti.types.vector(4, real)
@@ -542,7 +546,7 @@ class Simulator:
         if self._step_launch is None:
             m, s = self._m, self._s
             self._step_launch = BoundKernel(kernel_step, (
-                n, self._spread, self._maxv, self._opt_f, self._opt_i,
+                n, self._spread, self._maxv, self._maxg, self._opt_f, self._opt_i,
                 m["body_i"], m["body_f"], m["jnt_i"], m["jnt_f"], m["dof_i"], m["dof_f"], m["geom_i"],
                 m["geom_f"], m["hull"], m["pair_i"], m["act_i"], m["act_f"], s["world_f"], s["act_w"],
                 s["qpos"], s["qvel"], s["mom"], s["momvalid"], s["ctrl"], s["qfrc_applied"], s["xfrc"],

@@ -2,10 +2,14 @@
 
 import numpy as np
 import pytest
+import taichi as ti
 import trimesh
 
 import tiphys
 from tests.tiphys.scenes import box_on_plane
+from tiphys.kernels.collision import func_detect
+
+nd = ti.types.ndarray()
 
 
 def _slope_run(mu, angle, seconds):
@@ -154,3 +158,43 @@ def test_pgs_tolerance_stops_early_with_the_same_physics():
     assert np.linalg.norm(x1 - out[0.0, 0.5][2]) < 1e-3
     a = [np.linalg.norm(out[tol, 0.2][3] - out[tol, 0.2][1]) / 2.0 for tol in (0.0, 1e-5)]
     assert a[1] == pytest.approx(a[0], rel=0.01)
+
+
+@ti.kernel
+def kernel_detect(maxg: ti.template(), margin: float, pair_i: nd, geom_i: nd, geom_f: nd, hull: nd, world_f: nd,
+                  xpos: nd, xmat: nd, gxpos: nd, gxmat: nd, con_f: nd, con_i: nd, ncon: nd):
+    """Collision detection alone, in every world (func_detect as the step calls it)."""
+    for w in range(xpos.shape[0]):
+        ncon[w] = func_detect(w, margin, maxg, pair_i, geom_i, geom_f, hull, world_f, xpos, xmat, gxpos, gxmat,
+                              con_f, con_i)
+
+
+def test_broad_phase_beyond_32_geoms():
+    """With more geoms than the smallest thread-local broad-phase table (32; here 41), detection
+    finds exactly the overlapping pairs, also among geoms numbered above 32: two free bodies with
+    20 spheres each (r = 0.05), sphere i of the second 0.1 - d_i above sphere i of the first and
+    0.5 m from every other: 20 contacts, separations -d_i within 1e-6 m, normals +z."""
+    b = tiphys.ModelBuilder(timestep=0.002)
+    b.add_ground()
+    d = 0.001 * (1 + np.arange(20))
+    lower, upper = b.add_body(pos=(0, 0, 1)), b.add_body(pos=(0, 0, 1))
+    for body in (lower, upper):
+        b.add_free_joint(body)
+    for i in range(20):
+        b.add_geom(lower, "sphere", size=(0.05,), pos=(0.5 * i, 0, 0))
+    for i in range(20):
+        b.add_geom(upper, "sphere", size=(0.05,), pos=(0.5 * i, 0, 0.1 - d[i]))
+    sim = tiphys.Simulator(b.finalize(), 2)
+    assert sim.model.ngeom == 41 and sim._maxg == 64
+    sim.forward()
+    m, s = sim._m, sim._s
+    kernel_detect(sim._maxg, sim.options.margin, m["pair_i"], m["geom_i"], m["geom_f"], m["hull"], s["world_f"],
+                  s["xpos"], s["xmat"], s["gxpos"], s["gxmat"], s["con_f"], s["con_i"], s["ncon"])
+    for c in range(2):
+        found = sim.contacts(c)
+        assert len(found) == 20
+        pairs = {(k["geom1"], k["geom2"]): k for k in found}
+        for i in range(20):
+            k = pairs[(1 + i, 21 + i)]
+            assert k["separation"] == pytest.approx(-d[i], abs=1e-6)
+            np.testing.assert_allclose(k["normal"], (0, 0, 1), atol=1e-6)

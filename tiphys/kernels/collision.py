@@ -53,15 +53,16 @@ GUARD = 1e-4
 
 
 @ti.func
-def func_geom_poses(w, geom_i: ti.template(), geom_f: ti.template(), xpos: ti.template(), xmat: ti.template(),
-                    gxpos: ti.template(), gxmat: ti.template()):
-    """gxpos, gxmat (W, ngeom) <- every geom's world position and orientation, once per step (a
-    geom takes part in several pairs and candidate points)."""
-    for g in range(geom_i.shape[0]):
-        b = geom_i[g, GI_BODY]
-        R = xmat[w, b]
-        gxpos[w, g] = xpos[w, b] + R @ func_vec3_at(geom_f, g, GF_POS)
-        gxmat[w, g] = R @ func_quat_mat(func_vec4_at(geom_f, g, GF_QUAT))
+def func_geom_pose(w, g, geom_i: ti.template(), geom_f: ti.template(), xpos: ti.template(), xmat: ti.template(),
+                   gxpos: ti.template(), gxmat: ti.template()):
+    """gxpos, gxmat (W, ngeom) <- geom g's world position and orientation (once per step: a geom
+    takes part in several pairs and candidate points); returns the position."""
+    b = geom_i[g, GI_BODY]
+    R = xmat[w, b]
+    p = xpos[w, b] + R @ func_vec3_at(geom_f, g, GF_POS)
+    gxpos[w, g] = p
+    gxmat[w, g] = R @ func_quat_mat(func_vec4_at(geom_f, g, GF_QUAT))
+    return p
 
 
 @ti.func
@@ -148,17 +149,15 @@ def func_box_point(bpos, bR, size, p):
 @ti.func
 def func_slot(kind, k, g2, p1, R1, s1, p2, R2, s2, geom_i: ti.template(), hull: ti.template()):
     """Candidate k of the pair (g1, g2) at world poses (p1, R1), (p2, R2) with sizes s1, s2:
-    separation, contact point and normal (g1 -> g2). Capsule pairs: func_capsule_capsule."""
+    separation, contact point and normal (g1 -> g2). Capsule pairs: func_capsule_capsule; plane and
+    capsule: func_detect."""
     sep = BIG
     point = p2
     n = vec3(R1[0, 2], R1[1, 2], R1[2, 2])  # plane normal; replaced for geom-geom kinds
     ax2 = vec3(R2[0, 2], R2[1, 2], R2[2, 2])
-    if kind == PAIR_PLANE_SPHERE or kind == PAIR_PLANE_CAPSULE:
-        c = p2
-        if kind == PAIR_PLANE_CAPSULE:
-            c = p2 + ax2 * (s2[1] if k == 0 else -s2[1])
-        sep = n.dot(c - p1) - s2[0]
-        point = c - n * (s2[0] + 0.5 * sep)
+    if kind == PAIR_PLANE_SPHERE:
+        sep = n.dot(p2 - p1) - s2[0]
+        point = p2 - n * (s2[0] + 0.5 * sep)
     elif kind == PAIR_PLANE_ELLIPSOID:
         nl = R2.transpose() @ n
         dn = vec3(s2[0] * nl[0], s2[1] * nl[1], s2[2] * nl[2])
@@ -255,11 +254,20 @@ def func_add_contact(w, ncon, margin, sep, point, n, mu, slot, b1, b2, g1, g2, c
 
 
 @ti.func
-def func_detect(w, margin, pair_i: ti.template(), geom_i: ti.template(), geom_f: ti.template(),
+def func_detect(w, margin, maxg: ti.template(), pair_i: ti.template(), geom_i: ti.template(), geom_f: ti.template(),
                 hull: ti.template(), world_f: ti.template(), xpos: ti.template(), xmat: ti.template(),
                 gxpos: ti.template(), gxmat: ti.template(), con_f: ti.template(), con_i: ti.template()) -> int:
-    """Fill the active-contact list of world w; returns how many (at most con_f.shape[1])."""
-    func_geom_poses(w, geom_i, geom_f, xpos, xmat, gxpos, gxmat)
+    """Fill the active-contact list of world w; returns how many (at most con_f.shape[1]). ``maxg``
+    (a template, at least ngeom) sizes the thread-local copy of the geoms' bounding spheres."""
+    # every geom's centre and bounding radius, thread-local: the broad phase reads them for each
+    # pair (105 on the dog), and every ndarray read after a store first reloads the array's
+    # address and shape
+    cen = ti.Vector([0.0] * (4 * maxg))
+    for g in range(geom_i.shape[0]):
+        p = func_geom_pose(w, g, geom_i, geom_f, xpos, xmat, gxpos, gxmat)
+        for a in ti.static(range(3)):
+            cen[4 * g + a] = p[a]
+        cen[4 * g + 3] = geom_f[g, GF_RBOUND]
     ncon = 0
     selfcoll = world_f[w, WP_SELFCOLL] > 0.5
     for pr in range(pair_i.shape[0]):
@@ -270,22 +278,37 @@ def func_detect(w, margin, pair_i: ti.template(), geom_i: ti.template(), geom_f:
         kind = pair_i[pr, PI_KIND]
         if pair_i[pr, PI_SLOTNUM] == 0 or (b1 > 0 and b2 > 0 and not selfcoll):
             continue
-        p1, p2 = gxpos[w, g1], gxpos[w, g2]
         if kind >= PAIR_SPHERE_SPHERE:
             # broad phase on bounding spheres
-            reach = geom_f[g1, GF_RBOUND] + geom_f[g2, GF_RBOUND] + margin + GUARD
-            if (p1 - p2).dot(p1 - p2) > reach * reach:
+            d = vec3(cen[4 * g1] - cen[4 * g2], cen[4 * g1 + 1] - cen[4 * g2 + 1], cen[4 * g1 + 2] - cen[4 * g2 + 2])
+            reach = cen[4 * g1 + 3] + cen[4 * g2 + 3] + margin + GUARD
+            if d.dot(d) > reach * reach:
                 continue
-        R1, R2 = gxmat[w, g1], gxmat[w, g2]
-        s1, s2 = func_vec3_at(geom_f, g1, GF_SIZE), func_vec3_at(geom_f, g2, GF_SIZE)
+        p1, p2 = gxpos[w, g1], gxpos[w, g2]
         mu = ti.max(geom_f[g1, GF_FRICTION], geom_f[g2, GF_FRICTION]) * world_f[w, WP_FRICTION]
         slot = pair_i[pr, PI_SLOTADR]
-        if kind == PAIR_CAPSULE_CAPSULE:
-            sep0, point0, n0, sep1, point1, n1 = func_capsule_capsule(p1, R1, s1, p2, R2, s2, margin)
-            ncon = func_add_contact(w, ncon, margin, sep0, point0, n0, mu, slot, b1, b2, g1, g2, con_f, con_i)
-            ncon = func_add_contact(w, ncon, margin, sep1, point1, n1, mu, slot + 1, b1, b2, g1, g2, con_f, con_i)
-        else:
-            for k in range(pair_i[pr, PI_SLOTNUM]):
-                sep, point, n = func_slot(kind, k, g2, p1, R1, s1, p2, R2, s2, geom_i, hull)
+        if kind == PAIR_PLANE_CAPSULE:
+            # the dog's ground pairs, on their own: through func_slot's chain of kinds, with both
+            # orientations and sizes loaded, they took as long as all the other pairs together
+            n = vec3(gxmat[w, g1][0, 2], gxmat[w, g1][1, 2], gxmat[w, g1][2, 2])
+            ax2 = vec3(gxmat[w, g2][0, 2], gxmat[w, g2][1, 2], gxmat[w, g2][2, 2])
+            r, hl = geom_f[g2, GF_SIZE], geom_f[g2, GF_SIZE + 1]
+            for k in ti.static(range(2)):
+                c = p2 + ax2 * (hl if k == 0 else -hl)
+                sep = n.dot(c - p1) - r
+                point = c - n * (r + 0.5 * sep)
                 ncon = func_add_contact(w, ncon, margin, sep, point, n, mu, slot + k, b1, b2, g1, g2, con_f, con_i)
+        else:
+            R1, R2 = gxmat[w, g1], gxmat[w, g2]
+            s1, s2 = func_vec3_at(geom_f, g1, GF_SIZE), func_vec3_at(geom_f, g2, GF_SIZE)
+            if kind == PAIR_CAPSULE_CAPSULE:
+                sep0, point0, n0, sep1, point1, n1 = func_capsule_capsule(p1, R1, s1, p2, R2, s2, margin)
+                ncon = func_add_contact(w, ncon, margin, sep0, point0, n0, mu, slot, b1, b2, g1, g2, con_f, con_i)
+                ncon = func_add_contact(w, ncon, margin, sep1, point1, n1, mu, slot + 1, b1, b2, g1, g2, con_f,
+                                        con_i)
+            else:
+                for k in range(pair_i[pr, PI_SLOTNUM]):
+                    sep, point, n = func_slot(kind, k, g2, p1, R1, s1, p2, R2, s2, geom_i, hull)
+                    ncon = func_add_contact(w, ncon, margin, sep, point, n, mu, slot + k, b1, b2, g1, g2, con_f,
+                                            con_i)
     return ncon
