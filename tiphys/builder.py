@@ -290,8 +290,10 @@ class ModelBuilder:
 
     # ---- compile ------------------------------------------------------------------------
     def finalize(self, self_collision: bool = True, hull_vertices: int = 64) -> Model:
-        """Compile into a ``Model``. ``self_collision`` adds contact pairs between geoms of
-        non-adjacent bodies; ``hull_vertices`` caps contact candidates per mesh geom."""
+        """Compile into a ``Model``. ``self_collision`` adds contact pairs between geoms of two
+        moving bodies that are not parent and child (static geoms, of the world or of bodies
+        welded to it, always collide with moving ones); ``hull_vertices`` caps contact
+        candidates per mesh geom."""
         nb = len(self._bodies)
         if not np.isfinite(self.timestep) or self.timestep <= 0:
             raise ModelError(f"timestep must be positive, got {self.timestep}")
@@ -399,7 +401,7 @@ class ModelBuilder:
             geom_mesh=tuple(g.mesh for g in geoms),
             pair_kind=arr([p[0] for p in pairs], int), pair_geom1=arr([p[1] for p in pairs], int),
             pair_geom2=arr([p[2] for p in pairs], int), pair_slotadr=arr([p[3] for p in pairs], int),
-            pair_slotnum=arr([p[4] for p in pairs], int),
+            pair_slotnum=arr([p[4] for p in pairs], int), pair_self=arr([p[5] for p in pairs], int),
             act_names=tuple(a.name for a in acts), act_type=arr([a.type for a in acts], int),
             act_jnt=arr([remap[a.joint] for a in acts], int), act_gear=arr([a.gear for a in acts]),
             act_kp=arr([a.kp for a in acts]), act_kv=arr([a.kv for a in acts]),
@@ -460,15 +462,22 @@ class ModelBuilder:
         def compatible(a, b):
             return (a.contype & b.conaffinity) or (b.contype & a.conaffinity)
 
-        def add(kind, g1, g2, nslot):
+        def add(kind, g1, g2, nslot, moving=0):
             nonlocal slot
-            pairs.append((kind, g1, g2, slot, nslot))
+            pairs.append((kind, g1, g2, slot, nslot, moving))
             slot += nslot
 
+        # static bodies: the world and the bodies welded to it (no joint on the way): they never
+        # collide with each other, and the world is nobody's parent for the parent-child filter
+        # (as in MuJoCo: a ball falls onto a box of the worldbody and stays there)
+        jointed = {j.body for j in self._joints}
+        static = [True] * len(self._bodies)
+        for b in range(1, len(self._bodies)):
+            static[b] = b not in jointed and static[self._bodies[b].parent]
         for i, gi in enumerate(geoms):
             for k in range(i + 1, len(geoms)):
                 gk = geoms[k]
-                if gi.body == gk.body or not compatible(gi, gk):
+                if gi.body == gk.body or not compatible(gi, gk) or (static[gi.body] and static[gk.body]):
                     continue
                 if gi.type == GEOM_PLANE or gk.type == GEOM_PLANE:
                     p, o = (i, k) if gi.type == GEOM_PLANE else (k, i)
@@ -479,11 +488,10 @@ class ModelBuilder:
                     add(kind, p, o, n)
                     continue
                 bi, bk = sorted((gi.body, gk.body))
-                if bi == 0 and bk == 0:
+                moving = int(not (static[bi] or static[bk]))
+                if moving and not self_collision:
                     continue
-                if bi != 0 and not self_collision:
-                    continue
-                if self._bodies[bk].parent == bi or (bi, bk) in self._exclude:
+                if (bi != 0 and self._bodies[bk].parent == bi) or (bi, bk) in self._exclude:
                     continue
                 key = tuple(sorted((gi.type, gk.type)))
                 if key not in _GEOM_PAIR:
@@ -493,7 +501,7 @@ class ModelBuilder:
                 g1, g2 = (i, k) if gi.type == key[0] else (k, i)
                 if swap:
                     g1, g2 = g2, g1
-                add(kind, g1, g2, PAIR_SLOTS[kind])
+                add(kind, g1, g2, PAIR_SLOTS[kind], moving)
         if skipped:
             names = {v: k for k, v in GEOM_NAMES.items()}
             kinds = ", ".join(f"{names[a]}-{names[b]}" for a, b in sorted(skipped))

@@ -71,6 +71,7 @@ class Model:
     pair_geom2: np.ndarray
     pair_slotadr: np.ndarray
     pair_slotnum: np.ndarray
+    pair_self: np.ndarray  # (npair,) 1 between two moving bodies: switched by the worlds' self_collision
     # actuators
     act_names: tuple
     act_type: np.ndarray

@@ -73,7 +73,7 @@ def _pack_model(m: Model) -> dict:
                        m.geom_hullnum], axis=1)
     geom_f = np.concatenate([m.geom_pos, m.geom_quat, m.geom_size, m.geom_friction[:, None],
                              m.geom_rbound[:, None]], axis=1)
-    pair_i = np.stack([m.pair_kind, m.pair_geom1, m.pair_geom2, m.pair_slotadr, m.pair_slotnum], axis=1) \
+    pair_i = np.stack([m.pair_kind, m.pair_geom1, m.pair_geom2, m.pair_slotadr, m.pair_slotnum, m.pair_self], axis=1) \
         if m.npair else np.zeros((1, L.PI_N))
     if m.nu:
         act_dof = m.jnt_dofadr[m.act_jnt]

@@ -198,3 +198,25 @@ def test_broad_phase_beyond_32_geoms():
             k = pairs[(1 + i, 21 + i)]
             assert k["separation"] == pytest.approx(-d[i], abs=1e-6)
             np.testing.assert_allclose(k["normal"], (0, 0, 1), atol=1e-6)
+
+
+def test_static_geoms_collide_with_bodies_of_the_world():
+    """A ball (r = 0.05) dropped onto a box of the world body (top at 0.2 m) comes to rest on it, at
+    0.25 m within 1 mm, as in MuJoCo (0.2496 after 2 s): the world is no parent for the parent-child
+    filter. The same on a box of a jointless body welded to the world, in a world with
+    self-collision switched off (static geoms are not self-collision). Static geoms never pair with
+    each other (the boxes and the ground make no pair)."""
+    for welded in (False, True):
+        b = tiphys.ModelBuilder(timestep=0.002)
+        b.add_ground()
+        holder = b.add_body(pos=(0, 0, 0.1)) if welded else 0
+        b.add_geom(holder, "box", size=(0.2, 0.2, 0.1), pos=(0, 0, 0) if welded else (0, 0, 0.1))
+        ball = b.add_body(pos=(0.05, 0, 0.5))
+        b.add_free_joint(ball)
+        b.add_geom(ball, "sphere", size=(0.05,))
+        m = b.finalize()
+        assert m.npair == 2  # the ball with the ground and with the box
+        sim = tiphys.Simulator(m, 2)
+        sim.set_world_params(self_collision=[1, 0])
+        sim.step(1000)
+        np.testing.assert_allclose(sim.qpos()[:, 2], 0.25, atol=1e-3)

@@ -39,6 +39,7 @@ from ..layout import (
     PI_GEOM1,
     PI_GEOM2,
     PI_KIND,
+    PI_SELF,
     PI_SLOTADR,
     PI_SLOTNUM,
     WP_FRICTION,
@@ -276,7 +277,7 @@ def func_detect(w, margin, maxg: ti.template(), pair_i: ti.template(), geom_i: t
         b1 = geom_i[g1, GI_BODY]
         b2 = geom_i[g2, GI_BODY]
         kind = pair_i[pr, PI_KIND]
-        if pair_i[pr, PI_SLOTNUM] == 0 or (b1 > 0 and b2 > 0 and not selfcoll):
+        if pair_i[pr, PI_SLOTNUM] == 0 or (pair_i[pr, PI_SELF] == 1 and not selfcoll):
             continue
         if kind >= PAIR_SPHERE_SPHERE:
             # broad phase on bounding spheres
