@@ -1,0 +1,60 @@
+"""Start-up: two costs of Taichi 1.7's Python frontend that every process pays, removed.
+
+Even with the offline cache warm, Taichi turns each kernel's Python source into its IR again in
+every new process (the cache is looked up by that IR), inlining every ``ti.func`` at each call
+site. For the step kernel that is ~850 call sites and ~60,000 AST nodes, and two things there
+cost more than the translation itself:
+
+- each inlined call re-reads its function's source through ``inspect`` (module lookup, file
+  read, tokenizing): here the lines are kept per function, as nothing changes them within a
+  process;
+- each AST node gets a debug string with a caret diagram laid out by ``textwrap`` (only shown in
+  a compile error's message): here it is the file, line and source line, without the carets.
+
+The IR is the same either way, so the cached kernels are found and the numbers are identical
+(tests/tiphys/test_frontend.py). Written against Taichi 1.7 (pyproject pins <1.8); where its
+internals differ, nothing is changed.
+"""
+
+from __future__ import annotations
+
+_done = False
+
+
+def install() -> bool:
+    """Apply both once per process; returns whether they are in place."""
+    global _done
+    if _done:
+        return True
+    try:
+        from taichi.lang import kernel_impl
+        from taichi.lang.ast.ast_transformer_utils import ASTTransformerContext
+        getsourcefile, getsourcelines = kernel_impl.getsourcefile, kernel_impl.getsourcelines
+        ASTTransformerContext.get_pos_info  # noqa: B018 - present in the version this was written for
+    except (ImportError, AttributeError):
+        return False
+    files, lines = {}, {}
+
+    def cached_sourcefile(obj):
+        key = getattr(obj, "__code__", None) or obj
+        if key not in files:
+            files[key] = getsourcefile(obj)
+        return files[key]
+
+    def cached_sourcelines(obj):
+        key = getattr(obj, "__code__", None) or obj
+        if key not in lines:
+            src, start = getsourcelines(obj)
+            lines[key] = (tuple(src), start)
+        src, start = lines[key]
+        return list(src), start
+
+    def get_pos_info(self, node):
+        return (f'File "{self.file}", line {node.lineno + self.lineno_offset}, in {self.func.func.__name__}:\n'
+                f"{self.src[node.lineno - 1]}\n")
+
+    kernel_impl.getsourcefile = cached_sourcefile
+    kernel_impl.getsourcelines = cached_sourcelines
+    ASTTransformerContext.get_pos_info = get_pos_info
+    _done = True
+    return True
