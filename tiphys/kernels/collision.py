@@ -274,8 +274,6 @@ def func_detect(w, margin, maxg: ti.template(), pair_i: ti.template(), geom_i: t
     for pr in range(pair_i.shape[0]):
         g1 = pair_i[pr, PI_GEOM1]
         g2 = pair_i[pr, PI_GEOM2]
-        b1 = geom_i[g1, GI_BODY]
-        b2 = geom_i[g2, GI_BODY]
         kind = pair_i[pr, PI_KIND]
         if pair_i[pr, PI_SLOTNUM] == 0 or (pair_i[pr, PI_SELF] == 1 and not selfcoll):
             continue
@@ -285,6 +283,8 @@ def func_detect(w, margin, maxg: ti.template(), pair_i: ti.template(), geom_i: t
             reach = cen[4 * g1 + 3] + cen[4 * g2 + 3] + margin + GUARD
             if d.dot(d) > reach * reach:
                 continue
+        b1 = geom_i[g1, GI_BODY]  # only now: most pairs end at the broad phase
+        b2 = geom_i[g2, GI_BODY]
         p1, p2 = gxpos[w, g1], gxpos[w, g2]
         mu = ti.max(geom_f[g1, GF_FRICTION], geom_f[g2, GF_FRICTION]) * world_f[w, WP_FRICTION]
         slot = pair_i[pr, PI_SLOTADR]
