@@ -108,17 +108,28 @@ def func_body_inertias(w, body_i: ti.template(), body_f: ti.template(), world_f:
 
 
 @ti.func
+def func_mi(w, nv, i, j):
+    """Index of entry (i, j) of world w's nv x nv joint-space matrix in the flat M (W * nv * nv,).
+    M is flat so that an access computes its address from the loop's own integers: a 3-D
+    ndarray's address needs its shape, which the compiler reloads from the launch context after
+    every store (to any array, local ones with a run-time index included), and the tree solves
+    store in their inner loops (1.2x faster flat, the same numbers)."""
+    return (w * nv + i) * nv + j
+
+
+@ti.func
 def func_crba(w, dof_i: ti.template(), dof_f: ti.template(), cdof: ti.template(), crb: ti.template(),
               M: ti.template()):
     """M <- joint-space inertia (lower triangle, tree sparsity) plus armature, unfactored: for the
     momentum of a velocity set from outside (the step itself uses func_mass_factor)."""
-    for i in range(dof_i.shape[0]):
+    nv = dof_i.shape[0]
+    for i in range(nv):
         F = func_inertia_times(crb[w, dof_i[i, DI_BODY]], cdof[w, i])
         j = i
         while j >= 0:
-            M[w, i, j] = cdof[w, j].dot(F)
+            M[func_mi(w, nv, i, j)] = cdof[w, j].dot(F)
             j = dof_i[j, DI_PARENT]
-        M[w, i, i] = M[w, i, i] + dof_f[i, DF_ARMATURE]
+        M[func_mi(w, nv, i, i)] = M[func_mi(w, nv, i, i)] + dof_f[i, DF_ARMATURE]
 
 
 @ti.func
@@ -126,12 +137,12 @@ def func_momentum(w, dof_i: ti.template(), M: ti.template(), qvel: ti.template()
     """mom <- M qvel (used when the velocity was set from outside, so no momentum is known)."""
     nv = dof_i.shape[0]
     for i in range(nv):
-        mom[w, i] = M[w, i, i] * qvel[w, i]
+        mom[w, i] = M[func_mi(w, nv, i, i)] * qvel[w, i]
     for i in range(nv):
         j = dof_i[i, DI_PARENT]
         while j >= 0:
-            mom[w, i] = mom[w, i] + M[w, i, j] * qvel[w, j]
-            mom[w, j] = mom[w, j] + M[w, i, j] * qvel[w, i]
+            mom[w, i] = mom[w, i] + M[func_mi(w, nv, i, j)] * qvel[w, j]
+            mom[w, j] = mom[w, j] + M[func_mi(w, nv, i, j)] * qvel[w, i]
             j = dof_i[j, DI_PARENT]
 
 
@@ -278,16 +289,16 @@ def func_mass_factor(w, maxv: ti.template(), dof_i: ti.template(), dof_f: ti.tem
         for q in range(dof_i[i, DI_NDESC]):
             k = dof_i[i, d0 + q]
             s = dof_i[k, DI_DEPTH] - di  # i is k's ancestor number s - 1, i's own follow it
-            lki = M[w, k, i]
+            lki = M[func_mi(w, nv, k, i)]
             c = lki * piv[k]
             r[0] = r[0] - c * lki
             for t in range(di):
-                r[1 + t] = r[1 + t] - c * M[w, k, dof_i[k, DI_ANC + s + t]]
+                r[1 + t] = r[1 + t] - c * M[func_mi(w, nv, k, dof_i[k, DI_ANC + s + t])]
         piv[i] = r[0]
         dinv = 1.0 / r[0]
-        M[w, i, i] = dinv
+        M[func_mi(w, nv, i, i)] = dinv
         for t in range(di):
-            M[w, i, dof_i[i, DI_ANC + t]] = r[1 + t] * dinv
+            M[func_mi(w, nv, i, dof_i[i, DI_ANC + t])] = r[1 + t] * dinv
 
 
 @ti.func
@@ -303,13 +314,13 @@ def func_tree_solve(w, dof_i: ti.template(), M: ti.template(), x):
         if xk != 0.0:
             for t in range(dof_i[k, DI_DEPTH]):
                 i = dof_i[k, DI_ANC + t]
-                x[i] = x[i] - M[w, k, i] * xk
+                x[i] = x[i] - M[func_mi(w, nv, k, i)] * xk
     for k in range(nv):
-        x[k] = x[k] * M[w, k, k]  # D^-1 (func_mass_factor)
+        x[k] = x[k] * M[func_mi(w, nv, k, k)]  # D^-1 (func_mass_factor)
     for k in range(nv):
         for t in range(dof_i[k, DI_DEPTH]):
             i = dof_i[k, DI_ANC + t]
-            x[k] = x[k] - M[w, k, i] * x[i]
+            x[k] = x[k] - M[func_mi(w, nv, k, i)] * x[i]
     return x
 
 
@@ -327,19 +338,19 @@ def func_tree_solve3(w, dof_i: ti.template(), M: ti.template(), x0, x1, x2):
         if a0 != 0.0 or a1 != 0.0 or a2 != 0.0:
             for t in range(dof_i[k, DI_DEPTH]):
                 i = dof_i[k, DI_ANC + t]
-                m = M[w, k, i]
+                m = M[func_mi(w, nv, k, i)]
                 x0[i] = x0[i] - m * a0
                 x1[i] = x1[i] - m * a1
                 x2[i] = x2[i] - m * a2
     for k in range(nv):
-        m = M[w, k, k]  # D^-1 (func_mass_factor)
+        m = M[func_mi(w, nv, k, k)]  # D^-1 (func_mass_factor)
         x0[k] = x0[k] * m
         x1[k] = x1[k] * m
         x2[k] = x2[k] * m
     for k in range(nv):
         for t in range(dof_i[k, DI_DEPTH]):
             i = dof_i[k, DI_ANC + t]
-            m = M[w, k, i]
+            m = M[func_mi(w, nv, k, i)]
             x0[k] = x0[k] - m * x0[i]
             x1[k] = x1[k] - m * x1[i]
             x2[k] = x2[k] - m * x2[i]
