@@ -1,0 +1,114 @@
+"""Two engine versions in one process, alternated: their step-time ratio on a shared machine.
+
+bench_cputime alternates separate processes; on a machine whose neighbours change the CPU time of
+the same run by 40% from one minute to the next that is not enough. Here both versions' ``tiphys``
+packages are imported side by side under two names (Taichi initialised once), each steps its own
+population of the same model with bench_core's controls, and 200-step runs of the two alternate
+``--reps`` times (CPU time over all threads, in thread-µs per dog-step). Its A/A check (the same
+tree twice) gave ratios of 1.02 (best) and 1.06 (median of the pairwise ratios): differences under
+about 6% are noise. OLD and NEW are git revisions of this repository or directories that hold a
+``tiphys`` package; NEW defaults to the working tree. Prints JSON.
+
+    python -m benchmarks.bench_ab OLD [NEW] [--reps 20] [--worlds 256] [--water] [--model FILE]
+
+``--water``: the quadruped floating at level 0.5 (every fluid effect on every triangle) instead of
+the dog (``--model``, default ``out/dog/dog.xml`` from ``dogevo export-mjcf out/dog``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+import warnings
+
+import numpy as np
+
+from evolution.quiet import stdout_to_stderr
+
+from .bench_core import DEFAULT_MODEL, controls
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+STEPS = 200
+
+
+def _package(source: str, name: str, into: str) -> None:
+    """Put version ``source``'s tiphys package at into/name."""
+    dest = os.path.join(into, name)
+    if os.path.isdir(os.path.join(source, "tiphys")):
+        shutil.copytree(os.path.join(source, "tiphys"), dest)
+        return
+    tar = subprocess.run(["git", "-C", ROOT, "archive", source, "tiphys"], capture_output=True)
+    if tar.returncode != 0:
+        sys.exit(f"bench_ab: {source!r} is neither a directory with a tiphys package nor a git revision "
+                 f"({tar.stderr.decode().strip()})")
+    unpack = os.path.join(into, "_" + name)
+    os.makedirs(unpack)
+    subprocess.run(["tar", "-x", "-C", unpack], input=tar.stdout, check=True)
+    shutil.move(os.path.join(unpack, "tiphys"), dest)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("old")
+    ap.add_argument("new", nargs="?", default=ROOT)
+    ap.add_argument("--reps", type=int, default=20)
+    ap.add_argument("--worlds", type=int, default=256)
+    ap.add_argument("--water", action="store_true")
+    ap.add_argument("--model", default=os.path.join(ROOT, "out", "dog", "dog.xml"))
+    a = ap.parse_args(argv)
+    path = DEFAULT_MODEL if a.water else a.model
+    if not os.path.isfile(path):
+        sys.exit(f"bench_ab: {path}: no such model file (dogevo export-mjcf out/dog writes the dog's)")
+    with tempfile.TemporaryDirectory() as tmp:
+        _package(a.old, "tiphys_old", tmp)
+        _package(a.new, "tiphys_new", tmp)
+        sys.path.insert(0, tmp)
+        warnings.simplefilter("ignore")
+        with stdout_to_stderr():
+            old = importlib.import_module("tiphys_old")
+            new = importlib.import_module("tiphys_new")
+            old.init("cpu")
+            new.backend._state.update(old.backend._state)  # one Taichi runtime, already started
+            sims = {}
+            for name, T in (("old", old), ("new", new)):
+                model = T.load_mjcf(path)
+                water = T.Water(level=0.5) if a.water else None
+                sims[name] = (T.Simulator(model, a.worlds, iterations=10, water=water), model)
+        model = sims["old"][1]
+        u = controls(model, a.worlds, STEPS, model.timestep)
+        for sim, _ in sims.values():
+            sim.set_ctrl(u[:, 0])
+            sim.step(10)  # compile (or load) before timing
+        us = {name: [] for name in sims}
+        order = list(sims)
+        for rep in range(a.reps):
+            for name in order if rep % 2 == 0 else order[::-1]:
+                sim = sims[name][0]
+                sim.reset()
+                c0 = time.process_time()
+                for k in range(0, STEPS, 10):
+                    sim.set_ctrl(u[:, k])
+                    sim.step(10)
+                sim.qpos()
+                us[name].append((time.process_time() - c0) / (a.worlds * STEPS) * 1e6)
+    o, n = np.array(us["old"]), np.array(us["new"])
+
+    def summary(x):
+        return {"best": round(float(x.min()), 2), "median": round(float(np.median(x)), 2)}
+
+    print(json.dumps({"benchmark": "one-process A/B", "old": a.old, "new": a.new, "model": path,
+                      "water": a.water, "n_worlds": a.worlds, "reps": a.reps,
+                      "old_us_per_dog_step": summary(o), "new_us_per_dog_step": summary(n),
+                      "speedup_best": round(float(o.min() / n.min()), 3),
+                      "speedup_median_of_pairs": round(float(np.median(o / n)), 3)}, indent=1))
+
+
+if __name__ == "__main__":
+    main()
