@@ -468,8 +468,8 @@ class ModelBuilder:
             slot += nslot
 
         # static bodies: the world and the bodies welded to it (no joint on the way): they never
-        # collide with each other, and the world is nobody's parent for the parent-child filter
-        # (as in MuJoCo: a ball falls onto a box of the worldbody and stays there)
+        # collide with each other, and are nobody's parent for the parent-child filter (as in
+        # MuJoCo: a ball falls onto a box of the worldbody and stays there)
         jointed = {j.body for j in self._joints}
         static = [True] * len(self._bodies)
         for b in range(1, len(self._bodies)):
@@ -479,19 +479,19 @@ class ModelBuilder:
                 gk = geoms[k]
                 if gi.body == gk.body or not compatible(gi, gk) or (static[gi.body] and static[gk.body]):
                     continue
+                moving = int(not (static[gi.body] or static[gk.body]))  # switched by self_collision
                 if gi.type == GEOM_PLANE or gk.type == GEOM_PLANE:
                     p, o = (i, k) if gi.type == GEOM_PLANE else (k, i)
                     if geoms[o].type == GEOM_PLANE:
                         continue
                     kind = _PLANE_PAIR[geoms[o].type]
                     n = hullnum[o] if kind == PAIR_PLANE_MESH else PAIR_SLOTS[kind]
-                    add(kind, p, o, n)
+                    add(kind, p, o, n, moving)
                     continue
                 bi, bk = sorted((gi.body, gk.body))
-                moving = int(not (static[bi] or static[bk]))
                 if moving and not self_collision:
                     continue
-                if (bi != 0 and self._bodies[bk].parent == bi) or (bi, bk) in self._exclude:
+                if (not static[bi] and self._bodies[bk].parent == bi) or (bi, bk) in self._exclude:
                     continue
                 key = tuple(sorted((gi.type, gk.type)))
                 if key not in _GEOM_PAIR:

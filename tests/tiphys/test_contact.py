@@ -220,3 +220,18 @@ def test_static_geoms_collide_with_bodies_of_the_world():
         sim.set_world_params(self_collision=[1, 0])
         sim.step(1000)
         np.testing.assert_allclose(sim.qpos()[:, 2], 0.25, atol=1e-3)
+
+
+def test_a_moving_child_collides_with_its_static_parent():
+    """A sphere (r = 0.05) on a vertical slide joint, child of a jointless body welded to the world
+    that carries a box (top at 0.2 m), falls onto that box and rests at 0.25 m within 1 mm, as in
+    MuJoCo (0.2496): a static parent does not filter its children's contacts."""
+    b = tiphys.ModelBuilder(timestep=0.002)
+    stand = b.add_body(pos=(0, 0, 0.1))
+    b.add_geom(stand, "box", size=(0.2, 0.2, 0.1))
+    slider = b.add_body(stand, pos=(0, 0, 0.4))
+    b.add_slide(slider, axis=(0, 0, 1))
+    b.add_geom(slider, "sphere", size=(0.05,))
+    sim = tiphys.Simulator(b.finalize(), 1)
+    sim.step(1000)
+    assert sim.body_pos()[0, slider, 2] == pytest.approx(0.25, abs=1e-3)
