@@ -33,27 +33,28 @@ def install() -> bool:
         ASTTransformerContext.get_pos_info  # noqa: B018 - present in the version this was written for
     except (ImportError, AttributeError):
         return False
-    files, lines = {}, {}
 
-    def cached_sourcefile(obj):
-        key = getattr(obj, "__code__", None) or obj
-        if key not in files:
-            files[key] = getsourcefile(obj)
-        return files[key]
+    def per_function(read):
+        seen = {}  # keyed by code object: a redefined function gets its new source
+
+        def cached(obj):
+            key = getattr(obj, "__code__", None) or obj
+            if key not in seen:
+                seen[key] = read(obj)
+            return seen[key]
+        return cached
+
+    lines = per_function(getsourcelines)
 
     def cached_sourcelines(obj):
-        key = getattr(obj, "__code__", None) or obj
-        if key not in lines:
-            src, start = getsourcelines(obj)
-            lines[key] = (tuple(src), start)
-        src, start = lines[key]
-        return list(src), start
+        src, start = lines(obj)
+        return list(src), start  # a copy each time: the kept one is never handed out
 
     def get_pos_info(self, node):
         return (f'File "{self.file}", line {node.lineno + self.lineno_offset}, in {self.func.func.__name__}:\n'
                 f"{self.src[node.lineno - 1]}\n")
 
-    kernel_impl.getsourcefile = cached_sourcefile
+    kernel_impl.getsourcefile = per_function(getsourcefile)
     kernel_impl.getsourcelines = cached_sourcelines
     ASTTransformerContext.get_pos_info = get_pos_info
     _done = True

@@ -34,6 +34,15 @@ from .water import (
 )
 
 
+def _size_class(n: int) -> int:
+    """The size of a thread-local array for n entries: a power of two from 32 (a template of the
+    step, so one compilation per class, not per model)."""
+    size = 32
+    while size < n:
+        size *= 2
+    return size
+
+
 def _pack_model(m: Model) -> dict:
     """Model arrays in the packed column layouts of ``layout`` (numpy, float64 / int32)."""
     nb = m.nbody
@@ -120,14 +129,9 @@ class Simulator:
         # step compiles once for every model of up to 32 dofs (a few more times for larger ones).
         # The constraint rows J and Y are padded with zeros to maxv columns, so that their loops run
         # a full vector body (with nv = 28 a loop vectorised 32 at a time never ran it; func_pgs)
-        maxv = 32
-        while maxv < max(nv, nb):
-            maxv *= 2
-        self._maxv = maxv
-        # the broad phase's thread-local bounding spheres: likewise a power of two from 32
-        self._maxg = 32
-        while self._maxg < model.ngeom:
-            self._maxg *= 2
+        self._maxv = maxv = _size_class(max(nv, nb))
+        # the broad phase's thread-local bounding spheres: likewise
+        self._maxg = _size_class(model.ngeom)
         R = 3 * C + nlim
         vec3 = ti.types.vector(3, real)
         vec4 = ti.types.vector(4, real)
