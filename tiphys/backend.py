@@ -14,6 +14,8 @@ import taichi as ti
 
 from . import frontend
 
+frontend.install()  # at import, before any kernel module: their decorators are part of the cost
+
 _ARCHS = ("cpu", "gpu", "cuda", "vulkan")
 _state: dict = {"key": None, "arch": None, "real": None}
 
@@ -42,7 +44,6 @@ def init(arch: str = "cpu", precision: str = "f32", threads: int | None = None,
     if _state["key"] == key:
         return _state["arch"]
     real = ti.f32 if precision == "f32" else ti.f64
-    frontend.install()  # seconds of every process start (tiphys/frontend.py)
     kw = dict(default_fp=real, debug=debug, offline_cache=True,
               log_level=ti.WARN if quiet else ti.INFO)
     cpu_kw = dict(kw, cpu_max_num_threads=threads or os.cpu_count() or 1)

@@ -52,3 +52,24 @@ def test_compile_errors_still_name_the_file_line_and_source():
     assert "test_frontend.py" in msg and "undefined_name" in msg
     line = next(i for i, s in enumerate(Path(__file__).read_text().splitlines(), 1) if "x + undefined_name" in s)
     assert f"line {line}" in msg
+
+
+@ti.data_oriented
+class _Counter:
+    @ti.kernel
+    def kernel_method(self) -> ti.i32:
+        return 1
+
+    @ti.func
+    def func_method(self):
+        return 2
+
+
+def test_methods_and_functions_are_told_apart_as_taichi_does():
+    """The decorators' class test (replaced at import) still finds a kernel or func defined in a
+    class body, and a module-level one outside it: Taichi compiles the two differently (self)."""
+    assert frontend.install()
+    assert _Counter.kernel_method._primal.classkernel
+    assert _Counter.func_method.func.classfunc
+    assert not kernel_broken._primal.classkernel and not func_broken.func.classfunc
+    assert _Counter().kernel_method() == 1
