@@ -9,10 +9,11 @@ tree twice) gave ratios of 1.02 (best) and 1.06 (median of the pairwise ratios):
 about 6% are noise. OLD and NEW are git revisions of this repository or directories that hold a
 ``tiphys`` package; NEW defaults to the working tree. Prints JSON.
 
-    python -m benchmarks.bench_ab OLD [NEW] [--reps 20] [--worlds 256] [--water] [--model FILE]
+    python -m benchmarks.bench_ab OLD [NEW] [--reps 20] [--worlds 256] [--water [--level 0.5]] [--model FILE]
 
 ``--water``: the quadruped floating at level 0.5 (every fluid effect on every triangle) instead of
-the dog (``--model``, default ``out/dog/dog.xml`` from ``dogevo export-mjcf out/dog``).
+the dog (``--model``, default ``out/dog/dog.xml`` from ``dogevo export-mjcf out/dog``); ``--level
+0.2`` is bench_water's scene, where the waterline cuts about a fifth of the triangles.
 """
 
 from __future__ import annotations
@@ -61,6 +62,7 @@ def main(argv=None):
     ap.add_argument("--reps", type=int, default=20)
     ap.add_argument("--worlds", type=int, default=256)
     ap.add_argument("--water", action="store_true")
+    ap.add_argument("--level", type=float, default=0.5)
     ap.add_argument("--model", default=os.path.join(ROOT, "out", "dog", "dog.xml"))
     a = ap.parse_args(argv)
     path = DEFAULT_MODEL if a.water else a.model
@@ -79,7 +81,7 @@ def main(argv=None):
             sims = {}
             for name, T in (("old", old), ("new", new)):
                 model = T.load_mjcf(path)
-                water = T.Water(level=0.5) if a.water else None
+                water = T.Water(level=a.level) if a.water else None
                 sims[name] = (T.Simulator(model, a.worlds, iterations=10, water=water), model)
         model = sims["old"][1]
         u = controls(model, a.worlds, STEPS, model.timestep)
@@ -104,7 +106,7 @@ def main(argv=None):
         return {"best": round(float(x.min()), 2), "median": round(float(np.median(x)), 2)}
 
     print(json.dumps({"benchmark": "one-process A/B", "old": a.old, "new": a.new, "model": path,
-                      "water": a.water, "n_worlds": a.worlds, "reps": a.reps,
+                      "water": a.water, "level": a.level if a.water else None, "n_worlds": a.worlds, "reps": a.reps,
                       "old_us_per_dog_step": summary(o), "new_us_per_dog_step": summary(n),
                       "speedup_best": round(float(o.min() / n.min()), 3),
                       "speedup_median_of_pairs": round(float(np.median(o / n)), 3)}, indent=1))

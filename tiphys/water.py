@@ -35,10 +35,12 @@ FL_N = 12
 TRI_VERTS, TRI_AREA, TRI_NORMAL, TRI_CENTROID, TRI_NXQ, TRI_AREA_MOMENT, TRI_RADIUS = 0, 9, 10, 13, 16, 25, 28
 TRI_N = 29
 # columns of the model's per-body rows (body frame), for a body wholly under water or wholly in air:
-# the centre and radius of a sphere around its corners, and the sums over its triangles of what a
-# wholly wet triangle adds to the pressure integrals: A n, A n c^T (row by row), A c x n, n x Q
-BFL_CENTER, BFL_RADIUS, BFL_AN, BFL_ANC, BFL_AREA_MOMENT, BFL_NXQ = 0, 3, 4, 7, 16, 19
-BFL_N = 28
+# the centre of its corners' bounding box, the radius of a sphere about it around the corners, the
+# sums over its triangles of what a wholly wet triangle adds to the pressure integrals: A n, A n c^T
+# (row by row), A c x n, n x Q; and the box's half extents (for an elongated body, a tighter bound
+# than the sphere on how far its corners reach towards the surface)
+BFL_CENTER, BFL_RADIUS, BFL_AN, BFL_ANC, BFL_AREA_MOMENT, BFL_NXQ, BFL_HALF = 0, 3, 4, 7, 16, 19, 28
+BFL_N = 31
 
 
 @dataclass(frozen=True)
@@ -182,6 +184,7 @@ def body_rows(rows: np.ndarray, body_tri: np.ndarray) -> np.ndarray:
         out[b, BFL_CENTER:BFL_CENTER + 3] = center
         # a little over, as for a triangle: float32 corners must stay inside
         out[b, BFL_RADIUS] = np.linalg.norm(p - center, axis=1).max() * (1.0 + 1e-4) + 1e-7
+        out[b, BFL_HALF:BFL_HALF + 3] = 0.5 * (p.max(axis=0) - p.min(axis=0)) * (1.0 + 1e-4) + 1e-7
         out[b, BFL_AN:BFL_AN + 3] = (A[:, None] * n).sum(axis=0)
         out[b, BFL_ANC:BFL_ANC + 9] = np.einsum("t,ti,tj->ij", A, n, c).reshape(9)
         out[b, BFL_AREA_MOMENT:BFL_AREA_MOMENT + 3] = r[:, TRI_AREA_MOMENT:TRI_AREA_MOMENT + 3].sum(axis=0)

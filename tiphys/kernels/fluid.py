@@ -9,14 +9,16 @@ x n): its pressure force is -rho g A dbar n and its moment about the body origin
 triangles and applies L and r3 once; drag acts at the centroid. A body whose corners' bounding
 sphere is clear of the surface (most of a swimming dog's) cuts no triangle: wholly wet, those sums
 are the body's own, precomputed (water.body_rows), and only the drag is swept per triangle; wholly
-dry, only the air drag. The triangles of a body the surface may cut are swept twice: first all of
-them as if wholly wet or wholly dry by their centroid's depth, without a branch, over rows stored
-column by column, so that the loop vectorises (8 triangles at a time); then only those within their
-radius (precomputed) of the surface have their corners read, and one that the waterline cuts has
-its first-pass terms taken back and is replaced by its exact clipping (func_clip): the waterline
-cuts two edges at known fractions, so the pieces' areas and centroids follow without a cross
-product, and the depth field is linear, so the wet part's pressure integrals are the lone corner's
-or the whole triangle's less that corner's. Forces are reduced per body by the thread that owns the
+dry, only the air drag. The triangles of a body the surface may cut are swept once, without a
+branch, over rows stored column by column, so that the loop vectorises (8 triangles at a time):
+each triangle's corners give its depths, and every triangle is split at the waterline into three
+pieces, two of them empty when the waterline does not cut it (func_cut_body). The waterline cuts
+two edges at known fractions, so the pieces' areas and centroids follow without a cross product,
+and the depth field is linear, so the wet part's pressure integrals are the lone corner's, or the
+whole triangle's (its rows) less that corner's. Computing the clipping for every triangle of such
+a body, 8 at a time, is cheaper than finding the few cut ones and clipping them one by one (2x on
+bench_water's floating quadruped, docs/performance.md), and no triangle can be classified twice.
+Forces are reduced per body by the thread that owns the
 world (no atomics), turned into the world once per body, and taken about the centre of mass through
 the short arm from the body origin. Drag is capped per body so that its impulse in one step cannot
 reverse the body's velocity relative to the fluid (quadratic drag on a light part at a large step
@@ -31,6 +33,7 @@ from ..water import (
     BFL_ANC,
     BFL_AREA_MOMENT,
     BFL_CENTER,
+    BFL_HALF,
     BFL_NXQ,
     BFL_RADIUS,
     FL_AIR_CD,
@@ -82,132 +85,83 @@ def func_drag_sweep(adr, end, tri: ti.template(), om_b, v_b, kd, kf, lin):
 
 
 @ti.func
-def func_add_whole(t, c, A, n, dbar, tri: ti.template(), om_b, vw_b, va_b, kd_w, kf_w, lin, kd_a, kf_a,
-                   sF: ti.template(), sK: ti.template(), sX: ti.template(), fw: ti.template(), mw: ti.template(),
-                   fa: ti.template(), ma: ti.template()):
-    """Add triangle t's terms as a whole triangle, wholly wet (centroid depth dbar > 0) or wholly
-    dry, to a body's sums (by reference): its pressure integrals from the precomputed rows
-    (the moment's constants summed, applied per body) and its drag at the centroid."""
-    ww = ti.select(dbar > 0, 1.0, 0.0)
-    sF += (ww * A * dbar) * n
-    for i in ti.static(range(3)):
-        sK[i] += ww * tri[TRI_AREA_MOMENT + i, t]
-        for j in ti.static(range(3)):
-            sX[i, j] += ww * tri[TRI_NXQ + 3 * i + j, t]
-    F = func_drag(c, A, n, om_b, ww * vw_b + (1.0 - ww) * va_b, ww * kd_w + (1.0 - ww) * kd_a,
-                  ww * kf_w + (1.0 - ww) * kf_a, ww * lin)
-    Mo = c.cross(F)
-    fw += ww * F
-    mw += ww * Mo
-    fa += (1.0 - ww) * F
-    ma += (1.0 - ww) * Mo
-
-
-@ti.func
 def func_cut_body(w, adr, end, L, r3, tri: ti.template(), om_b, vw_b, va_b, kd_w, kf_w, lin, kd_a, kf_a,
-                  sF: ti.template(), sM: ti.template(), sK: ti.template(), sX: ti.template(), fw: ti.template(),
-                  mw: ti.template(), fa: ti.template(), ma: ti.template(), ncut: ti.template()):
-    """Add the fluid terms of a body that the surface may cut (triangles adr..end-1) to its sums."""
-    # pass 1, over every triangle without a branch (so that it vectorises): each one as if wholly
-    # wet (ww = 1, centroid below the surface) or wholly dry (ww = 0), from its precomputed rows
-    near = 0.0  # triangles within 1.02 radii of the surface: where pass 2 has to look
+                  sF: ti.template(), sM: ti.template(), fw: ti.template(), mw: ti.template(), fa: ti.template(),
+                  ma: ti.template(), ncut: ti.template()):
+    """Add the fluid terms of a body that the surface may cut (triangles adr..end-1) to its sums
+    (sM: the wet part's whole moment integral, L and r3 applied), in one sweep without a branch, so
+    that it vectorises (8 triangles at a time) and each triangle is classified once. Every triangle
+    is split by the waterline into its lone corner (a, pab, pac) and the quad (pab, b, c, pac),
+    itself the triangles (pab, b, c) and (pab, c, pac), of areas tb tc A, (1 - tb) A and tb (1 - tc)
+    A (the waterline cuts ab and ac at fractions tb and tc; a is the only wet corner, or the only
+    dry one). A triangle the waterline does not cut takes tb = tc = 1: its corner piece is then the
+    whole triangle and the other two have no area. Pressure: the depth field is linear, so the wet
+    part's integrals are the whole triangle's (from its rows) where at least two corners are wet,
+    plus (a wet corner) or less (a dry one) the corner's in closed form. Drag acts at each piece's
+    centroid, in the fluid the piece is in."""
+    cuts = 0.0
     for t in range(adr, end):
         A = tri[TRI_AREA, t]
         c = vec3(tri[TRI_CENTROID, t], tri[TRI_CENTROID + 1, t], tri[TRI_CENTROID + 2, t])
         n = vec3(tri[TRI_NORMAL, t], tri[TRI_NORMAL + 1, t], tri[TRI_NORMAL + 2, t])
-        dbar = L - r3.dot(c)  # the mean of the corners' depths (the field is linear)
-        near += ti.select(ti.abs(dbar) <= 1.02 * tri[TRI_RADIUS, t], 1.0, 0.0)
-        func_add_whole(t, c, A, n, dbar, tri, om_b, vw_b, va_b, kd_w, kf_w, lin, kd_a, kf_a,
-                       sF, sK, sX, fw, mw, fa, ma)
-    # pass 2: a triangle cut by the waterline (always within its radius of the surface) has its
-    # pass-1 terms replaced by its exact clipping; the others are already exact. A scan that stops
-    # after the last triangle pass 1 counted near: besides saving the rest, the early exit keeps
-    # this loop scalar (vectorised, every lane would pay for the clipping). A triangle counts here
-    # within 1.01 radii, within 1.02 in pass 1, so rounding can never end the scan before a
-    # triangle within its radius has been seen
-    t = adr
-    seen = 0.0
-    while t < end and seen < near:
-        c = vec3(tri[TRI_CENTROID, t], tri[TRI_CENTROID + 1, t], tri[TRI_CENTROID + 2, t])
+        p0 = vec3(tri[0, t], tri[1, t], tri[2, t])
+        p1 = vec3(tri[3, t], tri[4, t], tri[5, t])
+        p2 = vec3(tri[6, t], tri[7, t], tri[8, t])
+        d0, d1, d2 = L - r3.dot(p0), L - r3.dot(p1), L - r3.dot(p2)
+        w0, w1, w2 = ti.select(d0 > 0, 1.0, 0.0), ti.select(d1 > 0, 1.0, 0.0), ti.select(d2 > 0, 1.0, 0.0)
+        nw = w0 + w1 + w2
+        cut = ti.select(nw > 0.5 and nw < 2.5, 1.0, 0.0)
+        one = ti.select(nw < 1.5, 1.0, 0.0)  # at most one wet corner: the lone corner is the wet one
+        # the lone corner first, keeping the winding: a (b, c) in cyclic order (any corner when
+        # none is cut)
+        l1 = ti.abs(w1 - one) < 0.5
+        l2 = ti.abs(w2 - one) < 0.5
+        xa = ti.select(l2, p2, ti.select(l1, p1, p0))
+        xb = ti.select(l2, p0, ti.select(l1, p2, p1))
+        xc = ti.select(l2, p1, ti.select(l1, p0, p2))
+        da = ti.select(l2, d2, ti.select(l1, d1, d0))
+        db = ti.select(l2, d0, ti.select(l1, d2, d1))
+        dc = ti.select(l2, d1, ti.select(l1, d0, d2))
+        tb = ti.select(cut > 0.5, da / ti.select(cut > 0.5, da - db, 1.0), 1.0)
+        tc = ti.select(cut > 0.5, da / ti.select(cut > 0.5, da - dc, 1.0), 1.0)
+        pab = xa + tb * (xb - xa)
+        pac = xa + tc * (xc - xa)
+        A1 = tb * tc * A
+        # pressure: the whole triangle's rows where at least two corners are wet; the corner's
+        # integrals added (a wet corner) or taken away (a dry one) where the waterline cuts
+        whole = ti.select(nw > 1.5, 1.0, 0.0)
         dbar = L - r3.dot(c)
-        if ti.abs(dbar) <= 1.01 * tri[TRI_RADIUS, t]:
-            seen += 1.0
-            p0 = vec3(tri[0, t], tri[1, t], tri[2, t])
-            p1 = vec3(tri[3, t], tri[4, t], tri[5, t])
-            p2 = vec3(tri[6, t], tri[7, t], tri[8, t])
-            d0, d1, d2 = L - r3.dot(p0), L - r3.dot(p1), L - r3.dot(p2)
-            nwet = (1 if d0 > 0 else 0) + (1 if d1 > 0 else 0) + (1 if d2 > 0 else 0)
-            if nwet == 1 or nwet == 2:
-                ncut[w] = ncut[w] + 1
-                # the lone vertex first, keeping the winding: a (b, c) in cyclic order
-                xa, xb, xc, da, db, dc = p0, p1, p2, d0, d1, d2
-                if (d1 > 0) == (nwet == 1):
-                    xa, xb, xc, da, db, dc = p1, p2, p0, d1, d2, d0
-                if (d2 > 0) == (nwet == 1):
-                    xa, xb, xc, da, db, dc = p2, p0, p1, d2, d0, d1
-                func_clip(t, nwet, c, dbar, xa, xb, xc, da, db, dc, tri, om_b, vw_b, va_b, kd_w, kf_w, lin,
-                          kd_a, kf_a, sF, sM, sK, sX, fw, mw, fa, ma)
-        t += 1
-
-
-@ti.func
-def func_clip(t, nwet, c, dbar, xa, xb, xc, da, db, dc, tri: ti.template(), om_b, vw_b, va_b, kd_w, kf_w, lin,
-              kd_a, kf_a, sF: ti.template(), sM: ti.template(), sK: ti.template(), sX: ti.template(),
-              fw: ti.template(), mw: ti.template(), fa: ti.template(), ma: ti.template()):
-    """Replace cut triangle t's pass-1 terms (whole, in the fluid of its centroid c at depth dbar) by
-    its exact clipping, given its lone vertex a (the only wet one when nwet == 1, the only dry one
-    when nwet == 2) and then b, c in cyclic order, with their depths. The waterline cuts ab and ac
-    at fractions tb and tc, so the corner (a, pab, pac) has area tb tc A and the quad (pab, b, c,
-    pac), split into (pab, b, c) and (pab, c, pac), (1 - tb) A and tb (1 - tc) A, all with the
-    triangle's normal n."""
-    A = tri[TRI_AREA, t]
-    n = vec3(tri[TRI_NORMAL, t], tri[TRI_NORMAL + 1, t], tri[TRI_NORMAL + 2, t])
-    ww = ti.select(dbar > 0, 1.0, 0.0)
-    tb = da / (da - db)
-    tc = da / (da - dc)
-    pab = xa + tb * (xb - xa)
-    pac = xa + tc * (xc - xa)
-    A1 = tb * tc * A
-    # pressure: the depth field is linear, so the wet part's integrals are the corner's (a wet
-    # corner) or the whole triangle's less the corner's, each with its own signed depths: the
-    # whole triangle's from its rows (taking back pass 1's ww of it), the corner's in closed form
-    wet_quad = ti.select(nwet == 2, 1.0, 0.0)
-    cw = wet_quad - ww
-    sF += (cw * A * dbar) * n
-    for i in ti.static(range(3)):
-        sK[i] += cw * tri[TRI_AREA_MOMENT + i, t]
-        for j in ti.static(range(3)):
-            sX[i, j] += cw * tri[TRI_NXQ + 3 * i + j, t]
-    sc = 1.0 - 2.0 * wet_quad
-    sF += (sc * A1 * da / 3.0) * n
-    sM += ((sc * A1 * da / 12.0) * (2.0 * xa + pab + pac)).cross(n)
-    # drag: pass 1's for the whole triangle taken back, then each piece's at its centroid
-    Fo = func_drag(c, A, n, om_b, ww * vw_b + (1.0 - ww) * va_b, ww * kd_w + (1.0 - ww) * kd_a,
-                   ww * kf_w + (1.0 - ww) * kf_a, ww * lin)
-    Mo = c.cross(Fo)
-    fw -= ww * Fo
-    mw -= ww * Mo
-    fa -= (1.0 - ww) * Fo
-    ma -= (1.0 - ww) * Mo
-    x1 = (xa + pab + pac) / 3.0
-    x2 = (pab + xb + xc) / 3.0
-    x3 = (pab + xc + pac) / 3.0
-    if nwet == 1:
-        F1 = func_drag(x1, A1, n, om_b, vw_b, kd_w, kf_w, lin)
-        F2 = func_drag(x2, (1.0 - tb) * A, n, om_b, va_b, kd_a, kf_a, 0.0)
-        F3 = func_drag(x3, tb * (1.0 - tc) * A, n, om_b, va_b, kd_a, kf_a, 0.0)
-        fw += F1
-        mw += x1.cross(F1)
-        fa += F2 + F3
-        ma += x2.cross(F2) + x3.cross(F3)
-    else:
-        F1 = func_drag(x1, A1, n, om_b, va_b, kd_a, kf_a, 0.0)
-        F2 = func_drag(x2, (1.0 - tb) * A, n, om_b, vw_b, kd_w, kf_w, lin)
-        F3 = func_drag(x3, tb * (1.0 - tc) * A, n, om_b, vw_b, kd_w, kf_w, lin)
-        fa += F1
-        ma += x1.cross(F1)
-        fw += F2 + F3
-        mw += x2.cross(F2) + x3.cross(F3)
+        sF += (whole * A * dbar) * n
+        for i in ti.static(range(3)):
+            m = L * tri[TRI_AREA_MOMENT + i, t]
+            for j in ti.static(range(3)):
+                m += tri[TRI_NXQ + 3 * i + j, t] * r3[j]
+            sM[i] += whole * m
+        sc = cut * (2.0 * one - 1.0)
+        sF += (sc * A1 * da / 3.0) * n
+        sM += ((sc * A1 * da / 12.0) * (2.0 * xa + pab + pac)).cross(n)
+        # drag at the pieces' centroids: the corner in its own fluid, the quad in the other
+        inw = da > 0
+        v1 = ti.select(inw, vw_b, va_b)
+        vq = ti.select(inw, va_b, vw_b)
+        kd1, kdq = ti.select(inw, kd_w, kd_a), ti.select(inw, kd_a, kd_w)
+        kf1, kfq = ti.select(inw, kf_w, kf_a), ti.select(inw, kf_a, kf_w)
+        lin1, linq = ti.select(inw, lin, 0.0), ti.select(inw, 0.0, lin)
+        x1 = (xa + pab + pac) / 3.0
+        x2 = (pab + xb + xc) / 3.0
+        x3 = (pab + xc + pac) / 3.0
+        F1 = func_drag(x1, A1, n, om_b, v1, kd1, kf1, lin1)
+        F2 = func_drag(x2, (1.0 - tb) * A, n, om_b, vq, kdq, kfq, linq)
+        F3 = func_drag(x3, tb * (1.0 - tc) * A, n, om_b, vq, kdq, kfq, linq)
+        M1 = x1.cross(F1)
+        Mq = x2.cross(F2) + x3.cross(F3)
+        Fq = F2 + F3
+        fw += ti.select(inw, F1, Fq)
+        mw += ti.select(inw, M1, Mq)
+        fa += ti.select(inw, Fq, F1)
+        ma += ti.select(inw, Mq, M1)
+        cuts += cut
+    ncut[w] = ncut[w] + ti.cast(cuts, ti.i32)
 
 
 @ti.func
@@ -242,15 +196,16 @@ def func_fluid(w, h, body_i: ti.template(), body_f: ti.template(), world_f: ti.t
         # body frame sums: int d n dA and int d p x n dA (wet parts), water drag and air drag force
         # and moment about the body origin
         sF, sM, fw, mw, fa, ma = vec3(0.0), vec3(0.0), vec3(0.0), vec3(0.0), vec3(0.0), vec3(0.0)
-        sK, sX = vec3(0.0), mat3(0.0)  # wholly wet triangles: sums of A c x n and of n x Q
+        sK, sX = vec3(0.0), mat3(0.0)  # a wholly wet body: its sums of A c x n and of n x Q
         adr = body_tri[b, 0]
         end = adr + body_tri[b, 1]
-        # a body whose corners' sphere is clear of the surface has no triangle cut: wholly wet, its
-        # pressure integrals are its summed rows (exactly what pass 1 would add up); either way only
-        # the drag is per triangle
+        # a body whose corners' sphere or box is clear of the surface has no triangle cut: wholly
+        # wet, its pressure integrals are its summed rows (what func_cut_body would add up); either
+        # way only the drag is per triangle. rb bounds how far a corner's depth is from dcb
         cb = vec3(body_fl[b, BFL_CENTER], body_fl[b, BFL_CENTER + 1], body_fl[b, BFL_CENTER + 2])
         dcb = L - r3.dot(cb)
-        rb = 1.01 * body_fl[b, BFL_RADIUS]
+        hb = vec3(body_fl[b, BFL_HALF], body_fl[b, BFL_HALF + 1], body_fl[b, BFL_HALF + 2])
+        rb = 1.01 * ti.min(body_fl[b, BFL_RADIUS], ti.abs(r3).dot(hb))
         if dcb > rb:
             for i in ti.static(range(3)):
                 sK[i] = body_fl[b, BFL_AREA_MOMENT + i]
@@ -265,7 +220,7 @@ def func_fluid(w, h, body_i: ti.template(), body_f: ti.template(), world_f: ti.t
                 fa, ma = func_drag_sweep(adr, end, tri, om_b, va_b, kd_a, kf_a, 0.0)
         else:
             func_cut_body(w, adr, end, L, r3, tri, om_b, vw_b, va_b, kd_w, kf_w, lin, kd_a, kf_a,
-                          sF, sM, sK, sX, fw, mw, fa, ma, ncut)
+                          sF, sM, fw, mw, fa, ma, ncut)
         sM += L * sK + sX @ r3  # int d p x n dA = L A c x n + (n x Q) r3 for d = L - r3.p
         # about the centre of mass (ipos from the body origin) and capped, still in the body frame
         # (the cap depends only on norms and projections), then into the world once
