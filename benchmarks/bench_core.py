@@ -4,10 +4,13 @@ Prints one JSON object: dog-steps per second for tiphys at several n_worlds, for
 ``rollout`` with the same number of threads, and their ratio at each size.
 
     python -m benchmarks.bench_core [--worlds 1,64,256,1024] [--steps 500] [--threads 2] [--model FILE]
-                                    [--iterations N]
+                                    [--iterations N] [--rounds R]
 
 ``--iterations`` sets tiphys's PGS iterations (default: the engine's 30; the dog evolves with 10,
-dog.worlds.DOG_SOLVER); MuJoCo keeps the file's solver settings.
+dog.worlds.DOG_SOLVER); MuJoCo keeps the file's solver settings. ``--rounds R`` alternates the two
+engines R times at each size (on a shared machine one pair of runs can be 40% off): the rates are
+then each engine's best, the ratio theirs, and ``ratio_median_of_rounds`` the median of the R
+same-round ratios.
 """
 
 from __future__ import annotations
@@ -89,21 +92,30 @@ def main(argv=None):
     ap.add_argument("--arch", default="cpu")
     ap.add_argument("--model", default=DEFAULT_MODEL)
     ap.add_argument("--iterations", type=int, default=None, help="tiphys PGS iterations (default: the engine's)")
+    ap.add_argument("--rounds", type=int, default=1, help="alternate the two engines this many times")
     a = ap.parse_args(argv)
     with stdout_to_stderr():
         arch = tiphys.init(a.arch, threads=a.threads)
     out = {"benchmark": "land quadruped", "model": os.path.basename(a.model), "arch": arch,
            "threads": a.threads, "steps": a.steps, "tiphys_iterations": a.iterations, "results": []}
+    out["rounds"] = a.rounds
     for n in (int(x) for x in a.worlds.split(",")):
-        tp, failed = bench_tiphys(a.model, n, a.steps, iterations=a.iterations)
-        try:
-            mj = bench_mujoco(a.model, n, a.steps, a.threads)
-        except ImportError:
-            mj = None
-        out["results"].append({"n_worlds": n, "tiphys_steps_per_s": round(tp), "tiphys_failed": failed,
-                               "mujoco_steps_per_s": None if mj is None else round(mj),
-                               "ratio_tiphys_over_mujoco": None if mj is None else round(tp / mj, 3)})
-        print(json.dumps(out["results"][-1]), file=sys.stderr)
+        tps, mjs = [], []
+        for _ in range(max(a.rounds, 1)):
+            tp, failed = bench_tiphys(a.model, n, a.steps, iterations=a.iterations)
+            tps.append(tp)
+            try:
+                mjs.append(bench_mujoco(a.model, n, a.steps, a.threads))
+            except ImportError:
+                pass
+        tp, mj = max(tps), max(mjs) if mjs else None
+        row = {"n_worlds": n, "tiphys_steps_per_s": round(tp), "tiphys_failed": failed,
+               "mujoco_steps_per_s": None if mj is None else round(mj),
+               "ratio_tiphys_over_mujoco": None if mj is None else round(tp / mj, 3)}
+        if mj is not None and a.rounds > 1:
+            row["ratio_median_of_rounds"] = round(float(np.median(np.array(tps) / np.array(mjs))), 3)
+        out["results"].append(row)
+        print(json.dumps(row), file=sys.stderr)
     print(json.dumps(out, indent=1))
 
 

@@ -8,9 +8,12 @@ JSON: dog-steps/s and triangles/s for tiphys, dog-steps/s for each MuJoCo settin
 to MuJoCo's fastest.
 
     python -m benchmarks.bench_water [--worlds 64,256] [--steps 300] [--threads 2] [--resolution 1]
-                                     [--iterations 30]
+                                     [--iterations 30] [--rounds R]
 
 ``--iterations``: tiphys's PGS iterations (the engine's default 30; the dog evolves with 10).
+``--rounds R``: tiphys and the four MuJoCo settings alternated R times at each size; the rates are
+then each one's best, and ``ratio_median_of_rounds`` the median over rounds of tiphys's rate over
+the fastest MuJoCo setting of the same round.
 """
 
 from __future__ import annotations
@@ -19,6 +22,8 @@ import argparse
 import json
 import sys
 import time
+
+import numpy as np
 
 from benchmarks.bench_core import DEFAULT_MODEL, bench_mujoco, controls
 from evolution.quiet import stdout_to_stderr
@@ -63,6 +68,7 @@ def main(argv=None):
     ap.add_argument("--iterations", type=int, default=30)
     ap.add_argument("--arch", default="cpu")
     ap.add_argument("--model", default=DEFAULT_MODEL)
+    ap.add_argument("--rounds", type=int, default=1, help="alternate the engines this many times")
     a = ap.parse_args(argv)
     with stdout_to_stderr():
         arch = tiphys.init(a.arch, threads=a.threads)
@@ -74,19 +80,30 @@ def main(argv=None):
                        "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST}
     except ImportError:
         integrators = {}
+    out["rounds"] = a.rounds
     for n in (int(x) for x in a.worlds.split(",")):
-        tp, ntri, frac = bench_tiphys(a.model, n, a.steps, a.resolution, iterations=a.iterations)
+        tps, mj, ratios = [], {}, []
+        for _ in range(max(a.rounds, 1)):
+            tp, ntri, frac = bench_tiphys(a.model, n, a.steps, a.resolution, iterations=a.iterations)
+            tps.append(tp)
+            fastest = 0.0
+            for shape in ("inertia_box", "ellipsoid"):
+                xml = mujoco_variant(a.model, shape == "ellipsoid")
+                for name, integ in integrators.items():
+                    s = bench_mujoco(None, n, a.steps, a.threads, xml=xml, integrator=integ)
+                    key = f"mujoco_{shape}_{name}_steps_per_s"
+                    mj[key] = max(mj.get(key, 0.0), s)
+                    fastest = max(fastest, s)
+            if fastest:
+                ratios.append(tp / fastest)
+        tp = max(tps)
         row = {"n_worlds": n, "triangles_per_dog": ntri, "tiphys_steps_per_s": round(tp),
-               "tiphys_triangles_per_s": round(tp * ntri), "mean_submerged_fraction": round(frac, 3)}
-        best = 0.0
-        for shape in ("inertia_box", "ellipsoid"):
-            xml = mujoco_variant(a.model, shape == "ellipsoid")
-            for name, integ in integrators.items():
-                s = bench_mujoco(None, n, a.steps, a.threads, xml=xml, integrator=integ)
-                row[f"mujoco_{shape}_{name}_steps_per_s"] = round(s)
-                best = max(best, s)
-        if best:
-            row["ratio_tiphys_over_fastest_mujoco"] = round(tp / best, 3)
+               "tiphys_triangles_per_s": round(tp * ntri), "mean_submerged_fraction": round(frac, 3),
+               **{k: round(v) for k, v in mj.items()}}
+        if mj:
+            row["ratio_tiphys_over_fastest_mujoco"] = round(tp / max(mj.values()), 3)
+            if a.rounds > 1:
+                row["ratio_median_of_rounds"] = round(float(np.median(ratios)), 3)
         out["results"].append(row)
         print(json.dumps(row), file=sys.stderr)
     print(json.dumps(out, indent=1))
