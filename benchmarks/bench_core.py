@@ -97,8 +97,8 @@ def main(argv=None):
     with stdout_to_stderr():
         arch = tiphys.init(a.arch, threads=a.threads)
     out = {"benchmark": "land quadruped", "model": os.path.basename(a.model), "arch": arch,
-           "threads": a.threads, "steps": a.steps, "tiphys_iterations": a.iterations, "results": []}
-    out["rounds"] = a.rounds
+           "threads": a.threads, "steps": a.steps, "tiphys_iterations": a.iterations, "rounds": a.rounds,
+           "results": []}
     for n in (int(x) for x in a.worlds.split(",")):
         tps, mjs = [], []
         for _ in range(max(a.rounds, 1)):

@@ -73,22 +73,21 @@ def main(argv=None):
     with stdout_to_stderr():
         arch = tiphys.init(a.arch, threads=a.threads)
     out = {"benchmark": "water quadruped", "arch": arch, "threads": a.threads, "steps": a.steps,
-           "tiphys_iterations": a.iterations, "results": []}
+           "tiphys_iterations": a.iterations, "rounds": a.rounds, "results": []}
     try:
         import mujoco
         integrators = {"euler": mujoco.mjtIntegrator.mjINT_EULER,
                        "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST}
     except ImportError:
         integrators = {}
-    out["rounds"] = a.rounds
+    xmls = {shape: mujoco_variant(a.model, shape == "ellipsoid") for shape in ("inertia_box", "ellipsoid")}
     for n in (int(x) for x in a.worlds.split(",")):
         tps, mj, ratios = [], {}, []
         for _ in range(max(a.rounds, 1)):
             tp, ntri, frac = bench_tiphys(a.model, n, a.steps, a.resolution, iterations=a.iterations)
             tps.append(tp)
             fastest = 0.0
-            for shape in ("inertia_box", "ellipsoid"):
-                xml = mujoco_variant(a.model, shape == "ellipsoid")
+            for shape, xml in xmls.items():
                 for name, integ in integrators.items():
                     s = bench_mujoco(None, n, a.steps, a.threads, xml=xml, integrator=integ)
                     key = f"mujoco_{shape}_{name}_steps_per_s"

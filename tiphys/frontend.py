@@ -1,9 +1,9 @@
-"""Start-up: two costs of Taichi 1.7's Python frontend that every process pays, removed.
+"""Start-up: costs of Taichi 1.7's Python frontend that every process pays, removed.
 
 Even with the offline cache warm, Taichi turns each kernel's Python source into its IR again in
 every new process (the cache is looked up by that IR), inlining every ``ti.func`` at each call
-site. For the step kernel that is ~850 call sites and ~60,000 AST nodes, and two things there
-cost more than the translation itself:
+site. For the step kernel that is ~850 call sites and ~60,000 AST nodes, and these cost more
+than the translation itself:
 
 - each inlined call re-reads its function's source through ``inspect`` (module lookup, file
   read, tokenizing): here the lines are kept per function, as nothing changes them within a
@@ -35,7 +35,7 @@ _done = False
 
 
 def install() -> bool:
-    """Apply both once per process; returns whether they are in place."""
+    """Apply all of them once per process; returns whether they are in place."""
     global _done
     if _done:
         return True

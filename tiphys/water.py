@@ -179,12 +179,13 @@ def body_rows(rows: np.ndarray, body_tri: np.ndarray) -> np.ndarray:
             continue
         r = rows[adr:adr + num]
         p = r[:, TRI_VERTS:TRI_VERTS + 9].reshape(-1, 3)
-        center = 0.5 * (p.min(axis=0) + p.max(axis=0))
+        lo, hi = p.min(axis=0), p.max(axis=0)
+        center = 0.5 * (lo + hi)
         A, n, c = r[:, TRI_AREA], r[:, TRI_NORMAL:TRI_NORMAL + 3], r[:, TRI_CENTROID:TRI_CENTROID + 3]
         out[b, BFL_CENTER:BFL_CENTER + 3] = center
         # a little over, as for a triangle: float32 corners must stay inside
         out[b, BFL_RADIUS] = np.linalg.norm(p - center, axis=1).max() * (1.0 + 1e-4) + 1e-7
-        out[b, BFL_HALF:BFL_HALF + 3] = 0.5 * (p.max(axis=0) - p.min(axis=0)) * (1.0 + 1e-4) + 1e-7
+        out[b, BFL_HALF:BFL_HALF + 3] = 0.5 * (hi - lo) * (1.0 + 1e-4) + 1e-7
         out[b, BFL_AN:BFL_AN + 3] = (A[:, None] * n).sum(axis=0)
         out[b, BFL_ANC:BFL_ANC + 9] = np.einsum("t,ti,tj->ij", A, n, c).reshape(9)
         out[b, BFL_AREA_MOMENT:BFL_AREA_MOMENT + 3] = r[:, TRI_AREA_MOMENT:TRI_AREA_MOMENT + 3].sum(axis=0)
