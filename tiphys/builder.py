@@ -14,9 +14,12 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
+
+if TYPE_CHECKING:
+    import trimesh  # only meshes need it: importing it takes longer than the rest of tiphys
 
 from . import geometry as geo
 from .layout import (

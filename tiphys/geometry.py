@@ -7,11 +7,14 @@ ellipsoid (semi-axes). Capsule and cylinder axes are the geom's local z.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 
 from .layout import GEOM_BOX, GEOM_CAPSULE, GEOM_CYLINDER, GEOM_ELLIPSOID, GEOM_MESH, GEOM_SPHERE
+
+if TYPE_CHECKING:
+    import trimesh
 
 
 class GeometryError(ValueError):
@@ -87,6 +90,8 @@ def primitive_mesh(gtype: int, size, resolution: int = 1) -> trimesh.Trimesh:
     ``resolution`` 1 is coarse (an icosphere of 80 faces, a capsule of 64, a cylinder of 32); each
     step up refines it.
     """
+    import trimesh  # on first use: a model of primitives on land never needs it
+
     s = np.asarray(size, float)
     res = max(int(resolution), 1)
     if gtype == GEOM_SPHERE:
@@ -130,6 +135,8 @@ def convex_hull_vertices(mesh: trimesh.Trimesh, max_vertices: int = 64) -> np.nd
     hv = np.asarray(mesh.convex_hull.vertices, float)
     if len(hv) <= max_vertices:
         return hv
+    import trimesh
+
     dirs = trimesh.creation.icosphere(subdivisions=3).vertices
     keep = np.unique(np.argmax(dirs @ hv.T, axis=1))
     if len(keep) > max_vertices:

@@ -18,7 +18,6 @@ import xml.etree.ElementTree as ET
 from xml.parsers import expat
 
 import numpy as np
-import trimesh
 
 from .builder import ModelBuilder, ModelError
 from .rotations import axis_angle_quat, euler_quat, quat_mul, quat_normalize, zaxis_quat
@@ -240,6 +239,8 @@ class _Loader:
             path = os.path.join(self.meshdir, f)
             if not os.path.isfile(path):
                 raise self.err(child, f"mesh file {path} not found")
+            import trimesh  # here: a file without meshes is read without it
+
             try:
                 mesh = trimesh.load(path, force="mesh", process=True)
             except Exception as e:  # noqa: BLE001 - trimesh raises many types

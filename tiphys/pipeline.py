@@ -4,8 +4,10 @@ One fused kernel advances every world by ``nsteps`` steps: the world index is th
 parallel loop, so each world's working set stays in cache through all stages and the launch
 cost is paid once per call, not once per stage. Each stage is a ``func_*`` in ``tiphys/kernels``.
 ``opt_f`` = (h, margin, angle_margin, erp, slop, warmstart, max_speed, max_push, PGS tolerance); ``opt_i`` =
-(PGS iterations, fixed-point sweeps of the symplectic step, water on). ``maxv`` (a template: one
-compilation per value) sizes the thread-local arrays that hold a world's hot vectors (velocity,
+(PGS iterations, fixed-point sweeps of the symplectic step, water on). ``water`` (a template) compiles
+the fluid stage in or out: a simulator without water loads a fifth less code at start-up (the
+fluid is most of what LLVM compiles again from Taichi's cache in every process). ``maxv`` (a
+template: one compilation per value) sizes the thread-local arrays that hold a world's hot vectors (velocity,
 constraint rows being built, tree solves): at least nv and nbody; ``maxg`` those of the geoms'
 bounding spheres (at least ngeom). See Simulator.
 """
@@ -31,7 +33,8 @@ nd = ti.types.ndarray()
 
 
 @ti.kernel
-def kernel_step(nsteps: int, spread: int, maxv: ti.template(), maxg: ti.template(), opt_f: nd, opt_i: nd,
+def kernel_step(nsteps: int, spread: int, maxv: ti.template(), maxg: ti.template(), water: ti.template(),
+                opt_f: nd, opt_i: nd,
                 body_i: nd, body_f: nd, jnt_i: nd, jnt_f: nd, dof_i: nd, dof_f: nd, geom_i: nd, geom_f: nd,
                 hull: nd, pair_i: nd, act_i: nd, act_f: nd, world_f: nd, act_w: nd,
                 qpos: nd, qvel: nd, mom: nd, momvalid: nd, ctrl: nd, qfrc_applied: nd, xfrc: nd, failed: nd,
@@ -54,9 +57,10 @@ def kernel_step(nsteps: int, spread: int, maxv: ti.template(), maxg: ti.template
                     # kinematics: body poses, dof axes, body velocities
                     func_kinematics(w, body_i, body_f, jnt_i, jnt_f, qpos, qvel, xpos, xquat, xmat, xipos, cdof, cvel)
                     # fluid: buoyancy and drag on every surface triangle (when there is water)
-                    if opt_i[2] != 0:
-                        func_fluid(w, h, body_i, body_f, world_f, xpos, xmat, cvel, tri, body_tri, body_fl,
-                                   fluid_f, xfrc_fluid, subvol, ncut)
+                    if ti.static(water):
+                        if opt_i[2] != 0:
+                                func_fluid(w, h, body_i, body_f, world_f, xpos, xmat, cvel, tri, body_tri, body_fl,
+                                       fluid_f, xfrc_fluid, subvol, ncut)
                     # inertia: body and composite inertias, the momentum if unknown
                     func_body_inertias(w, body_i, body_f, world_f, xipos, xmat, binert, crb)
                     if momvalid[w] == 0:

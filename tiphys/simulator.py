@@ -551,7 +551,7 @@ class Simulator:
         if self._step_launch is None:
             m, s = self._m, self._s
             self._step_launch = BoundKernel(kernel_step, (
-                n, self._spread, self._maxv, self._maxg, self._opt_f, self._opt_i,
+                n, self._spread, self._maxv, self._maxg, self.water is not None, self._opt_f, self._opt_i,
                 m["body_i"], m["body_f"], m["jnt_i"], m["jnt_f"], m["dof_i"], m["dof_f"], m["geom_i"],
                 m["geom_f"], m["hull"], m["pair_i"], m["act_i"], m["act_f"], s["world_f"], s["act_w"],
                 s["qpos"], s["qvel"], s["mom"], s["momvalid"], s["ctrl"], s["qfrc_applied"], s["xfrc"],
