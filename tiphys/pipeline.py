@@ -98,14 +98,6 @@ def kernel_step(nsteps: int, spread: int, maxv: ti.template(), maxg: ti.template
 
 
 @ti.kernel
-def kernel_forward(body_i: nd, body_f: nd, jnt_i: nd, jnt_f: nd, qpos: nd, qvel: nd, xpos: nd, xquat: nd,
-                   xmat: nd, xipos: nd, cdof: nd, cvel: nd):
-    """Kinematics only: body poses and velocities for the current qpos, qvel."""
-    for w in range(qpos.shape[0]):
-        func_kinematics(w, body_i, body_f, jnt_i, jnt_f, qpos, qvel, xpos, xquat, xmat, xipos, cdof, cvel)
-
-
-@ti.kernel
 def kernel_wet(body_i: nd, xpos: nd, xmat: nd, tri: nd, body_tri: nd, fluid_f: nd, wet: nd):
     """Which surface triangles are at least partly under water, for the current poses."""
     for w in range(xpos.shape[0]):

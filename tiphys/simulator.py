@@ -15,7 +15,7 @@ from . import layout as L
 from .config import SolverOptions
 from .launch import BoundKernel
 from .model import Model
-from .pipeline import kernel_forward, kernel_step, kernel_wet
+from .pipeline import kernel_step, kernel_wet
 from .water import (
     FL_AIR_RHO,
     FL_BUOY,
@@ -534,10 +534,11 @@ class Simulator:
 
     # ---- stepping -----------------------------------------------------------------------
     def forward(self) -> None:
-        """Recompute body poses and velocities from qpos and qvel."""
-        m, s = self._m, self._s
-        kernel_forward(m["body_i"], m["body_f"], m["jnt_i"], m["jnt_f"], s["qpos"], s["qvel"], s["xpos"],
-                       s["xquat"], s["xmat"], s["xipos"], s["cdof"], s["cvel"])
+        """Recompute body poses and velocities from qpos and qvel.
+
+        The step kernel with no step: its last stage is this kinematics, so a process loads one
+        kernel from Taichi's cache, not two (each costs LLVM's work again at start-up)."""
+        self._launch_step(0)
 
     def compile(self) -> None:
         """Compile (or load from Taichi's cache) the step kernel now, without changing the state."""
@@ -548,6 +549,11 @@ class Simulator:
         n = int(n)
         if n < 0:
             raise ValueError(f"step: n must be non-negative, got {n}")
+        self._launch_step(n)
+        self._time += n * self.timestep
+
+    def _launch_step(self, n: int) -> None:
+        """kernel_step for n steps, then the kinematics of the final state."""
         if self._step_launch is None:
             m, s = self._m, self._s
             self._step_launch = BoundKernel(kernel_step, (
@@ -562,4 +568,3 @@ class Simulator:
                 s["fluid_f"], s["xfrc_fluid"], s["subvol"], s["ncut"]))
         # the arrays are allocated once, so the launch is bound to them once (tiphys.launch)
         self._step_launch(n)
-        self._time += n * self.timestep
