@@ -52,10 +52,13 @@ def kernel_step(nsteps: int, spread: int, maxv: ti.template(), maxg: ti.template
         if t % spread == 0:
             w = t // spread
             nv = qvel.shape[1]
-            for _ in range(nsteps):
-                if failed[w] == 0:
-                    # kinematics: body poses, dof axes, body velocities
+            for k in range(nsteps + 1):
+                # kinematics: body poses, dof axes, body velocities; after the last step those of
+                # the final state, for sensors and the numpy API (one loop, so that the kernel
+                # holds one copy of it: it is the largest stage that LLVM compiles at start-up)
+                if k == nsteps or failed[w] == 0:
                     func_kinematics(w, body_i, body_f, jnt_i, jnt_f, qpos, qvel, xpos, xquat, xmat, xipos, cdof, cvel)
+                if k < nsteps and failed[w] == 0:
                     # fluid: buoyancy and drag on every surface triangle (when there is water)
                     if ti.static(water):
                         if opt_i[2] != 0:
@@ -93,8 +96,6 @@ def kernel_step(nsteps: int, spread: int, maxv: ti.template(), maxg: ti.template
                         func_integrate(w, h, jnt_i, qpos, qvel, vnew)
                     else:
                         failed[w] = 1
-            # poses and velocities of the final state, for sensors and the numpy API
-            func_kinematics(w, body_i, body_f, jnt_i, jnt_f, qpos, qvel, xpos, xquat, xmat, xipos, cdof, cvel)
 
 
 @ti.kernel
