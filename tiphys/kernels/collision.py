@@ -187,25 +187,30 @@ def func_slot(kind, k, g2, p1, R1, s1, p2, R2, s2, geom_i: ti.template(), hull: 
     elif kind == PAIR_SPHERE_CAPSULE:
         c = func_closest_on_segment(p2 - ax2 * s2[1], p2 + ax2 * s2[1], p1)
         sep, point, n = func_sphere_sphere(p1, s1[0], c, s2[0])
-    elif kind == PAIR_BOX_SPHERE or kind == PAIR_BOX_CAPSULE:
-        c = p2
+    elif kind == PAIR_BOX_SPHERE or kind == PAIR_BOX_CAPSULE or kind == PAIR_BOX_BOX:
+        # one point against one box, through one copy of func_box_point (the kernel's code size is
+        # what start-up pays for): a sphere's centre or a capsule's end against box 1, or a corner
+        # of one box against the other (box 2's corners first, then box 1's)
+        bp, bR, bs = p1, R1, s1
+        q = p2
         if kind == PAIR_BOX_CAPSULE:
-            c = p2 + ax2 * s2[1] * (k - 1.0)
-        d, nn, q = func_box_point(p1, R1, s1, c)
-        sep = d - s2[0]
-        n = nn
-        point = q + n * 0.5 * sep
-    elif kind == PAIR_BOX_BOX:
-        kk = k % 8
-        if k < 8:  # corner of box 2 against box 1
-            corner = vec3(s2[0] if (kk & 1) else -s2[0], s2[1] if (kk & 2) else -s2[1],
-                          s2[2] if (kk & 4) else -s2[2])
-            sep, n, point = func_box_point(p1, R1, s1, p2 + R2 @ corner)
-        else:  # corner of box 1 against box 2: flip the normal to keep it from geom1 to geom2
-            corner = vec3(s1[0] if (kk & 1) else -s1[0], s1[1] if (kk & 2) else -s1[1],
-                          s1[2] if (kk & 4) else -s1[2])
-            sep, n, point = func_box_point(p2, R2, s2, p1 + R1 @ corner)
-            n = -n
+            q = p2 + ax2 * s2[1] * (k - 1.0)
+        elif kind == PAIR_BOX_BOX:
+            kk = k % 8
+            cp, cR, cs = p2, R2, s2
+            if k >= 8:
+                bp, bR, bs = p2, R2, s2
+                cp, cR, cs = p1, R1, s1
+            corner = vec3(cs[0] if (kk & 1) else -cs[0], cs[1] if (kk & 2) else -cs[1],
+                          cs[2] if (kk & 4) else -cs[2])
+            q = cp + cR @ corner
+        d, nn, qs = func_box_point(bp, bR, bs, q)
+        sep, n, point = d, nn, qs
+        if kind != PAIR_BOX_BOX:  # a sphere: its surface is s2[0] closer, the point half-way
+            sep = d - s2[0]
+            point = qs + nn * 0.5 * sep
+        elif k >= 8:  # box 1's corner against box 2: the normal flipped to go from geom1 to geom2
+            n = -nn
     return sep, point, n
 
 
