@@ -7,6 +7,7 @@ front and rear torso) at ``leg_root_height + 0.03`` above the ground.
 
 from __future__ import annotations
 
+import functools
 import warnings
 
 import numpy as np
@@ -19,8 +20,10 @@ FUR = (0.78, 0.55, 0.32, 1.0)
 DARK = (0.35, 0.22, 0.14, 1.0)
 
 
+@functools.cache
 def torso_scale(s: DogShape) -> float:
-    """Factor on both torso radii that gives the dog the report's mass at the report's density."""
+    """Factor on both torso radii that gives the dog the report's mass at the report's density
+    (kept per shape: the bisection builds the dog 50 times, a tenth of a second per process)."""
     lo, hi = 0.2, 3.0
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
