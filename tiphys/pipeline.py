@@ -5,10 +5,10 @@ parallel loop, so each world's working set stays in cache through all stages and
 cost is paid once per call, not once per stage. Each stage is a ``func_*`` in ``tiphys/kernels``.
 ``opt_f`` = (h, margin, angle_margin, erp, slop, warmstart, max_speed, max_push, PGS tolerance); ``opt_i`` =
 (PGS iterations, fixed-point sweeps of the symplectic step, water on). ``water`` (a template) compiles
-the fluid stage in or out: a simulator without water loads a fifth less code at start-up (the
-fluid is most of what LLVM compiles again from Taichi's cache in every process). ``maxv`` (a
-template: one compilation per value) sizes the thread-local arrays that hold a world's hot vectors (velocity,
-constraint rows being built, tree solves): at least nv and nbody; ``maxg`` those of the geoms'
+the fluid stage in or out: it is about a fifth of the code that LLVM compiles again from Taichi's
+cache in every process, which a simulator without water then does not wait for at start-up.
+``maxv`` (a template: one compilation per value) sizes the thread-local arrays that hold a world's
+hot vectors (velocity, constraint rows being built, tree solves): at least nv and nbody; ``maxg`` those of the geoms'
 bounding spheres (at least ngeom). See Simulator.
 """
 
@@ -55,14 +55,15 @@ def kernel_step(nsteps: int, spread: int, maxv: ti.template(), maxg: ti.template
             for k in range(nsteps + 1):
                 # kinematics: body poses, dof axes, body velocities; after the last step those of
                 # the final state, for sensors and the numpy API (one loop, so that the kernel
-                # holds one copy of it: it is the largest stage that LLVM compiles at start-up)
+                # holds one copy of it: with the detection, the largest stage LLVM compiles at
+                # start-up)
                 if k == nsteps or failed[w] == 0:
                     func_kinematics(w, body_i, body_f, jnt_i, jnt_f, qpos, qvel, xpos, xquat, xmat, xipos, cdof, cvel)
                 if k < nsteps and failed[w] == 0:
                     # fluid: buoyancy and drag on every surface triangle (when there is water)
                     if ti.static(water):
                         if opt_i[2] != 0:
-                                func_fluid(w, h, body_i, body_f, world_f, xpos, xmat, cvel, tri, body_tri, body_fl,
+                            func_fluid(w, h, body_i, body_f, world_f, xpos, xmat, cvel, tri, body_tri, body_fl,
                                        fluid_f, xfrc_fluid, subvol, ncut)
                     # inertia: body and composite inertias, the momentum if unknown
                     func_body_inertias(w, body_i, body_f, world_f, xipos, xmat, binert, crb)
