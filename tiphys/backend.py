@@ -20,6 +20,33 @@ _ARCHS = ("cpu", "gpu", "cuda", "vulkan")
 _state: dict = {"key": None, "arch": None, "real": None}
 
 
+# Taichi's offline cache holds 100 MB by default and, once over, drops the least recently used
+# quarter: a step kernel is about 4 MB (one per model size class, with and without water), and the
+# development machine's cache reached the cap; a dropped step kernel costs a minute or more of
+# compilation at the next start. Entries are found the same way whatever the cap.
+CACHE_BYTES = 1 << 30
+
+
+def _driver_present(name: str) -> bool:
+    """Whether the system has the library a backend needs: the CUDA driver (libcuda) or a Vulkan
+    loader (libvulkan). Without it Taichi's probe fails, and the process then sometimes died with
+    a segmentation fault at exit, after a normal end (native teardown): 2-3 of 30 runs here after
+    the Vulkan probe, 1 of 60 after the CUDA one alone. Opened by the names Taichi's own loaders
+    open; on other systems than Linux Taichi is left to probe."""
+    import ctypes
+    import sys
+
+    if not sys.platform.startswith("linux"):
+        return True
+    for lib in {"cuda": ("libcuda.so", "libcuda.so.1"), "vulkan": ("libvulkan.so.1", "libvulkan.so")}[name]:
+        try:
+            ctypes.CDLL(lib)
+            return True
+        except OSError:
+            pass
+    return False
+
+
 def _try_init(arch, **kw) -> bool:
     try:
         ti.init(arch=arch, enable_fallback=False, **kw)
@@ -44,7 +71,7 @@ def init(arch: str = "cpu", precision: str = "f32", threads: int | None = None,
     if _state["key"] == key:
         return _state["arch"]
     real = ti.f32 if precision == "f32" else ti.f64
-    kw = dict(default_fp=real, debug=debug, offline_cache=True,
+    kw = dict(default_fp=real, debug=debug, offline_cache=True, offline_cache_max_size_of_files=CACHE_BYTES,
               log_level=ti.WARN if quiet else ti.INFO)
     cpu_kw = dict(kw, cpu_max_num_threads=threads or os.cpu_count() or 1)
     used = None
@@ -55,6 +82,8 @@ def init(arch: str = "cpu", precision: str = "f32", threads: int | None = None,
         order = {"gpu": [("cuda", ti.cuda), ("vulkan", ti.vulkan)],
                  "cuda": [("cuda", ti.cuda)], "vulkan": [("vulkan", ti.vulkan)]}[arch]
         for name, a in order:
+            if not _driver_present(name):
+                continue  # cannot work, and Taichi's failed probe can crash the interpreter at exit
             if _try_init(a, **kw):
                 used = name
                 break

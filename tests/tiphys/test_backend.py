@@ -23,6 +23,23 @@ def test_gpu_request_falls_back_to_cpu_with_one_warning_line():
     assert (arch == "cpu") == (nwarn == "1")
 
 
+def test_gpu_backends_are_not_probed_without_their_driver():
+    """With neither libcuda nor libvulkan on the system, init("gpu") never asks Taichi for CUDA or
+    Vulkan (a failed probe made some of those processes crash at exit) and runs on the CPU."""
+    code = ("import warnings, tiphys.backend as b\n"
+            "tried = []\n"
+            "real = b._try_init\n"
+            "b._try_init = lambda arch, **kw: tried.append(str(arch)) or real(arch, **kw)\n"
+            "b._driver_present = lambda name: False\n"
+            "with warnings.catch_warnings():\n"
+            "    warnings.simplefilter('ignore')\n"
+            "    arch = b.init('gpu')\n"
+            "print(arch, len(tried))\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split()[-2:] == ["cpu", "0"]
+
+
 def test_unknown_arch_and_precision_are_refused():
     """An unknown backend or precision is a ValueError naming the choices."""
     with pytest.raises(ValueError, match="cpu, gpu, cuda, vulkan"):

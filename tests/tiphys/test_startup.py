@@ -19,3 +19,12 @@ def test_a_model_of_primitives_on_land_needs_no_mesh_library():
     nor scipy: together they took longer to import than Taichi (0.42 s of a 0.64 s import here)."""
     out = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True, check=True)
     assert out.stdout.strip().splitlines()[-1] == "[]"
+
+
+def test_taichi_keeps_a_gigabyte_of_compiled_kernels():
+    """The offline cache's cap is raised from Taichi's 100 MB (about 25 step kernels) to 1 GB, so a
+    warm step kernel is not dropped by Taichi's cleaning and compiled again for a minute."""
+    code = ("import tiphys\nfrom taichi.lang import impl\ntiphys.init('cpu', threads=1)\n"
+            "print(impl.current_cfg().offline_cache_max_size_of_files)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert int(out.stdout.strip().splitlines()[-1]) == 1 << 30
