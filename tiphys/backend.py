@@ -7,7 +7,9 @@ invalid, which is Taichi's rule, not ours).
 
 from __future__ import annotations
 
+import ctypes
 import os
+import sys
 import warnings
 
 import taichi as ti
@@ -33,9 +35,6 @@ def _driver_present(name: str) -> bool:
     a segmentation fault at exit, after a normal end (native teardown): 2-3 of 30 runs here after
     the Vulkan probe, 1 of 60 after the CUDA one alone. Opened by the names Taichi's own loaders
     open; on other systems than Linux Taichi is left to probe."""
-    import ctypes
-    import sys
-
     if not sys.platform.startswith("linux"):
         return True
     for lib in {"cuda": ("libcuda.so", "libcuda.so.1"), "vulkan": ("libvulkan.so.1", "libvulkan.so")}[name]:

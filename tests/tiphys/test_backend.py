@@ -1,11 +1,10 @@
 """Backend selection: gpu falls back cleanly, bad names are refused, init is idempotent."""
 
-import subprocess
-import sys
-
 import pytest
 
 import tiphys
+
+from .child import run_python
 
 
 def test_gpu_request_falls_back_to_cpu_with_one_warning_line():
@@ -16,9 +15,7 @@ def test_gpu_request_falls_back_to_cpu_with_one_warning_line():
             "    warnings.simplefilter('always')\n"
             "    arch = tiphys.init('gpu')\n"
             "print(arch, len([x for x in w if 'no gpu backend' in str(x.message)]))\n")
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stderr
-    arch, nwarn = r.stdout.split()[-2:]
+    arch, nwarn = run_python(code).split()[-2:]
     assert arch in ("cpu", "cuda", "vulkan")
     assert (arch == "cpu") == (nwarn == "1")
 
@@ -35,9 +32,7 @@ def test_gpu_backends_are_not_probed_without_their_driver():
             "    warnings.simplefilter('ignore')\n"
             "    arch = b.init('gpu')\n"
             "print(arch, len(tried))\n")
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stderr
-    assert r.stdout.split()[-2:] == ["cpu", "0"]
+    assert run_python(code).split()[-2:] == ["cpu", "0"]
 
 
 def test_unknown_arch_and_precision_are_refused():

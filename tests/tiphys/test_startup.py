@@ -1,7 +1,6 @@
 """What a process loads before its first step: only what its model needs."""
 
-import subprocess
-import sys
+from .child import run_python
 
 SCRIPT = """
 import sys, warnings
@@ -17,8 +16,7 @@ print(sorted(m for m in ("trimesh", "scipy") if m in sys.modules))
 def test_a_model_of_primitives_on_land_needs_no_mesh_library():
     """Building the dog (capsules and an ellipsoid, analytic mass properties) imports neither trimesh
     nor scipy: together they took longer to import than Taichi (0.42 s of a 0.64 s import here)."""
-    out = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True, check=True)
-    assert out.stdout.strip().splitlines()[-1] == "[]"
+    assert run_python(SCRIPT) == "[]"
 
 
 def test_taichi_keeps_a_gigabyte_of_compiled_kernels():
@@ -26,5 +24,4 @@ def test_taichi_keeps_a_gigabyte_of_compiled_kernels():
     warm step kernel is not dropped by Taichi's cleaning and compiled again for a minute."""
     code = ("import tiphys\nfrom taichi.lang import impl\ntiphys.init('cpu', threads=1)\n"
             "print(impl.current_cfg().offline_cache_max_size_of_files)\n")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert int(out.stdout.strip().splitlines()[-1]) == 1 << 30
+    assert int(run_python(code)) == 1 << 30
