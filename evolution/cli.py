@@ -562,10 +562,32 @@ def cmd_figures(a) -> int:
     return 0
 
 
+def cmd_compile(a) -> int:
+    """Compile the evaluation kernels into Taichi's cache ahead, several processes at once."""
+    import json
+    import os
+
+    from tqdm import tqdm
+
+    from evolution.precompile import evaluation_job, run_jobs
+
+    jobs = [evaluation_job(m, a.arch, a.precision, t) for t in (a.threads or [None]) for m in a.medium]
+    bar = tqdm(total=len(jobs), desc="compile", unit="job")
+
+    def progress(done, total, name):
+        bar.update(1)
+        tqdm.write(f"compiled: {name}", file=sys.stderr)
+
+    out = run_jobs(jobs, a.jobs or os.cpu_count() or 1, progress)
+    bar.close()
+    print(json.dumps(out))
+    return 0
+
+
 COMMANDS = {"demo": cmd_demo, "eval": cmd_eval, "replay": cmd_replay, "figures": cmd_figures, "compose": cmd_compose,
             "reproduce": cmd_reproduce, "ablate": cmd_ablate, "show": cmd_show,
             "export-mjcf": cmd_export_mjcf, "cpg": cmd_cpg, "tasks": cmd_tasks, "evolve": cmd_evolve,
-            "arbiter": cmd_arbiter, "tune": cmd_tune}
+            "arbiter": cmd_arbiter, "tune": cmd_tune, "compile": cmd_compile}
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -606,6 +628,14 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--ray-workers", type=int, help="number of Ray actors (default: cluster CPUs / --ray-threads)")
     v.add_argument("--ray-threads", type=int, default=1, help="CPU threads per Ray actor (default 1)")
     v.add_argument("--ray-gpus", type=float, default=0.0, help="GPUs per Ray actor, with --arch gpu (default 0)")
+    co = sub.add_parser("compile", help=cmd_compile.__doc__)
+    co.add_argument("--medium", nargs="+", default=["land", "water"], choices=["land", "water"])
+    co.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
+    co.add_argument("--precision", default="f32", choices=["f32", "f64"])
+    co.add_argument("--threads", type=int, action="append",
+                    help="CPU thread count to compile for (repeatable; default: all cores, as evolve; "
+                         "1 for Ray workers with --ray-threads 1)")
+    co.add_argument("--jobs", type=int, help="processes at once (default: the CPU count)")
     ev = sub.add_parser("eval", help=cmd_eval.__doc__)
     ev.add_argument("what", help="a run directory (with best.npz) or a shipped behaviour's name")
     ev.add_argument("--light", help="X,Y: one light at this place (m, x forward, y left of the start)")
