@@ -69,10 +69,10 @@ def run_jobs(jobs: list[Job], parallel: int = 2, progress=None, timeout_s: float
         while pending or running:
             while pending and len(running) < max(1, parallel):
                 i, job = pending.pop(0)
-                err = tempfile.TemporaryFile("w+")  # a file, not a pipe: a full pipe would stall the child
+                errf = tempfile.TemporaryFile("w+")  # a file, not a pipe: a full pipe would stall the child
                 p = subprocess.Popen([sys.executable, "-c", job.code], cwd=job.cwd, stdout=subprocess.DEVNULL,
-                                     stderr=err, text=True)
-                running[i] = (p, time.perf_counter(), err)
+                                     stderr=errf, text=True)
+                running[i] = (p, time.perf_counter(), errf)
             time.sleep(0.2)
             for i, (p, t0, errf) in list(running.items()):
                 waited = time.perf_counter() - t0
