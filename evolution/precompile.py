@@ -40,6 +40,8 @@ def evaluation_job(medium: str, arch: str = "cpu", precision: str = "f32", threa
     ``arch``, ``precision`` and ``threads`` (None: all cores, as ``dogevo evolve``)."""
     if medium not in MEDIUM_TASK:
         raise ValueError(f"precompile: medium must be one of {', '.join(MEDIUM_TASK)}, not {medium!r}")
+    if threads is not None and threads < 1:
+        raise ValueError(f"precompile: threads must be at least 1, not {threads}")
     code = f"""
 import dataclasses
 import numpy as np

@@ -35,10 +35,13 @@ def test_a_failing_job_is_named_with_its_error(tmp_path):
     assert not slow.exists()
 
 
-def test_evaluation_job_refuses_an_unknown_medium():
-    """The medium is land or water; anything else is a ValueError naming the choices."""
+def test_evaluation_job_refuses_an_unknown_medium_and_no_threads():
+    """The medium is land or water; anything else is a ValueError naming the choices. A thread
+    count below 1 is refused too (Taichi would take 0 as all cores, under another name)."""
     with pytest.raises(ValueError, match="land, water"):
         evaluation_job("air")
+    with pytest.raises(ValueError, match="at least 1"):
+        evaluation_job("land", threads=0)
 
 
 def test_compile_command_runs_an_evaluation_per_job():
