@@ -4,12 +4,12 @@
 
 On a fresh machine the suite otherwise compiles its step kernels one after another inside pytest,
 and its child interpreters (the command line, the examples, the determinism and precision
-checks) compile them again, since Taichi writes its cache only when a process ends: 15.6 min of a
-15.6-min CI run on 2 cores, against 4 min warm. The step kernel is compiled per compile
-configuration and template, and the suite uses six: land and water at the default thread count
-and at one thread (Ray workers, ``dogevo reproduce --part``, the determinism test), land in f64
-(the precision test), and land with more than 32 geoms (the broad-phase test). With a warm cache
-each job only loads its kernels (a few seconds).
+checks) compile them again, since Taichi writes its cache only when a process ends: `.ci/run`
+took 15.6 min on a fresh 2-core machine (5.5 min warm), and 10.1 min with this run first. The
+step kernel is compiled per compile configuration and template, and the suite uses six: land and
+water at the default thread count and at one thread (Ray workers, ``dogevo reproduce --part``,
+the determinism test), land in f64 (the precision test), and land with more than 32 geoms (the
+broad-phase test). With a warm cache each job only loads its kernels (a few seconds).
 """
 
 import os
