@@ -564,9 +564,6 @@ def cmd_figures(a) -> int:
 
 def cmd_compile(a) -> int:
     """Compile the evaluation kernels into Taichi's cache ahead, several processes at once."""
-    import json
-    import os
-
     from tqdm import tqdm
 
     from evolution.precompile import evaluation_job, run_jobs

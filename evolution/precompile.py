@@ -80,12 +80,9 @@ def run_jobs(jobs: list[Job], parallel: int = 2, progress=None, timeout_s: float
                 waited = time.perf_counter() - t0
                 if p.poll() is None and waited < timeout_s:
                     continue
-                del running[i]
-                if p.returncode is None:
-                    p.kill()
-                    p.wait()
-                    errf.close()
+                if p.returncode is None:  # timed out: the finally below stops it
                     raise RuntimeError(f"precompile: {jobs[i].name}: still running after {timeout_s:.0f} s")
+                del running[i]
                 errf.seek(0)
                 err = errf.read()
                 errf.close()

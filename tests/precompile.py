@@ -17,15 +17,14 @@ import sys
 import time
 
 from evolution.precompile import Job, evaluation_job, run_jobs
+from tests.tiphys.test_backends import scenario_code
 
 JOBS = [
     evaluation_job("water"),
     evaluation_job("water", threads=1),
     evaluation_job("land"),
     evaluation_job("land", threads=1),
-    Job("land cpu f64 (tests/tiphys/test_backends.py)",
-        "import sys, tiphys; tiphys.init('cpu', precision='f64'); sys.path.insert(0, 'tests/tiphys'); "
-        "from test_backends import scenario; scenario()"),
+    Job("land cpu f64 (tests/tiphys/test_backends.py)", scenario_code("cpu", "f64")),
     Job("land cpu f32, 64 geoms (tests/tiphys/test_contact.py)",
         "import tiphys; tiphys.init('cpu'); "
         "from tests.tiphys.test_contact import test_broad_phase_beyond_32_geoms as t; t()"),

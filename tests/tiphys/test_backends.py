@@ -30,11 +30,16 @@ def _agree(a, b):
     assert np.median(err) < MEDIAN_TOL and err.max() < WORST_TOL, f"per-world max |dqpos|: {np.round(err, 5)}"
 
 
+def scenario_code(arch, precision) -> str:
+    """Python source for a fresh interpreter at the repository root: ``q = scenario()`` on
+    ``arch`` in ``precision`` (also what tests/precompile.py compiles the f64 step kernel with)."""
+    return (f"import json, sys, tiphys; tiphys.init({arch!r}, precision={precision!r}); "
+            "sys.path.insert(0, 'tests/tiphys'); from test_backends import scenario; q = scenario(); ")
+
+
 def _in_subprocess(tmp_path, arch, precision):
     out = tmp_path / f"{arch}-{precision}.json"
-    code = (f"import json, sys, tiphys; tiphys.init({arch!r}, precision={precision!r}); "
-            "sys.path.insert(0, 'tests/tiphys'); from test_backends import scenario; "
-            f"json.dump(scenario().tolist(), open({str(out)!r}, 'w'))")
+    code = scenario_code(arch, precision) + f"json.dump(q.tolist(), open({str(out)!r}, 'w'))"
     r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=900)
     assert r.returncode == 0, r.stderr[-2000:]
     return np.array(json.load(open(out)))
