@@ -3,6 +3,7 @@
 One fused kernel advances every world by ``nsteps`` steps: the world index is the outer
 parallel loop, so each world's working set stays in cache through all stages and the launch
 cost is paid once per call, not once per stage. Each stage is a ``func_*`` in ``tiphys/kernels``.
+``lanes`` (a template) worlds go through the symplectic sweeps together (2 on the CPU, 1 on a GPU).
 ``opt_f`` = (h, margin, angle_margin, erp, slop, warmstart, max_speed, max_push, PGS tolerance); ``opt_i`` =
 (PGS iterations, fixed-point sweeps of the symplectic step, water on). ``water`` (a template) compiles
 the fluid stage in or out: it is about a fifth of the code that LLVM compiles again from Taichi's
@@ -21,7 +22,7 @@ from .kernels.dynamics import (
     func_body_inertias,
     func_crba,
     func_gravity_forces,
-    func_mass_factor,
+    func_mass_factor_lanes,
     func_momentum,
     func_symplectic,
 )
@@ -33,8 +34,8 @@ nd = ti.types.ndarray()
 
 
 @ti.kernel
-def kernel_step(nsteps: int, spread: int, maxv: ti.template(), maxg: ti.template(), water: ti.template(),
-                opt_f: nd, opt_i: nd,
+def kernel_step(nsteps: int, spread: int, lanes: ti.template(), maxv: ti.template(), maxg: ti.template(),
+                water: ti.template(), opt_f: nd, opt_i: nd,
                 body_i: nd, body_f: nd, jnt_i: nd, jnt_f: nd, dof_i: nd, dof_f: nd, geom_i: nd, geom_f: nd,
                 hull: nd, pair_i: nd, act_i: nd, act_f: nd, world_f: nd, act_w: nd,
                 qpos: nd, qvel: nd, mom: nd, momvalid: nd, ctrl: nd, qfrc_applied: nd, xfrc: nd, failed: nd,
@@ -48,55 +49,74 @@ def kernel_step(nsteps: int, spread: int, maxv: ti.template(), maxg: ti.template
     # loop therefore runs over n_worlds * spread iterations, of which every spread-th does a world.
     # Since w is then not the loop index, Taichi cannot prove that a[w, ...] += x is private to
     # the iteration and would make it atomic (3x slower): the kernels write a = a + x instead.
-    for t in range(qpos.shape[0] * spread):
+    # Worlds go in groups of ``lanes``: the symplectic sweeps (tree walks, chains of dependent
+    # arithmetic) run the group's worlds as lanes together, sharing the tree's index loads and
+    # overlapping their chains; every other stage runs each world in turn. A lane computes what a
+    # lone world would, in the same order: the trajectories are those of one world per iteration.
+    nw = qpos.shape[0]
+    for t in range(((nw + lanes - 1) // lanes) * spread):
         if t % spread == 0:
-            w = t // spread
+            w0 = lanes * (t // spread)
+            w1 = ti.min(w0 + lanes - 1, nw - 1)  # the last group may be short
             nv = qvel.shape[1]
             for k in range(nsteps + 1):
-                # kinematics: body poses, dof axes, body velocities; after the last step those of
-                # the final state, for sensors and the numpy API (one loop, so that the kernel
-                # holds one copy of it: with the detection, the largest stage LLVM compiles at
-                # start-up)
-                if k == nsteps or failed[w] == 0:
-                    func_kinematics(w, body_i, body_f, jnt_i, jnt_f, qpos, qvel, xpos, xquat, xmat, xipos, cdof, cvel)
-                if k < nsteps and failed[w] == 0:
-                    # fluid: buoyancy and drag on every surface triangle (when there is water)
-                    if ti.static(water):
-                        if opt_i[2] != 0:
-                            func_fluid(w, h, body_i, body_f, world_f, xpos, xmat, cvel, tri, body_tri, body_fl,
-                                       fluid_f, xfrc_fluid, subvol, ncut)
-                    # inertia: body and composite inertias, the momentum if unknown
-                    func_body_inertias(w, body_i, body_f, world_f, xipos, xmat, binert, crb)
-                    if momvalid[w] == 0:
-                        func_crba(w, dof_i, dof_f, cdof, crb, M)
-                        func_momentum(w, dof_i, M, qvel, mom)
-                        momvalid[w] = 1
-                    # forces: gravity and external, actuators and damping (implicit part into M)
-                    func_gravity_forces(w, body_i, dof_i, world_f, xipos, xfrc, xfrc_fluid, cdof, binert, cfrc, qfrc)
-                    func_actuation(w, h, dof_i, dof_f, act_i, act_f, act_w, world_f, qpos, qvel, ctrl,
-                                   qfrc_applied, rhs, adiag, act_force)
-                    for d in range(nv):
-                        rhs[w, d] = rhs[w, d] + (mom[w, d] + h * qfrc[w, d])
-                    # joint-space M (CRBA) with the implicit part, factored
-                    func_mass_factor(w, maxv, dof_i, dof_f, cdof, crb, adiag, M)
-                    # symplectic Euler: fixed-point sweeps for the axis-motion forces at the new velocity
-                    func_symplectic(w, h, opt_i[1], maxv, body_i, jnt_i, dof_i, cdof, binert, M, qvel, rhs,
+                live = -1  # a world of the group still stepping
+                for w in range(w0, w1 + 1):
+                    # kinematics: body poses, dof axes, body velocities; after the last step those of
+                    # the final state, for sensors and the numpy API (one loop, so that the kernel
+                    # holds one copy of it: with the detection, the largest stage LLVM compiles at
+                    # start-up)
+                    if k == nsteps or failed[w] == 0:
+                        func_kinematics(w, body_i, body_f, jnt_i, jnt_f, qpos, qvel, xpos, xquat, xmat, xipos, cdof,
+                                        cvel)
+                    if k < nsteps and failed[w] == 0:
+                        live = w
+                        # fluid: buoyancy and drag on every surface triangle (when there is water)
+                        if ti.static(water):
+                            if opt_i[2] != 0:
+                                func_fluid(w, h, body_i, body_f, world_f, xpos, xmat, cvel, tri, body_tri, body_fl,
+                                           fluid_f, xfrc_fluid, subvol, ncut)
+                        # inertia: body and composite inertias, the momentum if unknown
+                        func_body_inertias(w, body_i, body_f, world_f, xipos, xmat, binert, crb)
+                        if momvalid[w] == 0:
+                            func_crba(w, dof_i, dof_f, cdof, crb, M)
+                            func_momentum(w, dof_i, M, qvel, mom)
+                            momvalid[w] = 1
+                        # forces: gravity and external, actuators and damping (implicit part into M)
+                        func_gravity_forces(w, body_i, dof_i, world_f, xipos, xfrc, xfrc_fluid, cdof, binert, cfrc,
+                                            qfrc)
+                        func_actuation(w, h, dof_i, dof_f, act_i, act_f, act_w, world_f, qpos, qvel, ctrl,
+                                       qfrc_applied, rhs, adiag, act_force)
+                        for d in range(nv):
+                            rhs[w, d] = rhs[w, d] + (mom[w, d] + h * qfrc[w, d])
+                        # joint-space M (CRBA) with the implicit part, factored
+                        func_mass_factor_lanes((w,), maxv, dof_i, dof_f, cdof, crb, adiag, M)
+                if live >= 0:
+                    # symplectic Euler: fixed-point sweeps for the axis-motion forces at the new
+                    # velocity. The lanes of failed worlds (and past a short group's end) repeat a
+                    # live world, so that those stay as they were
+                    wg = [ti.min(w0 + g, w1) for g in ti.static(range(lanes))]
+                    ws = [wg[g] if failed[wg[g]] == 0 else live for g in ti.static(range(lanes))]
+                    func_symplectic(ws, h, opt_i[1], maxv, body_i, jnt_i, dof_i, cdof, binert, M, qvel, rhs,
                                     vnew, vaux)
-                    # contacts and joint limits: detect, build rows, projected Gauss-Seidel
-                    ncon = func_detect(w, opt_f[1], maxg, pair_i, geom_i, geom_f, hull, world_f, xpos,
-                                       xmat, gxpos, gxmat, con_f, con_i)
-                    nrow = func_build_rows(w, ncon, h, opt_f[3], opt_f[4], opt_f[2], opt_f[5], opt_f[7], maxv, body_i,
-                                           dof_i, jnt_i, jnt_f, world_f, qpos, cdof, M, con_f, con_i, slot_lam,
-                                           J, Y, row_f, lim_dof)
-                    niter[w] = func_pgs(w, ncon, nrow, opt_i[0], opt_f[8], maxv, dof_i, M, J, Y, row_f, lim_dof, vnew)
-                    func_store_warmstart(w, ncon, ncon_out[w], con_i, row_f, slot_lam, warm_slot)
-                    ncon_out[w] = ncon
-                    # integrate, unless this world diverged: then it is marked and frozen
-                    if func_velocity_ok(w, nv, opt_f[6], vnew) == 1:
-                        func_new_momentum(w, h, nrow, maxv, rhs, vaux, adiag, J, row_f, vnew, mom)
-                        func_integrate(w, h, jnt_i, qpos, qvel, vnew)
-                    else:
-                        failed[w] = 1
+                for w in range(w0, w1 + 1):
+                    if k < nsteps and failed[w] == 0:
+                        # contacts and joint limits: detect, build rows, projected Gauss-Seidel
+                        ncon = func_detect(w, opt_f[1], maxg, pair_i, geom_i, geom_f, hull, world_f, xpos,
+                                           xmat, gxpos, gxmat, con_f, con_i)
+                        nrow = func_build_rows(w, ncon, h, opt_f[3], opt_f[4], opt_f[2], opt_f[5], opt_f[7], maxv,
+                                               body_i, dof_i, jnt_i, jnt_f, world_f, qpos, cdof, M, con_f, con_i,
+                                               slot_lam, J, Y, row_f, lim_dof)
+                        niter[w] = func_pgs(w, ncon, nrow, opt_i[0], opt_f[8], maxv, dof_i, M, J, Y, row_f, lim_dof,
+                                            vnew)
+                        func_store_warmstart(w, ncon, ncon_out[w], con_i, row_f, slot_lam, warm_slot)
+                        ncon_out[w] = ncon
+                        # integrate, unless this world diverged: then it is marked and frozen
+                        if func_velocity_ok(w, nv, opt_f[6], vnew) == 1:
+                            func_new_momentum(w, h, nrow, maxv, rhs, vaux, adiag, J, row_f, vnew, mom)
+                            func_integrate(w, h, jnt_i, qpos, qvel, vnew)
+                        else:
+                            failed[w] = 1
 
 
 @ti.kernel

@@ -181,6 +181,9 @@ class Simulator:
         self._init_water(water, nd)
         # see pipeline.kernel_step: on the CPU, spread the world loop over >= 4096 iterations
         self._spread = max(1, -(-4096 // W)) if backend.current_arch() == "cpu" else 1
+        # and step worlds in pairs through the symplectic sweeps (pipeline.kernel_step); a GPU's
+        # thread does one world
+        self._lanes = 2 if backend.current_arch() == "cpu" else 1
         self._time = 0.0
         self._step_launch = None
         self.set_world_params()
@@ -557,7 +560,7 @@ class Simulator:
         if self._step_launch is None:
             m, s = self._m, self._s
             self._step_launch = BoundKernel(kernel_step, (
-                n, self._spread, self._maxv, self._maxg, self.water is not None, self._opt_f, self._opt_i,
+                n, self._spread, self._lanes, self._maxv, self._maxg, self.water is not None, self._opt_f, self._opt_i,
                 m["body_i"], m["body_f"], m["jnt_i"], m["jnt_f"], m["dof_i"], m["dof_f"], m["geom_i"],
                 m["geom_f"], m["hull"], m["pair_i"], m["act_i"], m["act_f"], s["world_f"], s["act_w"],
                 s["qpos"], s["qvel"], s["mom"], s["momvalid"], s["ctrl"], s["qfrc_applied"], s["xfrc"],

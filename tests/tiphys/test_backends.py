@@ -45,13 +45,16 @@ def _in_subprocess(tmp_path, arch, precision):
     return np.array(json.load(open(out)))
 
 
-def scenario(spread=None) -> np.ndarray:
+def scenario(spread=None, lanes=None) -> np.ndarray:
     """qpos (N_WORLDS, nq) after N_STEPS of the report's dog, each world from its own jittered stand
-    with its own sinusoidal servo commands; ``spread`` overrides the CPU world-loop spread."""
+    with its own sinusoidal servo commands; ``spread`` overrides the CPU world-loop spread,
+    ``lanes`` the number of worlds a loop iteration steps together."""
     m = build_dog()
     sim = tiphys.Simulator(m, N_WORLDS, iterations=10)
     if spread is not None:
         sim._spread = spread
+    if lanes is not None:
+        sim._lanes = lanes
     rng = np.random.default_rng(7)
     q0 = np.tile(np.asarray(m.keyframe("stand")["qpos"], float), (N_WORLDS, 1))
     q0[:, 7:] += rng.normal(0.0, 0.05, q0[:, 7:].shape)
@@ -65,12 +68,13 @@ def scenario(spread=None) -> np.ndarray:
 
 
 def test_the_world_loop_shape_does_not_change_the_results():
-    """On the CPU, running the world loop the GPU's way (one iteration per world, spread 1) instead
-    of spread over 4096 iterations gives bit-identical trajectories: each world is one serial
-    thread either way, with no atomics and no cross-world reductions."""
+    """On the CPU, running the world loop the GPU's way (one iteration per world, spread 1, one
+    world per iteration) instead of spread over 4096 iterations with worlds in pairs gives
+    bit-identical trajectories: each world is one serial thread either way, with no atomics and
+    no cross-world reductions, and a pair's lanes each compute what a lone world does."""
     if tiphys.backend.current_arch() != "cpu":
         pytest.skip("the spread exists only on the CPU backend")
-    assert np.array_equal(scenario(spread=1), scenario())
+    assert np.array_equal(scenario(spread=1, lanes=1), scenario())
 
 
 def test_f32_and_f64_agree_within_the_stated_tolerance(tmp_path):

@@ -168,21 +168,34 @@ def func_gravity_forces(w, body_i: ti.template(), dof_i: ti.template(), world_f:
 @ti.func
 def func_axis_forces(w, maxv: ti.template(), body_i: ti.template(), jnt_i: ti.template(), dof_i: ti.template(),
                      cdof: ti.template(), binert: ti.template(), v):
-    """Q_d = Sdot_d . H_subtree(d) for the thread-local velocity v (nv entries), returned as a
-    thread-local vector: the rate of change of the momentum p_d caused by the motion of the joint
-    axes (centrifugal and Coriolis effects).
+    """Q_d = Sdot_d . H_subtree(d) for the thread-local velocity v (nv entries) of world w: one
+    lane of func_axis_forces_lanes."""
+    qs = func_axis_forces_lanes((w,), maxv, body_i, jnt_i, dof_i, cdof, binert, [v])
+    return qs[0]
+
+
+@ti.func
+def func_axis_forces_lanes(ws: ti.template(), maxv: ti.template(), body_i: ti.template(), jnt_i: ti.template(),
+                           dof_i: ti.template(), cdof: ti.template(), binert: ti.template(), vs: ti.template()):
+    """Q_d = Sdot_d . H_subtree(d) for the thread-local velocities vs[l] (nv entries) of worlds
+    ws[l], returned as a list of thread-local vectors: the rate of change of the momentum p_d
+    caused by the motion of the joint axes (centrifugal and Coriolis effects).
 
     Sdot = (velocity of the frame carrying the axis) x axis: the frame before the joint for
     hinges and slides, the body itself for the body-frame axes of ball and free joints. The body
     velocities, momenta and Sdot live in thread-local arrays, 6 entries per body or dof: nothing is
-    stored to an ndarray, after which the compiler would reload every array's address."""
+    stored to an ndarray, after which the compiler would reload every array's address. Several
+    worlds (lanes) go through the tree together: they share its index loads and their chains of
+    dependent arithmetic overlap; each lane gets the operations of a lone world in the same order."""
+    nl = ti.static(len(ws))
     nb = body_i.shape[0]
-    V = ti.Vector([0.0] * (6 * maxv))  # body velocities (the world's, body 0, stays zero)
-    H = ti.Vector([0.0] * (6 * maxv))  # body momenta, then summed over subtrees
-    S = ti.Vector([0.0] * (6 * maxv))  # Sdot of every dof
+    V = [ti.Vector([0.0] * (6 * maxv)) for _ in ti.static(range(nl))]  # body velocities (body 0 stays zero)
+    H = [ti.Vector([0.0] * (6 * maxv)) for _ in ti.static(range(nl))]  # body momenta, then subtree sums
+    S = [ti.Vector([0.0] * (6 * maxv)) for _ in ti.static(range(nl))]  # Sdot of every dof
     for b in range(1, nb):
         p = body_i[b, BI_PARENT]
-        vb = vec6(V[6 * p], V[6 * p + 1], V[6 * p + 2], V[6 * p + 3], V[6 * p + 4], V[6 * p + 5])
+        vb = [vec6(V[l][6 * p], V[l][6 * p + 1], V[l][6 * p + 2], V[l][6 * p + 3], V[l][6 * p + 4], V[l][6 * p + 5])
+              for l in ti.static(range(nl))]
         ja = body_i[b, BI_JNTADR]
         for j in range(ja, ja + body_i[b, BI_JNTNUM]):
             jt = jnt_i[j, JI_TYPE]
@@ -191,37 +204,44 @@ def func_axis_forces(w, maxv: ti.template(), body_i: ti.template(), jnt_i: ti.te
                 n = 6 if jt == JNT_FREE else 3
                 r0 = n - 3  # the translational axes of a free joint are fixed in the parent frame
                 for k in range(r0):
-                    sd = func_cross_motion(vb, cdof[w, da + k])
-                    for c in ti.static(range(6)):
-                        S[6 * (da + k) + c] = sd[c]
+                    for l in ti.static(range(nl)):
+                        sd = func_cross_motion(vb[l], cdof[ws[l], da + k])
+                        for c in ti.static(range(6)):
+                            S[l][6 * (da + k) + c] = sd[c]
                 for k in range(n):
-                    vb += cdof[w, da + k] * v[da + k]
+                    for l in ti.static(range(nl)):
+                        vb[l] += cdof[ws[l], da + k] * vs[l][da + k]
                 for k in range(r0, n):
-                    sd = func_cross_motion(vb, cdof[w, da + k])
-                    for c in ti.static(range(6)):
-                        S[6 * (da + k) + c] = sd[c]
+                    for l in ti.static(range(nl)):
+                        sd = func_cross_motion(vb[l], cdof[ws[l], da + k])
+                        for c in ti.static(range(6)):
+                            S[l][6 * (da + k) + c] = sd[c]
             else:
-                sd = func_cross_motion(vb, cdof[w, da])
-                for c in ti.static(range(6)):
-                    S[6 * da + c] = sd[c]
-                vb += cdof[w, da] * v[da]
-        hb = func_inertia_times(binert[w, b], vb)
-        for c in ti.static(range(6)):
-            V[6 * b + c] = vb[c]
-            H[6 * b + c] = hb[c]
+                for l in ti.static(range(nl)):
+                    sd = func_cross_motion(vb[l], cdof[ws[l], da])
+                    for c in ti.static(range(6)):
+                        S[l][6 * da + c] = sd[c]
+                    vb[l] += cdof[ws[l], da] * vs[l][da]
+        for l in ti.static(range(nl)):
+            hb = func_inertia_times(binert[ws[l], b], vb[l])
+            for c in ti.static(range(6)):
+                V[l][6 * b + c] = vb[l][c]
+                H[l][6 * b + c] = hb[c]
     for k in range(nb - 1):
         b = nb - 1 - k
         p = body_i[b, BI_PARENT]
         if p > 0:
-            for c in ti.static(range(6)):
-                H[6 * p + c] = H[6 * p + c] + H[6 * b + c]
-    q = ti.Vector([0.0] * maxv)
+            for l in ti.static(range(nl)):
+                for c in ti.static(range(6)):
+                    H[l][6 * p + c] = H[l][6 * p + c] + H[l][6 * b + c]
+    q = [ti.Vector([0.0] * maxv) for _ in ti.static(range(nl))]
     for d in range(dof_i.shape[0]):
         b = dof_i[d, DI_BODY]
-        acc = 0.0
-        for c in ti.static(range(6)):
-            acc += S[6 * d + c] * H[6 * b + c]
-        q[d] = acc
+        for l in ti.static(range(nl)):
+            acc = 0.0
+            for c in ti.static(range(6)):
+                acc += S[l][6 * d + c] * H[l][6 * b + c]
+            q[l][d] = acc
     return q
 
 
@@ -269,59 +289,93 @@ def func_actuation(w, h, dof_i: ti.template(), dof_f: ti.template(), act_i: ti.t
 @ti.func
 def func_mass_factor(w, maxv: ti.template(), dof_i: ti.template(), dof_f: ti.template(), cdof: ti.template(),
                      crb: ti.template(), adiag: ti.template(), M: ti.template()):
-    """M <- the L^T D L factor of (CRBA's joint-space inertia + armature + adiag) along the tree:
-    D^-1 on the diagonal (the solves multiply by it), L below it. Left-looking, from the leaves: row
-    i is built from the composite inertias, takes the updates of its (already factored) descendants
-    in a thread-local copy and is written once. Nothing is stored while a row is worked on, so the
-    compiler keeps the arrays' addresses in registers instead of reloading them after every store
-    (as the right-looking form, which updates every ancestor's row in place, had to)."""
+    """func_mass_factor_lanes for world w alone."""
+    func_mass_factor_lanes((w,), maxv, dof_i, dof_f, cdof, crb, adiag, M)
+
+
+@ti.func
+def func_mass_factor_lanes(ws: ti.template(), maxv: ti.template(), dof_i: ti.template(), dof_f: ti.template(),
+                           cdof: ti.template(), crb: ti.template(), adiag: ti.template(), M: ti.template()):
+    """M <- the L^T D L factor of (CRBA's joint-space inertia + armature + adiag) along the tree,
+    for each world of ws (lanes that share the tree's index loads; two lanes may be the same world,
+    which then gets its own values twice): D^-1 on the diagonal (the solves multiply by it), L
+    below it. Left-looking, from the leaves: row i is built from the composite inertias, takes the
+    updates of its (already factored) descendants in a thread-local copy and is written once.
+    Nothing is stored while a row is worked on, so the compiler keeps the arrays' addresses in
+    registers instead of reloading them after every store (as the right-looking form, which
+    updates every ancestor's row in place, had to)."""
+    nl = ti.static(len(ws))
     nv = dof_i.shape[0]
-    piv = ti.Vector([0.0] * maxv)  # D of the rows done
+    piv = [ti.Vector([0.0] * maxv) for _ in ti.static(range(nl))]  # D of the rows done
     for ii in range(nv):
         i = nv - 1 - ii
         di = dof_i[i, DI_DEPTH]
-        F = func_inertia_times(crb[w, dof_i[i, DI_BODY]], cdof[w, i])
-        r = ti.Vector([0.0] * maxv)  # r[0]: the diagonal, r[1 + t]: the column of the t-th ancestor
-        r[0] = cdof[w, i].dot(F) + dof_f[i, DF_ARMATURE] + adiag[w, i]
+        bi = dof_i[i, DI_BODY]
+        F = [func_inertia_times(crb[ws[l], bi], cdof[ws[l], i]) for l in ti.static(range(nl))]
+        r = [ti.Vector([0.0] * maxv) for _ in ti.static(range(nl))]  # r[0]: the diagonal, r[1 + t]: ancestor t
+        for l in ti.static(range(nl)):
+            r[l][0] = cdof[ws[l], i].dot(F[l]) + dof_f[i, DF_ARMATURE] + adiag[ws[l], i]
         for t in range(di):
-            r[1 + t] = cdof[w, dof_i[i, DI_ANC + t]].dot(F)
+            a = dof_i[i, DI_ANC + t]
+            for l in ti.static(range(nl)):
+                r[l][1 + t] = cdof[ws[l], a].dot(F[l])
         d0 = dof_i[i, DI_DESC]
         for q in range(dof_i[i, DI_NDESC]):
             k = dof_i[i, d0 + q]
             s = dof_i[k, DI_DEPTH] - di  # i is k's ancestor number s - 1, i's own follow it
-            lki = M[func_mi(w, nv, k, i)]
-            c = lki * piv[k]
-            r[0] = r[0] - c * lki
+            lki = [M[func_mi(ws[l], nv, k, i)] for l in ti.static(range(nl))]
+            c = [lki[l] * piv[l][k] for l in ti.static(range(nl))]
+            for l in ti.static(range(nl)):
+                r[l][0] = r[l][0] - c[l] * lki[l]
             for t in range(di):
-                r[1 + t] = r[1 + t] - c * M[func_mi(w, nv, k, dof_i[k, DI_ANC + s + t])]
-        piv[i] = r[0]
-        dinv = 1.0 / r[0]
-        M[func_mi(w, nv, i, i)] = dinv
-        for t in range(di):
-            M[func_mi(w, nv, i, dof_i[i, DI_ANC + t])] = r[1 + t] * dinv
+                a = dof_i[k, DI_ANC + s + t]
+                for l in ti.static(range(nl)):
+                    r[l][1 + t] = r[l][1 + t] - c[l] * M[func_mi(ws[l], nv, k, a)]
+        for l in ti.static(range(nl)):
+            piv[l][i] = r[l][0]
+            dinv = 1.0 / r[l][0]
+            M[func_mi(ws[l], nv, i, i)] = dinv
+            for t in range(di):
+                M[func_mi(ws[l], nv, i, dof_i[i, DI_ANC + t])] = r[l][1 + t] * dinv
 
 
 @ti.func
 def func_tree_solve(w, dof_i: ti.template(), M: ti.template(), x):
-    """M^-1 x for a thread-local vector x (at least nv entries), with the factor from func_mass_factor.
-    A constraint row's x is zero off the dofs between its bodies and the root; the first pass
-    skips those (subtracting M * 0 leaves every value as it was), so a row costs its path, not the
-    whole tree."""
+    """M^-1 x for a thread-local vector x (at least nv entries) of world w: func_tree_solve_lanes
+    with one lane."""
+    xs = func_tree_solve_lanes((w,), dof_i, M, [x])
+    return xs[0]
+
+
+@ti.func
+def func_tree_solve_lanes(ws: ti.template(), dof_i: ti.template(), M: ti.template(), xs: ti.template()):
+    """xs[l] <- M^-1 xs[l] in place for thread-local vectors of worlds ws[l] (at least nv entries),
+    with the factor from func_mass_factor_lanes; returns xs. A constraint row's x is zero off the
+    dofs between its bodies and the root; the first pass skips a dof where every lane's entry is
+    zero (subtracting M * 0 leaves a value as it was), so a row costs its path, not the whole tree.
+    Lanes walk the tree together: its index loads are shared and their dependent updates overlap."""
+    nl = ti.static(len(ws))
     nv = dof_i.shape[0]
     for kk in range(nv):
         k = nv - 1 - kk
-        xk = x[k]
-        if xk != 0.0:
+        xk = [xs[l][k] for l in ti.static(range(nl))]
+        nz = xk[0] != 0.0
+        for l in ti.static(range(1, nl)):
+            nz = nz or xk[l] != 0.0
+        if nz:
             for t in range(dof_i[k, DI_DEPTH]):
                 i = dof_i[k, DI_ANC + t]
-                x[i] = x[i] - M[func_mi(w, nv, k, i)] * xk
+                for l in ti.static(range(nl)):
+                    xs[l][i] = xs[l][i] - M[func_mi(ws[l], nv, k, i)] * xk[l]
     for k in range(nv):
-        x[k] = x[k] * M[func_mi(w, nv, k, k)]  # D^-1 (func_mass_factor)
+        for l in ti.static(range(nl)):
+            xs[l][k] = xs[l][k] * M[func_mi(ws[l], nv, k, k)]  # D^-1 (func_mass_factor_lanes)
     for k in range(nv):
         for t in range(dof_i[k, DI_DEPTH]):
             i = dof_i[k, DI_ANC + t]
-            x[k] = x[k] - M[func_mi(w, nv, k, i)] * x[i]
-    return x
+            for l in ti.static(range(nl)):
+                xs[l][k] = xs[l][k] - M[func_mi(ws[l], nv, k, i)] * xs[l][i]
+    return xs
 
 
 @ti.func
@@ -371,22 +425,28 @@ def func_solve(w, r, maxv: ti.template(), dof_i: ti.template(), M: ti.template()
 
 
 @ti.func
-def func_symplectic(w, h, sweeps, maxv: ti.template(), body_i: ti.template(), jnt_i: ti.template(),
+def func_symplectic(ws: ti.template(), h, sweeps, maxv: ti.template(), body_i: ti.template(), jnt_i: ti.template(),
                     dof_i: ti.template(), cdof: ti.template(), binert: ti.template(), M: ti.template(),
                     qvel: ti.template(), rhs: ti.template(), vnew: ti.template(), vaux: ti.template()):
-    """vnew[w, 0, :] <- v' of (1) by ``sweeps`` fixed-point sweeps v <- M^-1 (rhs + h Q(v)) from
-    v_n = qvel, with the factor of func_mass_factor; vaux[w, 0, :] <- Q at the last sweep's
-    velocity (the new momentum needs it). The iterate stays thread-local throughout."""
+    """For each world w of ws (lanes, see func_axis_forces_lanes): vnew[w, 0, :] <- v' of (1) by
+    ``sweeps`` fixed-point sweeps v <- M^-1 (rhs + h Q(v)) from v_n = qvel, with the factor of
+    func_mass_factor_lanes; vaux[w, 0, :] <- Q at the last sweep's velocity (the new momentum
+    needs it). The iterates stay thread-local throughout."""
+    nl = ti.static(len(ws))
     nv = dof_i.shape[0]
-    x = ti.Vector([0.0] * maxv)
+    x = [ti.Vector([0.0] * maxv) for _ in ti.static(range(nl))]
     for d in range(nv):
-        x[d] = qvel[w, d]
-    q = ti.Vector([0.0] * maxv)
+        for l in ti.static(range(nl)):
+            x[l][d] = qvel[ws[l], d]
+    q = [ti.Vector([0.0] * maxv) for _ in ti.static(range(nl))]
     for _ in range(sweeps):
-        q = func_axis_forces(w, maxv, body_i, jnt_i, dof_i, cdof, binert, x)
+        qn = func_axis_forces_lanes(ws, maxv, body_i, jnt_i, dof_i, cdof, binert, x)
         for d in range(nv):
-            x[d] = rhs[w, d] + h * q[d]
-        x = func_tree_solve(w, dof_i, M, x)
+            for l in ti.static(range(nl)):
+                q[l][d] = qn[l][d]
+                x[l][d] = rhs[ws[l], d] + h * qn[l][d]
+        func_tree_solve_lanes(ws, dof_i, M, x)
     for d in range(nv):
-        vnew[w, 0, d] = x[d]
-        vaux[w, 0, d] = q[d]
+        for l in ti.static(range(nl)):
+            vnew[ws[l], 0, d] = x[l][d]
+            vaux[ws[l], 0, d] = q[l][d]
