@@ -27,8 +27,7 @@ JOBS = [
     evaluation_job("land", threads=1),
     Job("land cpu f64 (tests/tiphys/test_backends.py)", scenario_code("cpu", "f64")),
     Job("land cpu f32, one world per iteration (tests/tiphys/test_backends.py)",
-        "import sys, tiphys; tiphys.init('cpu'); sys.path.insert(0, 'tests/tiphys'); "
-        "from test_backends import scenario; scenario(spread=1, lanes=1)"),
+        scenario_code("cpu", "f32", "spread=1, lanes=1")),
     Job("land cpu f32, 64 geoms (tests/tiphys/test_contact.py)",
         "import tiphys; tiphys.init('cpu'); "
         "from tests.tiphys.test_contact import test_broad_phase_beyond_32_geoms as t; t()"),

@@ -22,7 +22,7 @@ from .kernels.dynamics import (
     func_body_inertias,
     func_crba,
     func_gravity_forces,
-    func_mass_factor_lanes,
+    func_mass_factor,
     func_momentum,
     func_symplectic,
 )
@@ -90,7 +90,7 @@ def kernel_step(nsteps: int, spread: int, lanes: ti.template(), maxv: ti.templat
                         for d in range(nv):
                             rhs[w, d] = rhs[w, d] + (mom[w, d] + h * qfrc[w, d])
                         # joint-space M (CRBA) with the implicit part, factored
-                        func_mass_factor_lanes((w,), maxv, dof_i, dof_f, cdof, crb, adiag, M)
+                        func_mass_factor(w, maxv, dof_i, dof_f, cdof, crb, adiag, M)
                 if live >= 0:
                     # symplectic Euler: fixed-point sweeps for the axis-motion forces at the new
                     # velocity. The lanes of failed worlds (and past a short group's end) repeat a

@@ -30,11 +30,12 @@ def _agree(a, b):
     assert np.median(err) < MEDIAN_TOL and err.max() < WORST_TOL, f"per-world max |dqpos|: {np.round(err, 5)}"
 
 
-def scenario_code(arch, precision) -> str:
-    """Python source for a fresh interpreter at the repository root: ``q = scenario()`` on
-    ``arch`` in ``precision`` (also what tests/precompile.py compiles the f64 step kernel with)."""
+def scenario_code(arch, precision, args="") -> str:
+    """Python source for a fresh interpreter at the repository root: ``q = scenario(args)`` on
+    ``arch`` in ``precision`` (also what tests/precompile.py compiles the f64 and the one-lane
+    step kernels with)."""
     return (f"import json, sys, tiphys; tiphys.init({arch!r}, precision={precision!r}); "
-            "sys.path.insert(0, 'tests/tiphys'); from test_backends import scenario; q = scenario(); ")
+            f"sys.path.insert(0, 'tests/tiphys'); from test_backends import scenario; q = scenario({args}); ")
 
 
 def _in_subprocess(tmp_path, arch, precision):

@@ -289,54 +289,36 @@ def func_actuation(w, h, dof_i: ti.template(), dof_f: ti.template(), act_i: ti.t
 @ti.func
 def func_mass_factor(w, maxv: ti.template(), dof_i: ti.template(), dof_f: ti.template(), cdof: ti.template(),
                      crb: ti.template(), adiag: ti.template(), M: ti.template()):
-    """func_mass_factor_lanes for world w alone."""
-    func_mass_factor_lanes((w,), maxv, dof_i, dof_f, cdof, crb, adiag, M)
-
-
-@ti.func
-def func_mass_factor_lanes(ws: ti.template(), maxv: ti.template(), dof_i: ti.template(), dof_f: ti.template(),
-                           cdof: ti.template(), crb: ti.template(), adiag: ti.template(), M: ti.template()):
-    """M <- the L^T D L factor of (CRBA's joint-space inertia + armature + adiag) along the tree,
-    for each world of ws (lanes that share the tree's index loads; two lanes may be the same world,
-    which then gets its own values twice): D^-1 on the diagonal (the solves multiply by it), L
-    below it. Left-looking, from the leaves: row i is built from the composite inertias, takes the
-    updates of its (already factored) descendants in a thread-local copy and is written once.
-    Nothing is stored while a row is worked on, so the compiler keeps the arrays' addresses in
-    registers instead of reloading them after every store (as the right-looking form, which
-    updates every ancestor's row in place, had to)."""
-    nl = ti.static(len(ws))
+    """M <- the L^T D L factor of (CRBA's joint-space inertia + armature + adiag) along the tree:
+    D^-1 on the diagonal (the solves multiply by it), L below it. Left-looking, from the leaves: row
+    i is built from the composite inertias, takes the updates of its (already factored) descendants
+    in a thread-local copy and is written once. Nothing is stored while a row is worked on, so the
+    compiler keeps the arrays' addresses in registers instead of reloading them after every store
+    (as the right-looking form, which updates every ancestor's row in place, had to)."""
     nv = dof_i.shape[0]
-    piv = [ti.Vector([0.0] * maxv) for _ in ti.static(range(nl))]  # D of the rows done
+    piv = ti.Vector([0.0] * maxv)  # D of the rows done
     for ii in range(nv):
         i = nv - 1 - ii
         di = dof_i[i, DI_DEPTH]
-        bi = dof_i[i, DI_BODY]
-        F = [func_inertia_times(crb[ws[l], bi], cdof[ws[l], i]) for l in ti.static(range(nl))]
-        r = [ti.Vector([0.0] * maxv) for _ in ti.static(range(nl))]  # r[0]: the diagonal, r[1 + t]: ancestor t
-        for l in ti.static(range(nl)):
-            r[l][0] = cdof[ws[l], i].dot(F[l]) + dof_f[i, DF_ARMATURE] + adiag[ws[l], i]
+        F = func_inertia_times(crb[w, dof_i[i, DI_BODY]], cdof[w, i])
+        r = ti.Vector([0.0] * maxv)  # r[0]: the diagonal, r[1 + t]: the column of the t-th ancestor
+        r[0] = cdof[w, i].dot(F) + dof_f[i, DF_ARMATURE] + adiag[w, i]
         for t in range(di):
-            a = dof_i[i, DI_ANC + t]
-            for l in ti.static(range(nl)):
-                r[l][1 + t] = cdof[ws[l], a].dot(F[l])
+            r[1 + t] = cdof[w, dof_i[i, DI_ANC + t]].dot(F)
         d0 = dof_i[i, DI_DESC]
         for q in range(dof_i[i, DI_NDESC]):
             k = dof_i[i, d0 + q]
             s = dof_i[k, DI_DEPTH] - di  # i is k's ancestor number s - 1, i's own follow it
-            lki = [M[func_mi(ws[l], nv, k, i)] for l in ti.static(range(nl))]
-            c = [lki[l] * piv[l][k] for l in ti.static(range(nl))]
-            for l in ti.static(range(nl)):
-                r[l][0] = r[l][0] - c[l] * lki[l]
+            lki = M[func_mi(w, nv, k, i)]
+            c = lki * piv[k]
+            r[0] = r[0] - c * lki
             for t in range(di):
-                a = dof_i[k, DI_ANC + s + t]
-                for l in ti.static(range(nl)):
-                    r[l][1 + t] = r[l][1 + t] - c[l] * M[func_mi(ws[l], nv, k, a)]
-        for l in ti.static(range(nl)):
-            piv[l][i] = r[l][0]
-            dinv = 1.0 / r[l][0]
-            M[func_mi(ws[l], nv, i, i)] = dinv
-            for t in range(di):
-                M[func_mi(ws[l], nv, i, dof_i[i, DI_ANC + t])] = r[l][1 + t] * dinv
+                r[1 + t] = r[1 + t] - c * M[func_mi(w, nv, k, dof_i[k, DI_ANC + s + t])]
+        piv[i] = r[0]
+        dinv = 1.0 / r[0]
+        M[func_mi(w, nv, i, i)] = dinv
+        for t in range(di):
+            M[func_mi(w, nv, i, dof_i[i, DI_ANC + t])] = r[1 + t] * dinv
 
 
 @ti.func
@@ -350,7 +332,7 @@ def func_tree_solve(w, dof_i: ti.template(), M: ti.template(), x):
 @ti.func
 def func_tree_solve_lanes(ws: ti.template(), dof_i: ti.template(), M: ti.template(), xs: ti.template()):
     """xs[l] <- M^-1 xs[l] in place for thread-local vectors of worlds ws[l] (at least nv entries),
-    with the factor from func_mass_factor_lanes; returns xs. A constraint row's x is zero off the
+    with the factor from func_mass_factor; returns xs. A constraint row's x is zero off the
     dofs between its bodies and the root; the first pass skips a dof where every lane's entry is
     zero (subtracting M * 0 leaves a value as it was), so a row costs its path, not the whole tree.
     Lanes walk the tree together: its index loads are shared and their dependent updates overlap."""
@@ -369,7 +351,7 @@ def func_tree_solve_lanes(ws: ti.template(), dof_i: ti.template(), M: ti.templat
                     xs[l][i] = xs[l][i] - M[func_mi(ws[l], nv, k, i)] * xk[l]
     for k in range(nv):
         for l in ti.static(range(nl)):
-            xs[l][k] = xs[l][k] * M[func_mi(ws[l], nv, k, k)]  # D^-1 (func_mass_factor_lanes)
+            xs[l][k] = xs[l][k] * M[func_mi(ws[l], nv, k, k)]  # D^-1 (func_mass_factor)
     for k in range(nv):
         for t in range(dof_i[k, DI_DEPTH]):
             i = dof_i[k, DI_ANC + t]
@@ -430,7 +412,7 @@ def func_symplectic(ws: ti.template(), h, sweeps, maxv: ti.template(), body_i: t
                     qvel: ti.template(), rhs: ti.template(), vnew: ti.template(), vaux: ti.template()):
     """For each world w of ws (lanes, see func_axis_forces_lanes): vnew[w, 0, :] <- v' of (1) by
     ``sweeps`` fixed-point sweeps v <- M^-1 (rhs + h Q(v)) from v_n = qvel, with the factor of
-    func_mass_factor_lanes; vaux[w, 0, :] <- Q at the last sweep's velocity (the new momentum
+    func_mass_factor; vaux[w, 0, :] <- Q at the last sweep's velocity (the new momentum
     needs it). The iterates stay thread-local throughout."""
     nl = ti.static(len(ws))
     nv = dof_i.shape[0]
