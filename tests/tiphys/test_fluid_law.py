@@ -20,27 +20,32 @@ from tiphys.water import (
 QUADRUPED = os.path.join(os.path.dirname(tiphys.__file__), "assets", "quadruped.xml")
 
 
-def _patch(x, d, wet, om, v0, u, rho, cd, cf, lin, rho_g):
-    """One sub-triangle in the world frame: buoyancy force and moment about the origin, drag force and
-    moment about the origin, submerged-volume integral (the law of tiphys/water.py, written out)."""
+def _pressure(x, d, wet, rho_g):
+    """One sub-triangle in the world frame: buoyancy force and moment about the origin, submerged-
+    volume integral, area and centroid (the law of tiphys/water.py, written out)."""
     an = 0.5 * np.cross(x[1] - x[0], x[2] - x[0])
     A = np.linalg.norm(an)
     z = np.zeros(3)
     if A <= 1e-14:
-        return z, z, z, z, 0.0
-    n, xc = an / A, x.mean(axis=0)
+        return z, z, 0.0, 0.0, x.mean(axis=0)
+    n = an / A
     Fb, Mb, vol = z, z, 0.0
     if wet:
         Fb = -rho_g * A * d.sum() / 3.0 * n
         px = A / 12.0 * (d @ x + d.sum() * x.sum(axis=0))
         Mb = -rho_g * np.cross(px, n)
         vol = -A * d.sum() / 3.0 * n[2]
+    return Fb, Mb, vol, A, x.mean(axis=0)
+
+
+def _drag(A, n, xc, om, v0, u, rho, cd, cf, lin):
+    """Drag force and its moment about the origin on a flat part of area A, normal n, centroid xc."""
     v = v0 + np.cross(om, xc) - u
     vn = v @ n
     F = -lin * A * v - (0.5 * rho * cd * A * vn * vn * n if vn > 0 else 0.0)
     vt = v - vn * n
     F = F - 0.5 * rho * cf * A * np.linalg.norm(vt) * vt
-    return Fb, Mb, F, np.cross(xc, F), vol
+    return F, np.cross(xc, F)
 
 
 def _capped(F, T, vrel, om, m, Ic, h):
@@ -68,8 +73,8 @@ def _reference(model, water, pos, xmat, com, vel, h):
         v0 = vcm - np.cross(om, cm)  # velocity of the point at the world origin
         sums = {k: np.zeros(3) for k in ("Fb", "Mb", "Fw", "Mw", "Fa", "Ma")}
         sums["vol"] = 0.0
-        water_args = (om, v0, u, water.density, water.cd, water.cf, water.linear, rho_g)
-        air_args = (om, v0, np.zeros(3), water.air_density, water.cd, water.cf, 0.0, rho_g)
+        water_args = (om, v0, u, water.density, water.cd, water.cf, water.linear)
+        air_args = (om, v0, np.zeros(3), water.air_density, water.cd, water.cf, 0.0)
         for t in range(body_tri[b, 0], body_tri[b, 0] + body_tri[b, 1]):
             x = tri[t].reshape(3, 3) @ R.T + o
             d = water.level - x[:, 2]
@@ -88,14 +93,22 @@ def _reference(model, water, pos, xmat, com, vel, h):
                 pieces.append((np.array([x[a], pab, pac]), np.array([dp[a], 0, 0]), bool(wet[a])))
                 pieces.append((np.array([pab, x[bb], x[c]]), np.array([0, dp[bb], dp[c]]), not wet[a]))
                 pieces.append((np.array([pab, x[c], pac]), np.array([0, dp[c], 0]), not wet[a]))
+            # pressure on each piece; drag on the triangle's part in each fluid, at that part's
+            # centroid (a cut triangle's quad is the two pieces after the first)
+            parts = {True: [0.0, np.zeros(3)], False: [0.0, np.zeros(3)]}  # wet: [area, area * centroid]
             for xs, ds, w in pieces:
-                Fb, Mb, F, M, vol = _patch(xs, ds, w, *(water_args if w else air_args))
-                key = "w" if w else "a"
+                Fb, Mb, vol, A, xc = _pressure(xs, ds, w, rho_g)
                 sums["Fb"] += Fb
                 sums["Mb"] += Mb
-                sums["F" + key] += F
-                sums["M" + key] += M
                 sums["vol"] += vol
+                parts[w][0] += A
+                parts[w][1] = parts[w][1] + A * xc
+            an = np.cross(x[1] - x[0], x[2] - x[0])
+            for w, (A, Ac) in parts.items():
+                if A > 1e-14:
+                    F, M = _drag(A, an / np.linalg.norm(an), Ac / A, *(water_args if w else air_args))
+                    sums["Fw" if w else "Fa"] += F
+                    sums["Mw" if w else "Ma"] += M
         Ic = R @ model.body_inertia[b] @ R.T
         m = model.body_mass[b]
         Fb = sums["Fb"]

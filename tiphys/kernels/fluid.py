@@ -97,8 +97,9 @@ def func_cut_body(w, adr, end, L, r3, tri: ti.template(), om_b, vw_b, va_b, kd_w
     dry one). A triangle the waterline does not cut takes tb = tc = 1: its corner piece is then the
     whole triangle and the other two have no area. Pressure: the depth field is linear, so the wet
     part's integrals are the whole triangle's (from its rows) where at least two corners are wet,
-    plus (a wet corner) or less (a dry one) the corner's in closed form. Drag acts at each piece's
-    centroid, in the fluid the piece is in."""
+    plus (a wet corner) or less (a dry one) the corner's in closed form. Drag acts once on the
+    triangle's part in each fluid, at that part's centroid (the corner, and the quad's: the
+    triangle's less the corner's, weighted by area), as on an uncut triangle at its centroid."""
     cuts = 0.0
     for t in range(adr, end):
         A = tri[TRI_AREA, t]
@@ -140,7 +141,8 @@ def func_cut_body(w, adr, end, L, r3, tri: ti.template(), om_b, vw_b, va_b, kd_w
         sc = cut * (2.0 * one - 1.0)
         sF += (sc * A1 * da / 3.0) * n
         sM += ((sc * A1 * da / 12.0) * (2.0 * xa + pab + pac)).cross(n)
-        # drag at the pieces' centroids: the corner in its own fluid, the quad in the other
+        # drag on the corner in its own fluid and on the quad in the other, each at its centroid;
+        # with no quad (Aq = 0, an uncut triangle) the quad's drag is zero
         inw = da > 0
         v1 = ti.select(inw, vw_b, va_b)
         vq = ti.select(inw, va_b, vw_b)
@@ -148,14 +150,12 @@ def func_cut_body(w, adr, end, L, r3, tri: ti.template(), om_b, vw_b, va_b, kd_w
         kf1, kfq = ti.select(inw, kf_w, kf_a), ti.select(inw, kf_a, kf_w)
         lin1, linq = ti.select(inw, lin, 0.0), ti.select(inw, 0.0, lin)
         x1 = (xa + pab + pac) / 3.0
-        x2 = (pab + xb + xc) / 3.0
-        x3 = (pab + xc + pac) / 3.0
+        Aq = A - A1
+        xq = ti.select(Aq > 0.0, (A * c - A1 * x1) / ti.select(Aq > 0.0, Aq, 1.0), c)
         F1 = func_drag(x1, A1, n, om_b, v1, kd1, kf1, lin1)
-        F2 = func_drag(x2, (1.0 - tb) * A, n, om_b, vq, kdq, kfq, linq)
-        F3 = func_drag(x3, tb * (1.0 - tc) * A, n, om_b, vq, kdq, kfq, linq)
+        Fq = func_drag(xq, Aq, n, om_b, vq, kdq, kfq, linq)
         M1 = x1.cross(F1)
-        Mq = x2.cross(F2) + x3.cross(F3)
-        Fq = F2 + F3
+        Mq = xq.cross(Fq)
         fw += ti.select(inw, F1, Fq)
         mw += ti.select(inw, M1, Mq)
         fa += ti.select(inw, Fq, F1)
