@@ -2,16 +2,16 @@
 fourteenth session) and one point per fluid (the corner piece, and the quad at its area centroid:
 the law now), each against a fine quadrature of the same pointwise law over each part (every piece
 split into 4^levels triangles). The quadruped in random poses across the surface with random
-velocities, drawn as tests/tiphys/test_fluid_law.py draws them. Prints JSON per seed: the cut
-triangles, and per rule the largest error of a body's summed cut-triangle drag force over the
-largest such force. Accuracy, not speed: numpy, a few minutes.
+velocities, drawn as tests/tiphys/test_fluid_law.py draws them, with the law's drag
+(tests/tiphys/scenes.py). Prints JSON per seed: the cut triangles, and per rule the largest error
+of a body's summed cut-triangle drag force over the largest such force. Accuracy, not speed:
+numpy, a few minutes.
 
     python -m benchmarks.bench_quadrature [--seeds 6] [--levels 5]
 """
 
 import argparse
 import json
-import os
 
 import numpy as np
 
@@ -19,21 +19,12 @@ from evolution.quiet import stdout_to_stderr
 
 with stdout_to_stderr():
     import tiphys
+from tests.tiphys.scenes import QUADRUPED, fluid_drag, random_quadruped_state
 from tiphys.water import surface_triangles
-
-QUADRUPED = os.path.join(os.path.dirname(tiphys.__file__), "assets", "quadruped.xml")
-
-
-def drag_at(xc, A, n, v0, om, u, rho, cd, cf, lin):
-    """The law's drag force on a flat part of area A, normal n, acting at xc (world frame)."""
-    v = v0 + np.cross(om, xc) - u
-    vn = v @ n
-    F = -lin * A * v - (0.5 * rho * cd * A * vn * vn * n if vn > 0 else 0.0)
-    vt = v - vn * n
-    return F - 0.5 * rho * cf * A * np.linalg.norm(vt) * vt
 
 
 def area_centroid(xs):
+    """A triangle's area and centroid."""
     return 0.5 * np.linalg.norm(np.cross(xs[1] - xs[0], xs[2] - xs[0])), xs.mean(axis=0)
 
 
@@ -49,32 +40,19 @@ def subdivide(xs, levels):
     return tris
 
 
-def random_state(model, water, seed):
-    """The quadruped's body poses and velocities in a random pose across the surface."""
-    sim = tiphys.Simulator(model, 1, water=water)
-    rng = np.random.default_rng(seed)
-    q = sim.qpos()
-    q[0, :3] = (2 * rng.standard_normal(), 2 * rng.standard_normal(), 0.22 + 0.05 * rng.standard_normal())
-    quat = rng.standard_normal(4)
-    q[0, 3:7] = quat / np.linalg.norm(quat)
-    lo, hi = model.jnt_range[1:, 0], model.jnt_range[1:, 1]
-    q[0, 7:] = rng.uniform(np.maximum(lo, -1.0), np.minimum(hi, 1.0))
-    sim.set_qpos(q)
-    sim.set_qvel(rng.normal(0.0, 1.5, sim.qvel().shape))
-    return [a[0].astype(float) for a in (sim.body_pos(), sim.body_xmat(), sim.body_com(), sim.body_velocity())]
-
-
 def errors(model, water, seed, levels):
     tri, _, body_tri, _ = surface_triangles(model, water.resolution)
-    pos, xmat, com, vel = random_state(model, water, seed)
+    sim = tiphys.Simulator(model, 1, water=water)
+    random_quadruped_state(sim, seed, water.level + 0.02)
+    pos, xmat, com, vel = (a[0].astype(float) for a in (sim.body_pos(), sim.body_xmat(), sim.body_com(),
+                                                        sim.body_velocity()))
     err = {"per_sub_triangle": 0.0, "per_fluid": 0.0}
     scale, ncut = 0.0, 0
     for b in range(1, model.nbody):
         om, vcm = vel[b, :3], vel[b, 3:]
         v0 = vcm - np.cross(om, com[b])
-
-        media = {True: (v0, om, np.asarray(water.current, float), water.density, water.cd, water.cf, water.linear),
-                 False: (v0, om, np.zeros(3), water.air_density, water.cd, water.cf, 0.0)}
+        media = {True: (om, v0, np.asarray(water.current, float), water.density, water.cd, water.cf, water.linear),
+                 False: (om, v0, np.zeros(3), water.air_density, water.cd, water.cf, 0.0)}
         tot = {"per_sub_triangle": np.zeros(3), "per_fluid": np.zeros(3), "fine": np.zeros(3)}
         for t in range(body_tri[b, 0], body_tri[b, 0] + body_tri[b, 1]):
             x = tri[t].reshape(3, 3) @ xmat[b].T + pos[b]
@@ -91,12 +69,14 @@ def errors(model, water, seed, levels):
             pac = x[a] + d[a] / (d[a] - d[c]) * (x[c] - x[a])
             corner, q1, q2 = np.array([x[a], pab, pac]), np.array([pab, x[bb], x[c]]), np.array([pab, x[c], pac])
             for xs, w in ((corner, wet[a]), (q1, not wet[a]), (q2, not wet[a])):
-                tot["per_sub_triangle"] += drag_at(*area_centroid(xs)[::-1], n, *media[bool(w)])
+                A, xc = area_centroid(xs)
+                tot["per_sub_triangle"] += fluid_drag(A, n, xc, *media[bool(w)])[0]
                 for s in subdivide(xs, levels):
-                    tot["fine"] += drag_at(*area_centroid(s)[::-1], n, *media[bool(w)])
+                    A, xc = area_centroid(s)
+                    tot["fine"] += fluid_drag(A, n, xc, *media[bool(w)])[0]
             (A1, x1), (A2, x2), (A3, x3) = (area_centroid(xs) for xs in (corner, q1, q2))
-            tot["per_fluid"] += drag_at(x1, A1, n, *media[bool(wet[a])])
-            tot["per_fluid"] += drag_at((A2 * x2 + A3 * x3) / (A2 + A3), A2 + A3, n, *media[not wet[a]])
+            tot["per_fluid"] += fluid_drag(A1, n, x1, *media[bool(wet[a])])[0]
+            tot["per_fluid"] += fluid_drag(A2 + A3, n, (A2 * x2 + A3 * x3) / (A2 + A3), *media[not wet[a]])[0]
         for k in err:
             err[k] = max(err[k], np.abs(tot[k] - tot["fine"]).max())
         scale = max(scale, np.abs(tot["fine"]).max())

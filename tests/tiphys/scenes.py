@@ -1,5 +1,7 @@
 """Small models shared by the engine tests."""
 
+import os
+
 import numpy as np
 
 import tiphys
@@ -54,3 +56,34 @@ def kinetic_potential(sim, world=0):
         ke += 0.5 * m.body_mass[b] * vc @ vc + 0.5 * w @ I @ w
         pe += -m.body_mass[b] * (m.gravity @ com[b])
     return ke, pe
+
+
+QUADRUPED = os.path.join(os.path.dirname(tiphys.__file__), "assets", "quadruped.xml")
+
+
+def random_quadruped_state(sim, seed, z):
+    """Put world 0 of a quadruped simulator in a random pose with its root near height ``z`` (m),
+    some 2 m from the origin, with random joint angles within their ranges and random velocities
+    (N(0, 1.5) per dof): across a surface at about that height, dry, wet and cut triangles occur."""
+    rng = np.random.default_rng(seed)
+    model = sim.model
+    q = sim.qpos()
+    q[0, :3] = (2.0 * rng.standard_normal(), 2.0 * rng.standard_normal(), z + 0.05 * rng.standard_normal())
+    quat = rng.standard_normal(4)
+    q[0, 3:7] = quat / np.linalg.norm(quat)
+    lo, hi = model.jnt_range[1:, 0], model.jnt_range[1:, 1]
+    q[0, 7:] = rng.uniform(np.maximum(lo, -1.0), np.minimum(hi, 1.0))
+    sim.set_qpos(q)
+    sim.set_qvel(rng.normal(0.0, 1.5, sim.qvel().shape))
+
+
+def fluid_drag(A, n, xc, om, v0, u, rho, cd, cf, lin):
+    """The fluid law's drag force and its moment about the origin on a flat part of area A, unit
+    normal n, centroid xc, of a body turning at om whose origin point moves at v0, in a fluid of
+    velocity u (tiphys/water.py, float64, world frame)."""
+    v = v0 + np.cross(om, xc) - u
+    vn = v @ n
+    F = -lin * A * v - (0.5 * rho * cd * A * vn * vn * n if vn > 0 else 0.0)
+    vt = v - vn * n
+    F = F - 0.5 * rho * cf * A * np.linalg.norm(vt) * vt
+    return F, np.cross(xc, F)

@@ -1,11 +1,10 @@
 """The fluid stage against an independent float64 implementation of the law, triangle by triangle."""
 
-import os
-
 import numpy as np
 import pytest
 
 import tiphys
+from tests.tiphys.scenes import QUADRUPED, fluid_drag, random_quadruped_state
 from tiphys.water import (
     TRI_AREA,
     TRI_AREA_MOMENT,
@@ -16,8 +15,6 @@ from tiphys.water import (
     surface_triangles,
     triangle_rows,
 )
-
-QUADRUPED = os.path.join(os.path.dirname(tiphys.__file__), "assets", "quadruped.xml")
 
 
 def _pressure(x, d, wet, rho_g):
@@ -36,16 +33,6 @@ def _pressure(x, d, wet, rho_g):
         Mb = -rho_g * np.cross(px, n)
         vol = -A * d.sum() / 3.0 * n[2]
     return Fb, Mb, vol, A, x.mean(axis=0)
-
-
-def _drag(A, n, xc, om, v0, u, rho, cd, cf, lin):
-    """Drag force and its moment about the origin on a flat part of area A, normal n, centroid xc."""
-    v = v0 + np.cross(om, xc) - u
-    vn = v @ n
-    F = -lin * A * v - (0.5 * rho * cd * A * vn * vn * n if vn > 0 else 0.0)
-    vt = v - vn * n
-    F = F - 0.5 * rho * cf * A * np.linalg.norm(vt) * vt
-    return F, np.cross(xc, F)
 
 
 def _capped(F, T, vrel, om, m, Ic, h):
@@ -106,7 +93,7 @@ def _reference(model, water, pos, xmat, com, vel, h):
             an = np.cross(x[1] - x[0], x[2] - x[0])
             for w, (A, Ac) in parts.items():
                 if A > 1e-14:
-                    F, M = _drag(A, an / np.linalg.norm(an), Ac / A, *(water_args if w else air_args))
+                    F, M = fluid_drag(A, an / np.linalg.norm(an), Ac / A, *(water_args if w else air_args))
                     sums["Fw" if w else "Fa"] += F
                     sums["Mw" if w else "Ma"] += M
         Ic = R @ model.body_inertia[b] @ R.T
@@ -127,15 +114,7 @@ def _compare(seed, height):
     model = tiphys.load_mjcf(QUADRUPED)
     water = tiphys.Water(level=0.2, current=(0.1, -0.05, 0.0), linear=2.0)
     sim = tiphys.Simulator(model, 1, water=water)
-    rng = np.random.default_rng(seed)
-    q = sim.qpos()
-    q[0, :3] = (2.0 * rng.standard_normal(), 2.0 * rng.standard_normal(), 0.2 + height + 0.05 * rng.standard_normal())
-    quat = rng.standard_normal(4)
-    q[0, 3:7] = quat / np.linalg.norm(quat)
-    lo, hi = model.jnt_range[1:, 0], model.jnt_range[1:, 1]
-    q[0, 7:] = rng.uniform(np.maximum(lo, -1.0), np.minimum(hi, 1.0))
-    sim.set_qpos(q)
-    sim.set_qvel(rng.normal(0.0, 1.5, sim.qvel().shape))
+    random_quadruped_state(sim, seed, 0.2 + height)
     pos, xmat, com, vel = sim.body_pos()[0], sim.body_xmat()[0], sim.body_com()[0], sim.body_velocity()[0]
     wet = sim.wet_triangles()[0]  # in the current poses, on which the step's fluid stage runs
     sim.step(1)  # the fluid stage runs on the state before the step
