@@ -14,9 +14,10 @@ import warnings
 
 import taichi as ti
 
-from . import frontend
+from . import frontend, frontend_ops
 
 frontend.install()  # at import, before any kernel module: their decorators are part of the cost
+frontend_ops.install()
 
 _ARCHS = ("cpu", "gpu", "cuda", "vulkan")
 _state: dict = {"key": None, "arch": None, "real": None}
