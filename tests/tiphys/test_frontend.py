@@ -65,7 +65,7 @@ def test_matrix_operations_outside_kernels_are_taichis():
     assert list(u.cross(v)) == [-3.0, 6.0, -3.0] and u.dot(v) == 32.0
     assert ti.Vector([1.0, 2.0]).cross(ti.Vector([3.0, 4.0])) == -2.0
     assert list(ti.Matrix([[1.0, 2.0], [3.0, 4.0]]) @ ti.Vector([1.0, 1.0])) == [3.0, 7.0]
-    with pytest.raises(TaichiCompilationError, match="same shape"):
+    with pytest.raises(TaichiCompilationError, match="shapes to be the same"):
         u.cross(ti.Vector([1.0, 2.0]))
 
 
