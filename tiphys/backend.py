@@ -71,6 +71,10 @@ def init(arch: str = "cpu", precision: str = "f32", threads: int | None = None,
     if _state["key"] == key:
         return _state["arch"]
     real = ti.f32 if precision == "f32" else ti.f64
+    # ti.init otherwise starts a thread that posts the Taichi version, the platform and a machine id
+    # to taichi.graphics, and on a machine without internet retries in every process (its date is
+    # written only on an answer), importing urllib and ssl under the GIL while the kernels load
+    os.environ.setdefault("TI_SKIP_VERSION_CHECK", "ON")
     kw = dict(default_fp=real, debug=debug, offline_cache=True, offline_cache_max_size_of_files=CACHE_BYTES,
               log_level=ti.WARN if quiet else ti.INFO)
     cpu_kw = dict(kw, cpu_max_num_threads=threads or os.cpu_count() or 1)

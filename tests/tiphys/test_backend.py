@@ -46,3 +46,16 @@ def test_unknown_arch_and_precision_are_refused():
 def test_init_twice_with_the_same_settings_is_a_no_op(pytestconfig, taichi_runtime):
     """Calling init again with the settings in use returns the same arch and keeps the runtime."""
     assert tiphys.init(pytestconfig.getoption("--arch")) == taichi_runtime
+
+
+def test_init_sends_nothing_unless_asked():
+    """Taichi's version check (a thread that posts the version, platform and a machine id to
+    taichi.graphics at every ti.init) stays off after tiphys.init, unless the user turned it on."""
+    code = ("import threading, os, tiphys\n"
+            "os.environ.pop('TI_SKIP_VERSION_CHECK', None)\n"
+            "started = []\n"
+            "real = threading.Thread.start\n"
+            "threading.Thread.start = lambda self: started.append(self.name) or real(self)\n"
+            "tiphys.init('cpu')\n"
+            "print(os.environ['TI_SKIP_VERSION_CHECK'], sum('check_version' in n for n in started))\n")
+    assert run_python(code).split()[-2:] == ["ON", "0"]
