@@ -40,10 +40,10 @@ def main(argv=None):
 
         plain = {n: getattr(matrix_ops, n) for n in dir(matrix_ops)} if a.plain else None
         import tiphys
-    if plain is not None:
-        for name, fn in plain.items():
-            setattr(matrix_ops, name, fn)
-    tiphys.init("cpu")
+        if plain is not None:
+            for name, fn in plain.items():
+                setattr(matrix_ops, name, fn)
+        tiphys.init("cpu")
 
     count = [0]
     expr_init = expr.Expr.__init__
