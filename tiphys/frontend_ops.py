@@ -6,9 +6,11 @@ Inside a kernel, Taichi 1.7 compiles ``R @ v``, ``a.cross(b)``, ``a.dot(b)``, ``
 again, unrolling its static loops node by node. In the step kernel that was ~40% of the frontend's
 time, which every process pays even with a warm cache (the cache is looked up by the IR). Here the
 same operations are built by calling the same expression builders directly, element by element in
-the same order, so the kernel computes the same arithmetic: the LLVM IR Taichi compiles is the same
-(tests/tiphys/test_frontend.py compares it) and so are the numbers. Anything else (Python scope, a
-shape not handled here, a wrong argument) goes to Taichi's own version, with its own errors.
+the same order, so the kernel computes the same arithmetic: the IR differs only in the argument
+copies Taichi makes and drops and in the order of some loads, so a kernel gets a new cache key, but
+the LLVM IR Taichi compiles holds the same instructions and gives the same numbers
+(tests/tiphys/test_frontend.py checks both). Anything else (Python scope, a shape not handled here,
+a wrong argument) goes to Taichi's own version, with its own errors.
 """
 
 from __future__ import annotations
