@@ -82,8 +82,8 @@ def kernel_stage(stage: int, reps: int, spread: int, maxv: ti.template(), maxg: 
                     func_mass_factor(w, maxv, dof_i, dof_f, cdof, crb, adiag, M)
                 elif stage == 7 or stage == 8:
                     nrow = func_build_rows(w, ncon, h, opt_f[3], opt_f[4], opt_f[2], opt_f[5], opt_f[7], maxv,
-                                           body_i, dof_i, jnt_i, jnt_f, world_f, qpos, cdof, M, con_f, con_i,
-                                           slot_lam, J, Y, row_f, lim_dof)
+                                           body_i, dof_i, jnt_i, jnt_f, world_f, qpos, cdof, con_f, con_i,
+                                           slot_lam, J, row_f, lim_dof)
                     if stage == 8:
                         for d in range(qvel.shape[1]):
                             vnew[w, 0, d] = qvel[w, d]

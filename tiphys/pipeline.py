@@ -105,8 +105,8 @@ def kernel_step(nsteps: int, spread: int, lanes: ti.template(), maxv: ti.templat
                         ncon = func_detect(w, opt_f[1], maxg, pair_i, geom_i, geom_f, hull, world_f, xpos,
                                            xmat, gxpos, gxmat, con_f, con_i)
                         nrow = func_build_rows(w, ncon, h, opt_f[3], opt_f[4], opt_f[2], opt_f[5], opt_f[7], maxv,
-                                               body_i, dof_i, jnt_i, jnt_f, world_f, qpos, cdof, M, con_f, con_i,
-                                               slot_lam, J, Y, row_f, lim_dof)
+                                               body_i, dof_i, jnt_i, jnt_f, world_f, qpos, cdof, con_f, con_i,
+                                               slot_lam, J, row_f, lim_dof)
                         niter[w] = func_pgs(w, ncon, nrow, opt_i[0], opt_f[8], maxv, dof_i, M, J, Y, row_f, lim_dof,
                                             vnew)
                         func_store_warmstart(w, ncon, ncon_out[w], con_i, row_f, slot_lam, warm_slot)

@@ -33,7 +33,7 @@ from ..layout import (
     RF_TARGET,
     WP_LIMITS,
 )
-from .dynamics import func_tree_solve, func_tree_solve3
+from .dynamics import func_tree_solve3
 from .spatial import func_ang, func_lin, func_tangents
 
 
@@ -90,40 +90,36 @@ def func_store_y(w, r, y, J: ti.template(), Y: ti.template(), row_f: ti.template
 
 
 @ti.func
-def func_solve_contact(w, r, maxv: ti.template(), dof_i: ti.template(), M: ti.template(), J: ti.template(),
-                       Y: ti.template(), row_f: ti.template()):
-    """Y and the diagonals of a contact's three rows r, r+1, r+2 (normal and tangents), from their
-    stored J in one tree solve."""
+def func_solve_rows(w, r, nr, maxv: ti.template(), dof_i: ti.template(), M: ti.template(), J: ti.template(),
+                    Y: ti.template(), row_f: ti.template()):
+    """Y and the diagonals of rows r .. r + nr - 1 from their stored J, in one tree solve: a
+    contact's three (normal and tangents, nr = 3) or a joint limit's one (nr = 1, solved with two
+    zero vectors beside it, which leave its own operations as a lone solve's). One routine for
+    both, called from one place (func_pgs): each inlined copy of a tree solve and its stores is
+    about a twelfth of the step kernel that LLVM compiles again at every start-up."""
     j0 = ti.Vector([0.0] * maxv)
     j1 = ti.Vector([0.0] * maxv)
     j2 = ti.Vector([0.0] * maxv)
     for d in range(J.shape[2]):
         j0[d] = J[w, r, d]
-        j1[d] = J[w, r + 1, d]
-        j2[d] = J[w, r + 2, d]
+    if nr == 3:
+        for d in range(J.shape[2]):
+            j1[d] = J[w, r + 1, d]
+            j2[d] = J[w, r + 2, d]
     y0, y1, y2 = func_tree_solve3(w, dof_i, M, j0, j1, j2)
     func_store_y(w, r, y0, J, Y, row_f)
-    func_store_y(w, r + 1, y1, J, Y, row_f)
-    func_store_y(w, r + 2, y2, J, Y, row_f)
-
-
-@ti.func
-def func_solve_limit(w, r, maxv: ti.template(), dof_i: ti.template(), M: ti.template(), J: ti.template(),
-                     Y: ti.template(), row_f: ti.template()):
-    """Y and the diagonal of the joint-limit row r, from its stored J."""
-    jr = ti.Vector([0.0] * maxv)
-    for d in range(J.shape[2]):
-        jr[d] = J[w, r, d]
-    func_store_y(w, r, func_tree_solve(w, dof_i, M, jr), J, Y, row_f)
+    if nr == 3:
+        func_store_y(w, r + 1, y1, J, Y, row_f)
+        func_store_y(w, r + 2, y2, J, Y, row_f)
 
 
 @ti.func
 def func_build_rows(w, ncon, h, erp, slop, ang_margin, warm, max_push, maxv: ti.template(), body_i: ti.template(),
                     dof_i: ti.template(), jnt_i: ti.template(), jnt_f: ti.template(), world_f: ti.template(),
-                    qpos: ti.template(), cdof: ti.template(), M: ti.template(), con_f: ti.template(),
-                    con_i: ti.template(), slot_lam: ti.template(), J: ti.template(), Y: ti.template(),
-                    row_f: ti.template(), lim_dof: ti.template()) -> int:
-    """Rows 0..3*ncon-1 for contacts, then one row per joint near a limit; returns the row count."""
+                    qpos: ti.template(), cdof: ti.template(), con_f: ti.template(), con_i: ti.template(),
+                    slot_lam: ti.template(), J: ti.template(), row_f: ti.template(), lim_dof: ti.template()) -> int:
+    """Rows 0..3*ncon-1 for contacts, then one row per joint near a limit; returns the row count.
+    Each row's J, warm-start impulse and target; Y waits until the row needs it (func_pgs)."""
     for c in range(ncon):
         p = ti.Vector([con_f[w, c, CF_POINT], con_f[w, c, CF_POINT + 1], con_f[w, c, CF_POINT + 2]])
         n = ti.Vector([con_f[w, c, CF_NORMAL], con_f[w, c, CF_NORMAL + 1], con_f[w, c, CF_NORMAL + 2]])
@@ -139,19 +135,13 @@ def func_build_rows(w, ncon, h, erp, slop, ang_margin, warm, max_push, maxv: ti.
         func_store_j(w, 3 * c, j0, J, row_f)
         func_store_j(w, 3 * c + 1, j1, J, row_f)
         func_store_j(w, 3 * c + 2, j2, J, row_f)
-        warm_started = False
         for k in ti.static(range(3)):
             r = 3 * c + k
-            lam = warm * slot_lam[w, slot, k]
-            row_f[w, r, RF_LAMBDA] = lam
+            row_f[w, r, RF_LAMBDA] = warm * slot_lam[w, slot, k]
             row_f[w, r, RF_MU] = con_f[w, c, CF_MU]
             row_f[w, r, RF_TARGET] = 0.0
             if k == 0:
                 row_f[w, r, RF_TARGET] = func_target(con_f[w, c, CF_SEP], h, erp, slop, max_push)
-            if lam != 0.0:
-                warm_started = True
-        if warm_started:
-            func_solve_contact(w, 3 * c, maxv, dof_i, M, J, Y, row_f)
     nrow = 3 * ncon
     widen = world_f[w, WP_LIMITS]  # 0: no limits, 1: the model's, else the range's half-width times this
     if widen > 0.0:
@@ -204,31 +194,53 @@ def func_pgs(w, ncon, nrow, iterations, tol, maxv: ti.template(), dof_i: ti.temp
     v = ti.Vector([0.0] * maxv)
     for d in range(nv):
         v[d] = vnew[w, 0, d]
-    for r in range(nrow):
-        dl = row_f[w, r, RF_LAMBDA]
-        if dl != 0.0:  # rows without a warm start may be unsolved (no Y yet)
-            for d in range(ncol):
-                v[d] = v[d] + Y[w, r, d] * dl
     done = 0
-    for _ in range(iterations):
+    nlim = nrow - 3 * ncon
+    # pass 0 applies the warm-start impulses (solving the rows that have one first), passes 1.. are
+    # the sweeps; one loop, so that the kernel holds one copy of func_solve_rows. A pass visits the
+    # contacts (three rows each) and then the joint limits (one row each) in row order
+    for it in range(iterations + 1):
         change = 0.0  # the largest row-velocity change of this sweep (m/s, rad/s at limits)
-        for c in range(ncon):
-            r = 3 * c
+        for g in range(ncon + nlim):
+            lim = g >= ncon
+            r = 3 * g
+            if lim:
+                r = 2 * ncon + g
             ln = row_f[w, r, RF_LAMBDA]
             s = 0.0
-            for d in range(ncol):
-                s += J[w, r, d] * v[d]
+            if it > 0:
+                if lim:
+                    # J is +-1 at the joint's dof and zero elsewhere, so J v is that one product:
+                    # the dense sum would add only zeros to it, which leaves it as it is
+                    d0 = lim_dof[w, g - ncon]
+                    s = J[w, r, d0] * v[d0]
+                else:
+                    for d in range(ncol):
+                        s += J[w, r, d] * v[d]
             if row_f[w, r, RF_DIAG] == 0.0:
-                # unsolved, so no impulse on any of its rows yet: it stays so unless J v < target
-                if row_f[w, r, RF_TARGET] - s <= 0.0:
+                # unsolved, so no impulse on any of its rows yet (bar a warm start): it stays so
+                # unless J v < target. A limit row starts without impulse
+                if it > 0:
+                    if row_f[w, r, RF_TARGET] - s <= 0.0:
+                        continue
+                elif lim or (ln == 0.0 and row_f[w, r + 1, RF_LAMBDA] == 0.0 and row_f[w, r + 2, RF_LAMBDA] == 0.0):
                     continue
-                func_solve_contact(w, r, maxv, dof_i, M, J, Y, row_f)
+                func_solve_rows(w, r, 1 if lim else 3, maxv, dof_i, M, J, Y, row_f)
+            if it == 0:
+                for k in ti.static(range(3)):
+                    dl = row_f[w, r + k, RF_LAMBDA]
+                    if dl != 0.0:
+                        for d in range(ncol):
+                            v[d] = v[d] + Y[w, r + k, d] * dl
+                continue
             new = ti.max(ln + (row_f[w, r, RF_TARGET] - s) * row_f[w, r, RF_INV], 0.0)
             dl = new - ln
             change = ti.max(change, ti.abs(dl) * row_f[w, r, RF_DIAG])
             for d in range(ncol):
                 v[d] = v[d] + Y[w, r, d] * dl
             row_f[w, r, RF_LAMBDA] = new
+            if lim:
+                continue
             l1 = row_f[w, r + 1, RF_LAMBDA]
             l2 = row_f[w, r + 2, RF_LAMBDA]
             if new == 0.0 and l1 == 0.0 and l2 == 0.0:
@@ -244,10 +256,10 @@ def func_pgs(w, ncon, nrow, iterations, tol, maxv: ti.template(), dof_i: ti.temp
                 s2 += J[w, r + 2, d] * v[d]
             n1 = l1 - s1 * row_f[w, r + 1, RF_INV]
             n2 = l2 - s2 * row_f[w, r + 2, RF_INV]
-            lim = row_f[w, r, RF_MU] * new
+            lim_f = row_f[w, r, RF_MU] * new
             norm = ti.sqrt(n1 * n1 + n2 * n2)
-            if norm > lim:
-                scale = lim / norm
+            if norm > lim_f:
+                scale = lim_f / norm
                 n1 *= scale
                 n2 *= scale
             d1 = n1 - l1
@@ -259,27 +271,10 @@ def func_pgs(w, ncon, nrow, iterations, tol, maxv: ti.template(), dof_i: ti.temp
                 v[d] = v[d] + Y[w, r + 2, d] * d2
             row_f[w, r + 1, RF_LAMBDA] = n1
             row_f[w, r + 2, RF_LAMBDA] = n2
-        for r in range(3 * ncon, nrow):
-            # a limit row: the normal row's update above, written out again on purpose (a ti.func
-            # taking the local v copies it by value: 15% slower measured). Its J is +-1 at the
-            # joint's dof and zero elsewhere, so J v is that one product: the dense sum would add
-            # only zeros to it, which leaves it as it is
-            ln = row_f[w, r, RF_LAMBDA]
-            d0 = lim_dof[w, r - 3 * ncon]
-            s = J[w, r, d0] * v[d0]
-            if row_f[w, r, RF_DIAG] == 0.0:
-                if row_f[w, r, RF_TARGET] - s <= 0.0:
-                    continue
-                func_solve_limit(w, r, maxv, dof_i, M, J, Y, row_f)
-            new = ti.max(ln + (row_f[w, r, RF_TARGET] - s) * row_f[w, r, RF_INV], 0.0)
-            dl = new - ln
-            change = ti.max(change, ti.abs(dl) * row_f[w, r, RF_DIAG])
-            for d in range(ncol):
-                v[d] = v[d] + Y[w, r, d] * dl
-            row_f[w, r, RF_LAMBDA] = new
-        done += 1
-        if change <= tol:
-            break
+        if it > 0:
+            done += 1
+            if change <= tol:
+                break
     for d in range(nv):
         vnew[w, 0, d] = v[d]
     return done
