@@ -130,8 +130,9 @@ def func_build_rows(w, ncon, h, erp, slop, ang_margin, warm, max_push, maxv: ti.
         j0 = ti.Vector([0.0] * maxv)
         j1 = ti.Vector([0.0] * maxv)
         j2 = ti.Vector([0.0] * maxv)
-        func_point_jacobian3(w, j0, j1, j2, b2, p, n, t1, t2, 1.0, body_i, dof_i, cdof)
-        func_point_jacobian3(w, j0, j1, j2, b1, p, n, t1, t2, -1.0, body_i, dof_i, cdof)
+        for side in range(2):  # a loop, not two calls: one copy in the kernel
+            func_point_jacobian3(w, j0, j1, j2, b2 if side == 0 else b1, p, n, t1, t2, 1.0 if side == 0 else -1.0,
+                                 body_i, dof_i, cdof)
         func_store_j(w, 3 * c, j0, J, row_f)
         func_store_j(w, 3 * c + 1, j1, J, row_f)
         func_store_j(w, 3 * c + 2, j2, J, row_f)
@@ -227,7 +228,7 @@ def func_pgs(w, ncon, nrow, iterations, tol, maxv: ti.template(), dof_i: ti.temp
                     continue
                 func_solve_rows(w, r, 1 if lim else 3, maxv, dof_i, M, J, Y, row_f)
             if it == 0:
-                for k in ti.static(range(3)):
+                for k in range(3):
                     dl = row_f[w, r + k, RF_LAMBDA]
                     if dl != 0.0:
                         for d in range(ncol):
