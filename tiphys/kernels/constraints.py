@@ -69,7 +69,7 @@ def func_target(sep, h, erp, slop, max_push):
 def func_store_j(w, r, jr, J: ti.template(), row_f: ti.template()):
     """Store J_r = jr (built thread-local: an ndarray would be reloaded after every store) and mark
     the row unsolved (diagonal 0): its Y_r and diagonal wait until it first needs an impulse
-    (func_solve_contact, func_solve_limit). Rows have maxv columns, zero past nv."""
+    (func_solve_rows, from func_pgs). Rows have maxv columns, zero past nv."""
     for d in range(J.shape[2]):
         J[w, r, d] = jr[d]
     row_f[w, r, RF_DIAG] = 0.0

@@ -200,28 +200,29 @@ def func_axis_forces_lanes(ws: ti.template(), maxv: ti.template(), body_i: ti.te
         for j in range(ja, ja + body_i[b, BI_JNTNUM]):
             jt = jnt_i[j, JI_TYPE]
             da = jnt_i[j, JI_DOFADR]
-            if jt == JNT_FREE or jt == JNT_BALL:
-                n = 6 if jt == JNT_FREE else 3
-                r0 = n - 3  # the translational axes of a free joint are fixed in the parent frame
-                for k in range(r0):
+            # the joint's dofs da .. da + n - 1, of which the first r0 have axes fixed in the frame
+            # before the joint (a hinge's or slide's one, a free joint's translations) and the rest
+            # axes turning with the body (a ball's or free joint's rotations): Sdot of the former
+            # from the velocity before the joint's motion is added, of the latter after. One copy
+            # of the loop for every kind of joint (the kernel's size is start-up time)
+            n, r0 = 1, 1
+            if jt == JNT_FREE:
+                n, r0 = 6, 3
+            elif jt == JNT_BALL:
+                n, r0 = 3, 0
+            for part in range(2):
+                lo, hi = 0, r0
+                if part == 1:
+                    lo, hi = r0, n
+                for k in range(lo, hi):
                     for l in ti.static(range(nl)):
                         sd = func_cross_motion(vb[l], cdof[ws[l], da + k])
                         for c in ti.static(range(6)):
                             S[l][6 * (da + k) + c] = sd[c]
-                for k in range(n):
-                    for l in ti.static(range(nl)):
-                        vb[l] += cdof[ws[l], da + k] * vs[l][da + k]
-                for k in range(r0, n):
-                    for l in ti.static(range(nl)):
-                        sd = func_cross_motion(vb[l], cdof[ws[l], da + k])
-                        for c in ti.static(range(6)):
-                            S[l][6 * (da + k) + c] = sd[c]
-            else:
-                for l in ti.static(range(nl)):
-                    sd = func_cross_motion(vb[l], cdof[ws[l], da])
-                    for c in ti.static(range(6)):
-                        S[l][6 * da + c] = sd[c]
-                    vb[l] += cdof[ws[l], da] * vs[l][da]
+                if part == 0:
+                    for k in range(n):
+                        for l in ti.static(range(nl)):
+                            vb[l] += cdof[ws[l], da + k] * vs[l][da + k]
         for l in ti.static(range(nl)):
             hb = func_inertia_times(binert[ws[l], b], vb[l])
             for c in ti.static(range(6)):
