@@ -76,17 +76,19 @@ def func_store_j(w, r, jr, J: ti.template(), row_f: ti.template()):
 
 
 @ti.func
-def func_store_y(w, r, y, J: ti.template(), Y: ti.template(), row_f: ti.template()):
-    """Store Y_r = y (= M^-1 J_r^T) and the row's diagonal J_r Y_r (> 0: the row is solved)."""
+def func_store_y(w, r, nr, y0, y1, y2, J: ti.template(), Y: ti.template(), row_f: ti.template()):
+    """Store Y_{r+q} = y_q (= M^-1 J_{r+q}^T) for q < nr and each row's diagonal J Y (> 0: the row
+    is solved); a loop over the rows, not a copy per row (the kernel's size is start-up time)."""
     ncol = J.shape[2]
-    for d in range(ncol):
-        Y[w, r, d] = y[d]
-    a = 0.0
-    for d in range(ncol):
-        a += J[w, r, d] * Y[w, r, d]  # on the stored rows: a sum over local arrays rounds differently
-    a = ti.max(a, 1e-12)
-    row_f[w, r, RF_DIAG] = a
-    row_f[w, r, RF_INV] = 1.0 / a
+    for q in range(nr):
+        for d in range(ncol):
+            Y[w, r + q, d] = ti.select(q == 0, y0[d], ti.select(q == 1, y1[d], y2[d]))
+        a = 0.0
+        for d in range(ncol):
+            a += J[w, r + q, d] * Y[w, r + q, d]  # on the stored rows: a sum over local arrays rounds differently
+        a = ti.max(a, 1e-12)
+        row_f[w, r + q, RF_DIAG] = a
+        row_f[w, r + q, RF_INV] = 1.0 / a
 
 
 @ti.func
@@ -107,10 +109,7 @@ def func_solve_rows(w, r, nr, maxv: ti.template(), dof_i: ti.template(), M: ti.t
             j1[d] = J[w, r + 1, d]
             j2[d] = J[w, r + 2, d]
     y0, y1, y2 = func_tree_solve3(w, dof_i, M, j0, j1, j2)
-    func_store_y(w, r, y0, J, Y, row_f)
-    if nr == 3:
-        func_store_y(w, r + 1, y1, J, Y, row_f)
-        func_store_y(w, r + 2, y2, J, Y, row_f)
+    func_store_y(w, r, nr, y0, y1, y2, J, Y, row_f)
 
 
 @ti.func
