@@ -53,6 +53,10 @@ def install() -> bool:
             result = result + at(m, i)
         return result
 
+    def length(m, eps):
+        # Taichi's norm: the square root of the sum of squares, plus eps
+        return ops.sqrt(reduce_sum(m * m) + eps)
+
     def dot(a, b):
         if not (direct() and tensor(a, 1) and tensor(b, 1) and a.get_shape() == b.get_shape()):
             return original["dot"](a, b)
@@ -72,14 +76,13 @@ def install() -> bool:
     def norm(m, eps=0.0):
         if not (direct() and tensor(m, 1)):
             return original["norm"](m, eps)
-        m = arg(m)
-        return ops.sqrt(reduce_sum(m * m) + eps)
+        return length(arg(m), eps)
 
     def normalized(v, eps=0.0):
         if not (direct() and tensor(v, 1)):
             return original["normalized"](v, eps)
         v = arg(v)
-        invlen = arg(1 / (ops.sqrt(reduce_sum(v * v) + 0.0) + eps))
+        invlen = arg(1 / (length(v, 0.0) + eps))
         return invlen * v
 
     def cross(a, b):
