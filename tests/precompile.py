@@ -6,10 +6,12 @@ On a fresh machine the suite otherwise compiles its step kernels one after anoth
 and its child interpreters (the command line, the examples, the determinism and precision
 checks) compile them again, since Taichi writes its cache only when a process ends: `.ci/run`
 took 15.6 min on a fresh 2-core machine (5.5 min warm), and 10.1 min with this run first. The
-step kernel is compiled per compile configuration and template, and the suite uses seven: land
-and water at the default thread count and at one thread (Ray workers, ``dogevo reproduce --part``,
-the determinism test), land in f64 (the precision test), land with one world per loop iteration
-(the GPU's loop shape, on the CPU) and land with more than 32 geoms (the broad-phase test). With
+step kernel is compiled per compile configuration and template, and the suite uses five: land
+and water at the default thread count, land at one thread (the determinism test, Ray workers),
+land in f64 (the precision test) and land with one world per loop iteration (the GPU's loop
+shape, on the CPU). Tests that could use any of these do (``reproduce --part`` runs at the
+machine's thread count, the broad-phase test calls detection alone): each other variant costs a
+fresh machine one to two and a half more minutes of a core. With
 a warm cache each job only loads its kernels (a few seconds).
 """
 
@@ -20,17 +22,13 @@ import time
 from evolution.precompile import Job, evaluation_job, run_jobs
 from tests.tiphys.test_backends import scenario_code
 
-JOBS = [
+JOBS = [  # the longest first: two cores finish five jobs soonest that way
     evaluation_job("water"),
-    evaluation_job("water", threads=1),
     evaluation_job("land"),
     evaluation_job("land", threads=1),
-    Job("land cpu f64 (tests/tiphys/test_backends.py)", scenario_code("cpu", "f64")),
     Job("land cpu f32, one world per iteration (tests/tiphys/test_backends.py)",
         scenario_code("cpu", "f32", "spread=1, lanes=1")),
-    Job("land cpu f32, 64 geoms (tests/tiphys/test_contact.py)",
-        "import tiphys; tiphys.init('cpu'); "
-        "from tests.tiphys.test_contact import test_broad_phase_beyond_32_geoms as t; t()"),
+    Job("land cpu f64 (tests/tiphys/test_backends.py)", scenario_code("cpu", "f64")),
 ]
 
 

@@ -23,8 +23,11 @@ def test_reproduce_quick_writes_the_report_videos_and_figures(tmp_path):
     out = tmp_path / "r"
     cmd = [sys.executable, "-m", "evolution.cli", "reproduce", "--quick", "--out", str(out)]
     water = [e.task for e in EXPERIMENTS if e.task.startswith("swim")]
-    half = subprocess.run(cmd + ["--part", "water", "--threads", "1"], cwd=ROOT, capture_output=True, text=True,
-                          timeout=900)
+    # --threads given, as two --part runs sharing a machine would; all of its cores, so that the run
+    # uses the suite's water kernel (Taichi compiles a kernel per thread count: a one-thread water
+    # kernel would be one more compilation of over two minutes on a fresh machine)
+    half = subprocess.run(cmd + ["--part", "water", "--threads", str(os.cpu_count())], cwd=ROOT,
+                          capture_output=True, text=True, timeout=900)
     assert half.returncode == 0, half.stderr[-2000:]
     assert not (out / "report.md").exists() and not list((out / "videos").iterdir())
     assert sorted(p.name for p in (out / "runs").iterdir() if "stage" not in p.name) == sorted(

@@ -7,6 +7,7 @@ import trimesh
 
 import tiphys
 from tests.tiphys.scenes import box_on_plane
+from tiphys.fk import forward_kinematics
 from tiphys.kernels.collision import func_detect
 
 nd = ti.types.ndarray()
@@ -169,7 +170,7 @@ def kernel_detect(maxg: ti.template(), margin: float, pair_i: nd, geom_i: nd, ge
                               con_f, con_i)
 
 
-def test_broad_phase_beyond_32_geoms():
+def test_broad_phase_beyond_32_geoms(monkeypatch):
     """With more geoms than the smallest thread-local broad-phase table (32; here 41), detection
     finds exactly the overlapping pairs, also among geoms numbered above 32: two free bodies with
     20 spheres each (r = 0.05), sphere i of the second 0.1 - d_i above sphere i of the first and
@@ -184,10 +185,16 @@ def test_broad_phase_beyond_32_geoms():
         b.add_geom(lower, "sphere", size=(0.05,), pos=(0.5 * i, 0, 0))
     for i in range(20):
         b.add_geom(upper, "sphere", size=(0.05,), pos=(0.5 * i, 0, 0.1 - d[i]))
+    # the bodies' poses come from the numpy kinematics, not from the step kernel (which the
+    # Simulator's reset runs): a step kernel with a 64-geom table would be one more compilation of
+    # a minute and a half for the suite, on a fresh machine (tests/precompile.py)
+    monkeypatch.setattr(tiphys.Simulator, "forward", lambda self: None)
     sim = tiphys.Simulator(b.finalize(), 2)
     assert sim.model.ngeom == 41 and sim._maxg == 64
-    sim.forward()
+    xpos, xmat = forward_kinematics(sim.model, sim.qpos()[0])
     m, s = sim._m, sim._s
+    s["xpos"].from_numpy(np.tile(xpos, (2, 1, 1)).astype(sim._np_real))
+    s["xmat"].from_numpy(np.tile(xmat, (2, 1, 1, 1)).astype(sim._np_real))
     kernel_detect(sim._maxg, sim.options.margin, m["pair_i"], m["geom_i"], m["geom_f"], m["hull"], s["world_f"],
                   s["xpos"], s["xmat"], s["gxpos"], s["gxmat"], s["con_f"], s["con_i"], s["ncon"])
     for c in range(2):
