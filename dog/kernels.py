@@ -187,11 +187,16 @@ def func_cpg_step(w, dt, substeps, mu, wst, wsw, feet, cpg_f: ti.template(), cpg
 
 
 @ti.kernel
-def kernel_control(t: float, dt: float, substeps: int, use_ann: int, dmap: nd, layers: nd, cpg_f: nd, genome: nd,
-                   act: nd, raw: nd, sens: nd, cpg: nd, light_f: nd, lightpos: nd, qpos: nd, xpos: nd, xmat: nd,
-                   subvol: nd, con_i: nd, ncon: nd, ctrl: nd):
-    """One control period of every world: sensors -> ANN -> CPG -> servo targets (ctrl)."""
-    for w in range(qpos.shape[0]):
+def kernel_control(t: float, dt: float, substeps: int, use_ann: int, spread: int, dmap: nd, layers: nd, cpg_f: nd,
+                   genome: nd, act: nd, raw: nd, sens: nd, cpg: nd, light_f: nd, lightpos: nd, qpos: nd, xpos: nd,
+                   xmat: nd, subvol: nd, con_i: nd, ncon: nd, ctrl: nd):
+    """One control period of every world: sensors -> ANN -> CPG -> servo targets (ctrl). The world
+    loop is spread over ``spread`` iterations per world (tiphys.backend.world_spread): as a plain
+    loop over a population of 512 it ran on one core."""
+    for tw in range(qpos.shape[0] * spread):
+        if tw % spread != 0:
+            continue
+        w = tw // spread
         func_sensors(w, t, dmap, qpos, xpos, xmat, subvol, con_i, ncon, light_f, cpg, sens, lightpos)
         if use_ann != 0:
             func_ann(w, layers, genome, sens, act, raw)

@@ -169,7 +169,8 @@ class DogWorlds:
         if self._control_launch is None:
             a, d = self._a, self.sim.device_arrays()
             self._control_launch = BoundKernel(kernel_control, (
-                self.time, self.control_dt, self.cpg_params.substeps, int(self.use_ann), a["dmap"], a["layers"],
+                self.time, self.control_dt, self.cpg_params.substeps, int(self.use_ann),
+                tiphys.backend.world_spread(self.n_worlds), a["dmap"], a["layers"],
                 a["cpg_f"], a["genome"], a["act"], a["raw"], a["sens"], a["cpg"], a["light_f"], a["lightpos"],
                 d["qpos"], d["xpos"], d["xmat"], d["subvol"], d["con_i"], d["ncon"], d["ctrl"]))
         self._control_launch(self.time, self.control_dt, self.cpg_params.substeps, int(self.use_ann))

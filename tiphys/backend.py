@@ -117,3 +117,12 @@ def real_dtype():
 
 def current_arch() -> str | None:
     return _state["arch"]
+
+
+def world_spread(n_worlds: int) -> int:
+    """How many loop iterations a kernel's world loop gives each world, so that Taichi's CPU
+    backend, which hands out a top-level loop in blocks of up to 512 iterations, runs a population
+    of a few hundred worlds on every core (a loop ``for t in range(n_worlds * spread)`` whose every
+    ``spread``-th iteration does world ``t // spread``: at least 4096 iterations). 1 on a GPU,
+    whose threads are not handed out that way."""
+    return max(1, -(-4096 // int(n_worlds))) if current_arch() == "cpu" else 1

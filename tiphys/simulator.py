@@ -180,7 +180,7 @@ class Simulator:
         self._opt_i.from_numpy(np.array([o.iterations, o.sweeps, 0 if water is None else 1], dtype=np.int32))
         self._init_water(water, nd)
         # see pipeline.kernel_step: on the CPU, spread the world loop over >= 4096 iterations
-        self._spread = max(1, -(-4096 // W)) if backend.current_arch() == "cpu" else 1
+        self._spread = backend.world_spread(W)
         # and step worlds in pairs through the symplectic sweeps (pipeline.kernel_step); a GPU's
         # thread does one world
         self._lanes = 2 if backend.current_arch() == "cpu" else 1
