@@ -14,6 +14,13 @@ Writing a stage twice inside the real step is the better measure of those (docs/
 sixth session: rows 2.7 against 1.2 here, detection 2.8 against 2.2). Prints JSON.
 
     python -m benchmarks.bench_stages [--worlds 256] [--reps 40] [--repeat 3] [--model FILE]
+    python -m benchmarks.bench_stages --task stand-up [--periods 50] [--population 64]
+
+``--task``: instead, the state of that task's evaluation (its training conditions, the first
+population of ``dogevo evolve TASK``) after ``--periods`` control periods: where an evolution's
+step time goes. A stand-up population lies on the ground: about 10 contacts per dog (3-4 of them
+with an impulse), against the walking scene's 4 (1), and its rows and PGS cost 7.4 thread-µs per
+dog-step against 2.7 (2026-12-20).
 """
 
 import argparse
@@ -107,6 +114,33 @@ def kernel_stage(stage: int, reps: int, spread: int, maxv: ti.template(), maxg: 
             ncon_out[w] = ncon
 
 
+def walking_state(path, n_worlds, steps):
+    """A Simulator of ``n_worlds`` of the model at ``path`` after ``steps`` of bench_core's controls."""
+    with stdout_to_stderr():
+        model = tiphys.load_mjcf(path)
+    sim = tiphys.Simulator(model, n_worlds, iterations=10)
+    u = controls(model, n_worlds, steps, model.timestep)
+    for k in range(0, steps, 10):
+        sim.set_ctrl(u[:, k])
+        sim.step(10)
+    return sim
+
+
+def task_state(task, population, periods):
+    """The Simulator of a task's evaluation ``periods`` control periods into its episode, for the
+    first population of ``dogevo evolve TASK`` with the defaults and that population size."""
+    from evolution.config import load_config
+    from evolution.evaluate import build_evaluator
+    from evolution.run import make_optimizer_for
+
+    cfg = load_config(None, task=task, population=population)
+    ev = build_evaluator(cfg, population)
+    genomes = make_optimizer_for(cfg, ev.spec.genome_length).ask()
+    ev.n_control = periods  # the episode's first periods only
+    ev.run(genomes)
+    return ev.worlds.sim
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--worlds", type=int, default=256)
@@ -115,16 +149,14 @@ def main(argv=None):
     ap.add_argument("--warmup-steps", type=int, default=300)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--model", default=DEFAULT_MODEL)
+    ap.add_argument("--task", help="a task's evaluation state instead (e.g. stand-up)")
+    ap.add_argument("--periods", type=int, default=50, help="control periods of the task's episode first")
+    ap.add_argument("--population", type=int, default=64)
     a = ap.parse_args(argv)
     with stdout_to_stderr():
         tiphys.init("cpu", threads=a.threads)
-        model = tiphys.load_mjcf(a.model)
-    W = a.worlds
-    sim = tiphys.Simulator(model, W, iterations=10)
-    u = controls(model, W, a.warmup_steps, model.timestep)
-    for k in range(0, a.warmup_steps, 10):
-        sim.set_ctrl(u[:, k])
-        sim.step(10)
+    sim = task_state(a.task, a.population, a.periods) if a.task else walking_state(a.model, a.worlds, a.warmup_steps)
+    W = sim.n_worlds
     # the state after a step: M holds the factor of the last step, the rows and contacts its own
     m, s = sim._m, sim._s
     args = (sim._spread, sim._maxv, sim._maxg, sim._opt_f, sim._opt_i, m["body_i"], m["body_f"], m["jnt_i"], m["jnt_f"],
@@ -146,7 +178,7 @@ def main(argv=None):
     base = cost["none"]
     us = {k: round(v - base, 2) for k, v in cost.items() if k != "none"}
     us["pgs (rows + pgs less rows)"] = round(us["rows + pgs"] - us["rows"], 2)
-    print(json.dumps({"benchmark": "cost of each stage of a land step", "model": a.model, "n_worlds": W,
+    print(json.dumps({"benchmark": "cost of each stage of a land step", "model": a.task or a.model, "n_worlds": W,
                       "threads": a.threads, "mean_contacts": float(sim._get("ncon").mean()),
                       "baseline_us": round(base, 3), "thread_us_per_dog_step": us}, indent=1))
 
