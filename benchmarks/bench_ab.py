@@ -10,10 +10,13 @@ about 6% are noise. OLD and NEW are git revisions of this repository or director
 ``tiphys`` package; NEW defaults to the working tree. Prints JSON.
 
     python -m benchmarks.bench_ab OLD [NEW] [--reps 20] [--worlds 256] [--water [--level 0.5]] [--model FILE]
+                                  [--posture lie-right]
 
 ``--water``: the quadruped floating at level 0.5 (every fluid effect on every triangle) instead of
 the dog (``--model``, default ``out/dog/dog.xml`` from ``dogevo export-mjcf out/dog``); ``--level
 0.2`` is bench_water's scene, where the waterline cuts about a fifth of the triangles.
+``--posture lie-right``: every run starts from that posture of dog/postures.py (the stand-up
+task's lying start: ~10 contacts per dog, 3-4 with an impulse, against the walking scene's 4 and 1).
 """
 
 from __future__ import annotations
@@ -64,6 +67,7 @@ def main(argv=None):
     ap.add_argument("--water", action="store_true")
     ap.add_argument("--level", type=float, default=0.5)
     ap.add_argument("--model", default=os.path.join(ROOT, "out", "dog", "dog.xml"))
+    ap.add_argument("--posture", help="start every run from this posture of dog/postures.py (e.g. lie-right)")
     a = ap.parse_args(argv)
     path = DEFAULT_MODEL if a.water else a.model
     if not os.path.isfile(path):
@@ -85,6 +89,10 @@ def main(argv=None):
                 sims[name] = (T.Simulator(model, a.worlds, iterations=10, water=water), model)
         model = sims["old"][1]
         u = controls(model, a.worlds, STEPS, model.timestep)
+        q0 = None
+        if a.posture:
+            from dog.postures import posture_qpos
+            q0 = np.tile(posture_qpos(model, a.posture), (a.worlds, 1))
         for sim, _ in sims.values():
             sim.set_ctrl(u[:, 0])
             sim.step(10)  # compile (or load) before timing
@@ -94,6 +102,8 @@ def main(argv=None):
             for name in order if rep % 2 == 0 else order[::-1]:
                 sim = sims[name][0]
                 sim.reset()
+                if q0 is not None:
+                    sim.set_qpos(q0)
                 c0 = time.process_time()
                 for k in range(0, STEPS, 10):
                     sim.set_ctrl(u[:, k])
@@ -106,7 +116,8 @@ def main(argv=None):
         return {"best": round(float(x.min()), 2), "median": round(float(np.median(x)), 2)}
 
     print(json.dumps({"benchmark": "one-process A/B", "old": a.old, "new": a.new, "model": path,
-                      "water": a.water, "level": a.level if a.water else None, "n_worlds": a.worlds, "reps": a.reps,
+                      "water": a.water, "posture": a.posture, "level": a.level if a.water else None,
+                      "n_worlds": a.worlds, "reps": a.reps,
                       "old_us_per_dog_step": summary(o), "new_us_per_dog_step": summary(n),
                       "speedup_best": round(float(o.min() / n.min()), 3),
                       "speedup_median_of_pairs": round(float(np.median(o / n)), 3)}, indent=1))
