@@ -29,6 +29,7 @@ from .water import (
     TRI_N,
     Water,
     body_rows,
+    pad_bodies,
     surface_triangles,
     triangle_rows,
 )
@@ -197,12 +198,14 @@ class Simulator:
         self.water = water
         if water is None:
             tri, body_tri, vol = np.zeros((1, TRI_N)), np.zeros((m.nbody, 2), int), np.zeros(m.nbody)
+            self._tri_index = np.zeros(0, int)
         else:
             verts, _, body_tri, vol = surface_triangles(m, water.resolution)
+            verts, body_tri, self._tri_index = pad_bodies(verts, body_tri)  # whole chunks per body
             tri = triangle_rows(verts)
         bfl = body_rows(tri, body_tri)  # zeros without water: no body has a triangle
         self.body_volume = vol
-        self.n_triangles = int(body_tri[:, 1].sum())
+        self.n_triangles = len(self._tri_index)  # the surface's, without the padding
         # stored column by column (TRI_N, ntri): the fluid stage's first pass over a body's
         # triangles then reads contiguous values and vectorises
         self._m["tri"] = nd(tri.T.shape)
@@ -215,7 +218,7 @@ class Simulator:
         s["fluid_f"] = nd((W, FL_N))
         s["xfrc_fluid"] = nd((W, m.nbody, 6))
         s["subvol"] = nd((W, m.nbody))
-        s["wet"] = nd((W, max(self.n_triangles, 1)), ti.i32)
+        s["wet"] = nd((W, max(len(tri), 1)), ti.i32)
         s["ncut"] = nd((W,), ti.i32)
         if water is not None:
             self.set_fluid_params()
@@ -421,7 +424,7 @@ class Simulator:
             return np.zeros((self.n_worlds, 0), bool)
         m, s = self._m, self._s
         kernel_wet(m["body_i"], s["xpos"], s["xmat"], m["tri"], m["body_tri"], s["fluid_f"], s["wet"])
-        return s["wet"].to_numpy()[:, : self.n_triangles].astype(bool)
+        return s["wet"].to_numpy()[:, self._tri_index].astype(bool)
 
     def waterline_triangles(self) -> np.ndarray:
         """(n_worlds,): surface triangles the waterline cut at the last step (clipped exactly; a

@@ -34,6 +34,11 @@ FL_N = 12
 # (kernels/fluid.py); only triangles within that distance of the surface need their corners.
 TRI_VERTS, TRI_AREA, TRI_NORMAL, TRI_CENTROID, TRI_NXQ, TRI_AREA_MOMENT, TRI_RADIUS = 0, 9, 10, 13, 16, 25, 28
 TRI_N = 29
+# each body's triangles are padded to a multiple of this with zero-area ones (pad_bodies), so that
+# the fluid sweeps run in chunks of a fixed count: LLVM then vectorises a chunk 8 triangles at a
+# time without interleaving (it interleaves no loop of a known trip count under 128), which keeps
+# a sweep's six running totals in registers (docs/performance.md, seventeenth session)
+TRI_CHUNK = 16
 # columns of the model's per-body rows (body frame), for a body wholly under water or wholly in air:
 # the centre of its corners' bounding box, the radius of a sphere about it around the corners, the
 # sums over its triangles of what a wholly wet triangle adds to the pressure integrals: A n, A n c^T
@@ -142,6 +147,26 @@ def surface_triangles(model, resolution: int = 1, return_geom: bool = False):
     if return_geom:
         return (*out, np.concatenate(tri_geom) if tri_geom else np.zeros(1, int))
     return out
+
+
+def pad_bodies(tri: np.ndarray, body_tri: np.ndarray, chunk: int = TRI_CHUNK):
+    """Each body's block of triangles (ntri, 9) padded to a multiple of ``chunk`` with degenerate
+    ones, all three corners at the block's first corner: no area, so no fluid force, and no
+    change to the body's bounds (body_rows). Returns (tri, body_tri, index), index (ntri,) the
+    padded position of each given triangle."""
+    blocks, index, out_bt, n = [], [], np.zeros_like(body_tri), 0
+    for b, (adr, num) in enumerate(body_tri):
+        if num == 0:
+            continue
+        t = tri[adr:adr + num]
+        pad = -num % chunk
+        blocks += [t, np.tile(np.tile(t[0, :3], 3), (pad, 1))]
+        index.append(np.arange(n, n + num))
+        out_bt[b] = (n, num + pad)
+        n += num + pad
+    if not blocks:
+        return tri, body_tri, np.zeros(0, int)
+    return np.concatenate(blocks), out_bt, np.concatenate(index)
 
 
 def triangle_rows(tri: np.ndarray) -> np.ndarray:

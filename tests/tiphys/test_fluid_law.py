@@ -107,11 +107,11 @@ def _reference(model, water, pos, xmat, com, vel, h):
     return out, vols, kinds
 
 
-def _compare(seed, height):
-    """The step's fluid stage against _reference for the quadruped in a random pose with its root
-    ``height`` above the surface (0.2), random joint and body velocities; returns the triangle
-    kinds (dry, wet, cut)."""
-    model = tiphys.load_mjcf(QUADRUPED)
+def _compare(seed, height, path=QUADRUPED):
+    """The step's fluid stage against _reference for the quadruped (or the model at ``path``) in a
+    random pose with its root ``height`` above the surface (0.2), random joint and body
+    velocities; returns the triangle kinds (dry, wet, cut)."""
+    model = tiphys.load_mjcf(path)
     water = tiphys.Water(level=0.2, current=(0.1, -0.05, 0.0), linear=2.0)
     sim = tiphys.Simulator(model, 1, water=water)
     random_quadruped_state(sim, seed, 0.2 + height)
@@ -147,6 +147,38 @@ def test_a_body_clear_of_the_surface_matches_the_reference(height):
     only): the same agreement with the float64 reference, and no triangle clipped."""
     kinds = _compare(0, height)
     assert kinds[2] == 0 and kinds[1 if height > 0 else 0] == 0, kinds
+
+
+# two boxes (12 triangles each) and a sphere (80): bodies of 12 and 92 triangles, padded to whole
+# chunks of the fluid sweeps (16 and 96)
+PADDED = """<mujoco model="padded">
+  <worldbody>
+    <body name="root" pos="0 0 0.2">
+      <freejoint/>
+      <geom type="box" size="0.3 0.1 0.05" density="600"/>
+      <body name="arm" pos="0.3 0 0">
+        <joint name="hinge" type="hinge" axis="0 1 0" range="-60 60"/>
+        <geom type="box" size="0.15 0.05 0.05" pos="0.15 0 0" density="600"/>
+        <geom type="sphere" size="0.08" pos="0.35 0 0" density="600"/>
+      </body>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_bodies_padded_to_whole_chunks_match_the_reference(seed, tmp_path):
+    """Bodies whose triangle counts are not multiples of the sweeps' chunk (12 and 92 triangles,
+    padded with zero-area triangles to 16 and 96): forces, torques and submerged volumes agree
+    with the float64 reference of the unpadded surface as for the quadruped, and wet_triangles
+    reports the surface's own triangles in its order (as many wet or cut as the reference finds)."""
+    path = tmp_path / "padded.xml"
+    path.write_text(PADDED)
+    kinds = _compare(seed, 0.0, str(path))
+    assert kinds.sum() == 104 and kinds[2] > 0, kinds  # the surface's triangles, some of them cut
+    sim = tiphys.Simulator(tiphys.load_mjcf(str(path)), 1, water=tiphys.Water(level=0.2))
+    assert sim.n_triangles == 104 and sim.wet_triangles().shape == (1, 104)
 
 
 def test_triangle_rows_are_the_triangles_integrals():

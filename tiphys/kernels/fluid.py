@@ -18,6 +18,11 @@ and the depth field is linear, so the wet part's pressure integrals are the lone
 whole triangle's (its rows) less that corner's. Computing the clipping for every triangle of such
 a body, 8 at a time, is cheaper than finding the few cut ones and clipping them one by one (2x on
 bench_water's floating quadruped, docs/performance.md), and no triangle can be classified twice.
+Both sweeps run in chunks of TRI_CHUNK triangles (each body's triangles padded to whole chunks
+with zero-area ones, water.pad_bodies): a chunk's fixed count makes it one straight-line block of
+vector code whose running totals stay in registers; a loop over the body's whole range was
+interleaved 4x by LLVM, 24 vector totals for 16 registers, and spent half its instructions on
+spills (the fluid stage 1.3-1.5x faster in chunks, docs/performance.md).
 Forces are reduced per body by the thread that owns the
 world (no atomics), turned into the world once per body, and taken about the centre of mass through
 the short arm from the body origin. Drag is capped per body so that its impulse in one step cannot
@@ -49,6 +54,7 @@ from ..water import (
     TRI_AREA,
     TRI_AREA_MOMENT,
     TRI_CENTROID,
+    TRI_CHUNK,
     TRI_NORMAL,
     TRI_NXQ,
     TRI_RADIUS,
@@ -74,13 +80,15 @@ def func_drag_sweep(adr, end, tri: ti.template(), om_b, v_b, kd, kf, lin):
     """Drag force and moment about the body origin on triangles adr..end-1 of a body wholly in one
     fluid (coefficients kd, kf, lin; v_b the body origin's velocity relative to it, body frame)."""
     F, Mo = vec3(0.0), vec3(0.0)
-    for t in range(adr, end):
-        A = tri[TRI_AREA, t]
-        c = vec3(tri[TRI_CENTROID, t], tri[TRI_CENTROID + 1, t], tri[TRI_CENTROID + 2, t])
-        n = vec3(tri[TRI_NORMAL, t], tri[TRI_NORMAL + 1, t], tri[TRI_NORMAL + 2, t])
-        f = func_drag(c, A, n, om_b, v_b, kd, kf, lin)
-        F += f
-        Mo += c.cross(f)
+    for ch in range((end - adr) // TRI_CHUNK):  # whole chunks (pad_bodies)
+        for q in range(TRI_CHUNK):
+            t = adr + ch * TRI_CHUNK + q
+            A = tri[TRI_AREA, t]
+            c = vec3(tri[TRI_CENTROID, t], tri[TRI_CENTROID + 1, t], tri[TRI_CENTROID + 2, t])
+            n = vec3(tri[TRI_NORMAL, t], tri[TRI_NORMAL + 1, t], tri[TRI_NORMAL + 2, t])
+            f = func_drag(c, A, n, om_b, v_b, kd, kf, lin)
+            F += f
+            Mo += c.cross(f)
     return F, Mo
 
 
@@ -101,66 +109,68 @@ def func_cut_body(w, adr, end, L, r3, tri: ti.template(), om_b, vw_b, va_b, kd_w
     triangle's part in each fluid, at that part's centroid (the corner, and the quad's: the
     triangle's less the corner's, weighted by area), as on an uncut triangle at its centroid."""
     cuts = 0.0
-    for t in range(adr, end):
-        A = tri[TRI_AREA, t]
-        c = vec3(tri[TRI_CENTROID, t], tri[TRI_CENTROID + 1, t], tri[TRI_CENTROID + 2, t])
-        n = vec3(tri[TRI_NORMAL, t], tri[TRI_NORMAL + 1, t], tri[TRI_NORMAL + 2, t])
-        p0 = vec3(tri[0, t], tri[1, t], tri[2, t])
-        p1 = vec3(tri[3, t], tri[4, t], tri[5, t])
-        p2 = vec3(tri[6, t], tri[7, t], tri[8, t])
-        d0, d1, d2 = L - r3.dot(p0), L - r3.dot(p1), L - r3.dot(p2)
-        w0, w1, w2 = ti.select(d0 > 0, 1.0, 0.0), ti.select(d1 > 0, 1.0, 0.0), ti.select(d2 > 0, 1.0, 0.0)
-        nw = w0 + w1 + w2
-        cut = ti.select(nw > 0.5 and nw < 2.5, 1.0, 0.0)
-        one = ti.select(nw < 1.5, 1.0, 0.0)  # at most one wet corner: the lone corner is the wet one
-        # the lone corner first, keeping the winding: a (b, c) in cyclic order (any corner when
-        # none is cut)
-        l1 = ti.abs(w1 - one) < 0.5
-        l2 = ti.abs(w2 - one) < 0.5
-        xa = ti.select(l2, p2, ti.select(l1, p1, p0))
-        xb = ti.select(l2, p0, ti.select(l1, p2, p1))
-        xc = ti.select(l2, p1, ti.select(l1, p0, p2))
-        da = ti.select(l2, d2, ti.select(l1, d1, d0))
-        db = ti.select(l2, d0, ti.select(l1, d2, d1))
-        dc = ti.select(l2, d1, ti.select(l1, d0, d2))
-        tb = ti.select(cut > 0.5, da / ti.select(cut > 0.5, da - db, 1.0), 1.0)
-        tc = ti.select(cut > 0.5, da / ti.select(cut > 0.5, da - dc, 1.0), 1.0)
-        pab = xa + tb * (xb - xa)
-        pac = xa + tc * (xc - xa)
-        A1 = tb * tc * A
-        # pressure: the whole triangle's rows where at least two corners are wet; the corner's
-        # integrals added (a wet corner) or taken away (a dry one) where the waterline cuts
-        whole = ti.select(nw > 1.5, 1.0, 0.0)
-        dbar = L - r3.dot(c)
-        sF += (whole * A * dbar) * n
-        for i in ti.static(range(3)):
-            m = L * tri[TRI_AREA_MOMENT + i, t]
-            for j in ti.static(range(3)):
-                m += tri[TRI_NXQ + 3 * i + j, t] * r3[j]
-            sM[i] += whole * m
-        sc = cut * (2.0 * one - 1.0)
-        sF += (sc * A1 * da / 3.0) * n
-        sM += ((sc * A1 * da / 12.0) * (2.0 * xa + pab + pac)).cross(n)
-        # drag on the corner in its own fluid and on the quad in the other, each at its centroid;
-        # with no quad (Aq = 0, an uncut triangle) the quad's drag is zero
-        inw = da > 0
-        v1 = ti.select(inw, vw_b, va_b)
-        vq = ti.select(inw, va_b, vw_b)
-        kd1, kdq = ti.select(inw, kd_w, kd_a), ti.select(inw, kd_a, kd_w)
-        kf1, kfq = ti.select(inw, kf_w, kf_a), ti.select(inw, kf_a, kf_w)
-        lin1, linq = ti.select(inw, lin, 0.0), ti.select(inw, 0.0, lin)
-        x1 = (xa + pab + pac) / 3.0
-        Aq = A - A1
-        xq = ti.select(Aq > 0.0, (A * c - A1 * x1) / ti.select(Aq > 0.0, Aq, 1.0), c)
-        F1 = func_drag(x1, A1, n, om_b, v1, kd1, kf1, lin1)
-        Fq = func_drag(xq, Aq, n, om_b, vq, kdq, kfq, linq)
-        M1 = x1.cross(F1)
-        Mq = xq.cross(Fq)
-        fw += ti.select(inw, F1, Fq)
-        mw += ti.select(inw, M1, Mq)
-        fa += ti.select(inw, Fq, F1)
-        ma += ti.select(inw, Mq, M1)
-        cuts += cut
+    for ch in range((end - adr) // TRI_CHUNK):  # whole chunks (pad_bodies)
+        for q in range(TRI_CHUNK):
+            t = adr + ch * TRI_CHUNK + q
+            A = tri[TRI_AREA, t]
+            c = vec3(tri[TRI_CENTROID, t], tri[TRI_CENTROID + 1, t], tri[TRI_CENTROID + 2, t])
+            n = vec3(tri[TRI_NORMAL, t], tri[TRI_NORMAL + 1, t], tri[TRI_NORMAL + 2, t])
+            p0 = vec3(tri[0, t], tri[1, t], tri[2, t])
+            p1 = vec3(tri[3, t], tri[4, t], tri[5, t])
+            p2 = vec3(tri[6, t], tri[7, t], tri[8, t])
+            d0, d1, d2 = L - r3.dot(p0), L - r3.dot(p1), L - r3.dot(p2)
+            w0, w1, w2 = ti.select(d0 > 0, 1.0, 0.0), ti.select(d1 > 0, 1.0, 0.0), ti.select(d2 > 0, 1.0, 0.0)
+            nw = w0 + w1 + w2
+            cut = ti.select(nw > 0.5 and nw < 2.5, 1.0, 0.0)
+            one = ti.select(nw < 1.5, 1.0, 0.0)  # at most one wet corner: the lone corner is the wet one
+            # the lone corner first, keeping the winding: a (b, c) in cyclic order (any corner when
+            # none is cut)
+            l1 = ti.abs(w1 - one) < 0.5
+            l2 = ti.abs(w2 - one) < 0.5
+            xa = ti.select(l2, p2, ti.select(l1, p1, p0))
+            xb = ti.select(l2, p0, ti.select(l1, p2, p1))
+            xc = ti.select(l2, p1, ti.select(l1, p0, p2))
+            da = ti.select(l2, d2, ti.select(l1, d1, d0))
+            db = ti.select(l2, d0, ti.select(l1, d2, d1))
+            dc = ti.select(l2, d1, ti.select(l1, d0, d2))
+            tb = ti.select(cut > 0.5, da / ti.select(cut > 0.5, da - db, 1.0), 1.0)
+            tc = ti.select(cut > 0.5, da / ti.select(cut > 0.5, da - dc, 1.0), 1.0)
+            pab = xa + tb * (xb - xa)
+            pac = xa + tc * (xc - xa)
+            A1 = tb * tc * A
+            # pressure: the whole triangle's rows where at least two corners are wet; the corner's
+            # integrals added (a wet corner) or taken away (a dry one) where the waterline cuts
+            whole = ti.select(nw > 1.5, 1.0, 0.0)
+            dbar = L - r3.dot(c)
+            sF += (whole * A * dbar) * n
+            for i in ti.static(range(3)):
+                m = L * tri[TRI_AREA_MOMENT + i, t]
+                for j in ti.static(range(3)):
+                    m += tri[TRI_NXQ + 3 * i + j, t] * r3[j]
+                sM[i] += whole * m
+            sc = cut * (2.0 * one - 1.0)
+            sF += (sc * A1 * da / 3.0) * n
+            sM += ((sc * A1 * da / 12.0) * (2.0 * xa + pab + pac)).cross(n)
+            # drag on the corner in its own fluid and on the quad in the other, each at its centroid;
+            # with no quad (Aq = 0, an uncut triangle) the quad's drag is zero
+            inw = da > 0
+            v1 = ti.select(inw, vw_b, va_b)
+            vq = ti.select(inw, va_b, vw_b)
+            kd1, kdq = ti.select(inw, kd_w, kd_a), ti.select(inw, kd_a, kd_w)
+            kf1, kfq = ti.select(inw, kf_w, kf_a), ti.select(inw, kf_a, kf_w)
+            lin1, linq = ti.select(inw, lin, 0.0), ti.select(inw, 0.0, lin)
+            x1 = (xa + pab + pac) / 3.0
+            Aq = A - A1
+            xq = ti.select(Aq > 0.0, (A * c - A1 * x1) / ti.select(Aq > 0.0, Aq, 1.0), c)
+            F1 = func_drag(x1, A1, n, om_b, v1, kd1, kf1, lin1)
+            Fq = func_drag(xq, Aq, n, om_b, vq, kdq, kfq, linq)
+            M1 = x1.cross(F1)
+            Mq = xq.cross(Fq)
+            fw += ti.select(inw, F1, Fq)
+            mw += ti.select(inw, M1, Mq)
+            fa += ti.select(inw, Fq, F1)
+            ma += ti.select(inw, Mq, M1)
+            cuts += cut
     ncut[w] = ncut[w] + ti.cast(cuts, ti.i32)
 
 
