@@ -39,14 +39,14 @@ SHIPPED = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 
 @ti.kernel
 def kernel_fluid_only(reps: int, spread: int, h: float, body_i: nd, body_f: nd, world_f: nd, xpos: nd, xmat: nd,
-                      cvel: nd, tri: nd, body_tri: nd, body_fl: nd, fluid_f: nd, xfrc_fluid: nd,
+                      cvel: nd, tri: nd, body_tri: nd, fl: nd, fluid_f: nd, xfrc_fluid: nd,
                       subvol: nd, ncut: nd):
     """The step's fluid stage ``reps`` times per world, with the step's world spread."""
     for i in range(xpos.shape[0] * spread):
         if i % spread == 0:
             w = i // spread
             for _ in range(reps):
-                func_fluid(w, h, body_i, body_f, world_f, xpos, xmat, cvel, tri, body_tri, body_fl, fluid_f,
+                func_fluid(w, h, body_i, body_f, world_f, xpos, xmat, cvel, tri, body_tri, fl, fluid_f,
                            xfrc_fluid, subvol, ncut)
 
 
@@ -57,7 +57,7 @@ def fluid_timer(sim):
     def run(reps):
         c0 = time.process_time()
         kernel_fluid_only(reps, sim._spread, sim.timestep, m["body_i"], m["body_f"], s["world_f"], s["xpos"],
-                          s["xmat"], s["cvel"], m["tri"], m["body_tri"], m["body_fl"], s["fluid_f"],
+                          s["xmat"], s["cvel"], m["tri"], m["body_tri"], m["fl"], s["fluid_f"],
                           s["xfrc_fluid"], s["subvol"], s["ncut"])
         ti.sync()
         return time.process_time() - c0

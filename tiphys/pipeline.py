@@ -42,7 +42,7 @@ def kernel_step(nsteps: int, spread: int, lanes: ti.template(), maxv: ti.templat
                 xpos: nd, xquat: nd, xmat: nd, xipos: nd, gxpos: nd, gxmat: nd, cdof: nd, cvel: nd, cfrc: nd,
                 binert: nd, crb: nd, M: nd, qfrc: nd, rhs: nd, adiag: nd, vnew: nd, vaux: nd, act_force: nd,
                 con_f: nd, con_i: nd, ncon_out: nd, niter: nd, J: nd, Y: nd, row_f: nd, lim_dof: nd, slot_lam: nd,
-                warm_slot: nd, tri: nd, body_tri: nd, body_fl: nd, fluid_f: nd, xfrc_fluid: nd, subvol: nd, ncut: nd):
+                warm_slot: nd, tri: nd, body_tri: nd, fl: nd, fluid_f: nd, xfrc_fluid: nd, subvol: nd, ncut: nd):
     h = opt_f[0]
     # Taichi's CPU backend hands out a range loop in blocks of up to 512 iterations (block_dim is
     # ignored there), so a population of a few hundred heavy worlds would run on one core. The
@@ -74,7 +74,7 @@ def kernel_step(nsteps: int, spread: int, lanes: ti.template(), maxv: ti.templat
                         # fluid: buoyancy and drag on every surface triangle (when there is water)
                         if ti.static(water):
                             if opt_i[2] != 0:
-                                func_fluid(w, h, body_i, body_f, world_f, xpos, xmat, cvel, tri, body_tri, body_fl,
+                                func_fluid(w, h, body_i, body_f, world_f, xpos, xmat, cvel, tri, body_tri, fl,
                                            fluid_f, xfrc_fluid, subvol, ncut)
                         # inertia: body and composite inertias, the momentum if unknown
                         func_body_inertias(w, body_i, body_f, world_f, xipos, xmat, binert, crb)

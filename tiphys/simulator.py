@@ -28,8 +28,8 @@ from .water import (
     FL_RHO,
     TRI_N,
     Water,
-    body_rows,
-    pad_bodies,
+    chunk_bodies,
+    fluid_rows,
     surface_triangles,
     triangle_rows,
 )
@@ -201,9 +201,9 @@ class Simulator:
             self._tri_index = np.zeros(0, int)
         else:
             verts, _, body_tri, vol = surface_triangles(m, water.resolution)
-            verts, body_tri, self._tri_index = pad_bodies(verts, body_tri)  # whole chunks per body
+            verts, body_tri, self._tri_index = chunk_bodies(verts, body_tri)  # whole chunks per body
             tri = triangle_rows(verts)
-        bfl = body_rows(tri, body_tri)  # zeros without water: no body has a triangle
+        fl = fluid_rows(tri, body_tri)  # zeros without water: no body has a triangle
         self.body_volume = vol
         self.n_triangles = len(self._tri_index)  # the surface's, without the padding
         # stored column by column (TRI_N, ntri): the fluid stage's first pass over a body's
@@ -212,8 +212,8 @@ class Simulator:
         self._m["tri"].from_numpy(np.ascontiguousarray(tri.T, dtype=self._np_real))
         self._m["body_tri"] = nd(body_tri.shape, ti.i32)
         self._m["body_tri"].from_numpy(body_tri.astype(np.int32))
-        self._m["body_fl"] = nd(bfl.shape)
-        self._m["body_fl"].from_numpy(bfl.astype(self._np_real))
+        self._m["fl"] = nd(fl.shape)
+        self._m["fl"].from_numpy(fl.astype(self._np_real))
         s = self._s
         s["fluid_f"] = nd((W, FL_N))
         s["xfrc_fluid"] = nd((W, m.nbody, 6))
@@ -570,7 +570,7 @@ class Simulator:
                 s["failed"], s["xpos"], s["xquat"], s["xmat"], s["xipos"], s["gxpos"], s["gxmat"], s["cdof"],
                 s["cvel"], s["cfrc"], s["binert"], s["crb"], s["M"], s["qfrc"], s["rhs"], s["adiag"],
                 s["vnew"], s["vaux"], s["act_force"], s["con_f"], s["con_i"], s["ncon"], s["niter"], s["J"], s["Y"],
-                s["row_f"], s["lim_dof"], s["slot_lam"], s["warm_slot"], m["tri"], m["body_tri"], m["body_fl"],
+                s["row_f"], s["lim_dof"], s["slot_lam"], s["warm_slot"], m["tri"], m["body_tri"], m["fl"],
                 s["fluid_f"], s["xfrc_fluid"], s["subvol"], s["ncut"]))
         # the arrays are allocated once, so the launch is bound to them once (tiphys.launch)
         self._step_launch(n)

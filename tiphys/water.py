@@ -34,12 +34,13 @@ FL_N = 12
 # (kernels/fluid.py); only triangles within that distance of the surface need their corners.
 TRI_VERTS, TRI_AREA, TRI_NORMAL, TRI_CENTROID, TRI_NXQ, TRI_AREA_MOMENT, TRI_RADIUS = 0, 9, 10, 13, 16, 25, 28
 TRI_N = 29
-# each body's triangles are padded to a multiple of this with zero-area ones (pad_bodies), so that
-# the fluid sweeps run in chunks of a fixed count: LLVM then vectorises a chunk 8 triangles at a
-# time without interleaving (it interleaves no loop of a known trip count under 128), which keeps
-# a sweep's six running totals in registers (docs/performance.md, seventeenth session)
+# each body's triangles are padded to a multiple of this with zero-area ones (chunk_bodies), so that
+# the fluid stage runs in chunks of a fixed count: LLVM then makes a chunk's sweep one straight-line
+# block of vector code, not a loop interleaved 4x whose running totals spill (docs/performance.md,
+# seventeenth session), and a chunk clear of the surface needs no clipping (fluid_rows)
 TRI_CHUNK = 16
-# columns of the model's per-body rows (body frame), for a body wholly under water or wholly in air:
+# columns of the per-body and per-chunk rows (fluid_rows; body frame), for a body's triangles or a
+# chunk of them wholly under water or wholly in air:
 # the centre of its corners' bounding box, the radius of a sphere about it around the corners, the
 # sums over its triangles of what a wholly wet triangle adds to the pressure integrals: A n, A n c^T
 # (row by row), A c x n, n x Q; and the box's half extents (for an elongated body, a tighter bound
@@ -149,24 +150,43 @@ def surface_triangles(model, resolution: int = 1, return_geom: bool = False):
     return out
 
 
-def pad_bodies(tri: np.ndarray, body_tri: np.ndarray, chunk: int = TRI_CHUNK):
-    """Each body's block of triangles (ntri, 9) padded to a multiple of ``chunk`` with degenerate
-    ones, all three corners at the block's first corner: no area, so no fluid force, and no
-    change to the body's bounds (body_rows). Returns (tri, body_tri, index), index (ntri,) the
-    padded position of each given triangle."""
+def chunk_bodies(tri: np.ndarray, body_tri: np.ndarray, chunk: int = TRI_CHUNK):
+    """Each body's block of triangles (ntri, 9) in chunks of ``chunk``: sorted by their centroids
+    along the block's longest axis (the principal axis of the centroids), so that a chunk is a
+    slab of the body and the fluid stage can tell a slab clear of the surface from one the
+    waterline may cut (fluid_rows), then padded to whole chunks with degenerate triangles, all
+    three corners at the last triangle's first corner: no area, so no fluid force, and no change
+    to the last chunk's bounds. Returns (tri, body_tri, index), index (ntri,) the position of each
+    given triangle in the returned ones."""
     blocks, index, out_bt, n = [], [], np.zeros_like(body_tri), 0
     for b, (adr, num) in enumerate(body_tri):
         if num == 0:
             continue
         t = tri[adr:adr + num]
+        cen = t.reshape(-1, 3, 3).mean(axis=1)
+        cen = cen - cen.mean(axis=0)
+        axis = np.linalg.svd(cen, full_matrices=False)[2][0] if num > 1 else np.zeros(3)
+        axis = axis * (1.0 if axis[np.argmax(np.abs(axis))] >= 0 else -1.0)  # one sign on every machine
+        order = np.argsort(cen @ axis, kind="stable")
         pad = -num % chunk
-        blocks += [t, np.tile(np.tile(t[0, :3], 3), (pad, 1))]
-        index.append(np.arange(n, n + num))
+        blocks += [t[order], np.tile(np.tile(t[order[-1], :3], 3), (pad, 1))]
+        where = np.empty(num, int)
+        where[order] = np.arange(n, n + num)
+        index.append(where)
         out_bt[b] = (n, num + pad)
         n += num + pad
     if not blocks:
         return tri, body_tri, np.zeros(0, int)
     return np.concatenate(blocks), out_bt, np.concatenate(index)
+
+
+def fluid_rows(rows: np.ndarray, body_tri: np.ndarray, chunk: int = TRI_CHUNK) -> np.ndarray:
+    """(nbody + ntri / chunk, BFL_N): body_rows of each body, then of each chunk of ``chunk``
+    triangles (their bounds, and the pressure integrals of their triangles wholly wet): the fluid
+    stage treats a body clear of the surface whole, and a body it may cut chunk by chunk."""
+    starts = np.arange(0, len(rows), chunk)
+    chunks = body_rows(rows, np.stack([starts, np.full(len(starts), chunk)], axis=1))
+    return np.concatenate([body_rows(rows, body_tri), chunks])
 
 
 def triangle_rows(tri: np.ndarray) -> np.ndarray:

@@ -172,13 +172,21 @@ def test_bodies_padded_to_whole_chunks_match_the_reference(seed, tmp_path):
     """Bodies whose triangle counts are not multiples of the sweeps' chunk (12 and 92 triangles,
     padded with zero-area triangles to 16 and 96): forces, torques and submerged volumes agree
     with the float64 reference of the unpadded surface as for the quadruped, and wet_triangles
-    reports the surface's own triangles in its order (as many wet or cut as the reference finds)."""
+    reports the surface's own triangles in its order (the fluid stage sorts each body's triangles
+    into slabs): each is wet exactly where one of its corners is under water."""
     path = tmp_path / "padded.xml"
     path.write_text(PADDED)
     kinds = _compare(seed, 0.0, str(path))
     assert kinds.sum() == 104 and kinds[2] > 0, kinds  # the surface's triangles, some of them cut
-    sim = tiphys.Simulator(tiphys.load_mjcf(str(path)), 1, water=tiphys.Water(level=0.2))
-    assert sim.n_triangles == 104 and sim.wet_triangles().shape == (1, 104)
+    model = tiphys.load_mjcf(str(path))
+    sim = tiphys.Simulator(model, 1, water=tiphys.Water(level=0.2))
+    random_quadruped_state(sim, seed, 0.2)
+    tri, tri_body, _, _ = surface_triangles(model, 1)
+    pos, xmat = sim.body_pos()[0].astype(float), sim.body_xmat()[0].astype(float)
+    corners = np.einsum("tij,tkj->tki", xmat[tri_body], tri.reshape(-1, 3, 3)) + pos[tri_body][:, None, :]
+    expected = (corners[:, :, 2] < 0.2).any(axis=1)  # at least partly under water
+    assert 0 < expected.sum() < len(expected)
+    np.testing.assert_array_equal(sim.wet_triangles()[0], expected)  # in the surface's own order
 
 
 def test_triangle_rows_are_the_triangles_integrals():
