@@ -58,6 +58,21 @@ def _package(source: str, name: str, into: str) -> None:
     shutil.move(os.path.join(unpack, "tiphys"), dest)
 
 
+def import_versions(old: str, new: str, into: str):
+    """Versions ``old`` and ``new``'s tiphys packages imported side by side as tiphys_old and
+    tiphys_new (from copies under ``into``), on one Taichi runtime started on the CPU."""
+    _package(old, "tiphys_old", into)
+    _package(new, "tiphys_new", into)
+    sys.path.insert(0, into)
+    warnings.simplefilter("ignore")
+    with stdout_to_stderr():
+        t_old = importlib.import_module("tiphys_old")
+        t_new = importlib.import_module("tiphys_new")
+        t_old.init("cpu")
+        t_new.backend._state.update(t_old.backend._state)  # one Taichi runtime, already started
+    return t_old, t_new
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("old")
@@ -73,15 +88,8 @@ def main(argv=None):
     if not os.path.isfile(path):
         sys.exit(f"bench_ab: {path}: no such model file (dogevo export-mjcf out/dog writes the dog's)")
     with tempfile.TemporaryDirectory() as tmp:
-        _package(a.old, "tiphys_old", tmp)
-        _package(a.new, "tiphys_new", tmp)
-        sys.path.insert(0, tmp)
-        warnings.simplefilter("ignore")
+        old, new = import_versions(a.old, a.new, tmp)
         with stdout_to_stderr():
-            old = importlib.import_module("tiphys_old")
-            new = importlib.import_module("tiphys_new")
-            old.init("cpu")
-            new.backend._state.update(old.backend._state)  # one Taichi runtime, already started
             sims = {}
             for name, T in (("old", old), ("new", new)):
                 model = T.load_mjcf(path)

@@ -18,7 +18,6 @@ import os
 import sys
 import tempfile
 import time
-import warnings
 
 import numpy as np
 
@@ -27,26 +26,9 @@ from evolution.quiet import stdout_to_stderr
 with stdout_to_stderr():
     import taichi as ti
 
-from .bench_ab import ROOT, _package
+from .bench_ab import ROOT, import_versions
 from .bench_core import controls
-
-nd = ti.types.ndarray()
-
-
-def fluid_kernel(func_fluid):
-    """A kernel calling this version's fluid stage ``reps`` times in every world."""
-
-    @ti.kernel
-    def kernel(reps: int, spread: int, h: float, body_i: nd, body_f: nd, world_f: nd, xpos: nd, xmat: nd,
-               cvel: nd, tri: nd, body_tri: nd, fl: nd, fluid_f: nd, xfrc_fluid: nd, subvol: nd, ncut: nd):
-        for i in range(xpos.shape[0] * spread):
-            if i % spread == 0:
-                w = i // spread
-                for _ in range(reps):
-                    func_fluid(w, h, body_i, body_f, world_f, xpos, xmat, cvel, tri, body_tri, fl, fluid_f,
-                               xfrc_fluid, subvol, ncut)
-
-    return kernel
+from .bench_fluid import fluid_kernel
 
 
 def floating(T, path, n_worlds, level):
@@ -79,15 +61,7 @@ def main(argv=None):
     if not os.path.isfile(a.model):
         sys.exit(f"bench_ab_fluid: {a.model}: no such model file (dogevo export-mjcf out/dog writes the dog's)")
     with tempfile.TemporaryDirectory() as tmp:
-        _package(a.old, "tiphys_old", tmp)
-        _package(a.new, "tiphys_new", tmp)
-        sys.path.insert(0, tmp)
-        warnings.simplefilter("ignore")
-        with stdout_to_stderr():
-            old = importlib.import_module("tiphys_old")
-            new = importlib.import_module("tiphys_new")
-            old.init("cpu")
-            new.backend._state.update(old.backend._state)  # one Taichi runtime, already started
+        old, new = import_versions(a.old, a.new, tmp)
         setups = {name: floating(T, a.model, a.worlds, a.level) for name, T in (("old", old), ("new", new))}
         out = {}
         for level in (a.level, 10.0, -10.0):

@@ -37,17 +37,24 @@ nd = ti.types.ndarray()
 SHIPPED = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "evolution", "behaviours")
 
 
-@ti.kernel
-def kernel_fluid_only(reps: int, spread: int, h: float, body_i: nd, body_f: nd, world_f: nd, xpos: nd, xmat: nd,
-                      cvel: nd, tri: nd, body_tri: nd, fl: nd, fluid_f: nd, xfrc_fluid: nd,
-                      subvol: nd, ncut: nd):
-    """The step's fluid stage ``reps`` times per world, with the step's world spread."""
-    for i in range(xpos.shape[0] * spread):
-        if i % spread == 0:
-            w = i // spread
-            for _ in range(reps):
-                func_fluid(w, h, body_i, body_f, world_f, xpos, xmat, cvel, tri, body_tri, fl, fluid_f,
-                           xfrc_fluid, subvol, ncut)
+def fluid_kernel(func_fluid):
+    """A kernel calling ``func_fluid`` (the step's fluid stage, of this or another version of
+    tiphys: bench_ab_fluid) ``reps`` times per world, with the step's world spread."""
+
+    @ti.kernel
+    def kernel(reps: int, spread: int, h: float, body_i: nd, body_f: nd, world_f: nd, xpos: nd, xmat: nd,
+               cvel: nd, tri: nd, body_tri: nd, fl: nd, fluid_f: nd, xfrc_fluid: nd, subvol: nd, ncut: nd):
+        for i in range(xpos.shape[0] * spread):
+            if i % spread == 0:
+                w = i // spread
+                for _ in range(reps):
+                    func_fluid(w, h, body_i, body_f, world_f, xpos, xmat, cvel, tri, body_tri, fl, fluid_f,
+                               xfrc_fluid, subvol, ncut)
+
+    return kernel
+
+
+kernel_fluid_only = fluid_kernel(func_fluid)
 
 
 def fluid_timer(sim):
