@@ -126,19 +126,19 @@ def func_side(fl: ti.template(), row, L, r3):
 def func_cut_chunk(w, c0, L, r3, tri: ti.template(), om_b, vw_b, va_b, kd_w, kf_w, lin, kd_a, kf_a,
                    sF: ti.template(), sM: ti.template(), fw: ti.template(), mw: ti.template(), fa: ti.template(),
                    ma: ti.template(), ncut: ti.template()):
-    """Add the fluid terms of a chunk of a body's triangles (c0..c0+TRI_CHUNK-1) that the surface
-    may cut to the body's sums (sM: the wet part's whole moment integral, L and r3 applied), in one
+    """Add the fluid terms of a chunk of a body's triangles (c0..c0+TRI_CHUNK-1) that the surface may
+    cut to the body's sums (sM: the wet part's whole moment integral, L and r3 applied), in one
     sweep without a branch, so that it vectorises (8 triangles at a time) and each triangle is
-    classified once. Every triangle
-    is split by the waterline into its lone corner (a, pab, pac) and the quad (pab, b, c, pac),
-    itself the triangles (pab, b, c) and (pab, c, pac), of areas tb tc A, (1 - tb) A and tb (1 - tc)
-    A (the waterline cuts ab and ac at fractions tb and tc; a is the only wet corner, or the only
-    dry one). A triangle the waterline does not cut takes tb = tc = 1: its corner piece is then the
-    whole triangle and the other two have no area. Pressure: the depth field is linear, so the wet
-    part's integrals are the whole triangle's (from its rows) where at least two corners are wet,
-    plus (a wet corner) or less (a dry one) the corner's in closed form. Drag acts once on the
-    triangle's part in each fluid, at that part's centroid (the corner, and the quad's: the
-    triangle's less the corner's, weighted by area), as on an uncut triangle at its centroid."""
+    classified once. Every triangle is split by the waterline into its lone corner (a, pab,
+    pac) and the quad (pab, b, c, pac), itself the triangles (pab, b, c) and (pab, c, pac), of
+    areas tb tc A, (1 - tb) A and tb (1 - tc) A (the waterline cuts ab and ac at fractions tb
+    and tc; a is the only wet corner, or the only dry one). A triangle the waterline does not
+    cut takes tb = tc = 1: its corner piece is then the whole triangle and the other two have
+    no area. Pressure: the depth field is linear, so the wet part's integrals are the whole
+    triangle's (from its rows) where at least two corners are wet, plus (a wet corner) or less
+    (a dry one) the corner's in closed form. Drag acts once on the triangle's part in each
+    fluid, at that part's centroid (the corner, and the quad's: the triangle's less the
+    corner's, weighted by area), as on an uncut triangle at its centroid."""
     cuts = 0.0
     for q in range(TRI_CHUNK):
         t = c0 + q
