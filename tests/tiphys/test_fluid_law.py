@@ -6,12 +6,18 @@ import pytest
 import tiphys
 from tests.tiphys.scenes import QUADRUPED, fluid_drag, random_quadruped_state
 from tiphys.water import (
+    BFL_AN,
+    BFL_CENTER,
+    BFL_HALF,
     TRI_AREA,
     TRI_AREA_MOMENT,
     TRI_CENTROID,
+    TRI_CHUNK,
     TRI_NORMAL,
     TRI_NXQ,
     TRI_RADIUS,
+    chunk_bodies,
+    fluid_rows,
     surface_triangles,
     triangle_rows,
 )
@@ -187,6 +193,32 @@ def test_bodies_padded_to_whole_chunks_match_the_reference(seed, tmp_path):
     expected = (corners[:, :, 2] < 0.2).any(axis=1)  # at least partly under water
     assert 0 < expected.sum() < len(expected)
     np.testing.assert_array_equal(sim.wet_triangles()[0], expected)  # in the surface's own order
+
+
+def test_chunk_bodies_keeps_every_triangle_and_adds_only_empty_ones(tmp_path):
+    """Sorting into slabs and padding to whole chunks: every body's block starts at a chunk and holds
+    whole chunks, each given triangle appears once at its index, the padding has no area and lies
+    inside its chunk's bounds, and the rows of a body are the sums of its chunks' rows."""
+    path = tmp_path / "padded.xml"
+    path.write_text(PADDED)
+    tri, _, body_tri, _ = surface_triangles(tiphys.load_mjcf(str(path)), 1)
+    out, bt, index = chunk_bodies(tri, body_tri)
+    assert np.all(bt[:, 0] % TRI_CHUNK == 0) and np.all(bt[:, 1] % TRI_CHUNK == 0)
+    assert sorted(bt[1:, 1]) == [16, 96] and len(index) == len(tri) == 104
+    np.testing.assert_array_equal(out[index], tri)
+    padding = np.setdiff1d(np.arange(len(out)), index)
+    rows = triangle_rows(out)
+    assert len(padding) == 8 and np.all(rows[padding, TRI_AREA] == 0.0)
+    fl = fluid_rows(rows, bt)
+    nb = len(bt)
+    for t in padding:
+        ch = fl[nb + t // TRI_CHUNK]
+        centre, half = ch[BFL_CENTER:BFL_CENTER + 3], ch[BFL_HALF:BFL_HALF + 3]
+        assert np.all(np.abs(out[t].reshape(3, 3) - centre) <= half)
+    for b, (adr, num) in enumerate(bt):
+        if num:
+            chunks = fl[nb + adr // TRI_CHUNK: nb + (adr + num) // TRI_CHUNK]
+            np.testing.assert_allclose(chunks[:, BFL_AN:BFL_HALF].sum(axis=0), fl[b, BFL_AN:BFL_HALF], atol=1e-12)
 
 
 def test_triangle_rows_are_the_triangles_integrals():
