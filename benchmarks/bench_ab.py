@@ -73,6 +73,24 @@ def import_versions(old: str, new: str, into: str):
     return t_old, t_new
 
 
+def alternate(runs: dict, reps: int):
+    """Call the two timed runs ``runs`` (name -> function returning its µs) ``reps`` times each, in
+    turn, the order swapped every other time (so neither always follows the other); returns their
+    times as arrays in the order of ``runs``."""
+    us = {name: [] for name in runs}
+    order = list(runs)
+    for rep in range(reps):
+        for name in order if rep % 2 == 0 else order[::-1]:
+            us[name].append(runs[name]())
+    return [np.array(us[name]) for name in order]
+
+
+def speedups(o, n) -> dict:
+    """Old over new: the ratio of the best times and the median of the pairwise ratios."""
+    return {"speedup_best": round(float(o.min() / n.min()), 3),
+            "speedup_median_of_pairs": round(float(np.median(o / n)), 3)}
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("old")
@@ -104,21 +122,19 @@ def main(argv=None):
         for sim, _ in sims.values():
             sim.set_ctrl(u[:, 0])
             sim.step(10)  # compile (or load) before timing
-        us = {name: [] for name in sims}
-        order = list(sims)
-        for rep in range(a.reps):
-            for name in order if rep % 2 == 0 else order[::-1]:
-                sim = sims[name][0]
-                sim.reset()
-                if q0 is not None:
-                    sim.set_qpos(q0)
-                c0 = time.process_time()
-                for k in range(0, STEPS, 10):
-                    sim.set_ctrl(u[:, k])
-                    sim.step(10)
-                sim.qpos()
-                us[name].append((time.process_time() - c0) / (a.worlds * STEPS) * 1e6)
-    o, n = np.array(us["old"]), np.array(us["new"])
+
+        def run(sim):
+            sim.reset()
+            if q0 is not None:
+                sim.set_qpos(q0)
+            c0 = time.process_time()
+            for k in range(0, STEPS, 10):
+                sim.set_ctrl(u[:, k])
+                sim.step(10)
+            sim.qpos()
+            return (time.process_time() - c0) / (a.worlds * STEPS) * 1e6
+
+        o, n = alternate({name: (lambda sim=sim: run(sim)) for name, (sim, _) in sims.items()}, a.reps)
 
     def summary(x):
         return {"best": round(float(x.min()), 2), "median": round(float(np.median(x)), 2)}
@@ -126,9 +142,8 @@ def main(argv=None):
     print(json.dumps({"benchmark": "one-process A/B", "old": a.old, "new": a.new, "model": path,
                       "water": a.water, "posture": a.posture, "level": a.level if a.water else None,
                       "n_worlds": a.worlds, "reps": a.reps,
-                      "old_us_per_dog_step": summary(o), "new_us_per_dog_step": summary(n),
-                      "speedup_best": round(float(o.min() / n.min()), 3),
-                      "speedup_median_of_pairs": round(float(np.median(o / n)), 3)}, indent=1))
+                      "old_us_per_dog_step": summary(o), "new_us_per_dog_step": summary(n), **speedups(o, n)},
+                     indent=1))
 
 
 if __name__ == "__main__":

@@ -19,14 +19,12 @@ import sys
 import tempfile
 import time
 
-import numpy as np
-
 from evolution.quiet import stdout_to_stderr
 
 with stdout_to_stderr():
     import taichi as ti
 
-from .bench_ab import ROOT, import_versions
+from .bench_ab import ROOT, alternate, import_versions, speedups
 from .bench_core import controls
 from .bench_fluid import fluid_kernel
 
@@ -64,23 +62,21 @@ def main(argv=None):
         old, new = import_versions(a.old, a.new, tmp)
         setups = {name: floating(T, a.model, a.worlds, a.level) for name, T in (("old", old), ("new", new))}
         out = {}
+
+        def run(kernel, args):
+            c0 = time.process_time()
+            kernel(a.calls, *args)
+            ti.sync()
+            return (time.process_time() - c0) / (a.worlds * a.calls) * 1e6
+
         for level in (a.level, 10.0, -10.0):
             for sim, kernel, args in setups.values():
                 sim.set_fluid_params(level=level)
                 kernel(1, *args)  # compile (or load) before timing
                 ti.sync()
-            us = {name: [] for name in setups}
-            for rep in range(a.reps):
-                for name in ("old", "new") if rep % 2 == 0 else ("new", "old"):
-                    _, kernel, args = setups[name]
-                    c0 = time.process_time()
-                    kernel(a.calls, *args)
-                    ti.sync()
-                    us[name].append((time.process_time() - c0) / (a.worlds * a.calls) * 1e6)
-            o, n = np.array(us["old"]), np.array(us["new"])
+            o, n = alternate({name: (lambda k=k, x=x: run(k, x)) for name, (_, k, x) in setups.items()}, a.reps)
             out[f"level {level:g}"] = {"old_best": round(float(o.min()), 2), "new_best": round(float(n.min()), 2),
-                                       "speedup_best": round(float(o.min() / n.min()), 3),
-                                       "speedup_median_of_pairs": round(float(np.median(o / n)), 3)}
+                                       **speedups(o, n)}
     print(json.dumps({"benchmark": "one-process A/B of the fluid stage", "old": a.old, "new": a.new,
                       "model": a.model, "n_worlds": a.worlds, "thread_us_per_world_call": out}, indent=1))
 

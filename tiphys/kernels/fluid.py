@@ -236,7 +236,7 @@ def func_fluid(w, h, body_i: ti.template(), body_f: ti.template(), world_f: ti.t
         # body frame sums: int d n dA and int d p x n dA (wet parts), water drag and air drag force
         # and moment about the body origin
         sF, sM, fw, mw, fa, ma = vec3(0.0), vec3(0.0), vec3(0.0), vec3(0.0), vec3(0.0), vec3(0.0)
-        sK, sX = vec3(0.0), mat3(0.0)  # the wholly wet chunks: their sums of A c x n and of n x Q
+        sK, sX = vec3(0.0), mat3(0.0)  # the wholly wet body or chunks: their sums of A c x n and n x Q
         # triangles whose corners' sphere or box is clear of the surface are not cut: wholly wet,
         # their pressure integrals are their summed rows (what func_cut_chunk would add up); either
         # way only the drag is per triangle. A body clear of it (most of a swimming dog's) is swept
