@@ -5,28 +5,33 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 from tests.tiphys.det_scene import scene
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
-def test_world_trajectory_does_not_depend_on_other_worlds():
-    """World 0 of a batch of 5 (the others started differently) ends bit-identical to world 0 run
-    alone: no state or reduction is shared between worlds."""
-    big = scene(5)
+@pytest.mark.parametrize("n_worlds, w", [(5, 0), (20, 0), (20, 13)])
+def test_world_trajectory_does_not_depend_on_other_worlds(n_worlds, w):
+    """World w of a batch (the others started differently) ends bit-identical to the same world
+    run alone: no state or reduction is shared between worlds, and a world computes the same bits
+    whichever lane of its pair it takes in the symplectic sweeps (world 13 the second, a lone
+    world both) and whatever the batch's loop spread (5 and 20 worlds)."""
+    big = scene(n_worlds)
     q0, v0, u0 = big.qpos()[0], big.qvel()[0], big.ctrl()[0]
     alone = scene(1)
     alone.set_qpos(q0)
     alone.set_qvel(v0)
     alone.set_ctrl(u0)
-    big.set_qpos(q0, worlds=[0])
-    big.set_qvel(v0, worlds=[0])
+    big.set_qpos(q0, worlds=[w])
+    big.set_qvel(v0, worlds=[w])
+    big.set_ctrl(u0, worlds=[w])
     big.step(300)
     alone.step(300)
-    assert np.array_equal(big.qpos()[0], alone.qpos()[0])
-    assert np.array_equal(big.qvel()[0], alone.qvel()[0])
-    assert not np.array_equal(big.qpos()[1], big.qpos()[0])
+    assert np.array_equal(big.qpos()[w], alone.qpos()[0])
+    assert np.array_equal(big.qvel()[w], alone.qvel()[0])
+    assert not np.array_equal(big.qpos()[w + 1], big.qpos()[w])
 
 
 def test_same_inputs_same_bits_across_runs_and_thread_counts():

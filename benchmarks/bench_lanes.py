@@ -1,0 +1,201 @@
+"""SIMD across worlds: the factorization one world at a time against 8 worlds as vector lanes.
+
+The step runs one world per thread (two through the symplectic sweeps), so its arithmetic is
+scalar chains; the worlds of a population share the tree, so every index and branch of a stage
+that does not depend on contacts is common to them, and 8 single-precision worlds fill an AVX2
+register. This measures what that is worth on the largest such stage, the joint-space matrix's
+L^T D L factorization (``func_mass_factor``, 2.4-2.7 thread-µs per dog-step): the engine's
+function per world, against the same algorithm with every quantity an 8-vector whose lanes are 8
+worlds (``func_mass_factor_lanes`` below). Its inputs (the composite inertias, the dofs' motion
+subspaces, the actuators' implicit damping) are gathered from the step's world-outermost arrays;
+the factor goes to an array that holds each entry's 8 worlds side by side, so that it is loaded
+and stored a vector at a time (with the factor gathered and scattered too it was 1.4-1.5x, not
+2.5-3x: the layout of M is what matters). On the state of bench_core's walking dogs (or
+``--task``'s evaluation, as bench_stages), CPU time over all threads per world and call,
+alternated ``--reps`` times. Prints JSON, with how far the two factors differ.
+
+    python -m benchmarks.bench_lanes [--worlds 256] [--reps 10] [--calls 100] [--model FILE] [--task stand-up]
+
+``--model`` defaults to the dog (``dogevo export-mjcf out/dog``).
+
+In the step (eighteenth session, docs/performance.md "The factorization as vector lanes"): land
+1.07-1.09x, the stand-up's lying start 1.06x; it rounds land differently and was not kept.
+"""
+
+import argparse
+import json
+import os
+import sys
+import time
+
+import numpy as np
+
+from evolution.quiet import stdout_to_stderr
+
+with stdout_to_stderr():
+    import taichi as ti
+
+    import tiphys
+
+from tiphys.kernels.dynamics import func_mass_factor
+from tiphys.layout import DF_ARMATURE, DI_ANC, DI_BODY, DI_DEPTH, DI_DESC, DI_NDESC
+
+from .bench_ab import ROOT, alternate, speedups
+from .bench_stages import task_state, walking_state
+
+nd = ti.types.ndarray()
+LANES = 8
+
+
+@ti.func
+def func_bi(b0, nv, i, j):
+    """Index of entry (i, j) of the block of worlds b0 .. b0 + LANES - 1 (b0 a multiple of LANES) in
+    a flat array that holds each entry's LANES worlds side by side."""
+    return (((b0 // LANES) * nv + i) * nv + j) * LANES
+
+
+@ti.func
+def func_gather(a: ti.template(), ws: ti.template(), i, k):
+    """Entry k of a[ws[l], i] for every lane l, as one vector."""
+    return ti.Vector([a[ws[l], i][k] for l in ti.static(range(LANES))])
+
+
+@ti.func
+def func_mass_factor_lanes(ws: ti.template(), b0, maxv: ti.template(), dof_i: ti.template(), dof_f: ti.template(),
+                           cdof: ti.template(), crb: ti.template(), adiag: ti.template(), MB: ti.template()):
+    """func_mass_factor for the worlds ws (b0 .. b0 + LANES - 1) as the lanes of the same vector
+    operations: the same left-looking algorithm, every per-world scalar a LANES-vector."""
+    nv = dof_i.shape[0]
+    piv = ti.Matrix([[0.0] * LANES for _ in range(maxv)])  # D of the rows done, per lane
+    for ii in range(nv):
+        i = nv - 1 - ii
+        di = dof_i[i, DI_DEPTH]
+        bi = dof_i[i, DI_BODY]
+        I = [func_gather(crb, ws, bi, k) for k in ti.static(range(13))]
+        sv = [func_gather(cdof, ws, i, k) for k in ti.static(range(6))]
+        # F = I s for the packed inertia (m, h, J) of func_inertia_times: (J w + h x v, m v - h x w)
+        F = [ti.Vector([0.0] * LANES) for _ in ti.static(range(6))]
+        for a in ti.static(range(3)):
+            b, c = ti.static((a + 1) % 3, (a + 2) % 3)
+            F[a] = I[4 + 3 * a] * sv[0] + I[5 + 3 * a] * sv[1] + I[6 + 3 * a] * sv[2] + (
+                I[1 + b] * sv[3 + c] - I[1 + c] * sv[3 + b])
+            F[3 + a] = I[0] * sv[3 + a] - (I[1 + b] * sv[c] - I[1 + c] * sv[b])
+        # d: the diagonal, r[t]: the column of the t-th ancestor (as func_mass_factor's r)
+        d = sv[0] * F[0]
+        for k in ti.static(range(1, 6)):
+            d = d + sv[k] * F[k]
+        d = d + dof_f[i, DF_ARMATURE] + ti.Vector([adiag[ws[l], i] for l in ti.static(range(LANES))])
+        r = ti.Matrix([[0.0] * LANES for _ in range(maxv)])
+        for t in range(di):
+            an = dof_i[i, DI_ANC + t]
+            x = func_gather(cdof, ws, an, 0) * F[0]
+            for k in ti.static(range(1, 6)):
+                x = x + func_gather(cdof, ws, an, k) * F[k]
+            for l in ti.static(range(LANES)):
+                r[t, l] = x[l]
+        d0 = dof_i[i, DI_DESC]
+        for q in range(dof_i[i, DI_NDESC]):
+            k = dof_i[i, d0 + q]
+            s = dof_i[k, DI_DEPTH] - di  # i is k's ancestor number s - 1, i's own follow it
+            e = func_bi(b0, nv, k, i)
+            lki = ti.Vector([MB[e + l] for l in ti.static(range(LANES))])
+            c = lki * ti.Vector([piv[k, l] for l in ti.static(range(LANES))])
+            d = d - c * lki
+            for t in range(di):
+                e = func_bi(b0, nv, k, dof_i[k, DI_ANC + s + t])
+                for l in ti.static(range(LANES)):
+                    r[t, l] = r[t, l] - c[l] * MB[e + l]
+        dinv = 1.0 / d
+        e = func_bi(b0, nv, i, i)
+        for l in ti.static(range(LANES)):
+            piv[i, l] = d[l]
+            MB[e + l] = dinv[l]
+        for t in range(di):
+            e = func_bi(b0, nv, i, dof_i[i, DI_ANC + t])
+            for l in ti.static(range(LANES)):
+                MB[e + l] = r[t, l] * dinv[l]
+
+
+@ti.kernel
+def kernel_per_world(calls: int, spread: int, maxv: ti.template(), dof_i: nd, dof_f: nd, cdof: nd, crb: nd,
+                     adiag: nd, M: nd):
+    """The engine's factorization ``calls`` times in every world (the step's spread loop)."""
+    for t in range(cdof.shape[0] * spread):
+        if t % spread == 0:
+            w = t // spread
+            for _ in range(calls):
+                func_mass_factor(w, maxv, dof_i, dof_f, cdof, crb, adiag, M)
+
+
+@ti.kernel
+def kernel_lanes(calls: int, spread: int, maxv: ti.template(), dof_i: nd, dof_f: nd, cdof: nd, crb: nd,
+                 adiag: nd, MB: nd):
+    """func_mass_factor_lanes ``calls`` times in every block of LANES worlds (n_worlds a multiple
+    of LANES)."""
+    for t in range((cdof.shape[0] // LANES) * spread):
+        if t % spread == 0:
+            b0 = (t // spread) * LANES
+            ws = [b0 + l for l in ti.static(range(LANES))]
+            for _ in range(calls):
+                func_mass_factor_lanes(ws, b0, maxv, dof_i, dof_f, cdof, crb, adiag, MB)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--worlds", type=int, default=256)
+    ap.add_argument("--reps", type=int, default=10)
+    ap.add_argument("--calls", type=int, default=100)
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--model", default=os.path.join(ROOT, "out", "dog", "dog.xml"))
+    ap.add_argument("--task", help="a task's evaluation state instead (e.g. stand-up), as bench_stages")
+    ap.add_argument("--population", type=int, default=64)
+    a = ap.parse_args(argv)
+    if not a.task and not os.path.isfile(a.model):
+        sys.exit(f"bench_lanes: {a.model}: no such model file (dogevo export-mjcf out/dog writes the dog's)")
+    with stdout_to_stderr():
+        tiphys.init("cpu", threads=a.threads)
+    if a.task:
+        sim = task_state(a.task, a.population, 50)
+    else:
+        if a.worlds % LANES:
+            ap.error(f"--worlds must be a multiple of {LANES}")
+        sim = walking_state(a.model, a.worlds, 300)
+    W = sim.n_worlds
+    m, s = sim._m, sim._s
+    nv = s["cdof"].shape[1]
+    MB = ti.ndarray(sim.real, (W * nv * nv,))
+    common = (sim._maxv, m["dof_i"], m["dof_f"], s["cdof"], s["crb"], s["adiag"])
+    spread_lanes = tiphys.backend.world_spread(W // LANES)
+    kernel_per_world(1, sim._spread, *common, s["M"])
+    kernel_lanes(1, spread_lanes, *common, MB)
+    ti.sync()
+    one = s["M"].to_numpy().reshape(W, nv, nv)
+    lanes = MB.to_numpy().reshape(W // LANES, nv, nv, LANES).transpose(0, 3, 1, 2).reshape(W, nv, nv)
+    nz = one != 0
+    # per world, relative to the factor's largest entry (entries near zero differ more relatively)
+    rel = np.abs(one - lanes).max(axis=(1, 2)) / np.abs(one).max(axis=(1, 2))
+
+    def timed(kernel, spread, out):
+        def run():
+            ti.sync()
+            c0 = time.process_time()
+            kernel(a.calls, spread, *common, out)
+            ti.sync()
+            return (time.process_time() - c0) / (W * a.calls) * 1e6
+        return run
+
+    o, n = alternate({"per world": timed(kernel_per_world, sim._spread, s["M"]),
+                      "lanes": timed(kernel_lanes, spread_lanes, MB)}, a.reps)
+    print(json.dumps({"benchmark": "the factorization per world and as 8 vector lanes", "model": a.task or a.model,
+                      "n_worlds": W, "threads": a.threads, "lanes": LANES,
+                      "thread_us_per_world_call": {"per_world": {"best": round(float(o.min()), 3),
+                                                                 "median": round(float(np.median(o)), 3)},
+                                                   "lanes": {"best": round(float(n.min()), 3),
+                                                             "median": round(float(np.median(n)), 3)}},
+                      **speedups(o, n),
+                      "factor_max_difference_relative_to_largest_entry": float(rel.max()),
+                      "factor_entries_bit_equal": round(float(np.mean(one[nz] == lanes[nz])), 3)}, indent=1))
+
+
+if __name__ == "__main__":
+    main()
