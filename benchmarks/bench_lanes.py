@@ -1,24 +1,25 @@
-"""SIMD across worlds: the factorization one world at a time against 8 worlds as vector lanes.
+"""SIMD across worlds: the factorization and a tree solve one world at a time against 8 worlds as vector lanes.
 
 The step runs one world per thread (two through the symplectic sweeps), so its arithmetic is
 scalar chains; the worlds of a population share the tree, so every index and branch of a stage
 that does not depend on contacts is common to them, and 8 single-precision worlds fill an AVX2
-register. This measures what that is worth on the largest such stage, the joint-space matrix's
+register. This measures what that is worth on two such stages. The joint-space matrix's
 L^T D L factorization (``func_mass_factor``, 2.4-2.7 thread-µs per dog-step): the engine's
 function per world, against the same algorithm with every quantity an 8-vector whose lanes are 8
 worlds (``func_mass_factor_lanes`` below). Its inputs (the composite inertias, the dofs' motion
 subspaces, the actuators' implicit damping) are gathered from the step's world-outermost arrays;
 the factor goes to an array that holds each entry's 8 worlds side by side, so that it is loaded
 and stored a vector at a time (with the factor gathered and scattered too it was 1.4-1.5x, not
-2.5-3x: the layout of M is what matters). On the state of bench_core's walking dogs (or
-``--task``'s evaluation, as bench_stages), CPU time over all threads per world and call,
-alternated ``--reps`` times. Prints JSON, with how far the two factors differ.
+1.6x: the layout of M is what matters). And a solve M^-1 v of a dense vector with that factor (what
+each of the symplectic sweeps does, 0.7-0.8 thread-µs per dog-step), as the step does it (worlds
+in pairs, ``func_tree_solve_lanes``) against 8 lanes. On the state of bench_core's walking dogs
+(or ``--task``'s evaluation, as bench_stages), CPU time over all threads per world and call,
+alternated ``--reps`` times. Prints JSON, with how far the results differ.
 
     python -m benchmarks.bench_lanes [--worlds 256] [--reps 10] [--calls 100] [--model FILE] [--task stand-up]
 
-``--model`` defaults to the dog (``dogevo export-mjcf out/dog``).
-
-In the step (eighteenth session, docs/performance.md "The factorization as vector lanes"): land
+``--model`` defaults to the dog (``dogevo export-mjcf out/dog``). In the step (the factorization
+only; eighteenth session, docs/performance.md "The factorization as vector lanes"): land
 1.07-1.09x, the stand-up's lying start 1.06x; it rounds land differently and was not kept.
 """
 
@@ -37,7 +38,7 @@ with stdout_to_stderr():
 
     import tiphys
 
-from tiphys.kernels.dynamics import func_mass_factor
+from tiphys.kernels.dynamics import func_mass_factor, func_tree_solve_lanes
 from tiphys.layout import DF_ARMATURE, DI_ANC, DI_BODY, DI_DEPTH, DI_DESC, DI_NDESC
 
 from .bench_ab import ROOT, alternate, speedups
@@ -116,6 +117,67 @@ def func_mass_factor_lanes(ws: ti.template(), b0, maxv: ti.template(), dof_i: ti
                 MB[e + l] = r[t, l] * dinv[l]
 
 
+@ti.func
+def func_tree_solve_vec(b0, dof_i: ti.template(), MB: ti.template(), x: ti.template()):
+    """x[:, l] <- M^-1 x[:, l] for the worlds b0 .. b0 + LANES - 1 as lanes (x a (maxv, LANES)
+    local), with func_mass_factor_lanes' factor: func_tree_solve_lanes's passes without its skip of
+    zero entries (the symplectic sweeps' vectors are dense)."""
+    nv = dof_i.shape[0]
+    for kk in range(nv):
+        k = nv - 1 - kk
+        for t in range(dof_i[k, DI_DEPTH]):
+            i = dof_i[k, DI_ANC + t]
+            e = func_bi(b0, nv, k, i)
+            for l in ti.static(range(LANES)):
+                x[i, l] = x[i, l] - MB[e + l] * x[k, l]
+    for k in range(nv):
+        e = func_bi(b0, nv, k, k)
+        for l in ti.static(range(LANES)):
+            x[k, l] = x[k, l] * MB[e + l]
+    for k in range(nv):
+        for t in range(dof_i[k, DI_DEPTH]):
+            i = dof_i[k, DI_ANC + t]
+            e = func_bi(b0, nv, k, i)
+            for l in ti.static(range(LANES)):
+                x[k, l] = x[k, l] - MB[e + l] * x[i, l]
+
+
+@ti.kernel
+def kernel_solve_pairs(calls: int, spread: int, maxv: ti.template(), dof_i: nd, M: nd, qvel: nd, out: nd):
+    """M^-1 qvel ``calls`` times in every pair of worlds, as the step's symplectic sweeps do it."""
+    nv = dof_i.shape[0]
+    for t in range((qvel.shape[0] // 2) * spread):
+        if t % spread == 0:
+            w = (t // spread) * 2
+            for _ in range(calls):
+                xs = [ti.Vector([0.0] * maxv) for _ in ti.static(range(2))]
+                for d in range(nv):
+                    for g in ti.static(range(2)):
+                        xs[g][d] = qvel[w + g, d]
+                func_tree_solve_lanes((w, w + 1), dof_i, M, xs)
+                for d in range(nv):
+                    for g in ti.static(range(2)):
+                        out[w + g, d] = xs[g][d]
+
+
+@ti.kernel
+def kernel_solve_lanes(calls: int, spread: int, maxv: ti.template(), dof_i: nd, MB: nd, qvel: nd, out: nd):
+    """M^-1 qvel ``calls`` times in every block of LANES worlds, as lanes."""
+    nv = dof_i.shape[0]
+    for t in range((qvel.shape[0] // LANES) * spread):
+        if t % spread == 0:
+            b0 = (t // spread) * LANES
+            for _ in range(calls):
+                x = ti.Matrix([[0.0] * LANES for _ in range(maxv)])
+                for d in range(nv):
+                    for l in ti.static(range(LANES)):
+                        x[d, l] = qvel[b0 + l, d]
+                func_tree_solve_vec(b0, dof_i, MB, x)
+                for d in range(nv):
+                    for l in ti.static(range(LANES)):
+                        out[b0 + l, d] = x[d, l]
+
+
 @ti.kernel
 def kernel_per_world(calls: int, spread: int, maxv: ti.template(), dof_i: nd, dof_f: nd, cdof: nd, crb: nd,
                      adiag: nd, M: nd):
@@ -175,26 +237,42 @@ def main(argv=None):
     # per world, relative to the factor's largest entry (entries near zero differ more relatively)
     rel = np.abs(one - lanes).max(axis=(1, 2)) / np.abs(one).max(axis=(1, 2))
 
-    def timed(kernel, spread, out):
+    spread_pairs = tiphys.backend.world_spread(W // 2)
+    vel = (sim._maxv, m["dof_i"])
+    out1, out8 = ti.ndarray(sim.real, (W, nv)), ti.ndarray(sim.real, (W, nv))
+    kernel_solve_pairs(1, spread_pairs, *vel, s["M"], s["qvel"], out1)
+    kernel_solve_lanes(1, spread_lanes, *vel, MB, s["qvel"], out8)
+    ti.sync()
+    x1, x8 = out1.to_numpy(), out8.to_numpy()
+    xrel = np.abs(x1 - x8).max(axis=1) / np.abs(x1).max(axis=1)
+
+    def timed(kernel, args):
         def run():
             ti.sync()
             c0 = time.process_time()
-            kernel(a.calls, spread, *common, out)
+            kernel(a.calls, *args)
             ti.sync()
             return (time.process_time() - c0) / (W * a.calls) * 1e6
         return run
 
-    o, n = alternate({"per world": timed(kernel_per_world, sim._spread, s["M"]),
-                      "lanes": timed(kernel_lanes, spread_lanes, MB)}, a.reps)
-    print(json.dumps({"benchmark": "the factorization per world and as 8 vector lanes", "model": a.task or a.model,
-                      "n_worlds": W, "threads": a.threads, "lanes": LANES,
-                      "thread_us_per_world_call": {"per_world": {"best": round(float(o.min()), 3),
-                                                                 "median": round(float(np.median(o)), 3)},
-                                                   "lanes": {"best": round(float(n.min()), 3),
-                                                             "median": round(float(np.median(n)), 3)}},
-                      **speedups(o, n),
-                      "factor_max_difference_relative_to_largest_entry": float(rel.max()),
-                      "factor_entries_bit_equal": round(float(np.mean(one[nz] == lanes[nz])), 3)}, indent=1))
+    def report(o, n):
+        return {"one_world_us": {"best": round(float(o.min()), 3), "median": round(float(np.median(o)), 3)},
+                "lanes_us": {"best": round(float(n.min()), 3), "median": round(float(np.median(n)), 3)},
+                **speedups(o, n)}
+
+    fo, fn = alternate({"per world": timed(kernel_per_world, (sim._spread, *common, s["M"])),
+                        "lanes": timed(kernel_lanes, (spread_lanes, *common, MB))}, a.reps)
+    so, sn = alternate({"pairs": timed(kernel_solve_pairs, (spread_pairs, *vel, s["M"], s["qvel"], out1)),
+                        "lanes": timed(kernel_solve_lanes, (spread_lanes, *vel, MB, s["qvel"], out8))}, a.reps)
+    print(json.dumps({"benchmark": "the factorization and a tree solve one world at a time and as 8 vector lanes",
+                      "model": a.task or a.model, "n_worlds": W, "threads": a.threads, "lanes": LANES,
+                      "unit": "thread-µs per world and call",
+                      "factorization": {**report(fo, fn),
+                                        "max_difference_relative_to_largest_entry": float(rel.max()),
+                                        "entries_bit_equal": round(float(np.mean(one[nz] == lanes[nz])), 3)},
+                      "tree_solve (against worlds in pairs, as the sweeps)": {
+                          **report(so, sn), "max_difference_relative_to_largest_entry": float(xrel.max())}},
+                     indent=1))
 
 
 if __name__ == "__main__":
