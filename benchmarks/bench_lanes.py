@@ -216,13 +216,13 @@ def main(argv=None):
         sys.exit(f"bench_lanes: {a.model}: no such model file (dogevo export-mjcf out/dog writes the dog's)")
     with stdout_to_stderr():
         tiphys.init("cpu", threads=a.threads)
-    if a.task:
-        sim = task_state(a.task, a.population, 50)
-    else:
-        if a.worlds % LANES:
-            ap.error(f"--worlds must be a multiple of {LANES}")
-        sim = walking_state(a.model, a.worlds, 300)
+    if not a.task and a.worlds % LANES:
+        ap.error(f"--worlds must be a multiple of {LANES}")
+    sim = task_state(a.task, a.population, 50) if a.task else walking_state(a.model, a.worlds, 300)
     W = sim.n_worlds
+    if W % LANES:  # a task's conditions times the population
+        sys.exit(f"bench_lanes: {a.task}'s evaluation has {W} worlds, not a multiple of {LANES}: "
+                 "choose another --population")
     m, s = sim._m, sim._s
     nv = s["cdof"].shape[1]
     MB = ti.ndarray(sim.real, (W * nv * nv,))
