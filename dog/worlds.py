@@ -15,6 +15,7 @@ import numpy as np
 import taichi as ti
 
 import tiphys
+from tiphys import hostmem
 from tiphys.launch import BoundKernel
 from tiphys.rotations import quat_mul
 
@@ -93,9 +94,9 @@ class DogWorlds:
                    "sens": nd((W, C.N_IN)), "cpg": nd((W, 8)), "light_f": nd((W, LIGHT_N)),
                    "lightpos": nd((W, 3)), "dmap": nd((DM_N,), ti.i32), "layers": nd((len(self.spec.layers),), ti.i32),
                    "cpg_f": nd((CF_N,))}
-        self._a["dmap"].from_numpy(dog_index_map(self.model))
-        self._a["layers"].from_numpy(np.array(self.spec.layers, np.int32))
-        self._a["cpg_f"].from_numpy(self._cpg_constants().astype(self._np))
+        hostmem.from_numpy(self._a["dmap"], dog_index_map(self.model))
+        hostmem.from_numpy(self._a["layers"], np.array(self.spec.layers, np.int32))
+        hostmem.from_numpy(self._a["cpg_f"], self._cpg_constants().astype(self._np))
         self.use_ann = True
         self.time = 0.0
         self._control_launch = None
@@ -115,8 +116,13 @@ class DogWorlds:
         f[CF_SINE] = 1.0 if p.oscillator == "sine" else 0.0
         return f
 
+    def _read(self, name) -> np.ndarray:
+        tiphys.backend.check_alive(self.sim._epoch, "these DogWorlds")
+        return hostmem.to_numpy(self._a[name]).astype(float)
+
     def _put(self, name, a):
-        self._a[name].from_numpy(np.ascontiguousarray(np.broadcast_to(a, self._a[name].shape), dtype=self._np))
+        tiphys.backend.check_alive(self.sim._epoch, "these DogWorlds")
+        hostmem.from_numpy(self._a[name], np.ascontiguousarray(np.broadcast_to(a, self._a[name].shape), dtype=self._np))
 
     def set_genomes(self, genomes) -> None:
         """(n_worlds, genome_length) or (genome_length,) for all."""
@@ -185,13 +191,13 @@ class DogWorlds:
 
     # readouts (numpy, for tests, recordings and fitness on the host)
     def sensors(self) -> np.ndarray:
-        return self._a["sens"].to_numpy().astype(float)
+        return self._read("sens")
 
     def raw_outputs(self) -> np.ndarray:
-        return self._a["raw"].to_numpy().astype(float)
+        return self._read("raw")
 
     def cpg_state(self) -> np.ndarray:
-        return self._a["cpg"].to_numpy().astype(float)
+        return self._read("cpg")
 
     def light_positions(self) -> np.ndarray:
-        return self._a["lightpos"].to_numpy().astype(float)
+        return self._read("lightpos")

@@ -54,6 +54,7 @@ import taichi as ti
 import tomllib
 
 from dog import light as L
+from tiphys import hostmem
 from tiphys.launch import BoundKernel
 
 from .behaviours import load_behaviour
@@ -337,7 +338,7 @@ class Composer:
         real = self.ev.worlds._a["genome"].dtype
         self.genomes = np.array([g for _, _, g in loaded])  # (n_behaviours, genome_length) as loaded
         self.bank = ti.ndarray(real, (W, len(loaded), self.spec.genome_length))
-        self.bank.from_numpy(np.broadcast_to(self.genomes, self.bank.shape).astype(self.ev._np))
+        hostmem.from_numpy(self.bank, np.broadcast_to(self.genomes, self.bank.shape).astype(self.ev._np))
         ri = np.zeros((max(len(comp.rules), 1), RI_N_COLS), np.int32)
         rf = np.zeros((max(len(comp.rules), 1), 2 * MAX_CLAUSES), self.ev._np)
         for k, r in enumerate(comp.rules):
@@ -348,8 +349,8 @@ class Composer:
             ri[0, RI_BEHAVIOUR], ri[0, RI_N], ri[0, RI_CLAUSES] = self.names.index(comp.default), 1, QUANTITIES["time"]
             rf[0, 0] = -1.0
         self.rule_i, self.rule_f = ti.ndarray(ti.i32, ri.shape), ti.ndarray(real, rf.shape)
-        self.rule_i.from_numpy(ri)
-        self.rule_f.from_numpy(rf)
+        hostmem.from_numpy(self.rule_i, ri)
+        hostmem.from_numpy(self.rule_f, rf)
         self.active = ti.ndarray(ti.i32, (W,))
         self.t_switch = ti.ndarray(real, (W,))
         nu = self.ev.worlds.model.nu
@@ -379,18 +380,18 @@ class Composer:
 
     def set_arbiters(self, genomes) -> None:
         """(n, arbiter genome_length) arbiter weights, n <= candidates; each runs on every condition."""
-        self.arb.from_numpy(self._per_world(genomes).astype(self.ev._np))
+        hostmem.from_numpy(self.arb, self._per_world(genomes).astype(self.ev._np))
 
     def set_variants(self, genomes) -> None:
         """(n, genome_length) genomes of the behaviour being evolved, n <= candidates; each runs on
         every condition, the other behaviours as loaded."""
         bank = np.array(np.broadcast_to(self.genomes, self.bank.shape))
         bank[:, self.names.index(self.evolving)] = self._per_world(genomes)
-        self.bank.from_numpy(bank.astype(self.ev._np))
+        hostmem.from_numpy(self.bank, bank.astype(self.ev._np))
 
     # hooks for Evaluator.run
     def start(self, ev):
-        self.active.from_numpy(np.full(self.active.shape, -1, np.int32))
+        hostmem.from_numpy(self.active, np.full(self.active.shape, -1, np.int32))
         ev.worlds.sense()
         self.history = []
         if self._arbitrate is None:  # the arrays are fixed from construction on: bind them once
@@ -413,7 +414,7 @@ class Composer:
 
     def before(self, ev):
         self._arbitrate(*self._arbitrate_scalars(ev.worlds.time))
-        self.history.append(self.active.to_numpy().copy())
+        self.history.append(hostmem.to_numpy(self.active).copy())
 
     def after_control(self, worlds):
         self._blend(worlds.time, self.comp.blend_s)

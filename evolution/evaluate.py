@@ -14,6 +14,7 @@ import numpy as np
 import tiphys
 from dog.controller import ControllerSpec
 from dog.worlds import DogWorlds
+from tiphys import hostmem
 from tiphys.launch import BoundKernel
 
 from .config import EvolveConfig
@@ -110,7 +111,7 @@ class Evaluator:
         a = np.zeros((len(pad) * self.n_cond, A_N))
         a[:, A_STOOD_T] = -1.0
         a[:, A_MIN_D] = 1e9
-        self.acc.from_numpy(a.astype(self._np))
+        hostmem.from_numpy(self.acc, a.astype(self._np))
         kind = KINDS[self.task.fitness]
         bonus = {KIND_F1: self.f1_stood_bonus, KIND_F2: self.f2_stood_bonus}.get(kind, 0.0)
         level = 0.0 if self.water is None else self.water.level
@@ -133,7 +134,7 @@ class Evaluator:
             if on_step is not None:
                 on_step(self)
         self.steps_done += self.n_control * self.worlds.physics_per_control * self.worlds.n_worlds
-        return self.acc.to_numpy().astype(float)[: n * self.n_cond]
+        return hostmem.to_numpy(self.acc).astype(float)[: n * self.n_cond]
 
     def evaluate(self, genomes) -> np.ndarray:
         """Fitness (minimisation form) per genome: the mean over conditions; NaN if a world diverged."""

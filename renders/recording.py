@@ -15,6 +15,7 @@ import numpy as np
 
 from evolution.evaluate import Evaluator
 from evolution.kernels import A_FIT
+from tiphys import hostmem
 
 KEYS = ("t", "body_pos", "body_quat", "qpos", "cpg", "sensors", "light_pos", "fitness")
 
@@ -49,7 +50,7 @@ def collect_worlds(ev, n_worlds=None):
         out["cpg"].append(w.cpg_state()[:W])
         out["sensors"].append(w.sensors()[:W])
         out["light_pos"].append(w.light_positions()[:W])
-        out["fitness"].append(e.acc.to_numpy()[:W, A_FIT])
+        out["fitness"].append(hostmem.to_numpy(e.acc)[:W, A_FIT])
 
     def frames():
         stacked = {k: np.asarray(v, float) for k, v in out.items()}  # (T, W, ...)

@@ -20,6 +20,7 @@ import numpy as np
 import taichi as ti
 
 import tiphys
+from tiphys import hostmem
 from tiphys.rotations import quat_to_mat
 from tiphys.water import surface_triangles
 
@@ -48,7 +49,7 @@ class Renderer:
         self._scr = ti.ndarray(ti.f32, (n, 3, 3))
         self._n = ti.ndarray(ti.f32, (n, 3))
         self._c = ti.ndarray(ti.f32, (n, 3))
-        self._c.from_numpy(self.colors)
+        hostmem.from_numpy(self._c, self.colors)
         self._cam = ti.ndarray(ti.f32, (6,))
         self._ivp = ti.ndarray(ti.f32, (4, 4))
         self._water = ti.ndarray(ti.f32, (6,))
@@ -79,14 +80,14 @@ class Renderer:
         tw = self.world_triangles(xpos, xmat)
         nrm = np.cross(tw[:, 1] - tw[:, 0], tw[:, 2] - tw[:, 0])
         nrm /= np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-12)
-        self._scr.from_numpy(project(tw, vp, self.width, self.height).astype(np.float32))
-        self._n.from_numpy(nrm.astype(np.float32))
+        hostmem.from_numpy(self._scr, project(tw, vp, self.width, self.height).astype(np.float32))
+        hostmem.from_numpy(self._n, nrm.astype(np.float32))
         kernel_clear(self._buf, EMPTY)
         kernel_raster(self._scr, self._buf)
-        self._cam.from_numpy(np.concatenate([eye, [-0.3, 0.4, -1.0]]).astype(np.float32))  # key light
-        self._ivp.from_numpy(np.linalg.inv(vp).astype(np.float32))
+        hostmem.from_numpy(self._cam, np.concatenate([eye, [-0.3, 0.4, -1.0]]).astype(np.float32))  # key light
+        hostmem.from_numpy(self._ivp, np.linalg.inv(vp).astype(np.float32))
         w = [0.0, 0.0, 0.18, 0.42, 0.62, 0.45] if water_level is None else [1.0, water_level, 0.18, 0.42, 0.62, 0.45]
-        self._water.from_numpy(np.array(w, np.float32))
+        hostmem.from_numpy(self._water, np.array(w, np.float32))
         sh = np.zeros(self._shadow.shape, np.float32)
         if water_level is None:
             centres = xpos[:, 1:, :2].reshape(-1, 2)
@@ -94,9 +95,9 @@ class Renderer:
             sh[1:, 2] = 0.08  # soft disc shadows under the bodies
             sh[0, :2] = centres.mean(axis=0)  # row 0 bounds them all, so most pixels skip the loop
             sh[0, 2] = np.max(np.linalg.norm(centres - sh[0, :2], axis=1)) + 0.08
-        self._shadow.from_numpy(sh)
+        hostmem.from_numpy(self._shadow, sh)
         kernel_shade(self._buf, self._n, self._c, self._cam, self._ivp, self._water, self._shadow, self._img)
-        bgra = self._img.to_numpy().view(np.uint8).reshape(self.height, self.width, 4)
+        bgra = hostmem.to_numpy(self._img).view(np.uint8).reshape(self.height, self.width, 4)
         img = cv2.cvtColor(bgra, cv2.COLOR_BGRA2BGR)
         self._overlay(img, vp, light, trail, text)
         return img

@@ -20,7 +20,7 @@ frontend.install()  # at import, before any kernel module: their decorators are 
 frontend_ops.install()
 
 _ARCHS = ("cpu", "gpu", "cuda", "vulkan")
-_state: dict = {"key": None, "arch": None, "real": None}
+_state: dict = {"key": None, "arch": None, "real": None, "epoch": 0}
 
 
 # Taichi's offline cache holds 100 MB by default and, once over, drops the least recently used
@@ -95,8 +95,22 @@ def init(arch: str = "cpu", precision: str = "f32", threads: int | None = None,
             warnings.warn(f"tiphys.init: no {arch} backend available; running on the CPU", stacklevel=2)
             ti.init(arch=ti.cpu, **cpu_kw)
             used = "cpu"
-    _state.update(key=key, arch=used, real=real)
+    _state.update(key=key, arch=used, real=real, epoch=_state["epoch"] + 1)
     return used
+
+
+def epoch() -> int:
+    """How many times Taichi was started: arrays made before the last start are gone."""
+    return _state["epoch"]
+
+
+def check_alive(made_at: int, what: str) -> None:
+    """Raise a clear error where ``what`` was built before Taichi was started again (``init`` with
+    other settings): its arrays were freed with the earlier runtime, and touching them would
+    crash the interpreter."""
+    if made_at != _state["epoch"]:
+        raise RuntimeError(f"{what} was built before tiphys.init started Taichi again (now {_state['key'][:2]}); "
+                           "its arrays are gone: build it again")
 
 
 def is_initialized() -> bool:

@@ -5,8 +5,12 @@ call: about 8 µs per ndarray argument, 0.45 ms for the step's 55, as much as th
 several dozen worlds for one step. A population steps the same arrays for its whole life (they
 are allocated once), so :class:`BoundKernel` builds the launch context once and, per call, only
 rewrites the leading scalar arguments (a step count, the time) before handing it to Taichi's
-launcher. The compiled kernel and the arguments are the same, so the results are bit-identical
-to a plain call (tests/tiphys/test_launch.py). Where Taichi's internals are not the ones this was
+launcher. On the CPU backend the context passes each ndarray as its host address (as Taichi
+passes a numpy array), which its launcher uses as it is, so one context serves every launch; a
+context holding ndarrays themselves cannot be launched twice (the launcher rewrites their entries
+into addresses), and building one anew costs about 0.12 ms for the step's arguments. The compiled
+kernel and the memory it reads and writes are the same, so the results are bit-identical to a
+plain call (tests/tiphys/test_launch.py). Where Taichi's internals are not the ones this was
 written against, and on a GPU (not checked there yet), it falls back to the plain call.
 """
 
@@ -15,6 +19,8 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 
 import taichi as ti
+
+from . import backend, hostmem
 
 _DISABLED = False  # set by tests to compare against Taichi's own call path
 
@@ -31,8 +37,11 @@ class BoundKernel:
         self._kernel = kernel
         self._args = list(args)
         self._fast = None
+        self._epoch = backend.epoch()
+        self._what = f"the binding of {getattr(kernel, '__name__', 'a kernel')}"
 
     def __call__(self, *scalars) -> None:
+        backend.check_alive(self._epoch, self._what)
         args = self._args
         args[:len(scalars)] = scalars
         if self._fast is None:
@@ -48,9 +57,10 @@ def _bind(kernel, args):
     """A launcher ``f(args, n)`` for ``kernel`` with ``args``' ndarrays (the first n of ``args`` just
     replaced), or False where unsupported.
 
-    A launch context cannot be reused (the CPU launcher rewrites its array entries), so each
-    launch makes a new one and sets the arguments straight into it: the per-argument type checks
-    and the template-key derivation of Taichi's own call are what it skips.
+    The per-argument type checks and the template-key derivation of Taichi's own call are what it
+    skips. The ndarrays go into one context as their host addresses (hostmem.data_pointer), and a
+    launch only sets the scalars into it; where an address is not to be had, each launch makes a
+    new context with the ndarrays themselves.
     """
     try:
         from taichi.lang import impl
@@ -78,7 +88,7 @@ def _bind(kernel, args):
             elif id(anno) in primitive_types.integer_type_ids:
                 ints.append((i, (slot,)))
             elif isinstance(v, Ndarray) and v.grad is None:
-                arrays.append(((slot,), v.arr))
+                arrays.append(((slot,), v))
                 fixed[i] = v
             else:
                 return False
@@ -88,21 +98,41 @@ def _bind(kernel, args):
     except Exception:  # noqa: BLE001 -- any surprise in Taichi's internals: use the plain call
         return False
 
-    def launch(a, n):
+    def check(a, n):
         for i in range(n):
             if i in fixed and not (a[i] is fixed[i] or a[i] == fixed[i]):
                 raise ValueError(f"BoundKernel: argument {i} of {primal.func.__name__} changed; "
                                  "only the leading scalars may")
-        ctx = t_kernel.make_launch_context()
+
+    def set_scalars(ctx, a):
         for i, index in floats:
             ctx.set_arg_float(index, float(a[i]))
         for i, index in ints:
             ctx.set_arg_int(index, int(a[i]))
-        for index, arr in arrays:
-            ctx.set_arg_ndarray(index, arr)
-        prog.launch_kernel(compiled, ctx)
 
-    return launch
+    pointers = [hostmem.data_pointer(v) for _, v in arrays]
+    if all(p is not None for p in pointers):
+        ctx = t_kernel.make_launch_context()
+        for (index, v), p in zip(arrays, pointers):
+            ctx.set_arg_external_array_with_shape(index, p, v.arr.element_size() * v.arr.nelement(),
+                                                  list(v.shape), 0)
+
+        def launch(a, n):
+            check(a, n)
+            set_scalars(ctx, a)
+            prog.launch_kernel(compiled, ctx)
+
+        return launch
+
+    def launch_anew(a, n):
+        check(a, n)
+        fresh = t_kernel.make_launch_context()
+        set_scalars(fresh, a)
+        for index, v in arrays:
+            fresh.set_arg_ndarray(index, v.arr)
+        prog.launch_kernel(compiled, fresh)
+
+    return launch_anew
 
 
 __all__ = ["BoundKernel"]

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import taichi as ti
 
-from . import backend
+from . import backend, hostmem
 from . import layout as L
 from .config import SolverOptions
 from .launch import BoundKernel
@@ -107,6 +107,7 @@ class Simulator:
     def __init__(self, model: Model, n_worlds: int = 1, timestep: float | None = None,
                  solver: SolverOptions | None = None, water: Water | None = None, **solver_kw):
         backend.ensure_init()
+        self._epoch = backend.epoch()
         if not isinstance(model, Model):
             raise TypeError("Simulator needs a tiphys.Model (from ModelBuilder.finalize or load_mjcf)")
         if int(n_worlds) < 1:
@@ -225,12 +226,14 @@ class Simulator:
 
     # ---- internal -----------------------------------------------------------------------
     def _get(self, name) -> np.ndarray:
-        return self._s[name].to_numpy().astype(np.float64 if name not in ("failed", "ncon") else np.int32)
+        backend.check_alive(self._epoch, "this Simulator")
+        return hostmem.to_numpy(self._s[name]).astype(np.float64 if name not in ("failed", "ncon") else np.int32)
 
     def _put(self, name, value: np.ndarray) -> None:
+        backend.check_alive(self._epoch, "this Simulator")
         a = self._s[name]
         dt = np.int32 if a.dtype == ti.i32 else self._np_real
-        a.from_numpy(np.ascontiguousarray(value, dtype=dt))
+        hostmem.from_numpy(a, np.ascontiguousarray(value, dtype=dt))
 
     def _rows(self, what: str, a, n: int, worlds=None) -> np.ndarray:
         """Broadcast one row or one row per world to (n_worlds, n); reject bad shapes and NaN."""
@@ -264,7 +267,7 @@ class Simulator:
             full = self._normalize_quats(full)
         self._put(name, full)
         if name in ("qpos", "qvel"):
-            self._s["momvalid"].fill(0)
+            hostmem.fill(self._s["momvalid"], 0)
 
     def _normalize_quats(self, q: np.ndarray) -> np.ndarray:
         q = np.array(q)
@@ -368,7 +371,7 @@ class Simulator:
                 self._aw[:, : m.nu, col] = v
         self._put("world_f", self._wf)
         self._put("act_w", self._aw)
-        self._s["momvalid"].fill(0)
+        hostmem.fill(self._s["momvalid"], 0)
 
     # ---- water --------------------------------------------------------------------------
     def set_fluid_params(self, level=None, density=None, buoyancy=None, pressure_drag=None, skin_friction=None,
@@ -422,14 +425,15 @@ class Simulator:
         poses (classified as the fluid stage does; computed on request, not in every step)."""
         if self.water is None:
             return np.zeros((self.n_worlds, 0), bool)
+        backend.check_alive(self._epoch, "this Simulator")
         m, s = self._m, self._s
         kernel_wet(m["body_i"], s["xpos"], s["xmat"], m["tri"], m["body_tri"], s["fluid_f"], s["wet"])
-        return s["wet"].to_numpy()[:, self._tri_index].astype(bool)
+        return hostmem.to_numpy(s["wet"])[:, self._tri_index].astype(bool)
 
     def waterline_triangles(self) -> np.ndarray:
         """(n_worlds,): surface triangles the waterline cut at the last step (clipped exactly; a
         finer ``Water.resolution`` makes more of them)."""
-        return self._s["ncut"].to_numpy()
+        return hostmem.to_numpy(self._s["ncut"])
 
     def fluid_force(self) -> np.ndarray:
         """(n_worlds, nbody, 6): fluid force and torque (about the centre of mass) of the last step."""
@@ -442,9 +446,9 @@ class Simulator:
         if idx is None:
             self._time = 0.0
             for k in ("qvel", "ctrl", "qfrc_applied", "xfrc", "slot_lam"):
-                self._s[k].fill(0)
-            self._s["failed"].fill(0)
-            self._s["ncon"].fill(0)
+                hostmem.fill(self._s[k], 0)
+            hostmem.fill(self._s["failed"], 0)
+            hostmem.fill(self._s["ncon"], 0)
             self._put("qpos", np.broadcast_to(m.qpos0, (self.n_worlds, m.nq)))
         else:
             for k in ("qvel", "ctrl", "qfrc_applied", "xfrc", "slot_lam", "failed"):
@@ -454,7 +458,7 @@ class Simulator:
             q = self._get("qpos")
             q[idx] = m.qpos0
             self._put("qpos", q)
-        self._s["momvalid"].fill(0)
+        hostmem.fill(self._s["momvalid"], 0)
         self.forward()
 
     @property
@@ -464,7 +468,7 @@ class Simulator:
 
     def failed(self) -> np.ndarray:
         """(n_worlds,) bool: worlds that diverged and are frozen until reset."""
-        return self._s["failed"].to_numpy().astype(bool)
+        return hostmem.to_numpy(self._s["failed"]).astype(bool)
 
     # ---- derived quantities -------------------------------------------------------------
     def body_pos(self) -> np.ndarray:
@@ -496,21 +500,21 @@ class Simulator:
 
     def ncon(self) -> np.ndarray:
         """Active contacts of the last step, (n_worlds,)."""
-        return self._s["ncon"].to_numpy()
+        return hostmem.to_numpy(self._s["ncon"])
 
     def solver_iterations(self) -> np.ndarray:
         """Projected Gauss-Seidel sweeps the last step took, (n_worlds,): ``iterations`` unless the
         sweeps met ``tolerance`` earlier (1 where a world had no constraint rows: a sweep over
         nothing changes nothing)."""
-        return self._s["niter"].to_numpy()
+        return hostmem.to_numpy(self._s["niter"])
 
     def contacts(self, world: int = 0) -> list:
         """Active contacts of the last step in one world: dicts with point, normal, separation,
         bodies, geoms and the normal impulse (N s)."""
         n = int(self.ncon()[world])
-        cf = self._s["con_f"].to_numpy()[world, :n]
-        ci = self._s["con_i"].to_numpy()[world, :n]
-        rf = self._s["row_f"].to_numpy()[world]
+        cf = hostmem.to_numpy(self._s["con_f"])[world, :n]
+        ci = hostmem.to_numpy(self._s["con_i"])[world, :n]
+        rf = hostmem.to_numpy(self._s["row_f"])[world]
         return [dict(point=cf[c, 0:3], normal=cf[c, 3:6], separation=float(cf[c, 6]),
                      body1=int(ci[c, 1]), body2=int(ci[c, 2]), geom1=int(ci[c, 3]), geom2=int(ci[c, 4]),
                      normal_impulse=float(rf[3 * c, L.RF_LAMBDA])) for c in range(n)]
@@ -535,7 +539,7 @@ class Simulator:
 
     def state_changed(self) -> None:
         """Tell the simulator qpos/qvel were changed by an outside kernel (recomputes the momentum)."""
-        self._s["momvalid"].fill(0)
+        hostmem.fill(self._s["momvalid"], 0)
         self.forward()
 
     # ---- stepping -----------------------------------------------------------------------
@@ -560,6 +564,7 @@ class Simulator:
 
     def _launch_step(self, n: int) -> None:
         """kernel_step for n steps, then the kinematics of the final state."""
+        backend.check_alive(self._epoch, "this Simulator")
         if self._step_launch is None:
             m, s = self._m, self._s
             self._step_launch = BoundKernel(kernel_step, (

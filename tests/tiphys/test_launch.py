@@ -25,11 +25,12 @@ def _arrays():
 
 def test_bound_kernel_matches_the_plain_call():
     """Changing the leading scalars through the binding gives, call after call, the values the plain
-    call gives with the same arguments (the launch context is rebuilt each time)."""
+    call gives with the same arguments (one launch context, holding the arrays' addresses, serves
+    every call), also over many calls."""
     a, b = _arrays()
     bound = BoundKernel(kernel_axpy, (1, 0.5, 2, a, b))
     a2, b2 = _arrays()
-    for n, x in ((1, 0.5), (2, 0.5), (3, -1.25), (0, 7.0)):
+    for n, x in ((1, 0.5), (2, 0.5), (3, -1.25), (0, 7.0)) + tuple((k % 5, 0.01 * k) for k in range(500)):
         bound(n, x)
         kernel_axpy(n, x, 2, a2, b2)
         np.testing.assert_array_equal(a.to_numpy(), a2.to_numpy())
