@@ -1,4 +1,4 @@
-"""Bound launches (tiphys.launch.BoundKernel) against Taichi's own call path, on real evaluations.
+"""Bound launches and host views (tiphys.launch, tiphys.hostmem) against Taichi's own calls, on real evaluations.
 
 Evaluates a shipped behaviour on its task's evaluation conditions, ``--genomes`` genomes at a time
 (1: one genome on its few conditions, as ``dogevo eval``, replays and videos run; 64: a
