@@ -148,7 +148,7 @@ class Simulator:
         for k, v in _pack_model(model).items():
             dt = ti.i32 if k.endswith("_i") else real
             a = nd(v.shape, dt)
-            a.from_numpy(np.ascontiguousarray(v, dtype=np.int32 if dt == ti.i32 else self._np_real))
+            hostmem.from_numpy(a, np.ascontiguousarray(v, dtype=np.int32 if dt == ti.i32 else self._np_real))
             self._m[k] = a
         s = self._s = {}
         s["world_f"] = nd((W, L.WP_N))
@@ -176,10 +176,10 @@ class Simulator:
         s["cdof"] = nd((W, nv), vec6)
         o = self.options
         self._opt_f = nd((9,))
-        self._opt_f.from_numpy(np.array([self.timestep, o.margin, o.angle_margin, o.erp, o.slop, o.warmstart,
+        hostmem.from_numpy(self._opt_f, np.array([self.timestep, o.margin, o.angle_margin, o.erp, o.slop, o.warmstart,
                                          o.max_speed, o.max_push, o.tolerance], dtype=self._np_real))
         self._opt_i = nd((3,), ti.i32)
-        self._opt_i.from_numpy(np.array([o.iterations, o.sweeps, 0 if water is None else 1], dtype=np.int32))
+        hostmem.from_numpy(self._opt_i, np.array([o.iterations, o.sweeps, 0 if water is None else 1], dtype=np.int32))
         self._init_water(water, nd)
         # see pipeline.kernel_step: on the CPU, spread the world loop over >= 4096 iterations
         self._spread = backend.world_spread(W)
@@ -210,11 +210,11 @@ class Simulator:
         # stored column by column (TRI_N, ntri): the fluid stage's first pass over a body's
         # triangles then reads contiguous values and vectorises
         self._m["tri"] = nd(tri.T.shape)
-        self._m["tri"].from_numpy(np.ascontiguousarray(tri.T, dtype=self._np_real))
+        hostmem.from_numpy(self._m["tri"], np.ascontiguousarray(tri.T, dtype=self._np_real))
         self._m["body_tri"] = nd(body_tri.shape, ti.i32)
-        self._m["body_tri"].from_numpy(body_tri.astype(np.int32))
+        hostmem.from_numpy(self._m["body_tri"], body_tri.astype(np.int32))
         self._m["fl"] = nd(fl.shape)
-        self._m["fl"].from_numpy(fl.astype(self._np_real))
+        hostmem.from_numpy(self._m["fl"], fl.astype(self._np_real))
         s = self._s
         s["fluid_f"] = nd((W, FL_N))
         s["xfrc_fluid"] = nd((W, m.nbody, 6))
