@@ -414,7 +414,7 @@ class Composer:
 
     def before(self, ev):
         self._arbitrate(*self._arbitrate_scalars(ev.worlds.time))
-        self.history.append(hostmem.to_numpy(self.active).copy())
+        self.history.append(hostmem.to_numpy(self.active))
 
     def after_control(self, worlds):
         self._blend(worlds.time, self.comp.blend_s)
