@@ -68,3 +68,19 @@ def test_simulator_step_is_bit_identical_with_and_without_the_binding(monkeypatc
     monkeypatch.setattr(launch, "_DISABLED", True)
     plain = _dog_run()
     np.testing.assert_array_equal(bound, plain)
+
+
+
+def test_without_array_addresses_each_launch_takes_a_new_context(monkeypatch):
+    """Where Taichi gives no data address for an array (other internals than 1.7's), the binding
+    builds a context per launch with the ndarrays themselves, and still gives the plain call's
+    values."""
+    monkeypatch.setattr(launch.hostmem, "data_pointer", lambda nd: None)
+    a, b = _arrays()
+    a2, b2 = _arrays()
+    bound = BoundKernel(kernel_axpy, (1, 0.5, 2, a, b))
+    for n, x in ((1, 0.5), (2, -1.0), (3, 0.25)):
+        bound(n, x)
+        kernel_axpy(n, x, 2, a2, b2)
+        np.testing.assert_array_equal(a.to_numpy(), a2.to_numpy())
+    assert bound._fast.__name__ == "launch_anew"
