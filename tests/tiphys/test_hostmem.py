@@ -4,7 +4,6 @@ import numpy as np
 import pytest
 import taichi as ti
 
-import tiphys
 import tiphys.launch as launch
 from tiphys import hostmem
 
@@ -18,14 +17,14 @@ def kernel_scale(k: float, a: ti.types.ndarray(), v: ti.types.ndarray(), m: ti.t
 
 
 def _arrays():
-    tiphys.init("cpu")
     return (ti.ndarray(ti.f32, (4, 3)), ti.Vector.ndarray(3, ti.f32, (4,)), ti.Matrix.ndarray(2, 3, ti.f32, (4,)),
             ti.ndarray(ti.i32, (5,)))
 
 
-def test_views_read_and_write_what_taichi_reads_and_writes():
+def test_views_read_and_write_what_taichi_reads_and_writes(taichi_runtime):
     """Values written through a view are what Taichi's to_numpy returns, values Taichi writes are
-    what the view returns, element axes innermost (vector and matrix ndarrays), for every dtype."""
+    what the view returns, element axes innermost (vector and matrix ndarrays), for every dtype
+    (on a GPU the same functions go through Taichi's own calls)."""
     a, v, m, i = _arrays()
     rng = np.random.default_rng(0)
     for nd in (a, v, m):
@@ -39,7 +38,7 @@ def test_views_read_and_write_what_taichi_reads_and_writes():
     np.testing.assert_array_equal(i.to_numpy(), np.arange(5) - 2)
     hostmem.fill(i, 7)
     np.testing.assert_array_equal(i.to_numpy(), np.full(5, 7))
-    assert hostmem.view(a) is not None, "the CPU backend should give a view"
+    assert (hostmem.view(a) is not None) == (taichi_runtime == "cpu"), "views on the CPU backend only"
 
 
 def test_a_kernel_has_finished_when_its_launch_returns():

@@ -23,7 +23,7 @@ def _arrays():
     return a, b
 
 
-def test_bound_kernel_matches_the_plain_call():
+def test_bound_kernel_matches_the_plain_call(taichi_runtime):
     """Changing the leading scalars through the binding gives, call after call, the values the plain
     call gives with the same arguments (one launch context, holding the arrays' addresses, serves
     every call), also over many calls."""
@@ -34,7 +34,7 @@ def test_bound_kernel_matches_the_plain_call():
         bound(n, x)
         kernel_axpy(n, x, 2, a2, b2)
         np.testing.assert_array_equal(a.to_numpy(), a2.to_numpy())
-    assert callable(bound._fast), "the fast path was not taken"
+    assert callable(bound._fast) == (taichi_runtime == "cpu"), "the fast path is the CPU backend's"
 
 
 def test_bound_kernel_refuses_to_change_a_fixed_argument():
@@ -71,7 +71,7 @@ def test_simulator_step_is_bit_identical_with_and_without_the_binding(monkeypatc
 
 
 
-def test_without_array_addresses_each_launch_takes_a_new_context(monkeypatch):
+def test_without_array_addresses_each_launch_takes_a_new_context(monkeypatch, taichi_runtime):
     """Where Taichi gives no data address for an array (other internals than 1.7's), the binding
     builds a context per launch with the ndarrays themselves, and still gives the plain call's
     values."""
@@ -83,4 +83,5 @@ def test_without_array_addresses_each_launch_takes_a_new_context(monkeypatch):
         bound(n, x)
         kernel_axpy(n, x, 2, a2, b2)
         np.testing.assert_array_equal(a.to_numpy(), a2.to_numpy())
-    assert bound._fast.__name__ == "launch_anew"
+    if taichi_runtime == "cpu":
+        assert bound._fast.__name__ == "launch_anew"
