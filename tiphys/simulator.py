@@ -511,13 +511,19 @@ class Simulator:
     def contacts(self, world: int = 0) -> list:
         """Active contacts of the last step in one world: dicts with point, normal, separation,
         bodies, geoms and the normal impulse (N s)."""
+        backend.check_alive(self._epoch, "this Simulator")
+        world = int(world)
         n = int(self.ncon()[world])
-        cf = hostmem.to_numpy(self._s["con_f"])[world, :n]
-        ci = hostmem.to_numpy(self._s["con_i"])[world, :n]
-        rf = hostmem.to_numpy(self._s["row_f"])[world]
+        cf, ci, rf = (self._one_world(k, world) for k in ("con_f", "con_i", "row_f"))
+        cf, ci = cf[:n], ci[:n]
         return [dict(point=cf[c, 0:3], normal=cf[c, 3:6], separation=float(cf[c, 6]),
                      body1=int(ci[c, 1]), body2=int(ci[c, 2]), geom1=int(ci[c, 3]), geom2=int(ci[c, 4]),
                      normal_impulse=float(rf[3 * c, L.RF_LAMBDA])) for c in range(n)]
+
+    def _one_world(self, name, world) -> np.ndarray:
+        """A copy of one world's rows of a state array (without copying the other worlds' first)."""
+        v = hostmem.view(self._s[name])
+        return (hostmem.to_numpy(self._s[name]) if v is None else v)[world].copy()
 
     def memory_per_world(self) -> int:
         """Bytes of device memory one world's state takes (every (n_worlds, ...) array; the model's
