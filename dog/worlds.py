@@ -88,7 +88,7 @@ class DogWorlds:
         W, G = n_worlds, self.spec.genome_length
 
         def nd(shape, dt=real):
-            return ti.ndarray(dt, shape)
+            return hostmem.new(dt, shape)
 
         self._a = {"genome": nd((W, G)), "act": nd((W, 2, max(self.spec.layers))), "raw": nd((W, C.N_OUT)),
                    "sens": nd((W, C.N_IN)), "cpg": nd((W, 8)), "light_f": nd((W, LIGHT_N)),
@@ -117,11 +117,9 @@ class DogWorlds:
         return f
 
     def _read(self, name) -> np.ndarray:
-        tiphys.backend.check_alive(self.sim._epoch, "these DogWorlds")
         return hostmem.to_numpy(self._a[name]).astype(float)
 
     def _put(self, name, a):
-        tiphys.backend.check_alive(self.sim._epoch, "these DogWorlds")
         hostmem.from_numpy(self._a[name], np.ascontiguousarray(np.broadcast_to(a, self._a[name].shape), dtype=self._np))
 
     def set_genomes(self, genomes) -> None:

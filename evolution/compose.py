@@ -337,7 +337,7 @@ class Composer:
         W = self.ev.worlds.n_worlds
         real = self.ev.worlds._a["genome"].dtype
         self.genomes = np.array([g for _, _, g in loaded])  # (n_behaviours, genome_length) as loaded
-        self.bank = ti.ndarray(real, (W, len(loaded), self.spec.genome_length))
+        self.bank = hostmem.new(real, (W, len(loaded), self.spec.genome_length))
         hostmem.from_numpy(self.bank, np.broadcast_to(self.genomes, self.bank.shape).astype(self.ev._np))
         ri = np.zeros((max(len(comp.rules), 1), RI_N_COLS), np.int32)
         rf = np.zeros((max(len(comp.rules), 1), 2 * MAX_CLAUSES), self.ev._np)
@@ -348,13 +348,13 @@ class Composer:
         if not comp.rules:  # a rule that never matches (no clauses would always match): time < -1
             ri[0, RI_BEHAVIOUR], ri[0, RI_N], ri[0, RI_CLAUSES] = self.names.index(comp.default), 1, QUANTITIES["time"]
             rf[0, 0] = -1.0
-        self.rule_i, self.rule_f = ti.ndarray(ti.i32, ri.shape), ti.ndarray(real, rf.shape)
+        self.rule_i, self.rule_f = hostmem.new(ti.i32, ri.shape), hostmem.new(real, rf.shape)
         hostmem.from_numpy(self.rule_i, ri)
         hostmem.from_numpy(self.rule_f, rf)
-        self.active = ti.ndarray(ti.i32, (W,))
-        self.t_switch = ti.ndarray(real, (W,))
+        self.active = hostmem.new(ti.i32, (W,))
+        self.t_switch = hostmem.new(real, (W,))
         nu = self.ev.worlds.model.nu
-        self.ctrl_hold = ti.ndarray(real, (W, nu))
+        self.ctrl_hold = hostmem.new(real, (W, nu))
         self.default = self.names.index(comp.default)
         self.history = []  # per control period: active behaviour per world (filled by run)
         self.arbiter = None  # evolution.arbiter.ArbiterSpec while arbiters drive the choice
@@ -363,7 +363,7 @@ class Composer:
             from .arbiter import ArbiterSpec, load_arbiter
 
             self.arbiter = ArbiterSpec(len(self.names))
-            self.arb = ti.ndarray(real, (W, self.arbiter.genome_length))
+            self.arb = hostmem.new(real, (W, self.arbiter.genome_length))
             if comp.arbiter:
                 spec, g = load_arbiter(comp.arbiter)
                 if spec != self.arbiter:

@@ -73,7 +73,7 @@ class Evaluator:
         import taichi as ti
 
         self._np = np.float32 if real == ti.f32 else np.float64
-        self.acc = ti.ndarray(real, (W, A_N))
+        self.acc = hostmem.new(real, (W, A_N))
         self._accumulate = None  # the fitness kernel bound to its arrays, at the first run
         lights = np.array([world_light(c.light, c.yaw_deg) for c in self.conds])
         self.worlds.set_lights(np.tile(lights, (self.max_individuals, 1)))

@@ -45,16 +45,16 @@ class Renderer:
         self.tri_body = tri_body
         self.colors = np.tile(np.asarray(model.geom_rgba)[tri_geom, :3].astype(np.float32), (n_dogs, 1))
         n = len(self.tri) * n_dogs
-        self._buf = ti.ndarray(ti.i64, (height, width))
-        self._scr = ti.ndarray(ti.f32, (n, 3, 3))
-        self._n = ti.ndarray(ti.f32, (n, 3))
-        self._c = ti.ndarray(ti.f32, (n, 3))
+        self._buf = hostmem.new(ti.i64, (height, width))
+        self._scr = hostmem.new(ti.f32, (n, 3, 3))
+        self._n = hostmem.new(ti.f32, (n, 3))
+        self._c = hostmem.new(ti.f32, (n, 3))
         hostmem.from_numpy(self._c, self.colors)
-        self._cam = ti.ndarray(ti.f32, (6,))
-        self._ivp = ti.ndarray(ti.f32, (4, 4))
-        self._water = ti.ndarray(ti.f32, (6,))
-        self._shadow = ti.ndarray(ti.f32, (n_dogs * (model.nbody - 1) + 1, 3))
-        self._img = ti.ndarray(ti.u32, (height, width))
+        self._cam = hostmem.new(ti.f32, (6,))
+        self._ivp = hostmem.new(ti.f32, (4, 4))
+        self._water = hostmem.new(ti.f32, (6,))
+        self._shadow = hostmem.new(ti.f32, (n_dogs * (model.nbody - 1) + 1, 3))
+        self._img = hostmem.new(ti.u32, (height, width))
 
     def world_triangles(self, xpos, xmat):
         """The model's triangles in the world for body poses xpos (nbody, 3), xmat (nbody, 3, 3), or

@@ -109,8 +109,8 @@ def check_alive(made_at: int, what: str) -> None:
     other settings): its arrays were freed with the earlier runtime, and touching them would
     crash the interpreter."""
     if made_at != _state["epoch"]:
-        raise RuntimeError(f"{what} was built before tiphys.init started Taichi again (now {_state['key'][:2]}); "
-                           "its arrays are gone: build it again")
+        raise RuntimeError(f"{what} was made before tiphys.init started Taichi again (now {_state['key'][:2]}) "
+                           "and is gone with the earlier runtime: build the Simulator (or what holds it) again")
 
 
 def is_initialized() -> bool:

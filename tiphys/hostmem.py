@@ -9,6 +9,10 @@ numpy view of that memory, taken once, reads and writes the same bytes in about 
 Elements are stored innermost (Taichi's AOS layout), so the view's shape is the ndarray's
 ``total_shape``. On a GPU, and wherever Taichi's internals are not the 1.7 ones this was written
 against, the functions below use Taichi's own calls.
+
+Arrays made with :func:`new` remember how many times Taichi had been started (backend.epoch):
+after ``tiphys.init`` starts it again they are freed, and every access through this module, and
+every launch of a BoundKernel on them, raises a one-line error instead of crashing the interpreter.
 """
 
 from __future__ import annotations
@@ -23,12 +27,31 @@ from . import backend, launch
 _NP = {ti.f32: np.float32, ti.f64: np.float64, ti.i32: np.int32, ti.i64: np.int64, ti.u32: np.uint32}
 
 
+def new(dtype, shape):
+    """``ti.ndarray(dtype, shape)``, stamped with the Taichi runtime it belongs to."""
+    nd = ti.ndarray(dtype, shape)
+    nd._tiphys_host_view = (backend.epoch(), False)
+    return nd
+
+
+def made_at(nd) -> int | None:
+    """The runtime (backend.epoch) an array made with :func:`new` belongs to, else None."""
+    return getattr(nd, "_tiphys_host_view", (None, False))[0]
+
+
+def check(nd) -> None:
+    """Raise where ``nd`` belongs to a Taichi runtime started before the current one."""
+    born = made_at(nd)
+    if born is not None:
+        backend.check_alive(born, "an array")
+
+
 def data_pointer(nd) -> int | None:
-    """The host address of a CPU ndarray's data, or None (a GPU, an empty array, other internals)."""
+    """The host address of a CPU ndarray's data, or None (a GPU, other internals)."""
     try:
         from taichi.lang import impl
 
-        if impl.current_cfg().arch not in (ti.x64, ti.arm64) or nd.arr.nelement() == 0:
+        if impl.current_cfg().arch not in (ti.x64, ti.arm64):
             return None
         return int(impl.get_runtime().prog.get_ndarray_data_ptr_as_int(nd.arr)) or None
     except Exception:  # noqa: BLE001 -- any surprise in Taichi's internals: use its own calls
@@ -38,11 +61,10 @@ def data_pointer(nd) -> int | None:
 def view(nd) -> np.ndarray | None:
     """A numpy array on the same memory as ndarray ``nd`` (shape ``total_shape``), or None where
     only Taichi's own calls can reach it. Kept on the ndarray, so it lives exactly as long."""
+    check(nd)
     if launch._DISABLED:
         return None
-    made_at, v = getattr(nd, "_tiphys_host_view", (None, False))
-    if made_at is not None:
-        backend.check_alive(made_at, "an ndarray")
+    v = getattr(nd, "_tiphys_host_view", (None, False))[1]
     if v is False:
         v, ptr, dtype = None, data_pointer(nd), _NP.get(nd.dtype)
         if ptr is not None and dtype is not None:
@@ -84,4 +106,4 @@ def fill(nd, value) -> None:
         v.fill(value)
 
 
-__all__ = ["data_pointer", "fill", "from_numpy", "to_numpy", "view"]
+__all__ = ["check", "data_pointer", "fill", "from_numpy", "made_at", "new", "to_numpy", "view"]

@@ -37,8 +37,9 @@ class BoundKernel:
         self._kernel = kernel
         self._args = list(args)
         self._fast = None
-        self._epoch = backend.epoch()
-        self._what = f"the binding of {getattr(kernel, '__name__', 'a kernel')}"
+        # the oldest runtime its arrays belong to (hostmem.new): launching on freed arrays would crash
+        self._epoch = min([backend.epoch()] + [e for e in map(hostmem.made_at, self._args) if e is not None])
+        self._what = f"an array bound to {getattr(kernel, '__name__', 'a kernel')}"
 
     def __call__(self, *scalars) -> None:
         backend.check_alive(self._epoch, self._what)

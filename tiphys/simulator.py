@@ -107,7 +107,6 @@ class Simulator:
     def __init__(self, model: Model, n_worlds: int = 1, timestep: float | None = None,
                  solver: SolverOptions | None = None, water: Water | None = None, **solver_kw):
         backend.ensure_init()
-        self._epoch = backend.epoch()
         if not isinstance(model, Model):
             raise TypeError("Simulator needs a tiphys.Model (from ModelBuilder.finalize or load_mjcf)")
         if int(n_worlds) < 1:
@@ -142,7 +141,7 @@ class Simulator:
         vec13 = ti.types.vector(13, real)
 
         def nd(shape, dtype=real):
-            return ti.ndarray(dtype, shape)
+            return hostmem.new(dtype, shape)
 
         self._m = {}
         for k, v in _pack_model(model).items():
@@ -226,14 +225,10 @@ class Simulator:
 
     # ---- internal -----------------------------------------------------------------------
     def _get(self, name) -> np.ndarray:
-        backend.check_alive(self._epoch, "this Simulator")
         return hostmem.to_numpy(self._s[name]).astype(np.float64 if name not in ("failed", "ncon") else np.int32)
 
     def _put(self, name, value: np.ndarray) -> None:
-        backend.check_alive(self._epoch, "this Simulator")
-        a = self._s[name]
-        dt = np.int32 if a.dtype == ti.i32 else self._np_real
-        hostmem.from_numpy(a, np.ascontiguousarray(value, dtype=dt))
+        hostmem.from_numpy(self._s[name], value)
 
     def _rows(self, what: str, a, n: int, worlds=None) -> np.ndarray:
         """Broadcast one row or one row per world to (n_worlds, n); reject bad shapes and NaN."""
@@ -425,8 +420,8 @@ class Simulator:
         poses (classified as the fluid stage does; computed on request, not in every step)."""
         if self.water is None:
             return np.zeros((self.n_worlds, 0), bool)
-        backend.check_alive(self._epoch, "this Simulator")
         m, s = self._m, self._s
+        hostmem.check(s["wet"])
         kernel_wet(m["body_i"], s["xpos"], s["xmat"], m["tri"], m["body_tri"], s["fluid_f"], s["wet"])
         return hostmem.to_numpy(s["wet"])[:, self._tri_index].astype(bool)
 
@@ -511,7 +506,6 @@ class Simulator:
     def contacts(self, world: int = 0) -> list:
         """Active contacts of the last step in one world: dicts with point, normal, separation,
         bodies, geoms and the normal impulse (N s)."""
-        backend.check_alive(self._epoch, "this Simulator")
         world = int(world)
         n = int(self.ncon()[world])
         cf, ci, rf = (self._one_world(k, world) for k in ("con_f", "con_i", "row_f"))
@@ -570,7 +564,6 @@ class Simulator:
 
     def _launch_step(self, n: int) -> None:
         """kernel_step for n steps, then the kinematics of the final state."""
-        backend.check_alive(self._epoch, "this Simulator")
         if self._step_launch is None:
             m, s = self._m, self._s
             self._step_launch = BoundKernel(kernel_step, (

@@ -83,8 +83,9 @@ tiphys.init("cpu")
 sim = tiphys.Simulator(build_dog(), 2, iterations=10)
 sim.step(2)
 q = sim.qpos()
+fresh = tiphys.Simulator(build_dog(), 2, iterations=10)  # never stepped: bound after the restart
 tiphys.init("cpu", precision="f64")
-for call in (lambda: sim.step(1), sim.qpos, lambda: sim.set_ctrl(np.zeros(sim.model.nu))):
+for call in (lambda: sim.step(1), sim.qpos, lambda: sim.set_ctrl(np.zeros(sim.model.nu)), lambda: fresh.step(1)):
     try:
         call()
         print("no error")
@@ -96,11 +97,11 @@ for call in (lambda: sim.step(1), sim.qpos, lambda: sim.set_ctrl(np.zeros(sim.mo
 def test_a_simulator_from_before_taichi_restarted_raises_instead_of_crashing():
     """After tiphys.init starts Taichi again (other precision), the arrays of a simulator built
     before are freed: stepping, reading or writing it raises a clear error naming the cause, where
-    it used to crash the interpreter (a segmentation fault)."""
+    it used to crash the interpreter (a segmentation fault), also for one first stepped after."""
     import subprocess
     import sys
 
     r = subprocess.run([sys.executable, "-c", REINIT], capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-2000:]
     lines = [ln for ln in r.stdout.splitlines() if ln.startswith(("RuntimeError", "no error"))]
-    assert len(lines) == 3 and all("tiphys.init started Taichi again" in ln for ln in lines), r.stdout
+    assert len(lines) == 4 and all("tiphys.init started Taichi again" in ln for ln in lines), r.stdout

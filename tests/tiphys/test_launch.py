@@ -70,7 +70,6 @@ def test_simulator_step_is_bit_identical_with_and_without_the_binding(monkeypatc
     np.testing.assert_array_equal(bound, plain)
 
 
-
 def test_without_array_addresses_each_launch_takes_a_new_context(monkeypatch, taichi_runtime):
     """Where Taichi gives no data address for an array (other internals than 1.7's), the binding
     builds a context per launch with the ndarrays themselves, and still gives the plain call's
