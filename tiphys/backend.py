@@ -14,7 +14,7 @@ import warnings
 
 import taichi as ti
 
-from . import frontend, frontend_ops
+from . import frontend, frontend_ops, vulkan_caps
 
 frontend.install()  # at import, before any kernel module: their decorators are part of the cost
 frontend_ops.install()
@@ -55,6 +55,31 @@ def _try_init(arch, **kw) -> bool:
         return False
 
 
+def step_buffers() -> int:
+    """Storage buffers the step kernel binds on Vulkan: Taichi gives each ndarray argument one."""
+    from .pipeline import kernel_step
+
+    return sum(isinstance(a.annotation, ti.types.ndarray_type.NdarrayType) for a in kernel_step._primal.arguments)
+
+
+def vulkan_problem(gpu: bool, devs: list | None = None) -> str | None:
+    """Why the Vulkan device Taichi would use cannot run tiphys (``devs``: vulkan_caps.devices()), or
+    None. Taichi itself does not check its storage-buffer limit and computes wrong numbers or
+    crashes past it (vulkan_caps). For ``gpu`` (any GPU, else the CPU), a CPU implementation of
+    Vulkan (Mesa's llvmpipe) is refused as well: tiphys's own CPU backend is the faster CPU."""
+    dev = vulkan_caps.taichi_choice(vulkan_caps.devices() if devs is None else devs)
+    if dev is None:
+        return None  # the loader could not tell: Taichi decides
+    need = step_buffers()
+    if dev.storage_buffers < need:
+        return (f"Vulkan device {dev.name!r} binds at most {dev.storage_buffers} storage buffers per kernel "
+                f"and tiphys's step kernel needs {need} (Taichi does not check: past the limit it computes "
+                f"wrong numbers or crashes); use cuda or cpu")
+    if gpu and dev.kind == "cpu":
+        return f"the Vulkan device Taichi would use, {dev.name!r}, is a CPU implementation"
+    return None
+
+
 def init(arch: str = "cpu", precision: str = "f32", threads: int | None = None,
          debug: bool = False, quiet: bool = True) -> str:
     """Start Taichi on ``arch`` ("cpu", "gpu", "cuda", "vulkan") and return the arch in use.
@@ -85,14 +110,23 @@ def init(arch: str = "cpu", precision: str = "f32", threads: int | None = None,
     else:
         order = {"gpu": [("cuda", ti.cuda), ("vulkan", ti.vulkan)],
                  "cuda": [("cuda", ti.cuda)], "vulkan": [("vulkan", ti.vulkan)]}[arch]
+        reasons = []
         for name, a in order:
             if not _driver_present(name):
                 continue  # cannot work, and Taichi's failed probe can crash the interpreter at exit
+            if name == "vulkan":
+                problem = vulkan_problem(gpu=arch == "gpu")
+                if problem is not None:
+                    if arch == "vulkan":
+                        raise RuntimeError(f"tiphys.init('vulkan'): {problem}")
+                    reasons.append(problem)
+                    continue
             if _try_init(a, **kw):
                 used = name
                 break
         if used is None:
-            warnings.warn(f"tiphys.init: no {arch} backend available; running on the CPU", stacklevel=2)
+            why = f" ({'; '.join(reasons)})" if reasons else ""
+            warnings.warn(f"tiphys.init: no {arch} backend available{why}; running on the CPU", stacklevel=2)
             ti.init(arch=ti.cpu, **cpu_kw)
             used = "cpu"
     _state.update(key=key, arch=used, real=real, epoch=_state["epoch"] + 1)
