@@ -87,7 +87,8 @@ def init(arch: str = "cpu", precision: str = "f32", threads: int | None = None,
     "gpu" means CUDA, else Vulkan, else the CPU with a one-line warning. We never pass
     ``ti.gpu`` itself: on a machine without a GPU it probes OpenGL through EGL and crashes.
     A Vulkan device that cannot run the step kernel (vulkan_problem) is passed over by "gpu", and
-    makes "vulkan" raise a one-line RuntimeError. ``threads`` caps the CPU thread pool (default: all cores). ``precision`` is "f32" or "f64".
+    makes "vulkan" raise a one-line RuntimeError. ``threads`` caps the CPU thread pool (default:
+    all cores). ``precision`` is "f32" or "f64".
     """
     if arch not in _ARCHS:
         raise ValueError(f"tiphys.init: unknown arch {arch!r}; choose one of {', '.join(_ARCHS)}")
