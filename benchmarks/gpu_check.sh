@@ -21,9 +21,9 @@ else
 fi
 export PYTHONUNBUFFERED=1
 python3 -c "import taichi, tiphys; print('taichi', taichi.__version__)" 2>&1 | tail -1 | tee "$OUT/versions.txt"
-# the machine's Vulkan devices and their storage-buffer limits (tiphys refuses a device under the
-# step kernel's need: tiphys/vulkan_caps.py), for the record
-python3 -c "from tiphys import vulkan_caps; print(vulkan_caps.devices())" > "$OUT/vulkan.txt" 2>&1
+# the machine's CUDA and Vulkan devices, their storage-buffer limits (tiphys refuses a Vulkan device
+# under the step kernel's need: tiphys/vulkan_caps.py) and where --arch gpu runs, for the record
+python3 -m evolution.cli backends --json > "$OUT/backends.json" 2> "$OUT/backends.err"
 python3 -m evolution.cli export-mjcf "$OUT/dog" > /dev/null 2>&1
 # most wanted first, each step bounded, so that a slow one leaves the others their time (the
 # device machines give a session 15 minutes in all, 10 a command): the CPU/GPU agreement test,

@@ -129,6 +129,41 @@ def cmd_tasks(a) -> int:
     return 0
 
 
+def cmd_backends(a) -> int:
+    """Which backend --arch gpu (or --arch) would run on here, and the GPUs found: CUDA's, Vulkan's."""
+    import warnings
+
+    import tiphys
+    from evolution.quiet import stdout_to_stderr
+
+    rep = tiphys.backend.devices_report()
+    with warnings.catch_warnings(record=True) as caught, stdout_to_stderr():  # Taichi's banner: not on stdout
+        warnings.simplefilter("always")
+        try:
+            rep["runs_on"], rep["why"] = tiphys.init(a.arch), None
+        except RuntimeError as e:
+            rep["runs_on"], rep["why"] = None, str(e)
+    rep["arch"] = a.arch
+    if rep["why"] is None:
+        rep["why"] = next((str(w.message) for w in caught if "backend available" in str(w.message)), None)
+    if a.json:
+        print(json.dumps(rep, indent=1))
+        return 0 if rep["runs_on"] else 2
+    print(f"CUDA: {'driver found' if rep['cuda']['driver'] else 'no driver'}; "
+          f"devices: {', '.join(rep['cuda']['devices']) or 'none'}")
+    vk = rep["vulkan"]
+    print(f"Vulkan: {'loader found' if vk['loader'] else 'no loader'}; devices: {len(vk['devices']) or 'none'}")
+    for d in vk["devices"]:
+        mark = "  <- Taichi's choice" if d["taichi_would_use"] else ""
+        print(f"  {d['index']}: {d['name']} ({d['kind']}), {d['storage_buffers']} storage buffers per kernel{mark}")
+        if d["problem"]:
+            print(f"     passed over: {d['problem']}")
+    print(f"the step kernel binds {rep['step_kernel_storage_buffers']} storage buffers")
+    why = f" ({rep['why']})" if rep["why"] else ""
+    print(f"--arch {a.arch} runs on: {rep['runs_on'] or 'nothing (error)'}{why}")
+    return 0 if rep["runs_on"] else 2
+
+
 def _generation_bar(total: int, desc: str):
     """A progress bar over generations and the callback that moves it (best, mean, seconds)."""
     from tqdm import tqdm
@@ -581,7 +616,8 @@ def cmd_compile(a) -> int:
     return 0
 
 
-COMMANDS = {"demo": cmd_demo, "eval": cmd_eval, "replay": cmd_replay, "figures": cmd_figures, "compose": cmd_compose,
+COMMANDS = {"backends": cmd_backends, "demo": cmd_demo, "eval": cmd_eval, "replay": cmd_replay,
+            "figures": cmd_figures, "compose": cmd_compose,
             "reproduce": cmd_reproduce, "ablate": cmd_ablate, "show": cmd_show,
             "export-mjcf": cmd_export_mjcf, "cpg": cmd_cpg, "tasks": cmd_tasks, "evolve": cmd_evolve,
             "arbiter": cmd_arbiter, "tune": cmd_tune, "compile": cmd_compile}
@@ -611,6 +647,9 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--omega-swing", type=float, default=4 * np.pi, help="rad/s")
     c.add_argument("--coupling", type=float, default=None, help="coupling strength (default 1)")
     sub.add_parser("tasks", help=cmd_tasks.__doc__)
+    bk = sub.add_parser("backends", help=cmd_backends.__doc__)
+    bk.add_argument("--arch", default="gpu", choices=["cpu", "gpu", "cuda", "vulkan"])
+    bk.add_argument("--json", action="store_true", help="print one JSON object")
     v = sub.add_parser("evolve", help=cmd_evolve.__doc__)
     v.add_argument("task")
     v.add_argument("--population", type=int)

@@ -80,6 +80,46 @@ def vulkan_problem(gpu: bool, devs: list | None = None) -> str | None:
     return None
 
 
+def cuda_devices() -> list[str]:
+    """Names of the CUDA devices the driver lists (libcuda, through ctypes: Taichi not started), or
+    [] where there is no driver, no device or any failure."""
+    cu = None
+    for lib in ("libcuda.so.1", "libcuda.so", "nvcuda.dll"):
+        try:
+            cu = ctypes.CDLL(lib)
+            break
+        except OSError:
+            pass
+    if cu is None:
+        return []
+    try:
+        n = ctypes.c_int(0)
+        if cu.cuInit(0) != 0 or cu.cuDeviceGetCount(ctypes.byref(n)) != 0:
+            return []
+        names = []
+        for i in range(n.value):
+            dev, buf = ctypes.c_int(0), ctypes.create_string_buffer(256)
+            if cu.cuDeviceGet(ctypes.byref(dev), i) == 0 and cu.cuDeviceGetName(buf, 256, dev) == 0:
+                names.append(buf.value.decode(errors="replace"))
+        return names
+    except (AttributeError, OSError):
+        return []
+
+
+def devices_report() -> dict:
+    """What ``init("gpu")`` has to choose from, without starting Taichi: the CUDA devices, the
+    Vulkan devices (each with its storage-buffer limit and, for the one Taichi would use, why
+    tiphys would pass it over, or None) and the step kernel's need (``dogevo backends``)."""
+    vk = vulkan_caps.devices()
+    pick = vulkan_caps.taichi_choice(vk)
+    return {"cuda": {"driver": _driver_present("cuda"), "devices": cuda_devices()},
+            "vulkan": {"loader": _driver_present("vulkan"),
+                       "devices": [dict(vars(d), taichi_would_use=d is pick,
+                                        problem=vulkan_problem(gpu=True, devs=[d]) if d is pick else None)
+                                   for d in vk]},
+            "step_kernel_storage_buffers": step_buffers()}
+
+
 def init(arch: str = "cpu", precision: str = "f32", threads: int | None = None,
          debug: bool = False, quiet: bool = True) -> str:
     """Start Taichi on ``arch`` ("cpu", "gpu", "cuda", "vulkan") and return the arch in use.

@@ -1,0 +1,41 @@
+"""`dogevo backends`: what --arch gpu would run on, told from what init itself does."""
+
+import json
+import os
+import subprocess
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def _backends(*args):
+    return subprocess.run([sys.executable, "-m", "evolution.cli", "backends", *args], cwd=ROOT,
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_backends_json_says_where_gpu_runs_and_why():
+    """`dogevo backends --json` is one JSON object whose arch in use is the one `tiphys.init("gpu")`
+    picks in that process; on the CPU, with the reason; the Vulkan device Taichi would use is
+    marked, and is passed over exactly when its limit is under the step kernel's need or it is a
+    CPU implementation."""
+    r = _backends("--json")
+    assert r.returncode == 0, r.stderr
+    rep = json.loads(r.stdout)
+    assert rep["arch"] == "gpu" and rep["runs_on"] in ("cpu", "cuda", "vulkan")
+    assert rep["step_kernel_storage_buffers"] == 59
+    if rep["runs_on"] == "cpu":
+        assert "no gpu backend available" in rep["why"]
+    picked = [d for d in rep["vulkan"]["devices"] if d["taichi_would_use"]]
+    assert len(picked) == (1 if rep["vulkan"]["devices"] else 0)
+    for d in picked:
+        bad = d["storage_buffers"] < rep["step_kernel_storage_buffers"] or d["kind"] == "cpu"
+        assert (d["problem"] is not None) == bad
+        if bad and not rep["cuda"]["devices"]:
+            assert rep["runs_on"] == "cpu" and d["name"] in rep["why"]
+
+
+def test_backends_on_the_cpu_runs_on_the_cpu():
+    """`dogevo backends --arch cpu` runs on the CPU with no reason to give, and exits 0."""
+    r = _backends("--arch", "cpu")
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip().splitlines()[-1] == "--arch cpu runs on: cpu"
