@@ -159,7 +159,7 @@ def cmd_backends(a) -> int:
         if d["problem"]:
             print(f"     passed over: {d['problem']}")
     print(f"the step kernel binds {rep['step_kernel_storage_buffers']} storage buffers")
-    told = any(d["problem"] for d in vk["devices"]) and rep["runs_on"] == "cpu"
+    told = a.arch != "cpu" and rep["runs_on"] == "cpu" and any(d["problem"] for d in vk["devices"])
     why = " (no usable GPU backend: see above)" if told else (f" ({rep['why']})" if rep["why"] else "")
     print(f"--arch {a.arch} runs on: {rep['runs_on'] or 'nothing (error)'}{why}")
     return 0 if rep["runs_on"] else 2
