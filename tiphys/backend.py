@@ -30,21 +30,19 @@ _state: dict = {"key": None, "arch": None, "real": None, "epoch": 0}
 CACHE_BYTES = 1 << 30
 
 
+# the driver libraries, by the names Taichi's own loaders open (and those of other systems)
+_LIBRARIES = {"cuda": ("libcuda.so", "libcuda.so.1", "nvcuda.dll"), "vulkan": vulkan_caps.LOADER_NAMES}
+
+
 def _driver_present(name: str) -> bool:
     """Whether the system has the library a backend needs: the CUDA driver (libcuda) or a Vulkan
     loader (libvulkan). Without it Taichi's probe fails, and the process then sometimes died with
     a segmentation fault at exit, after a normal end (native teardown): 2-3 of 30 runs here after
-    the Vulkan probe, 1 of 60 after the CUDA one alone. Opened by the names Taichi's own loaders
-    open; on other systems than Linux Taichi is left to probe."""
+    the Vulkan probe, 1 of 60 after the CUDA one alone. On other systems than Linux Taichi is left
+    to probe."""
     if not sys.platform.startswith("linux"):
         return True
-    for lib in {"cuda": ("libcuda.so", "libcuda.so.1"), "vulkan": ("libvulkan.so.1", "libvulkan.so")}[name]:
-        try:
-            ctypes.CDLL(lib)
-            return True
-        except OSError:
-            pass
-    return False
+    return vulkan_caps.open_library(_LIBRARIES[name]) is not None
 
 
 def _try_init(arch, **kw) -> bool:
@@ -64,12 +62,16 @@ def step_buffers() -> int:
 
 def vulkan_problem(gpu: bool, devs: list | None = None) -> str | None:
     """Why the Vulkan device Taichi would use cannot run tiphys (``devs``: vulkan_caps.devices()), or
-    None. Taichi itself does not check its storage-buffer limit and computes wrong numbers or
-    crashes past it (vulkan_caps). For ``gpu`` (any GPU, else the CPU), a CPU implementation of
-    Vulkan (Mesa's llvmpipe) is refused as well: tiphys's own CPU backend is the faster CPU."""
+    None; None too where the loader lists no device (Taichi then decides)."""
     dev = vulkan_caps.taichi_choice(vulkan_caps.devices() if devs is None else devs)
-    if dev is None:
-        return None  # the loader could not tell: Taichi decides
+    return None if dev is None else _device_problem(dev, gpu)
+
+
+def _device_problem(dev, gpu: bool) -> str | None:
+    """Why tiphys cannot use Vulkan device ``dev``, or None. Taichi itself does not check its
+    storage-buffer limit and computes wrong numbers or crashes past it (vulkan_caps). For ``gpu``
+    (any GPU, else the CPU), a CPU implementation of Vulkan (Mesa's llvmpipe) is refused as well:
+    tiphys's own CPU backend is the faster CPU."""
     need = step_buffers()
     if dev.storage_buffers < need:
         return (f"Vulkan device {dev.name!r} binds at most {dev.storage_buffers} storage buffers per kernel "
@@ -83,13 +85,7 @@ def vulkan_problem(gpu: bool, devs: list | None = None) -> str | None:
 def cuda_devices() -> list[str]:
     """Names of the CUDA devices the driver lists (libcuda, through ctypes: Taichi not started), or
     [] where there is no driver, no device or any failure."""
-    cu = None
-    for lib in ("libcuda.so.1", "libcuda.so", "nvcuda.dll"):
-        try:
-            cu = ctypes.CDLL(lib)
-            break
-        except OSError:
-            pass
+    cu = vulkan_caps.open_library(_LIBRARIES["cuda"])
     if cu is None:
         return []
     try:
@@ -115,7 +111,7 @@ def devices_report() -> dict:
     return {"cuda": {"driver": _driver_present("cuda"), "devices": cuda_devices()},
             "vulkan": {"loader": _driver_present("vulkan"),
                        "devices": [dict(vars(d), taichi_would_use=d is pick,
-                                        problem=vulkan_problem(gpu=True, devs=[d]) if d is pick else None)
+                                        problem=_device_problem(d, gpu=True) if d is pick else None)
                                    for d in vk]},
             "step_kernel_storage_buffers": step_buffers()}
 

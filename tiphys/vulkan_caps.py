@@ -55,8 +55,12 @@ class _InstanceCreateInfo(ctypes.Structure):
                 ("ppEnabledExtensionNames", ctypes.c_void_p)]
 
 
-def _loader():
-    for name in ("libvulkan.so.1", "libvulkan.so", "libvulkan.1.dylib", "vulkan-1.dll"):
+LOADER_NAMES = ("libvulkan.so.1", "libvulkan.so", "libvulkan.1.dylib", "vulkan-1.dll")  # Taichi's loader's, and others'
+
+
+def open_library(names):
+    """The first of the shared libraries ``names`` that opens (ctypes), or None."""
+    for name in names:
         try:
             return ctypes.CDLL(name)
         except OSError:
@@ -66,7 +70,9 @@ def _loader():
 
 def parse_properties(index: int, props: bytes, features: bytes) -> VulkanDevice:
     """A VulkanDevice from the raw bytes of VkPhysicalDeviceProperties and VkPhysicalDeviceFeatures."""
-    u32 = lambda off: int.from_bytes(props[off:off + 4], "little")  # noqa: E731
+    def u32(off):
+        return int.from_bytes(props[off:off + 4], "little")
+
     kind = u32(_TYPE)
     return VulkanDevice(index=index, name=props[_NAME:_NAME + 256].split(b"\0", 1)[0].decode(errors="replace"),
                         kind=KINDS[kind] if kind < len(KINDS) else "other", api_minor=(u32(_API) >> 12) & 0x3FF,
@@ -76,7 +82,7 @@ def parse_properties(index: int, props: bytes, features: bytes) -> VulkanDevice:
 
 def devices() -> list[VulkanDevice]:
     """Every Vulkan physical device, or [] where there is no loader, no device or any failure."""
-    vk = _loader()
+    vk = open_library(LOADER_NAMES)
     if vk is None:
         return []
     try:
@@ -126,4 +132,4 @@ def taichi_choice(devs: list[VulkanDevice], visible: str | None = None) -> Vulka
     return best
 
 
-__all__ = ["VulkanDevice", "devices", "parse_properties", "taichi_choice"]
+__all__ = ["LOADER_NAMES", "VulkanDevice", "devices", "open_library", "parse_properties", "taichi_choice"]

@@ -97,14 +97,10 @@ def test_init_gpu_on_such_a_device_falls_back_to_the_cpu_saying_why():
     assert run_python(code).split() == ["cpu", "0", "1", "True"]
 
 
-def _real_devices():
-    return vulkan_caps.devices()
-
-
 def test_the_loaders_devices_have_at_least_the_specs_minimum_limits():
     """On a system with Vulkan, every device listed reports at least the Vulkan specification's
     minimum limits (4 descriptor sets, 4 storage buffers per stage): the offsets read real fields."""
-    devs = _real_devices()
+    devs = vulkan_caps.devices()
     if not devs:
         pytest.skip("no Vulkan device on this system")
     for d in devs:
@@ -115,7 +111,7 @@ def test_taichi_silently_drops_the_ndarray_past_the_devices_limit(tmp_path):
     """Why the check exists: on a device with a small limit, a Taichi kernel writing `limit`
     ndarrays writes them all, and one writing `limit + 1` leaves the last unwritten without an
     error (run in a fresh process: past the limit the driver may also crash)."""
-    dev = vulkan_caps.taichi_choice(_real_devices())
+    dev = vulkan_caps.taichi_choice(vulkan_caps.devices())
     if dev is None or dev.storage_buffers > 64:
         pytest.skip("needs a Vulkan device with a small storage-buffer limit (Mesa's llvmpipe: 32)")
     n = dev.storage_buffers
