@@ -158,7 +158,7 @@ def cmd_backends(a) -> int:
         print(f"  {d['index']}: {d['name']} ({d['kind']}), {d['storage_buffers']} storage buffers per kernel{mark}")
         if d["problem"]:
             print(f"     passed over: {d['problem']}")
-    print(f"the step kernel binds {rep['step_kernel_storage_buffers']} storage buffers")
+    print(f"a step binds at most {rep['step_kernel_storage_buffers']} storage buffers to one kernel on Vulkan")
     told = a.arch != "cpu" and rep["runs_on"] == "cpu" and any(d["problem"] for d in vk["devices"])
     why = " (no usable GPU backend: see above)" if told else (f" ({rep['why']})" if rep["why"] else "")
     print(f"--arch {a.arch} runs on: {rep['runs_on'] or 'nothing (error)'}{why}")

@@ -54,10 +54,12 @@ def _try_init(arch, **kw) -> bool:
 
 
 def step_buffers() -> int:
-    """Storage buffers the step kernel binds on Vulkan: Taichi gives each ndarray argument one."""
-    from .pipeline import kernel_step
+    """Storage buffers a step binds to one kernel on Vulkan, where Taichi gives each ndarray argument
+    one: the most any of tiphys.stages' kernels takes (Vulkan steps with those; the fused
+    pipeline.kernel_step would take 59)."""
+    from . import stages
 
-    return sum(isinstance(a.annotation, ti.types.ndarray_type.NdarrayType) for a in kernel_step._primal.arguments)
+    return max(sum(is_nd for _, is_nd in stages.arguments(kernel)) for kernel in stages.STEP)
 
 
 def vulkan_problem(gpu: bool, devs: list | None = None) -> str | None:
@@ -75,7 +77,7 @@ def _device_problem(dev, gpu: bool) -> str | None:
     need = step_buffers()
     if dev.storage_buffers < need:
         return (f"Vulkan device {dev.name!r} binds at most {dev.storage_buffers} storage buffers per kernel "
-                f"and tiphys's step kernel needs {need} (Taichi does not check: past the limit it computes "
+                f"and tiphys's step kernels need {need} (Taichi does not check: past the limit it computes "
                 f"wrong numbers or crashes); use cuda or cpu")
     if gpu and dev.kind == "cpu":
         return f"the Vulkan device Taichi would use, {dev.name!r}, is a CPU implementation"

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import taichi as ti
 
-from . import backend, hostmem
+from . import backend, hostmem, stages
 from . import layout as L
 from .config import SolverOptions
 from .launch import BoundKernel
@@ -101,11 +101,14 @@ class Simulator:
     """``n_worlds`` copies of ``model``; allocate once, then step, reset and refill.
 
     Options: ``timestep`` (default: the model's), ``solver`` (a ``SolverOptions``) or its fields
-    as keyword arguments (``iterations=40``).
+    as keyword arguments (``iterations=40``). ``stages``: step with one kernel per stage
+    (tiphys/stages.py: the same arithmetic) instead of one fused kernel; default (None) on Vulkan
+    only, whose devices may bind too few arrays to one kernel for the fused one.
     """
 
     def __init__(self, model: Model, n_worlds: int = 1, timestep: float | None = None,
-                 solver: SolverOptions | None = None, water: Water | None = None, **solver_kw):
+                 solver: SolverOptions | None = None, water: Water | None = None, stages: bool | None = None,
+                 **solver_kw):
         backend.ensure_init()
         if not isinstance(model, Model):
             raise TypeError("Simulator needs a tiphys.Model (from ModelBuilder.finalize or load_mjcf)")
@@ -185,6 +188,9 @@ class Simulator:
         # and step worlds in pairs through the symplectic sweeps (pipeline.kernel_step); a GPU's
         # thread does one world
         self._lanes = 2 if backend.current_arch() == "cpu" else 1
+        self.stages = bool(backend.current_arch() == "vulkan" if stages is None else stages)
+        if self.stages:
+            s["stage_i"] = nd((W, 2), ti.i32)  # a world's contact and row counts, from stage to stage
         self._time = 0.0
         self._step_launch = None
         self.set_world_params()
@@ -564,6 +570,9 @@ class Simulator:
 
     def _launch_step(self, n: int) -> None:
         """kernel_step for n steps, then the kinematics of the final state."""
+        if self.stages:
+            self._launch_stages(n)
+            return
         if self._step_launch is None:
             m, s = self._m, self._s
             self._step_launch = BoundKernel(kernel_step, (
@@ -578,3 +587,18 @@ class Simulator:
                 s["fluid_f"], s["xfrc_fluid"], s["subvol"], s["ncut"]))
         # the arrays are allocated once, so the launch is bound to them once (tiphys.launch)
         self._step_launch(n)
+
+    def _launch_stages(self, n: int) -> None:
+        """The stage kernels of tiphys.stages, in order, n times, then the final kinematics."""
+        if self._step_launch is None:
+            named = dict(self._m, **self._s, opt_f=self._opt_f, opt_i=self._opt_i, maxv=self._maxv, maxg=self._maxg,
+                         final=0)
+            launches = [BoundKernel(kernel, [named[name] for name, _ in stages.arguments(kernel)])
+                        for kernel in stages.STEP if kernel is not stages.kernel_stage_fluid or self.water is not None]
+            self._step_launch = (launches[0], launches[1:])
+        kinematics, rest = self._step_launch
+        for _ in range(n):
+            kinematics(0)
+            for launch in rest:
+                launch()
+        kinematics(1)

@@ -5,6 +5,8 @@ import os
 import subprocess
 import sys
 
+from tiphys import backend
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
@@ -22,7 +24,7 @@ def test_backends_json_says_where_gpu_runs_and_why():
     assert r.returncode == 0, r.stderr
     rep = json.loads(r.stdout)
     assert rep["arch"] == "gpu" and rep["runs_on"] in ("cpu", "cuda", "vulkan")
-    assert rep["step_kernel_storage_buffers"] == 59
+    assert rep["step_kernel_storage_buffers"] == backend.step_buffers()
     if rep["runs_on"] == "cpu":
         assert "no gpu backend available" in rep["why"]
     picked = [d for d in rep["vulkan"]["devices"] if d["taichi_would_use"]]

@@ -2,8 +2,9 @@
 
 Taichi 1.7 gives each ndarray argument of a kernel its own storage buffer and does not check the
 device's limit on them: past it, a kernel silently leaves arrays unwritten or crashes the driver
-(measured on Mesa's llvmpipe, limit 32; tiphys's step kernel takes 59). The checks that need a
-Vulkan device skip where there is none (CI); the rest run on made-up device lists.
+(measured on Mesa's llvmpipe, limit 32; tiphys's fused step kernel takes 59, so Vulkan steps with
+one kernel per stage, at most 20: tests/tiphys/test_stages.py). The checks that need a Vulkan
+device skip where there is none (CI); the rest run on made-up device lists.
 """
 
 import struct
@@ -48,19 +49,14 @@ def test_the_device_is_the_one_taichi_would_pick():
     assert vulkan_caps.taichi_choice([], visible="") is None
 
 
-def test_the_step_kernel_needs_a_buffer_per_ndarray_argument():
-    """The count the check compares with the device's limit is the step kernel's ndarray arguments
-    (59 in this engine), well over the 32 of llvmpipe and MoltenVK's 31."""
-    assert backend.step_buffers() == 59
-
-
 def test_a_device_below_the_step_kernels_need_is_refused_with_its_numbers():
     """A device whose limit is under the step kernel's need is refused, naming the device, its
     limit and the need; for "gpu" a CPU implementation is refused too; a desktop GPU is accepted,
     and with no device listed Taichi decides."""
     need = backend.step_buffers()
-    why = backend.vulkan_problem(gpu=False, devs=[_device(name="llvmpipe", kind="cpu", buffers=32)])
-    assert "'llvmpipe'" in why and "at most 32 storage buffers" in why and f"needs {need}" in why
+    why = backend.vulkan_problem(gpu=False, devs=[_device(name="Tiny GPU", kind="integrated", buffers=16)])
+    assert "'Tiny GPU'" in why and "at most 16 storage buffers" in why and f"need {need}" in why
+    assert backend.vulkan_problem(gpu=False, devs=[_device(name="llvmpipe", kind="cpu", buffers=32)]) is None
     assert backend.vulkan_problem(gpu=False, devs=[_device(buffers=need)]) is None
     assert "CPU implementation" in backend.vulkan_problem(gpu=True, devs=[_device(kind="cpu", buffers=1 << 20)])
     assert backend.vulkan_problem(gpu=False, devs=[_device(kind="cpu", buffers=1 << 20)]) is None
@@ -74,7 +70,7 @@ _FAKE = ("import warnings, tiphys.backend as b\n"
          "real = b._try_init\n"
          "b._try_init = lambda arch, **kw: tried.append(str(arch)) or real(arch, **kw)\n"
          "b._driver_present = lambda name: name == 'vulkan'\n"
-         "b.vulkan_caps.devices = lambda: [VulkanDevice(0, 'Tiny GPU', 'integrated', 3, True, 24, 4)]\n")
+         "b.vulkan_caps.devices = lambda: [VulkanDevice(0, 'Tiny GPU', 'integrated', 3, True, 16, 4)]\n")
 
 
 def test_init_vulkan_on_such_a_device_raises_one_line_and_never_starts_taichi_there():
@@ -83,7 +79,7 @@ def test_init_vulkan_on_such_a_device_raises_one_line_and_never_starts_taichi_th
     code = _FAKE + ("try:\n"
                     "    b.init('vulkan')\n"
                     "except RuntimeError as e:\n"
-                    "    print(len(tried), '\\n' in str(e), 'Tiny GPU' in str(e) and 'at most 24' in str(e))\n")
+                    "    print(len(tried), '\\n' in str(e), 'Tiny GPU' in str(e) and 'at most 16' in str(e))\n")
     assert run_python(code).split() == ["0", "False", "True"]
 
 

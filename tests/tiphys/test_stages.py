@@ -1,0 +1,38 @@
+"""The step as one kernel per stage (tiphys/stages.py, what Vulkan runs) does the fused kernel's
+arithmetic, and each of its kernels binds few enough arrays for small Vulkan devices."""
+
+import json
+import os
+import subprocess
+import sys
+
+from tiphys import backend, stages
+from tiphys.pipeline import kernel_step
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def _buffers(kernel) -> int:
+    return sum(is_nd for _, is_nd in stages.arguments(kernel))
+
+
+def test_the_stage_kernels_step_bit_for_bit_as_the_fused_kernel():
+    """Compiled without fast math (each operation rounded as written), the stage kernels and the
+    fused kernel give bit-identical states (qpos, qvel, submerged fractions, actuator forces) after
+    60 steps of 4 dogs standing in water up to the trunk: ground contacts, cut triangles, buoyancy,
+    drag, motors and joint limits go through the same arithmetic in the same order. (With fast
+    math LLVM rounds a few operations differently in the two: the CPU backend keeps the fused one.)"""
+    r = subprocess.run([sys.executable, "-m", "tests.tiphys.stages_scene"], cwd=ROOT, capture_output=True,
+                       text=True, timeout=900)
+    assert r.returncode == 0, r.stderr[-2000:]
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    assert out["failed"] == 0 and out["contacts"] >= 1 and out["cut"] > 0 and out["moved"] > 0.01, out
+    assert out["identical"], out
+
+
+def test_every_stage_kernel_binds_fewer_buffers_than_small_vulkan_devices_allow():
+    """Taichi binds one Vulkan storage buffer per ndarray argument: the fused kernel's 59 exceed
+    llvmpipe's 32 and MoltenVK's 31; every stage kernel takes at most 20, which is what the device
+    check (backend.step_buffers) compares with a device's limit."""
+    assert _buffers(kernel_step) == 59
+    assert backend.step_buffers() == max(_buffers(k) for k in stages.STEP) == 20
