@@ -4,13 +4,15 @@ Prints one JSON object: dog-steps per second for tiphys at several n_worlds, for
 ``rollout`` with the same number of threads, and their ratio at each size.
 
     python -m benchmarks.bench_core [--worlds 1,64,256,1024] [--steps 500] [--threads 2] [--model FILE]
-                                    [--iterations N] [--rounds R]
+                                    [--iterations N] [--rounds R] [--stages]
 
 ``--iterations`` sets tiphys's PGS iterations (default: the engine's 30; the dog evolves with 10,
 dog.worlds.DOG_SOLVER); MuJoCo keeps the file's solver settings. ``--rounds R`` alternates the two
 engines R times at each size (on a shared machine one pair of runs can be 40% off): the rates are
 then each engine's best, the ratio theirs, and ``ratio_median_of_rounds`` the median of the R
-same-round ratios.
+same-round ratios. ``--stages`` also times the step as one kernel per stage (tiphys/stages.py,
+what Vulkan runs; elsewhere the fused kernel is the default): ``tiphys_stages_steps_per_s`` and
+``ratio_stages_over_default``.
 """
 
 from __future__ import annotations
@@ -40,13 +42,14 @@ def controls(model, n_worlds, n_steps, dt):
 
 
 def bench_tiphys(path, n_worlds, n_steps, chunk=10, iterations=None, solver=None, world_params=None,
-                 clock=time.perf_counter):
+                 clock=time.perf_counter, stages=None):
     """tiphys dog-steps/s and failed worlds: ``path`` an MJCF file or a tiphys.Model; ``solver``
     SolverOptions fields (``iterations`` is one), ``world_params`` for Simulator.set_world_params;
-    ``clock`` times it (time.process_time: CPU seconds of all threads, see bench_cputime)."""
+    ``clock`` times it (time.process_time: CPU seconds of all threads, see bench_cputime);
+    ``stages`` as Simulator's."""
     model = tiphys.load_mjcf(path) if isinstance(path, str) else path
     solver = {**({} if iterations is None else {"iterations": iterations}), **(solver or {})}
-    sim = tiphys.Simulator(model, n_worlds, **solver)
+    sim = tiphys.Simulator(model, n_worlds, stages=stages, **solver)
     if world_params:
         sim.set_world_params(**world_params)  # kept by reset
     u = controls(model, n_worlds, n_steps, model.timestep)
@@ -93,6 +96,7 @@ def main(argv=None):
     ap.add_argument("--model", default=DEFAULT_MODEL)
     ap.add_argument("--iterations", type=int, default=None, help="tiphys PGS iterations (default: the engine's)")
     ap.add_argument("--rounds", type=int, default=1, help="alternate the two engines this many times")
+    ap.add_argument("--stages", action="store_true", help="also time the step as one kernel per stage")
     a = ap.parse_args(argv)
     with stdout_to_stderr():
         arch = tiphys.init(a.arch, threads=a.threads)
@@ -100,10 +104,12 @@ def main(argv=None):
            "threads": a.threads, "steps": a.steps, "tiphys_iterations": a.iterations, "rounds": a.rounds,
            "results": []}
     for n in (int(x) for x in a.worlds.split(",")):
-        tps, mjs = [], []
+        tps, mjs, sts = [], [], []
         for _ in range(max(a.rounds, 1)):
             tp, failed = bench_tiphys(a.model, n, a.steps, iterations=a.iterations)
             tps.append(tp)
+            if a.stages:
+                sts.append(bench_tiphys(a.model, n, a.steps, iterations=a.iterations, stages=True)[0])
             try:
                 mjs.append(bench_mujoco(a.model, n, a.steps, a.threads))
             except ImportError:
@@ -112,6 +118,9 @@ def main(argv=None):
         row = {"n_worlds": n, "tiphys_steps_per_s": round(tp), "tiphys_failed": failed,
                "mujoco_steps_per_s": None if mj is None else round(mj),
                "ratio_tiphys_over_mujoco": None if mj is None else round(tp / mj, 3)}
+        if sts:
+            row["tiphys_stages_steps_per_s"] = round(max(sts))
+            row["ratio_stages_over_default"] = round(max(sts) / tp, 3)
         if mj is not None and a.rounds > 1:
             row["ratio_median_of_rounds"] = round(float(np.median(np.array(tps) / np.array(mjs))), 3)
         out["results"].append(row)

@@ -29,12 +29,12 @@ python3 -m evolution.cli export-mjcf "$OUT/dog" > /dev/null 2>&1
 # device machines give a session 15 minutes in all, 10 a command): the CPU/GPU agreement test,
 # the dog on land, in water, then the scaling table and the engine's tests on the GPU
 timeout 200 python3 -m pytest -q -m gpu --arch gpu tests 2>&1 | tail -5 | tee "$OUT/pytest-gpu.txt"
-timeout 180 python3 -m benchmarks.bench_core --arch gpu --model "$OUT/dog/dog.xml" --iterations 10 --threads 16 \
-    --worlds 1024,4096,16384 --steps 500 > "$OUT/bench_core_dog.json" 2> "$OUT/bench_core.err"
+timeout 240 python3 -m benchmarks.bench_core --arch gpu --model "$OUT/dog/dog.xml" --iterations 10 --threads 16 \
+    --worlds 1024,4096,16384 --steps 500 --stages > "$OUT/bench_core_dog.json" 2> "$OUT/bench_core.err"
 timeout 150 python3 -m benchmarks.bench_water --arch gpu --worlds 1024,4096,16384 --threads 16 \
     > "$OUT/bench_water.json" 2> "$OUT/bench_water.err"
 cat "$OUT"/bench_core_dog.json "$OUT"/bench_water.json
-timeout 150 python3 -m benchmarks.bench_scaling --arch gpu --worlds 1,64,1024,4096,16384 --resolutions 1,2,3 \
+timeout 100 python3 -m benchmarks.bench_scaling --arch gpu --worlds 1,64,1024,4096,16384 --resolutions 1,2,3 \
     --water-worlds 4096 > "$OUT/bench_scaling.json" 2> "$OUT/bench_scaling.err"
 cat "$OUT/bench_scaling.json"
 python3 -m pytest -q --arch gpu tests/tiphys 2>&1 | tail -5 | tee "$OUT/pytest-tiphys-gpu.txt"

@@ -592,7 +592,7 @@ class Simulator:
         """The stage kernels of tiphys.stages, in order, n times, then the final kinematics."""
         if self._step_launch is None:
             named = dict(self._m, **self._s, opt_f=self._opt_f, opt_i=self._opt_i, maxv=self._maxv, maxg=self._maxg,
-                         final=0)
+                         nwc=stages.world_class(self.n_worlds), final=0)
             launches = [BoundKernel(kernel, [named[name] for name, _ in stages.arguments(kernel)])
                         for kernel in stages.STEP if kernel is not stages.kernel_stage_fluid or self.water is not None]
             self._step_launch = (launches[0], launches[1:])

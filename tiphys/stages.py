@@ -33,30 +33,49 @@ from .kernels.kinematics import func_kinematics
 nd = ti.types.ndarray()
 
 
+def world_class(n_worlds: int) -> int:
+    """How many iterations the stage kernels' world loop runs (a template: one compilation per
+    class): n_worlds rounded up to a power of two from 64. Taichi's SPIR-V code runs a loop whose end
+    is known only at the launch as a grid of 65,536 invocations striding over it
+    (kMaxNumThreadsGridStrideLoop), each paying for the stage's local arrays; on llvmpipe that made
+    the kinematics of 8 worlds take 23.4 ms, and 0.59 ms with the end a template."""
+    size = 64
+    while size < n_worlds:
+        size *= 2
+    return size
+
+
 @ti.kernel
-def kernel_stage_kinematics(final: int, body_i: nd, body_f: nd, jnt_i: nd, jnt_f: nd, qpos: nd, qvel: nd, xpos: nd,
-                            xquat: nd, xmat: nd, xipos: nd, cdof: nd, cvel: nd, failed: nd):
+def kernel_stage_kinematics(final: int, nwc: ti.template(), body_i: nd, body_f: nd, jnt_i: nd, jnt_f: nd, qpos: nd,
+                            qvel: nd, xpos: nd, xquat: nd, xmat: nd, xipos: nd, cdof: nd, cvel: nd, failed: nd):
     """kinematics: body poses, dof axes, body velocities (of every world when ``final``)."""
-    for w in range(qpos.shape[0]):
+    for w in range(nwc):
+        if w >= failed.shape[0]:
+            continue  # past the population: see world_class
         if final != 0 or failed[w] == 0:
             func_kinematics(w, body_i, body_f, jnt_i, jnt_f, qpos, qvel, xpos, xquat, xmat, xipos, cdof, cvel)
 
 
 @ti.kernel
-def kernel_stage_fluid(opt_f: nd, opt_i: nd, body_i: nd, body_f: nd, world_f: nd, xpos: nd, xmat: nd, cvel: nd,
-                       tri: nd, body_tri: nd, fl: nd, fluid_f: nd, xfrc_fluid: nd, subvol: nd, ncut: nd, failed: nd):
+def kernel_stage_fluid(nwc: ti.template(), opt_f: nd, opt_i: nd, body_i: nd, body_f: nd, world_f: nd, xpos: nd,
+                       xmat: nd, cvel: nd, tri: nd, body_tri: nd, fl: nd, fluid_f: nd, xfrc_fluid: nd, subvol: nd,
+                       ncut: nd, failed: nd):
     """fluid: buoyancy and drag on every surface triangle (when there is water)."""
-    for w in range(xpos.shape[0]):
+    for w in range(nwc):
+        if w >= failed.shape[0]:
+            continue  # past the population: see world_class
         if failed[w] == 0 and opt_i[2] != 0:
             func_fluid(w, opt_f[0], body_i, body_f, world_f, xpos, xmat, cvel, tri, body_tri, fl, fluid_f,
                        xfrc_fluid, subvol, ncut)
 
 
 @ti.kernel
-def kernel_stage_inertia(body_i: nd, body_f: nd, world_f: nd, xipos: nd, xmat: nd, binert: nd, crb: nd,
-                         momvalid: nd, dof_i: nd, dof_f: nd, cdof: nd, M: nd, qvel: nd, mom: nd, failed: nd):
+def kernel_stage_inertia(nwc: ti.template(), body_i: nd, body_f: nd, world_f: nd, xipos: nd, xmat: nd, binert: nd,
+                         crb: nd, momvalid: nd, dof_i: nd, dof_f: nd, cdof: nd, M: nd, qvel: nd, mom: nd, failed: nd):
     """inertia: body and composite inertias, the momentum if unknown."""
-    for w in range(qvel.shape[0]):
+    for w in range(nwc):
+        if w >= failed.shape[0]:
+            continue  # past the population: see world_class
         if failed[w] == 0:
             func_body_inertias(w, body_i, body_f, world_f, xipos, xmat, binert, crb)
             if momvalid[w] == 0:
@@ -66,20 +85,24 @@ def kernel_stage_inertia(body_i: nd, body_f: nd, world_f: nd, xipos: nd, xmat: n
 
 
 @ti.kernel
-def kernel_stage_gravity(body_i: nd, dof_i: nd, world_f: nd, xipos: nd, xfrc: nd, xfrc_fluid: nd, cdof: nd,
-                         binert: nd, cfrc: nd, qfrc: nd, failed: nd):
+def kernel_stage_gravity(nwc: ti.template(), body_i: nd, dof_i: nd, world_f: nd, xipos: nd, xfrc: nd, xfrc_fluid: nd,
+                         cdof: nd, binert: nd, cfrc: nd, qfrc: nd, failed: nd):
     """forces: gravity, applied and fluid body forces."""
-    for w in range(qfrc.shape[0]):
+    for w in range(nwc):
+        if w >= failed.shape[0]:
+            continue  # past the population: see world_class
         if failed[w] == 0:
             func_gravity_forces(w, body_i, dof_i, world_f, xipos, xfrc, xfrc_fluid, cdof, binert, cfrc, qfrc)
 
 
 @ti.kernel
-def kernel_stage_actuation(maxv: ti.template(), opt_f: nd, dof_i: nd, dof_f: nd, act_i: nd, act_f: nd, act_w: nd,
-                           world_f: nd, qpos: nd, qvel: nd, ctrl: nd, qfrc_applied: nd, rhs: nd, adiag: nd,
-                           act_force: nd, mom: nd, qfrc: nd, cdof: nd, crb: nd, M: nd, failed: nd):
+def kernel_stage_actuation(nwc: ti.template(), maxv: ti.template(), opt_f: nd, dof_i: nd, dof_f: nd, act_i: nd,
+                           act_f: nd, act_w: nd, world_f: nd, qpos: nd, qvel: nd, ctrl: nd, qfrc_applied: nd, rhs: nd,
+                           adiag: nd, act_force: nd, mom: nd, qfrc: nd, cdof: nd, crb: nd, M: nd, failed: nd):
     """forces: actuators and damping (the implicit part into M), then M factored."""
-    for w in range(qvel.shape[0]):
+    for w in range(nwc):
+        if w >= failed.shape[0]:
+            continue  # past the population: see world_class
         if failed[w] == 0:
             h = opt_f[0]
             func_actuation(w, h, dof_i, dof_f, act_i, act_f, act_w, world_f, qpos, qvel, ctrl, qfrc_applied, rhs,
@@ -90,31 +113,38 @@ def kernel_stage_actuation(maxv: ti.template(), opt_f: nd, dof_i: nd, dof_f: nd,
 
 
 @ti.kernel
-def kernel_stage_symplectic(maxv: ti.template(), opt_f: nd, opt_i: nd, body_i: nd, jnt_i: nd, dof_i: nd, cdof: nd,
-                            binert: nd, M: nd, qvel: nd, rhs: nd, vnew: nd, vaux: nd, failed: nd):
+def kernel_stage_symplectic(nwc: ti.template(), maxv: ti.template(), opt_f: nd, opt_i: nd, body_i: nd, jnt_i: nd,
+                            dof_i: nd, cdof: nd, binert: nd, M: nd, qvel: nd, rhs: nd, vnew: nd, vaux: nd, failed: nd):
     """symplectic Euler: fixed-point sweeps for the axis-motion forces at the new velocity."""
-    for w in range(qvel.shape[0]):
+    for w in range(nwc):
+        if w >= failed.shape[0]:
+            continue  # past the population: see world_class
         if failed[w] == 0:
             func_symplectic([w], opt_f[0], opt_i[1], maxv, body_i, jnt_i, dof_i, cdof, binert, M, qvel, rhs, vnew,
                             vaux)
 
 
 @ti.kernel
-def kernel_stage_detect(maxg: ti.template(), opt_f: nd, pair_i: nd, geom_i: nd, geom_f: nd, hull: nd, world_f: nd,
-                        xpos: nd, xmat: nd, gxpos: nd, gxmat: nd, con_f: nd, con_i: nd, stage_i: nd, failed: nd):
+def kernel_stage_detect(nwc: ti.template(), maxg: ti.template(), opt_f: nd, pair_i: nd, geom_i: nd, geom_f: nd,
+                        hull: nd, world_f: nd, xpos: nd, xmat: nd, gxpos: nd, gxmat: nd, con_f: nd, con_i: nd,
+                        stage_i: nd, failed: nd):
     """contacts: the active contacts of each world (their count into stage_i[w, 0])."""
-    for w in range(xpos.shape[0]):
+    for w in range(nwc):
+        if w >= failed.shape[0]:
+            continue  # past the population: see world_class
         if failed[w] == 0:
             stage_i[w, 0] = func_detect(w, opt_f[1], maxg, pair_i, geom_i, geom_f, hull, world_f, xpos, xmat, gxpos,
                                         gxmat, con_f, con_i)
 
 
 @ti.kernel
-def kernel_stage_rows(maxv: ti.template(), opt_f: nd, body_i: nd, dof_i: nd, jnt_i: nd, jnt_f: nd, world_f: nd,
-                      qpos: nd, cdof: nd, con_f: nd, con_i: nd, slot_lam: nd, J: nd, row_f: nd, lim_dof: nd,
-                      stage_i: nd, failed: nd):
+def kernel_stage_rows(nwc: ti.template(), maxv: ti.template(), opt_f: nd, body_i: nd, dof_i: nd, jnt_i: nd, jnt_f: nd,
+                      world_f: nd, qpos: nd, cdof: nd, con_f: nd, con_i: nd, slot_lam: nd, J: nd, row_f: nd,
+                      lim_dof: nd, stage_i: nd, failed: nd):
     """contacts and joint limits: their constraint rows (the count into stage_i[w, 1])."""
-    for w in range(qpos.shape[0]):
+    for w in range(nwc):
+        if w >= failed.shape[0]:
+            continue  # past the population: see world_class
         if failed[w] == 0:
             stage_i[w, 1] = func_build_rows(w, stage_i[w, 0], opt_f[0], opt_f[3], opt_f[4], opt_f[2], opt_f[5],
                                             opt_f[7], maxv, body_i, dof_i, jnt_i, jnt_f, world_f, qpos, cdof,
@@ -122,21 +152,25 @@ def kernel_stage_rows(maxv: ti.template(), opt_f: nd, body_i: nd, dof_i: nd, jnt
 
 
 @ti.kernel
-def kernel_stage_pgs(maxv: ti.template(), opt_f: nd, opt_i: nd, dof_i: nd, M: nd, J: nd, Y: nd, row_f: nd,
-                     lim_dof: nd, vnew: nd, niter: nd, stage_i: nd, failed: nd):
+def kernel_stage_pgs(nwc: ti.template(), maxv: ti.template(), opt_f: nd, opt_i: nd, dof_i: nd, M: nd, J: nd, Y: nd,
+                     row_f: nd, lim_dof: nd, vnew: nd, niter: nd, stage_i: nd, failed: nd):
     """projected Gauss-Seidel on the rows."""
-    for w in range(niter.shape[0]):
+    for w in range(nwc):
+        if w >= failed.shape[0]:
+            continue  # past the population: see world_class
         if failed[w] == 0:
             niter[w] = func_pgs(w, stage_i[w, 0], stage_i[w, 1], opt_i[0], opt_f[8], maxv, dof_i, M, J, Y, row_f,
                                 lim_dof, vnew)
 
 
 @ti.kernel
-def kernel_stage_integrate(maxv: ti.template(), opt_f: nd, con_i: nd, row_f: nd, slot_lam: nd, warm_slot: nd,
-                           ncon: nd, rhs: nd, vaux: nd, adiag: nd, J: nd, vnew: nd, mom: nd, jnt_i: nd, qpos: nd,
-                           qvel: nd, stage_i: nd, failed: nd):
+def kernel_stage_integrate(nwc: ti.template(), maxv: ti.template(), opt_f: nd, con_i: nd, row_f: nd, slot_lam: nd,
+                           warm_slot: nd, ncon: nd, rhs: nd, vaux: nd, adiag: nd, J: nd, vnew: nd, mom: nd, jnt_i: nd,
+                           qpos: nd, qvel: nd, stage_i: nd, failed: nd):
     """warm starts kept; integrate, unless this world diverged: then it is marked and frozen."""
-    for w in range(qpos.shape[0]):
+    for w in range(nwc):
+        if w >= failed.shape[0]:
+            continue  # past the population: see world_class
         if failed[w] == 0:
             n_con, h = stage_i[w, 0], opt_f[0]
             func_store_warmstart(w, n_con, ncon[w], con_i, row_f, slot_lam, warm_slot)

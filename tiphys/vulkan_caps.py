@@ -3,12 +3,13 @@
 Taichi 1.7 binds every ndarray argument of a kernel as a storage buffer of its own and does not
 check the device's limit on them (``maxPerStageDescriptorStorageBuffers``). Past the limit it
 neither refuses nor warns: on Mesa's llvmpipe (a CPU Vulkan, limit 32) a kernel writing 32
-ndarrays ran right, one writing 33 left the 33rd unwritten (a silent wrong answer), and one of
-40 crashed the interpreter in the driver. tiphys's fused step kernel takes 59 ndarrays, so on
-Vulkan it steps with one kernel per stage (tiphys/stages.py), each of at most 20. Desktop drivers
-allow millions (NVIDIA, AMD's RADV), llvmpipe 32 and MoltenVK 31; ``tiphys.init`` asks here first
-and refuses a device under 20 with a one-line reason (backend.py). The device is the one Taichi would take: ``TI_VISIBLE_DEVICE`` if set, else the
-best of its score (taichi/rhi/vulkan/vulkan_device_creator.cpp, ``get_device_score``).
+ndarrays ran right, one writing 33 left the 33rd unwritten (a silent wrong answer), and one of 40
+crashed the interpreter in the driver. tiphys's fused step kernel takes 59 ndarrays, so on Vulkan
+it steps with one kernel per stage (tiphys/stages.py), each of at most 20. Desktop drivers allow
+millions (NVIDIA, AMD's RADV), llvmpipe 32 and MoltenVK 31; ``tiphys.init`` asks here first and
+refuses a device under 20 with a one-line reason (backend.py). The device is the one Taichi would
+take: ``TI_VISIBLE_DEVICE`` if set, else the best of its score
+(taichi/rhi/vulkan/vulkan_device_creator.cpp, ``get_device_score``).
 """
 
 from __future__ import annotations
