@@ -27,7 +27,8 @@ python3 -m evolution.cli backends --json > "$OUT/backends.json" 2> "$OUT/backend
 python3 -m evolution.cli export-mjcf "$OUT/dog" > /dev/null 2>&1
 # most wanted first, each step bounded, so that a slow one leaves the others their time (the
 # device machines give a session 15 minutes in all, 10 a command): the CPU/GPU agreement test,
-# the dog on land, in water, then the scaling table and the engine's tests on the GPU
+# the dog on land (fused and in stages), in water, then the scaling table, the engine's tests on the
+# GPU, and the Vulkan check
 timeout 200 python3 -m pytest -q -m gpu --arch gpu tests 2>&1 | tail -5 | tee "$OUT/pytest-gpu.txt"
 timeout 240 python3 -m benchmarks.bench_core --arch gpu --model "$OUT/dog/dog.xml" --iterations 10 --threads 16 \
     --worlds 1024,4096,16384 --steps 500 --stages > "$OUT/bench_core_dog.json" 2> "$OUT/bench_core.err"
@@ -38,3 +39,7 @@ timeout 100 python3 -m benchmarks.bench_scaling --arch gpu --worlds 1,64,1024,40
     --water-worlds 4096 > "$OUT/bench_scaling.json" 2> "$OUT/bench_scaling.err"
 cat "$OUT/bench_scaling.json"
 python3 -m pytest -q --arch gpu tests/tiphys 2>&1 | tail -5 | tee "$OUT/pytest-tiphys-gpu.txt"
+# last, where the machine also has a Vulkan driver: the stage kernels Vulkan steps with, against the CPU
+python3 -m evolution.cli backends --arch vulkan --json > "$OUT/backends-vulkan.json" 2>&1 && \
+    timeout 120 python3 -m pytest -q -m gpu --arch vulkan tests/tiphys/test_backends.py 2>&1 | tail -3 \
+    | tee "$OUT/pytest-vulkan.txt"

@@ -136,7 +136,7 @@ def cmd_backends(a) -> int:
     import tiphys
     from evolution.quiet import stdout_to_stderr
 
-    rep = tiphys.backend.devices_report()
+    rep = tiphys.backend.devices_report(gpu=a.arch != "vulkan")
     with warnings.catch_warnings(record=True) as caught, stdout_to_stderr():  # Taichi's banner: not on stdout
         warnings.simplefilter("always")
         try:

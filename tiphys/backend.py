@@ -104,16 +104,16 @@ def cuda_devices() -> list[str]:
         return []
 
 
-def devices_report() -> dict:
-    """What ``init("gpu")`` has to choose from, without starting Taichi: the CUDA devices, the
-    Vulkan devices (each with its storage-buffer limit and, for the one Taichi would use, why
-    tiphys would pass it over, or None) and the step kernel's need (``dogevo backends``)."""
+def devices_report(gpu: bool = True) -> dict:
+    """What ``init("gpu")`` (``gpu``, else ``init("vulkan")``) has to choose from, without starting
+    Taichi: the CUDA devices, the Vulkan devices (each with its storage-buffer limit and, for the one
+    Taichi would use, why tiphys would pass it over, or None) and a step's need (``dogevo backends``)."""
     vk = vulkan_caps.devices()
     pick = vulkan_caps.taichi_choice(vk)
     return {"cuda": {"driver": _driver_present("cuda"), "devices": cuda_devices()},
             "vulkan": {"loader": _driver_present("vulkan"),
                        "devices": [dict(vars(d), taichi_would_use=d is pick,
-                                        problem=_device_problem(d, gpu=True) if d is pick else None)
+                                        problem=_device_problem(d, gpu) if d is pick else None)
                                    for d in vk]},
             "step_kernel_storage_buffers": step_buffers()}
 

@@ -41,3 +41,18 @@ def test_backends_on_the_cpu_runs_on_the_cpu():
     r = _backends("--arch", "cpu")
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip().splitlines()[-1] == "--arch cpu runs on: cpu"
+
+
+def test_backends_for_vulkan_pass_over_a_device_only_for_its_limit():
+    """`dogevo backends --arch vulkan --json`: the Vulkan device Taichi would use is passed over
+    exactly when it binds fewer storage buffers than a step needs (a CPU implementation is fine
+    when Vulkan is asked for by name); the arch in use is Vulkan, or the CPU with the reason."""
+    r = _backends("--arch", "vulkan", "--json")
+    rep = json.loads(r.stdout)
+    picked = [d for d in rep["vulkan"]["devices"] if d["taichi_would_use"]]
+    for d in picked:
+        assert (d["problem"] is not None) == (d["storage_buffers"] < rep["step_kernel_storage_buffers"])
+    if picked and picked[0]["problem"] is None:
+        assert (r.returncode, rep["runs_on"]) == (0, "vulkan")
+    else:
+        assert rep["runs_on"] in ("cpu", None) and rep["why"], rep
