@@ -557,8 +557,17 @@ class Simulator:
         self._launch_step(0)
 
     def compile(self) -> None:
-        """Compile (or load from Taichi's cache) the step kernel now, without changing the state."""
-        self.step(0)
+        """Compile (or load from Taichi's cache) the step kernel now, without changing the state.
+
+        The stage kernels (``stages``) are compiled by one step, after which every state array is
+        put back as it was."""
+        if not self.stages:
+            self.step(0)
+            return
+        kept = {k: a.to_numpy() for k, a in self._s.items()}
+        self._launch_step(1)
+        for k, a in self._s.items():
+            a.from_numpy(kept[k])
 
     def step(self, n: int = 1) -> None:
         """Advance every world by ``n`` steps of ``timestep`` with the current controls."""

@@ -32,6 +32,9 @@ def run(stages: bool) -> dict:
     q0 = np.tile(np.asarray(m.keyframe("stand")["qpos"], float), (N_WORLDS, 1))
     q0[:, 7:] += rng.normal(0.0, 0.05, q0[:, 7:].shape)
     sim.set_qpos(q0)
+    before = {k: a.to_numpy() for k, a in sim._s.items()}
+    sim.compile()
+    kept = all(np.array_equal(before[k], a.to_numpy()) for k, a in sim._s.items())
     phase = rng.uniform(0, 2 * np.pi, (N_WORLDS, m.nu))
     ncon, cut = 0, 0
     for k in range(N_STEPS // 10):
@@ -41,7 +44,7 @@ def run(stages: bool) -> dict:
         cut = max(cut, int(sim.waterline_triangles().min()))
     return {"state": np.concatenate([sim.qpos(), sim.qvel(), sim.submerged_fraction(), sim.actuator_force()],
                                     axis=1).tolist(),
-            "failed": int(sim.failed().sum()), "contacts": ncon, "cut": cut}
+            "failed": int(sim.failed().sum()), "contacts": ncon, "cut": cut, "compile_kept_state": kept}
 
 
 def main() -> None:
@@ -53,7 +56,8 @@ def main() -> None:
     a, b = np.array(fused["state"]), np.array(staged["state"])
     print(json.dumps({"identical": bool(np.array_equal(a, b)), "max_diff": float(np.abs(a - b).max()),
                       "failed": fused["failed"] + staged["failed"], "contacts": fused["contacts"],
-                      "cut": fused["cut"], "moved": float(np.abs(a[:, :7] - a[:1, :7]).max())}))
+                      "cut": fused["cut"], "moved": float(np.abs(a[:, :7] - a[:1, :7]).max()),
+                      "compile_kept_state": fused["compile_kept_state"] and staged["compile_kept_state"]}))
 
 
 if __name__ == "__main__":

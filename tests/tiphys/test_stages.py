@@ -21,13 +21,14 @@ def test_the_stage_kernels_step_bit_for_bit_as_the_fused_kernel():
     fused kernel give bit-identical states (qpos, qvel, submerged fractions, actuator forces) after
     60 steps of 4 dogs standing in water up to the trunk: ground contacts, cut triangles, buoyancy,
     drag, motors and joint limits go through the same arithmetic in the same order. (With fast
-    math LLVM rounds a few operations differently in the two: the CPU backend keeps the fused one.)"""
+    math LLVM rounds a few operations differently in the two: the CPU backend keeps the fused one.)
+    ``Simulator.compile()`` leaves every state array as it was, on either path."""
     r = subprocess.run([sys.executable, "-m", "tests.tiphys.stages_scene"], cwd=ROOT, capture_output=True,
                        text=True, timeout=900)
     assert r.returncode == 0, r.stderr[-2000:]
     out = json.loads(r.stdout.strip().splitlines()[-1])
     assert out["failed"] == 0 and out["contacts"] >= 1 and out["cut"] > 0 and out["moved"] > 0.01, out
-    assert out["identical"], out
+    assert out["identical"] and out["compile_kept_state"], out
 
 
 def test_every_stage_kernel_binds_fewer_buffers_than_small_vulkan_devices_allow():
