@@ -88,13 +88,14 @@ def to_numpy(nd) -> np.ndarray:
 def from_numpy(nd, a) -> None:
     """Set ``nd`` to ``a``, which must have its full shape (as ``nd.from_numpy`` asks)."""
     v = view(nd)
+    a = np.asarray(a)
+    shape = tuple(nd.shape) + tuple(nd.element_shape or ()) if v is None else v.shape
+    if a.shape != shape:  # the same words on every backend
+        raise ValueError(f"from_numpy: expected shape {shape}, got {a.shape}")
     if v is None:
         nd.from_numpy(np.ascontiguousarray(a, dtype=_NP.get(nd.dtype)))
-        return
-    a = np.asarray(a)
-    if a.shape != v.shape:
-        raise ValueError(f"from_numpy: expected shape {v.shape}, got {a.shape}")
-    v[...] = a
+    else:
+        v[...] = a
 
 
 def fill(nd, value) -> None:

@@ -40,10 +40,15 @@ class BoundKernel:
         # the oldest runtime its arrays belong to (hostmem.new): launching on freed arrays would crash
         self._epoch = min([backend.epoch()] + [e for e in map(hostmem.made_at, self._args) if e is not None])
         self._what = f"an array bound to {getattr(kernel, '__name__', 'a kernel')}"
+        self._fixed = _fixed_positions(kernel)
 
     def __call__(self, *scalars) -> None:
         backend.check_alive(self._epoch, self._what)
         args = self._args
+        for i in range(len(scalars)):
+            if i in self._fixed and not (scalars[i] is args[i] or scalars[i] == args[i]):
+                raise ValueError(f"BoundKernel: argument {i} of {getattr(self._kernel, '__name__', 'a kernel')} "
+                                 "changed; only the leading scalars may")
         args[:len(scalars)] = scalars
         if self._fast is None:
             self._kernel(*args)  # the first call compiles (or loads) through Taichi's own path
@@ -77,20 +82,17 @@ def _bind(kernel, args):
         prog = impl.get_runtime().prog
         compiled = prog.compile_kernel(prog.config(), prog.get_device_caps(), t_kernel)
         floats, ints, arrays = [], [], []
-        fixed = {}
         slot = 0
         for i, (arg, v) in enumerate(zip(primal.arguments, args)):
             anno = arg.annotation
             if isinstance(anno, template):
-                fixed[i] = v  # compiled into the kernel
-                continue
+                continue  # compiled into the kernel
             if id(anno) in primitive_types.real_type_ids:
                 floats.append((i, (slot,)))
             elif id(anno) in primitive_types.integer_type_ids:
                 ints.append((i, (slot,)))
             elif isinstance(v, Ndarray) and v.grad is None:
                 arrays.append(((slot,), v))
-                fixed[i] = v
             else:
                 return False
             slot += 1
@@ -98,12 +100,6 @@ def _bind(kernel, args):
             return False
     except Exception:  # noqa: BLE001 -- any surprise in Taichi's internals: use the plain call
         return False
-
-    def check(a, n):
-        for i in range(n):
-            if i in fixed and not (a[i] is fixed[i] or a[i] == fixed[i]):
-                raise ValueError(f"BoundKernel: argument {i} of {primal.func.__name__} changed; "
-                                 "only the leading scalars may")
 
     def set_scalars(ctx, a):
         for i, index in floats:
@@ -119,14 +115,12 @@ def _bind(kernel, args):
                                                   list(v.shape), 0)
 
         def launch(a, n):
-            check(a, n)
             set_scalars(ctx, a)
             prog.launch_kernel(compiled, ctx)
 
         return launch
 
     def launch_anew(a, n):
-        check(a, n)
         fresh = t_kernel.make_launch_context()
         set_scalars(fresh, a)
         for index, v in arrays:
@@ -134,6 +128,18 @@ def _bind(kernel, args):
         prog.launch_kernel(compiled, fresh)
 
     return launch_anew
+
+
+def _fixed_positions(kernel) -> set:
+    """The positions of ``kernel``'s arguments that are not scalars (templates, arrays): a binding's
+    call may not change them, on any backend. Empty where Taichi's internals are not the 1.7 ones."""
+    try:
+        from taichi.types import primitive_types
+
+        scalar = set(primitive_types.real_type_ids) | set(primitive_types.integer_type_ids)
+        return {i for i, arg in enumerate(kernel._primal.arguments) if id(arg.annotation) not in scalar}
+    except Exception:  # noqa: BLE001 -- other internals: the call is Taichi's own, which checks types
+        return set()
 
 
 __all__ = ["BoundKernel"]
