@@ -35,10 +35,10 @@ nd = ti.types.ndarray()
 
 def world_class(n_worlds: int) -> int:
     """How many iterations the stage kernels' world loop runs (a template: one compilation per
-    class): n_worlds rounded up to a power of two from 64. Taichi's SPIR-V code runs a loop whose end
-    is known only at the launch as a grid of 65,536 invocations striding over it
-    (kMaxNumThreadsGridStrideLoop), each paying for the stage's local arrays; on llvmpipe that made
-    the kinematics of 8 worlds take 23.4 ms, and 0.59 ms with the end a template."""
+    class): n_worlds rounded up to a power of two from 64, the extra iterations returning at once.
+    Taichi's SPIR-V code runs a loop whose end is known only at the launch as a grid of 65,536
+    invocations striding over it (kMaxNumThreadsGridStrideLoop): on llvmpipe the kinematics of 8
+    worlds took 23.4 ms that way, and 0.59 ms with the end a template."""
     size = 64
     while size < n_worlds:
         size *= 2
