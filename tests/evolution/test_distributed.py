@@ -5,6 +5,7 @@ import json
 import numpy as np
 import pytest
 
+import tiphys
 from evolution.config import EvolveConfig
 from evolution.evaluate import build_evaluator
 from evolution.run import evolve
@@ -40,8 +41,8 @@ def ray_cluster():
 
 def test_ray_evolution_gives_the_local_log(tmp_path, ray_cluster):
     """Two generations of six on two Ray workers (chunks of three) write the same log and best genome
-    as the same seed evaluated locally."""
-    cfg = EvolveConfig(**SMALL)
+    as the same seed evaluated locally (the workers on this session's backend, as the local run)."""
+    cfg = EvolveConfig(**SMALL, arch=tiphys.backend.current_arch())
     evolve(cfg, str(tmp_path / "local"))
     evolve(cfg, str(tmp_path / "ray"), ray={"workers": 2, "threads": 1})
     assert _log(tmp_path / "ray" / "log.jsonl") == _log(tmp_path / "local" / "log.jsonl")
