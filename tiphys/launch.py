@@ -11,7 +11,7 @@ context holding ndarrays themselves cannot be launched twice (the launcher rewri
 into addresses), and building one anew costs about 0.12 ms for the step's arguments. The compiled
 kernel and the memory it reads and writes are the same, so the results are bit-identical to a
 plain call (tests/tiphys/test_launch.py). Where Taichi's internals are not the ones this was
-written against, and on a GPU (not checked there yet), it falls back to the plain call.
+written against, and on a GPU (its tests pass on Vulkan), it falls back to the plain call.
 """
 
 from __future__ import annotations
