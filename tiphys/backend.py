@@ -59,7 +59,7 @@ def step_buffers() -> int:
     pipeline.kernel_step would take 59)."""
     from . import stages
 
-    return max(sum(is_nd for _, is_nd in stages.arguments(kernel)) for kernel in stages.STEP)
+    return max(map(stages.buffers, stages.STEP))
 
 
 def vulkan_problem(gpu: bool, devs: list | None = None) -> str | None:

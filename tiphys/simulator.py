@@ -564,10 +564,10 @@ class Simulator:
         if not self.stages:
             self.step(0)
             return
-        kept = {k: a.to_numpy() for k, a in self._s.items()}
+        kept = {k: hostmem.to_numpy(a) for k, a in self._s.items()}
         self._launch_step(1)
         for k, a in self._s.items():
-            a.from_numpy(kept[k])
+            hostmem.from_numpy(a, kept[k])
 
     def step(self, n: int = 1) -> None:
         """Advance every world by ``n`` steps of ``timestep`` with the current controls."""
@@ -602,7 +602,7 @@ class Simulator:
         if self._step_launch is None:
             named = dict(self._m, **self._s, opt_f=self._opt_f, opt_i=self._opt_i, maxv=self._maxv, maxg=self._maxg,
                          nwc=stages.world_class(self.n_worlds), final=0)
-            launches = [BoundKernel(kernel, [named[name] for name, _ in stages.arguments(kernel)])
+            launches = [BoundKernel(kernel, [named[name] for name in stages.arguments(kernel)])
                         for kernel in stages.STEP if kernel is not stages.kernel_stage_fluid or self.water is not None]
             self._step_launch = (launches[0], launches[1:])
         kinematics, rest = self._step_launch

@@ -12,10 +12,6 @@ from tiphys.pipeline import kernel_step
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
-def _buffers(kernel) -> int:
-    return sum(is_nd for _, is_nd in stages.arguments(kernel))
-
-
 def test_the_stage_kernels_step_bit_for_bit_as_the_fused_kernel():
     """Compiled without fast math (each operation rounded as written), the stage kernels and the
     fused kernel give bit-identical states (qpos, qvel, submerged fractions, actuator forces) after
@@ -35,5 +31,5 @@ def test_every_stage_kernel_binds_fewer_buffers_than_small_vulkan_devices_allow(
     """Taichi binds one Vulkan storage buffer per ndarray argument: the fused kernel's 59 exceed
     llvmpipe's 32 and MoltenVK's 31; every stage kernel takes at most 20, which is what the device
     check (backend.step_buffers) compares with a device's limit."""
-    assert _buffers(kernel_step) == 59
-    assert backend.step_buffers() == max(_buffers(k) for k in stages.STEP) == 20
+    assert stages.buffers(kernel_step) == 59
+    assert backend.step_buffers() == max(stages.buffers(k) for k in stages.STEP) == 20
