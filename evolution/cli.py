@@ -190,7 +190,7 @@ def cmd_evolve(a) -> int:
     cfg = load_config(a.config, task=a.task, population=a.population, generations=a.generations, seed=a.seed,
                       arch=a.arch)
     get_task(cfg.task)
-    tiphys.init(cfg.arch)
+    tiphys.init(cfg.arch or "cpu")
     bar, progress = _generation_bar(cfg.generations, f"evolve {cfg.task}")
 
     ray = None

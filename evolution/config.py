@@ -11,13 +11,18 @@ class ConfigError(ValueError):
     pass
 
 
+ARCHS = ("cpu", "gpu", "cuda", "vulkan")
+
+
 @dataclass(frozen=True)
 class EvolveConfig:
     task: str = "stand-up"
     population: int = 64
     generations: int = 50
     seed: int = 0
-    arch: str = "cpu"
+    # tiphys backend: "cpu", "gpu" (CUDA, else Vulkan), "cuda", "vulkan"; unset = the one tiphys
+    # already runs on, else the CPU (evolution.run.evolve; Ray workers start the same one)
+    arch: str | None = None
     optimizer: str = "rcga"  # rcga, pso, cma
     crossover: str = "arex"
     generation_model: str = "jgg"
@@ -48,6 +53,8 @@ class EvolveConfig:
             raise ConfigError("population must be at least 4 and generations at least 1")
         if self.bound <= 0 or self.sigma0 <= 0:
             raise ConfigError("bound and sigma0 must be positive")
+        if self.arch is not None and self.arch not in ARCHS:
+            raise ConfigError(f"arch must be one of {', '.join(ARCHS)}, not {self.arch!r}")
 
     def to_toml(self) -> str:
         lines = []
@@ -83,7 +90,7 @@ def load_config(path: str | None, **overrides) -> EvolveConfig:
         data["hidden"] = tuple(int(h) for h in data["hidden"])
     try:
         cfg = replace(EvolveConfig(), **data)
-    except TypeError as e:
+    except (TypeError, ConfigError) as e:
         raise ConfigError(f"{path or 'config'}: {e}") from None
     if cfg.f1_tilt_weight is None or cfg.f3_head_penalty is None:  # the task's defaults: config.toml says what ran
         from .tasks import get_task

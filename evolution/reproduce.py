@@ -74,7 +74,7 @@ def stage_dirs(e: Experiment, runs_dir: str) -> list:
     return [os.path.join(runs_dir, e.task if k == n - 1 else f"{e.task}.stage{k + 1}") for k in range(n)]
 
 
-def experiment_configs(e: Experiment, runs_dir: str, quick: bool, seed: int = 0, arch: str = "cpu") -> list:
+def experiment_configs(e: Experiment, runs_dir: str, quick: bool, seed: int = 0, arch: str | None = None) -> list:
     """One EvolveConfig per stage (quick: every stage at toy sizes)."""
     dirs, cfgs = stage_dirs(e, runs_dir), []
     for k, (gens, opts) in enumerate(e.stages):
@@ -128,7 +128,7 @@ def _compositions(part) -> list:
     return [n for n in ("land", "water") if part is None or load_composition(n).env == part]
 
 
-def plan(out: str, quick: bool = False, seed: int = 0, arch: str = "cpu", part=None) -> list:
+def plan(out: str, quick: bool = False, seed: int = 0, arch: str | None = None, part=None) -> list:
     """Every evolution stage reproduce runs (of ``part``'s tasks and composition only, if given), in
     order, the behaviours' then the compositions' tunings: (label, run directory, generations,
     simulated dog-seconds per generation: population x training conditions x episode), the last as
@@ -173,7 +173,7 @@ def status(out: str, quick: bool = False, seed: int = 0, part=None) -> dict:
             "report": os.path.exists(os.path.join(out, "report.md"))}
 
 
-def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str = "cpu", log=print, progress=None,
+def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str | None = None, log=print, progress=None,
               part=None) -> dict:
     """``progress(done, total, label)``, if given, is called at the start and after every generation
     of every evolution and tuning, with generations counted over the whole run (resumes included).

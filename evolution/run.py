@@ -13,13 +13,15 @@ import fcntl
 import json
 import os
 import time
+from dataclasses import replace
 
 import numpy as np
 
+import tiphys
 from dog.controller import ControllerSpec, neutral_genome
 from evolution.optim import make_optimizer
 
-from .config import EvolveConfig
+from .config import ConfigError, EvolveConfig
 from .evaluate import build_evaluator
 from .tasks import get_task
 
@@ -123,10 +125,28 @@ def record_generation(opt, m: dict, elapsed_s: float, ck: str, log_path: str) ->
     opt.save(ck)
 
 
+def on_backend(cfg: EvolveConfig) -> EvolveConfig:
+    """``cfg`` with the tiphys backend its evaluations run on: ``cfg.arch`` started if tiphys is not
+    running yet; unset, the running backend (else the CPU), so that config.toml and Ray's workers
+    name it. A running backend that ``cfg.arch`` does not ask for is a ConfigError: evaluating on
+    another backend than the config says would be a silent wrong record (restarting Taichi would
+    invalidate the caller's simulators)."""
+    running = tiphys.backend.current_arch()
+    if cfg.arch is None:
+        return replace(cfg, arch=running or tiphys.init("cpu"))
+    if running is None:
+        tiphys.init(cfg.arch)
+    elif cfg.arch not in (running, tiphys.backend.requested_arch()):
+        raise ConfigError(f"the config asks for arch {cfg.arch!r} but tiphys already runs on {running!r}: "
+                          f"call tiphys.init({cfg.arch!r}) first, or leave arch unset")
+    return cfg
+
+
 def evolve(cfg: EvolveConfig, out: str, resume: bool = False, progress=None, ray: dict | None = None) -> dict:
     """Run (or with ``resume`` continue) an evolution into ``out``. ``ray``: None evaluates here;
     a dict of evolution.distributed.RayEvaluator options (address, workers, threads, chunk)
     evaluates each generation on Ray workers, with the same results."""
+    cfg = on_backend(cfg)
     spec = ControllerSpec(hidden=cfg.hidden)
     opt = make_optimizer_for(cfg, spec.genome_length)
     ck, log_path, elapsed0 = open_run(opt, out, resume)
@@ -151,7 +171,8 @@ def evolve(cfg: EvolveConfig, out: str, resume: bool = False, progress=None, ray
         evaluator.close()
     final = build_evaluator(cfg, 1, conditions="evaluate")
     outcomes = final.outcomes(opt.best[0][None])
-    summary = {"task": cfg.task, "generations": opt.generation, "evaluations": opt.evaluations,
+    summary = {"task": cfg.task, "arch": tiphys.backend.current_arch(), "generations": opt.generation,
+               "evaluations": opt.evaluations,
                "best_fitness": opt.best[1], "success_rate": float(np.mean([o["success"] for o in outcomes])),
                "evaluation_conditions": outcomes, "wall_s": round(wall, 2),
                "dog_steps_per_s": round(evaluator.steps_done / max(time.perf_counter() - t0, 1e-9))}

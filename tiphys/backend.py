@@ -204,7 +204,13 @@ def real_dtype():
 
 
 def current_arch() -> str | None:
+    """The backend Taichi runs on ("cpu", "cuda", "vulkan"), None before ``init``."""
     return _state["arch"]
+
+
+def requested_arch() -> str | None:
+    """The ``arch`` the running backend was asked for ("gpu" may have become any of them)."""
+    return _state["key"][0] if _state["key"] else None
 
 
 def world_spread(n_worlds: int) -> int:

@@ -23,7 +23,10 @@ def _log(path):
 
 def test_tiny_evolution_writes_its_files_and_is_deterministic(tmp_path):
     """Three generations of six on stand-up write config, log (one line per generation with the required
-    keys), checkpoint, best and summary; the same seed gives the identical log; best never gets worse."""
+    keys), checkpoint, best and summary; the same seed gives the identical log; best never gets worse;
+    with arch unset, config.toml and the summary name the backend it ran on."""
+    import tiphys
+
     cfg = EvolveConfig(**TINY)
     s1 = evolve(cfg, str(tmp_path / "a"))
     evolve(cfg, str(tmp_path / "b"))
@@ -35,6 +38,8 @@ def test_tiny_evolution_writes_its_files_and_is_deterministic(tmp_path):
     assert log == _log(tmp_path / "b" / "log.jsonl")
     assert all(b["best"] <= a["best"] for a, b in zip(log, log[1:]))
     assert set(s1) >= {"success_rate", "wall_s", "dog_steps_per_s", "evaluation_conditions"}
+    assert s1["arch"] == tiphys.backend.current_arch()
+    assert f'arch = "{s1["arch"]}"' in (tmp_path / "a" / "config.toml").read_text()
     best = np.load(tmp_path / "a" / "best.npz")
     assert best["genome"].shape == (4 * 35 + 4 + 4 * 20 + 20,) and str(best["task"]) == "stand-up"
 
@@ -71,6 +76,25 @@ def test_config_rejects_unknown_keys(tmp_path):
     p.write_text('task = "walk"\npopulation = 10\nhidden = [8, 8]\n')
     c = load_config(str(p), seed=3)
     assert c.population == 10 and c.hidden == (8, 8) and c.seed == 3 and c.task == "walk"
+
+
+def test_config_arch_is_checked(tmp_path):
+    """A config's arch must be a tiphys backend (an error naming the file otherwise), and evolving
+    with an arch other than the running backend is refused before any file is written (the record
+    would name a backend the run did not use); unset, it becomes the running one."""
+    import tiphys
+    from evolution.run import on_backend
+
+    p = tmp_path / "c.toml"
+    p.write_text('arch = "tpu"\n')
+    with pytest.raises(ConfigError, match=r"c\.toml: arch must be one of cpu, gpu, cuda, vulkan, not 'tpu'"):
+        load_config(str(p))
+    running = tiphys.backend.current_arch()
+    assert on_backend(EvolveConfig(**TINY)).arch == running
+    other = "cuda" if running != "cuda" else "cpu"
+    with pytest.raises(ConfigError, match=f"asks for arch '{other}' but tiphys already runs on '{running}'"):
+        evolve(EvolveConfig(**TINY, arch=other), str(tmp_path / "x"))
+    assert not (tmp_path / "x").exists()
 
 
 def test_cli_errors_are_one_line(tmp_path):
