@@ -128,7 +128,8 @@ def record_generation(opt, m: dict, elapsed_s: float, ck: str, log_path: str) ->
 def on_backend(cfg: EvolveConfig) -> EvolveConfig:
     """``cfg`` with the tiphys backend its evaluations run on: ``cfg.arch`` started if tiphys is not
     running yet; unset, the running backend (else the CPU), so that config.toml and Ray's workers
-    name it. A running backend that ``cfg.arch`` does not ask for is a ConfigError: evaluating on
+    name it. A running backend that ``cfg.arch`` does not ask for ("gpu" asks for either GPU backend,
+    or for the CPU where ``tiphys.init("gpu")`` fell back to it) is a ConfigError: evaluating on
     another backend than the config says would be a silent wrong record (restarting Taichi would
     invalidate the caller's simulators)."""
     running = tiphys.backend.current_arch()
@@ -136,7 +137,7 @@ def on_backend(cfg: EvolveConfig) -> EvolveConfig:
         return replace(cfg, arch=running or tiphys.init("cpu"))
     if running is None:
         tiphys.init(cfg.arch)
-    elif cfg.arch not in (running, tiphys.backend.requested_arch()):
+    elif cfg.arch not in (running, tiphys.backend.requested_arch()) and not (cfg.arch == "gpu" and running != "cpu"):
         raise ConfigError(f"the config asks for arch {cfg.arch!r} but tiphys already runs on {running!r}: "
                           f"call tiphys.init({cfg.arch!r}) first, or leave arch unset")
     return cfg

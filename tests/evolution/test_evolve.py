@@ -97,6 +97,23 @@ def test_config_arch_is_checked(tmp_path):
     assert not (tmp_path / "x").exists()
 
 
+def test_config_arch_gpu_means_either_gpu_backend(monkeypatch):
+    """arch = "gpu" is satisfied by CUDA or Vulkan running, whichever tiphys.init was asked for, and by
+    the CPU only where tiphys.init("gpu") fell back to it."""
+    import tiphys
+    from evolution.run import on_backend
+
+    for running, asked, ok in [("cuda", "cuda", True), ("vulkan", "vulkan", True), ("cpu", "gpu", True),
+                               ("cpu", "cpu", False)]:
+        monkeypatch.setattr(tiphys.backend, "current_arch", lambda r=running: r)
+        monkeypatch.setattr(tiphys.backend, "requested_arch", lambda a=asked: a)
+        if ok:
+            assert on_backend(EvolveConfig(**TINY, arch="gpu")).arch == "gpu"
+        else:
+            with pytest.raises(ConfigError, match="asks for arch 'gpu'"):
+                on_backend(EvolveConfig(**TINY, arch="gpu"))
+
+
 def test_cli_errors_are_one_line(tmp_path):
     """Bad input to `dogevo evolve` (unknown task) is one line on stderr and exit status 2."""
     r = subprocess.run([sys.executable, "-m", "evolution.cli", "evolve", "fly", "--out", str(tmp_path / "x")],
