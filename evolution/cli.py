@@ -182,15 +182,14 @@ def _generation_bar(total: int, desc: str):
 def cmd_evolve(a) -> int:
     """Evolve a controller for a task; resumable; writes config, log, checkpoint, best and summary."""
 
-    import tiphys
     from evolution.config import load_config
-    from evolution.run import evolve
+    from evolution.run import evolve, on_backend
     from evolution.tasks import get_task
 
     cfg = load_config(a.config, task=a.task, population=a.population, generations=a.generations, seed=a.seed,
                       arch=a.arch)
     get_task(cfg.task)
-    tiphys.init(cfg.arch or "cpu")
+    cfg = on_backend(cfg)  # the backend started before the progress bar, so that its errors come alone
     bar, progress = _generation_bar(cfg.generations, f"evolve {cfg.task}")
 
     ray = None

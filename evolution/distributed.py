@@ -69,6 +69,9 @@ class RayEvaluator:
 
     def __init__(self, cfg: EvolveConfig, batch: int, address: str | None = None, workers: int | None = None,
                  threads: int = 1, chunk: int | None = None, max_retries: int = 3, gpus: float = 0.0):
+        from .run import on_backend
+
+        cfg = on_backend(cfg)  # the actors start the driver's backend where the config names none
         ray = self.ray = _ray()
         if not ray.is_initialized():
             ray.init(address=address or None, include_dashboard=False, log_to_driver=False,

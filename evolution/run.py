@@ -132,9 +132,10 @@ def on_backend(cfg: EvolveConfig) -> EvolveConfig:
     or for the CPU where ``tiphys.init("gpu")`` fell back to it) is a ConfigError: evaluating on
     another backend than the config says would be a silent wrong record (restarting Taichi would
     invalidate the caller's simulators)."""
-    running = tiphys.backend.current_arch()
     if cfg.arch is None:
-        return replace(cfg, arch=running or tiphys.init("cpu"))
+        tiphys.backend.ensure_init()
+        return replace(cfg, arch=tiphys.backend.current_arch())
+    running = tiphys.backend.current_arch()
     if running is None:
         tiphys.init(cfg.arch)
     elif cfg.arch not in (running, tiphys.backend.requested_arch()) and not (cfg.arch == "gpu" and running != "cpu"):

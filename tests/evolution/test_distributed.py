@@ -52,10 +52,11 @@ def test_ray_evolution_gives_the_local_log(tmp_path, ray_cluster):
 
 def test_a_dead_worker_is_replaced_and_its_chunk_rerun(rng, ray_cluster):
     """Killing an actor between generations loses nothing: the next evaluation replaces it and returns
-    the same fitness as before (the workers on this session's backend, as the local evaluation)."""
+    the same fitness as before (the workers on this session's backend, as the local evaluation: a
+    config without arch gives them the driver's)."""
     from evolution.distributed import RayEvaluator
 
-    cfg = EvolveConfig(**SMALL, arch=tiphys.backend.current_arch())
+    cfg = EvolveConfig(**SMALL)
     ev = RayEvaluator(cfg, 6, workers=2, threads=1)
     X = rng.normal(0.0, 0.5, (6, build_evaluator(cfg, 1).spec.genome_length))
     first = ev.evaluate(X)
