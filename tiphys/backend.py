@@ -14,7 +14,7 @@ import warnings
 
 import taichi as ti
 
-from . import frontend, frontend_ops, vulkan_caps
+from . import frontend, frontend_ops, llvm_options, vulkan_caps
 
 frontend.install()  # at import, before any kernel module: their decorators are part of the cost
 frontend_ops.install()
@@ -169,6 +169,8 @@ def init(arch: str = "cpu", precision: str = "f32", threads: int | None = None,
             warnings.warn(f"tiphys.init: no {arch} backend available{why}; running on the CPU", stacklevel=2)
             ti.init(arch=ti.cpu, **cpu_kw)
             used = "cpu"
+    # before any kernel compiles: the CPU's machine code without Loop Strength Reduction (llvm_options)
+    llvm_options.apply(used)
     _state.update(key=key, arch=used, real=real, epoch=_state["epoch"] + 1)
     return used
 
