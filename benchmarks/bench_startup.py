@@ -8,9 +8,11 @@ Taichi's IR, paid again in every process because the cache is looked up by that 
 launch (with a warm cache: LLVM's work on the cached IR; with a cold one, the whole compilation).
 ``--cold`` adds one run with an empty ``TI_OFFLINE_CACHE_FILE_PATH`` (a minute or two). ``--tree
 DIR`` runs another checkout's packages (a worktree of an older commit), for an A/B alternated with
-this one's (``--runs`` each). Prints JSON.
+this one's (``--runs`` each); ``--llvm-options STR`` instead runs this checkout with
+``TIPHYS_LLVM_OPTIONS=STR`` as the other (``--llvm-options ""``: LLVM's default code generation,
+with Loop Strength Reduction; tiphys/llvm_options.py). Prints JSON.
 
-    python -m benchmarks.bench_startup [--task stand-up] [--runs 3] [--cold] [--tree DIR]
+    python -m benchmarks.bench_startup [--task stand-up] [--runs 3] [--cold] [--tree DIR | --llvm-options STR]
 """
 
 from __future__ import annotations
@@ -53,22 +55,25 @@ def timed_launch(self, t_kernel, *a, **kw):
     return out
 kernel_impl.Kernel.materialize, kernel_impl.Kernel.launch_kernel = timed_materialize, timed_launch
 def report():
+    llvm = sys.modules.get("tiphys.llvm_options")
     with open(sys.argv[1], "w") as f:
-        json.dump({"in_process_s": time.perf_counter() - t0, "kernels": kernels}, f)
+        json.dump({"in_process_s": time.perf_counter() - t0, "kernels": kernels,
+                   "llvm_options": list(llvm.in_effect()) if llvm else None}, f)
 atexit.register(report)
 from evolution.cli import main
 sys.exit(main(sys.argv[2:]))
 """
 
 
-def one_run(tree: str, task: str, cache: str | None) -> dict:
-    """Wall time of one child process and its per-kernel timings (seconds)."""
+def one_run(tree: str, task: str, cache: str | None, extra_env: dict | None = None) -> dict:
+    """Wall time of one child process (``extra_env``: variables set for it) and its per-kernel
+    timings (seconds)."""
     with tempfile.TemporaryDirectory() as tmp:
         cfg = os.path.join(tmp, "tiny.toml")
         with open(cfg, "w") as f:
             f.write("episode_s = 0.1\n")
         out = os.path.join(tmp, "timings.json")
-        env = dict(os.environ, PYTHONPATH=tree + os.pathsep + os.environ.get("PYTHONPATH", ""))
+        env = dict(os.environ, PYTHONPATH=tree + os.pathsep + os.environ.get("PYTHONPATH", ""), **(extra_env or {}))
         if cache is not None:
             env["TI_OFFLINE_CACHE_FILE_PATH"] = cache
         cmd = [sys.executable, "-c", CHILD, out, "evolve", task, "--population", "4", "--generations", "1",
@@ -82,7 +87,8 @@ def one_run(tree: str, task: str, cache: str | None) -> dict:
     big = {k: {a: round(b, 3) for a, b in v.items()} for k, v in ks.items()
            if v["frontend_s"] + v["first_launch_s"] > 0.05}
     small = [v["frontend_s"] + v["first_launch_s"] for k, v in ks.items() if k not in big]
-    return {"wall_s": round(wall, 2), "in_process_s": round(timings["in_process_s"], 2), "kernels": big,
+    return {"wall_s": round(wall, 2), "in_process_s": round(timings["in_process_s"], 2),
+            "llvm_options": timings.get("llvm_options"), "kernels": big,
             "other_kernels": {"count": len(small), "total_s": round(sum(small), 3)}}
 
 
@@ -97,18 +103,25 @@ def main(argv=None):
     ap.add_argument("--task", default="stand-up")
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--cold", action="store_true", help="one more run with an empty Taichi cache")
-    ap.add_argument("--tree", help="another checkout, alternated with this one")
+    other = ap.add_mutually_exclusive_group()
+    other.add_argument("--tree", help="another checkout, alternated with this one")
+    other.add_argument("--llvm-options", help="this checkout with TIPHYS_LLVM_OPTIONS set to this, alternated")
     a = ap.parse_args(argv)
-    trees = {"this": ROOT, **({"other": os.path.abspath(a.tree)} if a.tree else {})}
-    for tree in trees.values():  # warm the cache (and the .pyc files) first
-        one_run(tree, a.task, None)
-    warm = {name: [] for name in trees}
+    variants = {"this": (ROOT, None)}
+    if a.tree:
+        variants["other"] = (os.path.abspath(a.tree), None)
+    elif a.llvm_options is not None:
+        variants["other"] = (ROOT, {"TIPHYS_LLVM_OPTIONS": a.llvm_options})
+    for tree, env in variants.values():  # warm the cache (and the .pyc files) first
+        one_run(tree, a.task, None, env)
+    warm = {name: [] for name in variants}
     for _ in range(a.runs):
-        for name, tree in trees.items():
-            warm[name].append(one_run(tree, a.task, None))
+        for name, (tree, env) in variants.items():
+            warm[name].append(one_run(tree, a.task, None, env))
     out = {"benchmark": "start-up", "task": a.task, "command": f"dogevo evolve {a.task} --population 4 "
            "--generations 1 (episode_s = 0.1)", "warm": {name: summary(r) for name, r in warm.items()}}
-    if a.tree:
+    if "other" in variants:
+        out["other"] = a.tree or f"TIPHYS_LLVM_OPTIONS={a.llvm_options!r}"
         out["ratio_other_over_this_median"] = round(out["warm"]["other"]["wall_s_median"]
                                                     / out["warm"]["this"]["wall_s_median"], 3)
     if a.cold:
