@@ -144,6 +144,7 @@ def cmd_backends(a) -> int:
         except RuntimeError as e:
             rep["runs_on"], rep["why"] = None, str(e)
     rep["arch"] = a.arch
+    rep["llvm_options"] = {"in_effect": list(tiphys.llvm_options.in_effect()), "why_not": tiphys.llvm_options.why_not()}
     if rep["why"] is None:
         rep["why"] = next((str(w.message) for w in caught if "backend available" in str(w.message)), None)
     if a.json:
@@ -159,6 +160,10 @@ def cmd_backends(a) -> int:
         if d["problem"]:
             print(f"     passed over: {d['problem']}")
     print(f"a step binds at most {rep['step_kernel_storage_buffers']} storage buffers to one kernel on Vulkan")
+    if rep["runs_on"] == "cpu":
+        llvm = rep["llvm_options"]
+        print(f"LLVM options for the CPU's code generation: {' '.join(llvm['in_effect']) or 'none'}"
+              + (f" ({llvm['why_not']})" if llvm["why_not"] else ""))
     told = a.arch != "cpu" and rep["runs_on"] == "cpu" and any(d["problem"] for d in vk["devices"])
     why = " (no usable GPU backend: see above)" if told else (f" ({rep['why']})" if rep["why"] else "")
     print(f"--arch {a.arch} runs on: {rep['runs_on'] or 'nothing (error)'}{why}")

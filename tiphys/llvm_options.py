@@ -117,7 +117,7 @@ def apply(arch: str) -> tuple:
         return ()
     want = tuple(os.environ.get(ENV, " ".join(CPU_OPTIONS)).split()) if arch == "cpu" else ()
     if want != _state["in_effect"]:
-        undo = [_undo(o) for o in _state["in_effect"] if not o.startswith("--") and "=" not in o]
+        undo = [_undo(o) for o in _state["in_effect"] if "=" not in o]  # flags; valued options stay
         _parse(undo + list(want))
         _state["in_effect"] = want
     return want

@@ -43,6 +43,16 @@ def test_backends_on_the_cpu_runs_on_the_cpu():
     assert r.stdout.strip().splitlines()[-1] == "--arch cpu runs on: cpu"
 
 
+def test_backends_tells_the_llvm_options_of_the_cpu():
+    """`dogevo backends --arch cpu --json` reports the LLVM options tiphys set for the CPU's code
+    generation: on Linux with the pinned Taichi, LLVM without Loop Strength Reduction."""
+    r = _backends("--arch", "cpu", "--json")
+    assert r.returncode == 0, r.stderr
+    llvm = json.loads(r.stdout)["llvm_options"]
+    if sys.platform.startswith("linux") and "TIPHYS_LLVM_OPTIONS" not in os.environ:
+        assert llvm == {"in_effect": ["-disable-lsr"], "why_not": None}
+
+
 def test_backends_for_vulkan_pass_over_a_device_only_for_its_limit():
     """`dogevo backends --arch vulkan --json`: the Vulkan device Taichi would use is passed over
     exactly when it binds fewer storage buffers than a step needs (a CPU implementation is fine

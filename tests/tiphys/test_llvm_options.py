@@ -50,6 +50,17 @@ def test_the_option_reaches_llvm_in_taichis_library():
     assert llvm_options.in_effect() == llvm_options.CPU_OPTIONS == ("-disable-lsr",)
 
 
+def test_another_backend_gets_llvms_defaults_back():
+    """LLVM's options belong to the process: a start on another backend (CUDA's PTX is LLVM's code
+    generation too) undoes the CPU's flags, and a start on the CPU sets them again."""
+    if os.environ.get(llvm_options.ENV) is not None:
+        pytest.skip(f"{llvm_options.ENV} is set")
+    try:
+        assert llvm_options.apply("cuda") == () == llvm_options.in_effect()
+    finally:
+        assert llvm_options.apply("cpu") == llvm_options.CPU_OPTIONS == llvm_options.in_effect()
+
+
 def test_elf_lookup_finds_functions_and_refuses_other_files(tmp_path):
     """The symbol reader finds a function's address and code in an ELF file, and nothing in a file
     that is not one."""
