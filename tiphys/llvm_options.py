@@ -21,6 +21,7 @@ an option name it does not know, silently.
 from __future__ import annotations
 
 import ctypes
+import functools
 import mmap
 import os
 import struct
@@ -28,14 +29,14 @@ import sys
 
 import numpy as np
 
-# the options for the CPU backend, and what undoes them (LLVM options are the process's: a later
-# start on CUDA, whose code generation is LLVM's too, gets LLVM's defaults back)
+# the options for the CPU backend (LLVM's options are the process's: a later start on CUDA, whose
+# code generation is LLVM's too, gets LLVM's defaults back)
 CPU_OPTIONS = ("-disable-lsr",)
 ENV = "TIPHYS_LLVM_OPTIONS"
 
 _ELF_SYM = np.dtype([("name", "<u4"), ("info", "u1"), ("other", "u1"), ("shndx", "<u2"),
                      ("value", "<u8"), ("size", "<u8")])
-_state: dict = {"fn": None, "why_not": None, "looked": False, "in_effect": ()}
+_in_effect = [()]  # the options tiphys has set in this process
 
 
 def _core_library() -> str | None:
@@ -71,63 +72,50 @@ def _elf_symbols(path: str, names: tuple) -> dict:
     return found
 
 
-def _find() -> None:
-    """Locate LLVMParseCommandLineOptions in Taichi's loaded core library, once."""
-    _state["looked"] = True
+@functools.cache
+def _parser():
+    """LLVMParseCommandLineOptions in Taichi's loaded core library, as (function, None), or (None,
+    why it cannot be called); looked up once per process."""
     path = _core_library()
     if path is None or not sys.platform.startswith("linux"):
-        _state["why_not"] = "not Linux, or Taichi's core library not loaded"
-        return
+        return None, "not Linux, or Taichi's core library not loaded"
     anchor, target = "PyInit_taichi_python", "LLVMParseCommandLineOptions"
     try:
         syms = _elf_symbols(path, (anchor, target))
         if anchor not in syms or target not in syms:
-            _state["why_not"] = f"{os.path.basename(path)}'s symbol table does not name {target}"
-            return
+            return None, f"{os.path.basename(path)}'s symbol table does not name {target}"
         lib = ctypes.CDLL(path)  # the library already loaded: the same handle
-        base = ctypes.cast(getattr(lib, anchor), ctypes.c_void_p).value - syms[anchor][0]
-        addr = base + syms[target][0]
+        addr = ctypes.cast(getattr(lib, anchor), ctypes.c_void_p).value - syms[anchor][0] + syms[target][0]
         if ctypes.string_at(addr, 32) != syms[target][1]:
-            _state["why_not"] = f"the code at {target}'s address is not the file's"
-            return
+            return None, f"the code at {target}'s address is not the file's"
     except (OSError, ValueError, struct.error, AttributeError) as e:
-        _state["why_not"] = f"{os.path.basename(path)}: {e}"
-        return
+        return None, f"{os.path.basename(path)}: {e}"
     proto = ctypes.CFUNCTYPE(None, ctypes.c_int, ctypes.POINTER(ctypes.c_char_p), ctypes.c_char_p)
-    _state["fn"] = proto(addr)
-
-
-def _parse(options) -> None:
-    argv = (ctypes.c_char_p * (len(options) + 1))(b"tiphys", *[o.encode() for o in options])
-    _state["fn"](len(options) + 1, argv, b"")
-
-
-def _undo(option: str) -> str:
-    """The option that gives back LLVM's default for a boolean flag ("-disable-lsr=false")."""
-    return option.split("=", 1)[0] + "=false"
+    return proto(addr), None
 
 
 def apply(arch: str) -> tuple:
     """Set the LLVM options for a Taichi started on ``arch`` ("cpu": CPU_OPTIONS or $TIPHYS_LLVM_OPTIONS;
     any other: LLVM's defaults again) before its kernels compile; returns the options now in effect
     (() where they cannot be set: see ``why_not``)."""
-    if not _state["looked"]:
-        _find()
-    if _state["fn"] is None:
+    parse = _parser()[0]
+    if parse is None:
         return ()
     want = tuple(os.environ.get(ENV, " ".join(CPU_OPTIONS)).split()) if arch == "cpu" else ()
-    if want != _state["in_effect"]:
-        undo = [_undo(o) for o in _state["in_effect"] if "=" not in o]  # flags; valued options stay
-        _parse(undo + list(want))
-        _state["in_effect"] = want
+    if want != _in_effect[0]:
+        # a flag set earlier back to LLVM's default ("-disable-lsr=false"); valued options stay
+        args = [o + "=false" for o in _in_effect[0] if "=" not in o] + list(want)
+        argv = (ctypes.c_char_p * (len(args) + 1))(b"tiphys", *[o.encode() for o in args])
+        parse(len(args) + 1, argv, b"")
+        _in_effect[0] = want
     return want
 
 
 def in_effect() -> tuple:
     """The LLVM options tiphys has set in this process."""
-    return _state["in_effect"]
+    return _in_effect[0]
 
 
 def why_not() -> str | None:
-    """Why the options could not be set (None where they could, or before the first ``apply``)."""
-    return _state["why_not"]
+    """Why the options cannot be set in this process (None where they can)."""
+    return _parser()[1]

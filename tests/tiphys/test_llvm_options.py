@@ -21,6 +21,12 @@ def on_the_cpu(taichi_runtime):
         pytest.skip("the options are set for the CPU backend")
 
 
+@pytest.fixture
+def default_options():
+    if os.environ.get(llvm_options.ENV) is not None:
+        pytest.skip(f"{llvm_options.ENV} is set")
+
+
 def trajectory_hash() -> str:
     """sha256 of the dog's final qpos and qvel after 300 steps on land and 150 in water (8 worlds,
     every servo driven by a sinusoid of its own phase: contacts, joint limits, cut triangles)."""
@@ -40,21 +46,17 @@ def trajectory_hash() -> str:
     return h.hexdigest()
 
 
-def test_the_option_reaches_llvm_in_taichis_library():
+def test_the_option_reaches_llvm_in_taichis_library(default_options):
     """Taichi's core library names LLVMParseCommandLineOptions in its symbol table, the code at that
     address in the process is the file's, and tiphys.init('cpu') set the option through it (a Taichi
     build without the symbol would only lose the faster start-up: this test is what tells)."""
-    if os.environ.get(llvm_options.ENV) is not None:
-        pytest.skip(f"{llvm_options.ENV} is set")
     assert llvm_options.why_not() is None
     assert llvm_options.in_effect() == llvm_options.CPU_OPTIONS == ("-disable-lsr",)
 
 
-def test_another_backend_gets_llvms_defaults_back():
+def test_another_backend_gets_llvms_defaults_back(default_options):
     """LLVM's options belong to the process: a start on another backend (CUDA's PTX is LLVM's code
     generation too) undoes the CPU's flags, and a start on the CPU sets them again."""
-    if os.environ.get(llvm_options.ENV) is not None:
-        pytest.skip(f"{llvm_options.ENV} is set")
     try:
         assert llvm_options.apply("cuda") == () == llvm_options.in_effect()
     finally:
