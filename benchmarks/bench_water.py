@@ -8,13 +8,13 @@ JSON: dog-steps/s and triangles/s for tiphys, dog-steps/s for each MuJoCo settin
 to MuJoCo's fastest.
 
     python -m benchmarks.bench_water [--worlds 64,256] [--steps 300] [--threads 2] [--resolution 1]
-                                     [--iterations 30] [--rounds R]
+                                     [--iterations 30] [--rounds R] [--fluid-share]
 
 ``--iterations``: tiphys's PGS iterations (the engine's default 30; the dog evolves with 10).
 ``--fluid-share``: also time tiphys's fluid stage alone (a kernel calling only it, on each round's
 final state, as bench_fluid does) against the step's CPU time, and report what share of a water
 step it is and the rate a free fluid stage would leave (``tiphys_steps_per_s_fluid_free``) over
-MuJoCo's fastest: how far the rigid-body step alone is from the water goal.
+MuJoCo's fastest: how far the rigid-body step alone is from the water goal (CPU only).
 ``--rounds R``: tiphys and the four MuJoCo settings alternated R times at each size; the rates are
 then each one's best, and ``ratio_median_of_rounds`` the median over rounds of tiphys's rate over
 the fastest MuJoCo setting of the same round.
