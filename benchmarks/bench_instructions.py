@@ -2,15 +2,15 @@
 
 This machine's speed moves by up to 1.4x from one minute to the next, so a timed profile
 (bench_stages) is blurred. Valgrind's callgrind counts the instructions the CPU would execute
-instead, the same on every run, and simulates its caches (level-1 instruction and data misses).
+instead, the same within 0.3% from run to run, and simulates its caches (level-1 instruction and data misses).
 Here a native process steps the model with bench_core's controls and saves the state; then a
 process under callgrind, with its counting off except around each timed launch, runs bench_stages'
 kernel for every stage on that state and the real step kernel, dumping the counts after each.
 Printed, per dog-step: instructions (less those of the kernel with no stage), level-1 misses, and
 the step's own total for comparison with the stages' sum (which, as in bench_stages, understates
 the rows, the detection and PGS: the frozen state's warm starts are converged). One thread; valgrind must be installed.
-Loading a kernel under callgrind is slow (LLVM's code generation interpreted): about 5-15 minutes
-in all. Prints JSON.
+Loading a kernel under callgrind is slow (LLVM's code generation interpreted): 1-9 minutes in all
+here. Prints JSON.
 
     python -m benchmarks.bench_instructions [--worlds 64] [--reps 10] [--model FILE] [--posture lie-right]
 
@@ -40,34 +40,18 @@ with stdout_to_stderr():
 
 from tiphys import hostmem
 
-from .bench_core import controls
-from .bench_stages import STAGES
+from .bench_stages import STAGES, kernel_stage, simulator, stage_args, walking_state
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DOG = os.path.join(ROOT, "out", "dog", "dog.xml")
 EVENTS = ("Ir", "I1mr", "D1mr", "D1mw")
 
 
-def simulator(a):
-    """The model's Simulator of ``a.worlds`` worlds, as bench_stages and bench_ab build it."""
-    with stdout_to_stderr():
-        model = tiphys.load_mjcf(a.model)
-    return tiphys.Simulator(model, a.worlds, iterations=10), model
-
-
 def prepare(a, state_file: str) -> float:
     """Natively: step the model ``a.warmup`` steps (from ``a.posture`` if given) and save every state
     array to ``state_file``; returns the mean number of contacts per world."""
     tiphys.init("cpu", threads=1)
-    sim, model = simulator(a)
-    if a.posture:
-        from dog.postures import posture_qpos
-
-        sim.set_qpos(np.tile(posture_qpos(model, a.posture), (a.worlds, 1)))
-    u = controls(model, a.worlds, a.warmup, model.timestep)
-    for k in range(0, a.warmup, 10):
-        sim.set_ctrl(u[:, k])
-        sim.step(10)
+    sim = walking_state(a.model, a.worlds, a.warmup, a.posture)
     np.savez(state_file, **{k: hostmem.to_numpy(v) for k, v in sim._s.items()})
     return float(sim._get("ncon").mean())
 
@@ -83,10 +67,8 @@ def counted(pid: str, name: str, run) -> None:
 
 def child(a, state_file: str) -> None:
     """Under callgrind: every stage ``a.reps`` times, then ``a.reps`` steps, each from the saved state."""
-    from .bench_stages import kernel_stage
-
     tiphys.init("cpu", threads=1)
-    sim, _ = simulator(a)
+    sim = simulator(a.model, a.worlds)
     saved = dict(np.load(state_file))
 
     def restore():
@@ -94,14 +76,7 @@ def child(a, state_file: str) -> None:
             hostmem.from_numpy(v, saved[k])
 
     restore()
-    m, s = sim._m, sim._s
-    args = (sim._spread, sim._maxv, sim._maxg, sim._opt_f, sim._opt_i, m["body_i"], m["body_f"], m["jnt_i"], m["jnt_f"],
-            m["dof_i"], m["dof_f"], m["geom_i"], m["geom_f"], m["hull"], m["pair_i"], m["act_i"], m["act_f"],
-            s["world_f"], s["act_w"], s["qpos"], s["qvel"], s["ctrl"], s["qfrc_applied"], s["xfrc"], s["xpos"],
-            s["xquat"], s["xmat"], s["xipos"], s["gxpos"], s["gxmat"], s["cdof"], s["cvel"], s["cfrc"],
-            s["binert"], s["crb"], s["M"], s["qfrc"], s["rhs"], s["adiag"], s["vnew"], s["vaux"], s["act_force"],
-            s["con_f"], s["con_i"], s["ncon"], s["J"], s["Y"], s["row_f"], s["lim_dof"], s["slot_lam"],
-            s["xfrc_fluid"])
+    args = stage_args(sim)
     pid = str(os.getpid())
     for i in range(len(STAGES)):
         kernel_stage(i, 1, *args)  # load, and settle the state the stage leaves

@@ -27,6 +27,7 @@ import argparse
 import json
 import time
 
+import numpy as np
 import taichi as ti
 
 from evolution.quiet import stdout_to_stderr
@@ -114,11 +115,22 @@ def kernel_stage(stage: int, reps: int, spread: int, maxv: ti.template(), maxg: 
             ncon_out[w] = ncon
 
 
-def walking_state(path, n_worlds, steps):
-    """A Simulator of ``n_worlds`` of the model at ``path`` after ``steps`` of bench_core's controls."""
+def simulator(path, n_worlds):
+    """A Simulator of ``n_worlds`` of the model at ``path`` with the dog's 10 PGS iterations."""
     with stdout_to_stderr():
         model = tiphys.load_mjcf(path)
-    sim = tiphys.Simulator(model, n_worlds, iterations=10)
+    return tiphys.Simulator(model, n_worlds, iterations=10)
+
+
+def walking_state(path, n_worlds, steps, posture=None):
+    """A Simulator of ``n_worlds`` of the model at ``path`` after ``steps`` of bench_core's controls
+    (from ``posture`` of dog/postures.py if given)."""
+    sim = simulator(path, n_worlds)
+    model = sim.model
+    if posture:
+        from dog.postures import posture_qpos
+
+        sim.set_qpos(np.tile(posture_qpos(model, posture), (n_worlds, 1)))
     u = controls(model, n_worlds, steps, model.timestep)
     for k in range(0, steps, 10):
         sim.set_ctrl(u[:, k])
@@ -141,6 +153,18 @@ def task_state(task, population, periods):
     return ev.worlds.sim
 
 
+def stage_args(sim):
+    """kernel_stage's arguments after ``stage`` and ``reps``: sim's model and state arrays."""
+    m, s = sim._m, sim._s
+    return (sim._spread, sim._maxv, sim._maxg, sim._opt_f, sim._opt_i, m["body_i"], m["body_f"], m["jnt_i"],
+            m["jnt_f"], m["dof_i"], m["dof_f"], m["geom_i"], m["geom_f"], m["hull"], m["pair_i"], m["act_i"],
+            m["act_f"], s["world_f"], s["act_w"], s["qpos"], s["qvel"], s["ctrl"], s["qfrc_applied"], s["xfrc"],
+            s["xpos"], s["xquat"], s["xmat"], s["xipos"], s["gxpos"], s["gxmat"], s["cdof"], s["cvel"], s["cfrc"],
+            s["binert"], s["crb"], s["M"], s["qfrc"], s["rhs"], s["adiag"], s["vnew"], s["vaux"], s["act_force"],
+            s["con_f"], s["con_i"], s["ncon"], s["J"], s["Y"], s["row_f"], s["lim_dof"], s["slot_lam"],
+            s["xfrc_fluid"])
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--worlds", type=int, default=256)
@@ -158,14 +182,7 @@ def main(argv=None):
     sim = task_state(a.task, a.population, a.periods) if a.task else walking_state(a.model, a.worlds, a.warmup_steps)
     W = sim.n_worlds
     # the state after a step: M holds the factor of the last step, the rows and contacts its own
-    m, s = sim._m, sim._s
-    args = (sim._spread, sim._maxv, sim._maxg, sim._opt_f, sim._opt_i, m["body_i"], m["body_f"], m["jnt_i"], m["jnt_f"],
-            m["dof_i"], m["dof_f"], m["geom_i"], m["geom_f"], m["hull"], m["pair_i"], m["act_i"], m["act_f"],
-            s["world_f"], s["act_w"], s["qpos"], s["qvel"], s["ctrl"], s["qfrc_applied"], s["xfrc"], s["xpos"],
-            s["xquat"], s["xmat"], s["xipos"], s["gxpos"], s["gxmat"], s["cdof"], s["cvel"], s["cfrc"],
-            s["binert"], s["crb"], s["M"], s["qfrc"], s["rhs"], s["adiag"], s["vnew"], s["vaux"], s["act_force"],
-            s["con_f"], s["con_i"], s["ncon"], s["J"], s["Y"], s["row_f"], s["lim_dof"], s["slot_lam"],
-            s["xfrc_fluid"])
+    args = stage_args(sim)
     cost = {name: float("inf") for name in STAGES}
     for _ in range(a.repeat):
         for i, name in enumerate(STAGES):
