@@ -168,13 +168,15 @@ class PhysicsHooks:
             return np.array([float(c.get(name, default)) for c in cellw])
 
         g = col("gravity", -float(m.gravity[2]))
-        ms = col("motor_strength", 1.0)
-        sim.set_world_params(gravity=np.stack([np.zeros(W), np.zeros(W), -g], 1), friction=col("ground_friction", 1),
-                             limits=col("limits", 1), self_collision=col("self_collision", 1),
-                             actuator_kp=ms[:, None] * m.act_kp[None], actuator_force_scale=ms)
+        # the start's own physics (drawn starts vary it), times the variant's factors
+        ev.apply_physics(scale={"friction": col("ground_friction", 1), "motor_strength": col("motor_strength", 1)})
+        sim.set_world_params(gravity=np.stack([np.zeros(W), np.zeros(W), -g], 1), limits=col("limits", 1),
+                             self_collision=col("self_collision", 1))
         if ev.water is not None:
             drag = col("drag", 1.0)
-            sim.set_fluid_params(density=col("water_density", ev.water.density), buoyancy=col("buoyancy", 1),
+            density = np.array([float(c["water_density"]) if "water_density" in c else d
+                                for c, d in zip(cellw, ev.physics["water_density"])])
+            sim.set_fluid_params(density=density, buoyancy=col("buoyancy", 1),
                                  pressure_drag=drag * col("pressure_drag", 1),
                                  skin_friction=drag * col("skin_friction", 1), air_drag=col("air_drag", 1))
 
@@ -189,9 +191,20 @@ def _seeded(conds, k):
     return tuple(replace(c, seed=c.seed + 1000 * k, jitter_deg=c.jitter_deg or 2.0) if k else c for c in conds)
 
 
-def ablate_behaviour(task, spec, genome, grid, seeds: int = 1, progress=None) -> list:
-    """Re-evaluate one genome under every cell x seed on the task's evaluation conditions. Rows:
-    cell values, seed, condition, and the outcome metrics."""
+def _starts(task, k, starts):
+    """Seed k's starts: ``starts`` drawn from the task's distribution (held-out stream, seed k), or
+    with ``starts`` 0 its named evaluation conditions, re-jittered for k > 0."""
+    if starts:
+        from .starts import draw
+
+        return draw(task, starts, seed=k, stream="test")
+    return _seeded(task.evaluate, k)
+
+
+def ablate_behaviour(task, spec, genome, grid, seeds: int = 1, progress=None, starts: int = 0) -> list:
+    """Re-evaluate one genome under every cell x seed on the task's evaluation conditions, or on
+    ``starts`` starts drawn for each seed (every cell sees the same draws). Rows: cell values, seed,
+    condition, and the outcome metrics."""
     rows = []
     all_cells = cells(grid)
     groups = {}
@@ -201,7 +214,7 @@ def ablate_behaviour(task, spec, genome, grid, seeds: int = 1, progress=None) ->
         conds, world_cells, tags = [], [], []
         for c in group:
             for k in range(seeds):
-                for j, cond in enumerate(_seeded(task.evaluate, k)):
+                for j, cond in enumerate(_starts(task, k, starts)):
                     conds.append(cond)
                     world_cells.append(c)
                     tags.append((c, k, j))
@@ -263,19 +276,25 @@ def ablate_evolve(task, spec, grid, seeds, population, generations, make_opt, pr
 
 
 def summarise(rows, grid, metric) -> list:
-    """Per cell: n, success rate and the metric's mean with a 95% t interval (over seeds x conditions)."""
+    """Per cell: n, the success rate with its Wilson 95% interval (``success_ci``: low, high; a
+    proportion), and the metric's mean with a 95% t interval (``METRIC_ci95``: the half-width),
+    over seeds x starts."""
     from scipy import stats
+
+    from .starts import wilson
 
     names = [g[0] for g in grid]
     out = []
     for c in cells(grid):
         sel = [r for r in rows if all(r[n] == c[n] for n in names)]
         stats_row = {"cell": label(c), **c, "n": len(sel)}
-        for key in ("success", metric):
-            v = np.array([float(r[key]) for r in sel if r[key] is not None], float)
-            m = float(np.mean(v)) if len(v) else float("nan")
-            h = float(stats.t.ppf(0.975, len(v) - 1) * np.std(v, ddof=1) / np.sqrt(len(v))) if len(v) > 1 else 0.0
-            stats_row[key], stats_row[f"{key}_ci95"] = m, h
+        ok = [bool(r["success"]) for r in sel]
+        stats_row["success"] = float(np.mean(ok)) if ok else float("nan")
+        stats_row["success_ci"] = list(wilson(sum(ok), len(ok)))
+        v = np.array([float(r[metric]) for r in sel if r[metric] is not None], float)
+        m = float(np.mean(v)) if len(v) else float("nan")
+        h = float(stats.t.ppf(0.975, len(v) - 1) * np.std(v, ddof=1) / np.sqrt(len(v))) if len(v) > 1 else 0.0
+        stats_row[metric], stats_row[f"{metric}_ci95"] = m, h
         out.append(stats_row)
     return out
 
@@ -303,10 +322,12 @@ def write_outputs(out_dir, task, grid, rows, mode: str, what: str) -> dict:
     os.replace(tmp, os.path.join(out_dir, "ablation.csv"))
     summ = summarise(rows, grid, metric)
     md = [f"# Ablation of {what} ({task.name}, {mode})", "",
-          f"{len(rows)} episodes; means over seeds x evaluation conditions with 95% t intervals.", "",
-          f"| variant | n | success | {metric} |", "|---|---|---|---|"]
+          f"{len(rows)} episodes over seeds x starts: success with its Wilson 95% interval, {metric} "
+          f"as a mean with a 95% t interval.", "",
+          f"| variant | n | success (95% CI) | {metric} |", "|---|---|---|---|"]
     for s in summ:
-        md.append(f"| {s['cell']} | {s['n']} | {s['success']:.2f} ± {s['success_ci95']:.2f} | "
+        lo, hi = s["success_ci"]
+        md.append(f"| {s['cell']} | {s['n']} | {s['success']:.2f} ({lo:.2f}-{hi:.2f}) | "
                   f"{s[metric]:.3g} ± {s[f'{metric}_ci95']:.2g} |")
     tmp = os.path.join(out_dir, f"ablation.md.tmp{os.getpid()}")
     with open(tmp, "w", encoding="utf-8") as f:
@@ -316,9 +337,12 @@ def write_outputs(out_dir, task, grid, rows, mode: str, what: str) -> dict:
     x = np.arange(len(summ))
     for ax, key in zip(axes, ("success", metric)):
         y = np.array([s[key] for s in summ])
-        ci = np.array([s[f"{key}_ci95"] for s in summ])
-        lo, hi = (np.maximum(y - ci, 0.0), np.minimum(y + ci, 1.0)) if key == "success" else (y - ci, y + ci)
-        ax.errorbar(x, y, yerr=[y - lo, hi - y], fmt="o", capsize=3, color="k")
+        if key == "success":
+            lo, hi = np.array([s["success_ci"][0] for s in summ]), np.array([s["success_ci"][1] for s in summ])
+        else:
+            ci = np.array([s[f"{key}_ci95"] for s in summ])
+            lo, hi = y - ci, y + ci
+        ax.errorbar(x, y, yerr=[np.maximum(y - lo, 0.0), np.maximum(hi - y, 0.0)], fmt="o", capsize=3, color="k")
         ax.set_xticks(x, [s["cell"].replace(" ", "\n") for s in summ], fontsize=7, rotation=30, ha="right")
         if key == "success":
             ax.set_ylim(-0.05, 1.05)  # a rate: its interval is clipped to [0, 1]

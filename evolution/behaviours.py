@@ -48,8 +48,11 @@ def load_behaviour(what: str):
             task, genome = get_task(str(z["task"])), np.asarray(z["genome"], float)
     except (KeyError, OSError, ValueError) as e:
         raise ValueError(f"{path}: not a behaviour file ({e})") from None
-    if genome.shape != (spec.genome_length,) or not np.all(np.isfinite(genome)):
-        raise ValueError(f"{path}: the genome does not fit its controller (hidden {spec.hidden})")
+    if genome.shape != (spec.genome_length,):
+        raise ValueError(f"{path}: the genome ({genome.size} values) does not fit its controller (hidden "
+                         f"{spec.hidden}: {spec.genome_length} values)")
+    if not np.all(np.isfinite(genome)):
+        raise ValueError(f"{path}: the genome holds {int(np.sum(~np.isfinite(genome)))} NaN or infinite value(s)")
     return task, spec, genome
 
 
@@ -64,16 +67,25 @@ def manifest() -> dict:
         return json.load(f)
 
 
+def write_manifest(folder: str, m: dict) -> None:
+    """``folder``/manifest.json, atomically."""
+    import json
+
+    tmp = os.path.join(folder, f"manifest.json.tmp{os.getpid()}")
+    with open(tmp, "w", encoding="utf-8") as f:
+        json.dump(m, f, indent=1, sort_keys=True)
+        f.write("\n")
+    os.replace(tmp, os.path.join(folder, "manifest.json"))
+
+
 def ship(run_dir: str, command: str) -> dict:
     """Copy a run's best genome into the package as its task's behaviour and record, in the manifest,
-    the command that made it and its outcome on every evaluation condition (for maintainers)."""
+    the command that made it and how long it took; ``python -m evolution.record NAME`` then measures
+    its success on drawn starts (for maintainers)."""
     import json
     import shutil
 
-    from .evaluate import Evaluator
-
-    task, spec, genome = load_behaviour(run_dir)
-    out = Evaluator(task, 1, spec, conditions="evaluate").outcomes(genome[None])
+    task, _, _ = load_behaviour(run_dir)
     summary_path = os.path.join(run_dir, "summary.json")
     if os.path.exists(summary_path):
         with open(summary_path, encoding="utf-8") as f:
@@ -86,39 +98,8 @@ def ship(run_dir: str, command: str) -> dict:
     shutil.copyfile(os.path.join(run_dir, "best.npz"), os.path.join(SHIPPED, f"{task.name}.npz"))
     shutil.copyfile(os.path.join(run_dir, "log.jsonl"), os.path.join(SHIPPED, f"{task.name}.log.jsonl"))
     entry = {"command": command, "generations": summary["generations"], "evaluations": summary["evaluations"],
-             "wall_s": summary["wall_s"], "success": [bool(o["success"]) for o in out],
-             "success_rate": float(np.mean([o["success"] for o in out]))}
+             "wall_s": summary["wall_s"]}
     m = manifest()
     m[task.name] = entry
-    tmp = os.path.join(SHIPPED, f"manifest.json.tmp{os.getpid()}")
-    with open(tmp, "w", encoding="utf-8") as f:
-        json.dump(m, f, indent=1, sort_keys=True)
-    os.replace(tmp, os.path.join(SHIPPED, "manifest.json"))
+    write_manifest(SHIPPED, m)
     return entry
-
-
-def rerecord(note: str) -> dict:
-    """Re-measure every shipped behaviour's outcomes on its evaluation conditions with the engine as
-    it is now, for when an engine change alters the rounding (the shipped genomes stay as they
-    are). Where an outcome changes, the run's own outcomes are kept as ``success_at_evolution``
-    and ``note`` says why; returns {name: (old, new)} for the changed ones. The manifest holds one
-    machine's outcomes; the tests check each machine's own (``python -m evolution.platform record``,
-    which an engine change that alters the rounding needs on every machine kept on record)."""
-    import json
-
-    from .evaluate import Evaluator
-
-    m, changed = manifest(), {}
-    for name, entry in sorted(m.items()):
-        task, spec, genome = load_behaviour(name)
-        out = Evaluator(task, 1, spec, conditions="evaluate").outcomes(genome[None])
-        new = [bool(o["success"]) for o in out]
-        if new != entry["success"]:
-            changed[name] = (entry["success"], new)
-            entry.setdefault("success_at_evolution", entry["success"])
-            entry.update(success=new, success_rate=float(np.mean(new)), rerecorded=note)
-    tmp = os.path.join(SHIPPED, f"manifest.json.tmp{os.getpid()}")
-    with open(tmp, "w", encoding="utf-8") as f:
-        json.dump(m, f, indent=1, sort_keys=True)
-    os.replace(tmp, os.path.join(SHIPPED, "manifest.json"))
-    return changed

@@ -187,12 +187,12 @@ def _generation_bar(total: int, desc: str):
 def cmd_evolve(a) -> int:
     """Evolve a controller for a task; resumable; writes config, log, checkpoint, best and summary."""
 
-    from evolution.config import load_config
+    from evolution.config import load_config, resume_config
     from evolution.run import evolve, on_backend
     from evolution.tasks import get_task
 
-    cfg = load_config(a.config, task=a.task, population=a.population, generations=a.generations, seed=a.seed,
-                      arch=a.arch)
+    options = dict(task=a.task, population=a.population, generations=a.generations, seed=a.seed, arch=a.arch)
+    cfg = resume_config(a.out, a.config, **options) if a.resume else load_config(a.config, **options)
     get_task(cfg.task)
     cfg = on_backend(cfg)  # the backend started before the progress bar, so that its errors come alone
     bar, progress = _generation_bar(cfg.generations, f"evolve {cfg.task}")
@@ -272,22 +272,54 @@ def _load_behaviour(what: str):
     return load_behaviour(what)
 
 
+def _print_measured(r) -> None:
+    from evolution.starts import fmt_rate
+
+    print(f"{r['what']}: success {fmt_rate(r)} on starts drawn from its task's distribution "
+          f"(seed {r['seed']}, {r['stream']} stream, {r['physics']} physics)")
+    for i, o in enumerate(r["outcomes"]):
+        st = o["start"]
+        seq = "  " + " > ".join(b for b, _ in o["behaviours"]) if "behaviours" in o else ""
+        print(f"  {i}: success={o['success']} heading={st['yaw_deg']:.0f} deg light=({st['light'][1]:.2f}, "
+              f"{st['light'][2]:.2f}) m final_distance={o['final_distance']:.2f} m fell={o['fell']}{seq}")
+
+
+def _measured(a, run) -> int:
+    """--starts N: measure on drawn starts and print (or --json) the rate with its interval."""
+    from evolution.measure import parse_vary
+
+    if a.starts < 1:
+        raise ValueError(f"--starts must be at least 1, got {a.starts}")
+    if a.light or a.repeats != 1:
+        raise ValueError("--starts draws the starts itself: leave out --light and --repeats")
+    r = run(n_starts=a.starts, seed=a.seed, physics=a.physics, vary=parse_vary(a.vary))
+    if a.json:
+        print(json.dumps(r))
+    else:
+        _print_measured(r)
+    return 0
+
+
 def cmd_eval(a) -> int:
-    """Run a behaviour (run directory or shipped name) on its task's evaluation conditions or a light."""
+    """Run a behaviour (run directory or shipped name) on drawn starts, its task's evaluation conditions or a light."""
     import tiphys
     from dog import light
     from evolution.evaluate import Evaluator
+    from evolution.measure import measure_behaviour, physics_options
     from evolution.quiet import stdout_to_stderr
     from evolution.tasks import Condition
 
     with stdout_to_stderr():
         tiphys.init(a.arch)
     task, spec, genome = _load_behaviour(a.what)
+    if a.starts is not None:
+        return _measured(a, lambda **kw: {**measure_behaviour((task, spec, genome), **kw), "what": a.what})
     conds = task.evaluate
     if a.light:
         x, y = _parse_light(a.light)
         conds = (Condition(task.evaluate[0].posture, 0.0, tuple(light.fixed(x, y))),)
-    out = Evaluator(task, 1, spec, conditions=_repeated(conds, a.repeats)).outcomes(genome[None])
+    out = Evaluator(task, 1, spec, conditions=_repeated(conds, a.repeats),
+                    worlds_options=physics_options(a.physics)).outcomes(genome[None])
     agg = _outcome_summary(task.name, out, task.duration_s, len(conds))
     if a.json:
         print(json.dumps(agg))
@@ -385,11 +417,19 @@ def cmd_compose(a) -> int:
     comp = load_composition(a.what)
     with stdout_to_stderr():
         tiphys.init(a.arch)
+    if a.starts is not None:
+        if a.video or a.figures:
+            raise ValueError("compose --starts: measures only (leave out --video and --figures)")
+        from evolution.measure import measure_composition
+
+        return _measured(a, lambda **kw: measure_composition(comp, **kw))
     conds = comp.conditions
     if a.light:
         x, y = _parse_light(a.light)
         conds = (Condition(comp.posture, 0.0, tuple(light.fixed(x, y))),)
-    composer = Composer(comp, _repeated(conds, a.repeats))
+    from evolution.measure import physics_options
+
+    composer = Composer(comp, _repeated(conds, a.repeats), worlds_options=physics_options(a.physics))
     if a.video or a.figures:
         from renders.recording import collect_worlds
 
@@ -538,6 +578,8 @@ def cmd_ablate(a) -> int:
     grid = A.parse_grid(a.grid)
     if a.seeds < 1:
         raise ValueError("--seeds must be at least 1")
+    if a.starts < 0 or (a.starts and a.evolve):
+        raise ValueError("--starts N (N >= 1) re-evaluates a behaviour on N drawn starts per seed; not with --evolve")
     if a.evolve and a.what in TASKS:
         task, spec, genome = get_task(a.what), ControllerSpec(), None
     else:
@@ -563,13 +605,14 @@ def cmd_ablate(a) -> int:
     else:
         bar = tqdm(total=n_cells * a.seeds, desc=f"ablate {task.name}", unit="cell", file=sys.stderr)
         with stdout_to_stderr():
-            rows = A.ablate_behaviour(task, spec, genome, grid, a.seeds, progress=bar.update)
+            rows = A.ablate_behaviour(task, spec, genome, grid, a.seeds, progress=bar.update, starts=a.starts)
     bar.close()
     res = A.write_outputs(a.out, task, grid, rows, "evolved afresh" if a.evolve else "re-evaluated", a.what)
     m = res["metric"]
     for s in res["summary"]:
-        print(f"{s['cell']:<40} success {s['success']:.2f} ± {s['success_ci95']:.2f}   {m} {s[m]:.3g} ± "
-              f"{s[m + '_ci95']:.2g}")
+        lo, hi = s["success_ci"]
+        print(f"{s['cell']:<40} success {s['success']:.2f} (95% CI {lo:.2f}-{hi:.2f}, n {s['n']})   {m} {s[m]:.3g} "
+              f"± {s[m + '_ci95']:.2g}")
     print(f"wrote {os.path.join(a.out, 'ablation.csv')}, ablation.md and ablation.png")
     return 0
 
@@ -628,6 +671,18 @@ COMMANDS = {"backends": cmd_backends, "demo": cmd_demo, "eval": cmd_eval, "repla
             "arbiter": cmd_arbiter, "tune": cmd_tune, "compile": cmd_compile}
 
 
+def _measure_options(p) -> None:
+    p.add_argument("--starts", type=int, metavar="N",
+                   help="N starts drawn from the task's distribution, in one batch: the success rate with its "
+                        "Wilson 95%% interval and every start's outcome")
+    p.add_argument("--seed", type=int, default=0, help="with --starts: which draw (the held-out stream)")
+    p.add_argument("--physics", default="nominal", choices=["nominal", "refined"],
+                   help="refined: half the timestep and twice the solver iterations")
+    p.add_argument("--vary", action="append", metavar="NAME=X",
+                   help="with --starts: widen (X > 1), narrow or switch off (0) a physical variation: friction, "
+                        "mass, motor, density, push, or all (repeatable, or comma-separated)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="dogevo", description="Neuro-evolution of simulated dogs on the tiphys engine.")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
@@ -684,6 +739,7 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--repeats", type=int, default=1,
                     help="run each condition N times, the start jitter drawn again each time (robustness)")
     ev.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
+    _measure_options(ev)
     rp = sub.add_parser("replay", help=cmd_replay.__doc__)
     rp.add_argument("what", help="a run directory (with best.npz) or a shipped behaviour's name")
     rp.add_argument("--video", help="FILE.mp4")
@@ -701,6 +757,7 @@ def build_parser() -> argparse.ArgumentParser:
     cp.add_argument("--video", help="FILE.mp4: every condition, one tile each")
     cp.add_argument("--figures", help="DIR: top view of every condition's path and its tilt (eq. 9) over time")
     cp.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
+    _measure_options(cp)
     ar = sub.add_parser("arbiter", help=cmd_arbiter.__doc__)
     ar.add_argument("what", help="land, water (shipped) or FILE.toml, with [[train]] conditions")
     ar.add_argument("--population", type=int, default=16)
@@ -741,6 +798,8 @@ def build_parser() -> argparse.ArgumentParser:
     ab.add_argument("what", help="a behaviour (run directory or shipped name); with --evolve also a task name")
     ab.add_argument("--grid", action="append", default=[], help="NAME=V1,V2,... (repeatable); see docs/ablations.md")
     ab.add_argument("--seeds", type=int, default=1, help="K seeds per cell")
+    ab.add_argument("--starts", type=int, default=0,
+                    help="N starts drawn from the task's distribution per seed (default: its evaluation conditions)")
     ab.add_argument("--evolve", action="store_true", help="evolve afresh under each variant")
     ab.add_argument("--population", type=int, default=32)
     ab.add_argument("--generations", type=int, default=10)

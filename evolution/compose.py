@@ -72,14 +72,16 @@ from .compose_kernels import (
 )
 from .evaluate import Evaluator, outcome, pad_batch
 from .kernels import A_FIT
-from .tasks import CRITERIA, HEAD_PENALTY, Condition, Task
+from .starts import Lights, Physics, StartDistribution
+from .tasks import CRITERIA, HEAD_PENALTY, PLACED, Condition, Task
 
 QUANTITIES = {"upright": 0, "height": 1, "bearing": 2, "abs_bearing": 3, "distance": 4, "water": 5, "time": 6,
               "spin": 7}
 SHIPPED = os.path.join(os.path.dirname(__file__), "compositions")
 _CLAUSE = re.compile(r"^\s*([a-z_]+)\s*([<>])\s*(-?\d+(?:\.\d*)?(?:[eE]-?\d+)?)\s*$")
 _KEYS = {"name", "env", "posture", "duration_s", "default", "dwell_s", "blend_s", "criteria", "behaviours", "rule",
-         "condition", "summary", "train", "arbiter", "tuned", "stood_bonus"}
+         "condition", "summary", "train", "arbiter", "tuned", "stood_bonus", "starts"}
+_STARTS_KEYS = {"light": str, "light_distance": list, "light_bearing": list, "light_speed": list, "jitter_deg": float}
 _CONDITION_KEYS = {"yaw_deg", "light", "light_velocity", "jitter_deg", "seed"}
 _TUNE_KEYS = {"from": str, "population": int, "generations": int, "seed": int, "sigma0": float,
               "stood_bonus": float, "then": list}
@@ -139,14 +141,18 @@ class Composition:
     arbiter: str = ""  # an evolved arbiter (evolution.arbiter, a best.npz or run directory) instead of the rules
     tuned: tuple = ()  # TuneRecipe per behaviour that was tuned inside this composition
     stood_bonus: float = 0.0  # F2 shaping for tuning and arbiters: subtracted per step stood (0: the report's F2)
+    starts: Lights = PLACED  # where drawn starts put the light ([starts] in the file; evolution.starts)
+    jitter_deg: float = 3.0  # drawn starts' joint jitter
 
     def task(self, gait: str = "walk") -> Task:
         """The task this composition is evaluated as (F2 on land; in water F3 with the water tasks'
         head-under-water penalty, as its behaviours were evolved), its CPG in ``gait``."""
         water = self.env == "water"
+        dist = StartDistribution((self.posture,), self.jitter_deg, self.starts, Physics(push=5.0 if water else 10.0),
+                                 water=water)
         return Task(self.name, self.summary, self.env, "F3" if water else "F2", self.duration_s,
                     train=self.conditions, evaluate=self.conditions, criteria=dict(self.criteria), gait=gait,
-                    f3_head_penalty=HEAD_PENALTY if water else 0.0)
+                    f3_head_penalty=HEAD_PENALTY if water else 0.0, starts=dist)
 
 
 class CompositionError(ValueError):
@@ -295,10 +301,36 @@ def load_composition(what: str) -> Composition:
             then.append(TuneStage(**checked(st, _STAGE_KEYS, f"[tuned.{name}] then[{k}]")))
         opts.pop("from")
         tuned.append(TuneRecipe(name, _near(base, r["from"]), then=tuple(then), **opts))
+    lights, jitter = _starts_table(path, d.get("starts", {}))
     return Composition(str(d.get("name", os.path.basename(path)[:-5])), env, posture, float(need("duration_s", float)),
                        default, tuple(behaviours), tuple(rules), conds, dict(criteria),
                        float(d.get("dwell_s", 0.5)), float(d.get("blend_s", 0.3)), str(d.get("summary", "")),
-                       train, str(arbiter), tuple(tuned), float(stood_bonus))
+                       train, str(arbiter), tuple(tuned), float(stood_bonus), lights, jitter)
+
+
+def _starts_table(path, t) -> tuple:
+    """The [starts] table: (starts.Lights, jitter_deg). Keys: light = "far" | "placed" | "moving",
+    light_distance = [lo, hi] (m), light_bearing = [lo, hi] (deg, positive left), light_speed =
+    [lo, hi] (m/s, moving lights), jitter_deg."""
+    if not isinstance(t, dict):
+        raise CompositionError(f"{path}: [starts] must be a table")
+    for k, v in t.items():
+        kind = _STARTS_KEYS.get(k)
+        if kind is None:
+            raise CompositionError(f"{path}: [starts] {k}: known keys {', '.join(_STARTS_KEYS)}")
+        ok = isinstance(v, (int, float)) and not isinstance(v, bool) if kind is float else isinstance(v, kind)
+        if kind is list:
+            ok = ok and len(v) == 2 and all(isinstance(x, (int, float)) for x in v) and v[0] <= v[1]
+        if not ok:
+            raise CompositionError(f"{path}: [starts] {k} = {v!r}: expected "
+                                   + {str: "far, placed or moving", list: "[low, high]", float: "a number"}[kind])
+    kind = t.get("light", PLACED.kind)
+    if kind not in ("far", "placed", "moving"):
+        raise CompositionError(f"{path}: [starts] light = {kind!r}: far, placed or moving")
+    lights = Lights(kind, tuple(map(float, t.get("light_distance", PLACED.distance))),
+                    tuple(map(float, t.get("light_bearing", PLACED.bearing))),
+                    tuple(map(float, t.get("light_speed", PLACED.speed))))
+    return lights, float(t.get("jitter_deg", 3.0))
 
 
 class Composer:
@@ -310,7 +342,8 @@ class Composer:
     evolved one) or the name of one of its behaviours (that behaviour's genome differs per candidate,
     the others stay as shipped: the behaviour is tuned to the states the sequence hands it)."""
 
-    def __init__(self, comp: Composition, conditions=None, candidates: int = 1, evolving: str = ""):
+    def __init__(self, comp: Composition, conditions=None, candidates: int = 1, evolving: str = "",
+                 worlds_options: dict | None = None):
         self.comp = comp
         loaded = [load_behaviour(src) for _, src in comp.behaviours]
         specs = {s.hidden for _, s, _ in loaded}
@@ -333,7 +366,7 @@ class Composer:
                                    f"{', '.join(self.names)})")
         self.evolving = evolving
         self.ev = Evaluator(self.task, self.candidates, self.spec, conditions=self.conditions,
-                            f2_stood_bonus=comp.stood_bonus)
+                            f2_stood_bonus=comp.stood_bonus, worlds_options=worlds_options)
         W = self.ev.worlds.n_worlds
         real = self.ev.worlds._a["genome"].dtype
         self.genomes = np.array([g for _, _, g in loaded])  # (n_behaviours, genome_length) as loaded

@@ -47,12 +47,23 @@ class EvolveConfig:
     f1_calm_spin: float = 0.0
     # F3 shaping: added per step with the head under water (0 = the report's F3); unset = the task's
     f3_head_penalty: float | None = None
+    # training starts: 0 = the task's named training conditions; N = N starts drawn afresh every
+    # generation from the task's distribution (train stream, keyed by seed and generation), the same
+    # for every individual of the generation (evolution.starts)
+    train_starts: int = 0
+    # selection: 0 = the best fitness seen; N = at the end, the best of each of the last
+    # ``candidates`` generations (and the best seen) run on N validation starts, the most
+    # successful (then the fittest there) is best.npz
+    validation_starts: int = 0
+    candidates: int = 8
 
     def __post_init__(self):
         if self.population < 4 or self.generations < 1:
             raise ConfigError("population must be at least 4 and generations at least 1")
         if self.bound <= 0 or self.sigma0 <= 0:
             raise ConfigError("bound and sigma0 must be positive")
+        if self.train_starts < 0 or self.validation_starts < 0 or self.candidates < 1:
+            raise ConfigError("train_starts and validation_starts must be >= 0 and candidates >= 1")
         if self.arch is not None and self.arch not in ARCHS:
             raise ConfigError(f"arch must be one of {', '.join(ARCHS)}, not {self.arch!r}")
 
@@ -61,7 +72,9 @@ class EvolveConfig:
         for k, v in asdict(self).items():
             if v is None:
                 continue
-            if isinstance(v, str):
+            if isinstance(v, bool):
+                lines.append(f"{k} = {'true' if v else 'false'}")
+            elif isinstance(v, str):
                 lines.append(f'{k} = "{v}"')
             elif isinstance(v, (tuple, list)):
                 lines.append(f"{k} = [{', '.join(str(x) for x in v)}]")
@@ -104,3 +117,28 @@ def load_config(path: str | None, **overrides) -> EvolveConfig:
         if cfg.f3_head_penalty is None:
             cfg = replace(cfg, f3_head_penalty=task.f3_head_penalty)
     return cfg
+
+
+def resume_config(out: str, path: str | None = None, **overrides) -> EvolveConfig:
+    """The configuration a resumed run continues with: its own ``out/config.toml``; options given
+    again (a TOML file's keys, then the non-None ``overrides``) must agree with it, except
+    ``generations``, which may extend the run. A contradiction is a ConfigError naming both values."""
+    import os
+
+    saved_path = os.path.join(out, "config.toml")
+    if not os.path.exists(saved_path):
+        raise ConfigError(f"{saved_path}: not found (nothing to resume in {out})")
+    saved = load_config(saved_path)
+    given = {}
+    if path:
+        asked = load_config(path)
+        with open(path, "rb") as f:
+            given.update({k: getattr(asked, k) for k in tomllib.load(f)})
+    given.update({k: v for k, v in overrides.items() if v is not None})
+    if "hidden" in given:
+        given["hidden"] = tuple(int(h) for h in given["hidden"])
+    for k, v in given.items():
+        if k != "generations" and v != getattr(saved, k):
+            raise ConfigError(f"{saved_path} has {k} = {getattr(saved, k)!r}; resuming with {k} = {v!r} contradicts "
+                              f"it (leave the option out to continue the run as configured)")
+    return replace(saved, generations=int(given.get("generations", saved.generations)))

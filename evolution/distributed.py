@@ -41,9 +41,9 @@ class _Worker:
         tiphys.init(cfg.arch, threads=threads)
         self.evaluator = build_evaluator(cfg, chunk)
 
-    def evaluate(self, genomes):
+    def evaluate(self, genomes, generation=None):
         before = self.evaluator.steps_done
-        fit = self.evaluator.evaluate(genomes)
+        fit = self.evaluator.evaluate(genomes, generation)
         return fit, self.evaluator.steps_done - before
 
     def ping(self):
@@ -91,8 +91,9 @@ class RayEvaluator:
     def _new_actor(self):
         return self._actor_cls.remote(self.cfg_fields, self.chunk, self.threads)
 
-    def evaluate(self, genomes) -> np.ndarray:
-        """(n,) fitness in the minimisation form, as Evaluator.evaluate, computed chunk by chunk."""
+    def evaluate(self, genomes, generation: int | None = None) -> np.ndarray:
+        """(n,) fitness in the minimisation form, as Evaluator.evaluate (each actor draws the same
+        training starts for ``generation``), computed chunk by chunk."""
         ray = self.ray
         G = np.asarray(genomes, float)
         chunks = [G[i: i + self.chunk] for i in range(0, len(G), self.chunk)]
@@ -104,7 +105,7 @@ class RayEvaluator:
         while todo or running:
             while todo and free:
                 k, w = todo.pop(0), free.pop(0)
-                running[self.actors[w].evaluate.remote(chunks[k])] = (k, w)
+                running[self.actors[w].evaluate.remote(chunks[k], generation)] = (k, w)
             done, _ = ray.wait(list(running), num_returns=1)
             ref = done[0]
             k, w = running.pop(ref)

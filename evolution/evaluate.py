@@ -35,6 +35,7 @@ from .kernels import (
     KIND_F3,
     kernel_accumulate,
 )
+from .starts import draw
 from .tasks import Task, get_task, world_light
 
 KINDS = {"F1": KIND_F1, "F2": KIND_F2, "F3": KIND_F3}
@@ -60,8 +61,8 @@ class Evaluator:
         self.f2_stood_bonus = float(f2_stood_bonus)
         self.f1_calm_spin = float(f1_calm_spin)
         self.task = task
-        self.conds = {"train": task.train, "evaluate": task.evaluate}.get(conditions, conditions)
-        self.n_cond = len(self.conds)
+        conds = {"train": task.train, "evaluate": task.evaluate}.get(conditions, conditions)
+        self.n_cond = len(conds)
         self.max_individuals = int(max_individuals)
         W = self.max_individuals * self.n_cond
         self.water = tiphys.Water() if task.env == "water" else None
@@ -75,22 +76,56 @@ class Evaluator:
         self._np = np.float32 if real == ti.f32 else np.float64
         self.acc = hostmem.new(real, (W, A_N))
         self._accumulate = None  # the fitness kernel bound to its arrays, at the first run
-        lights = np.array([world_light(c.light, c.yaw_deg) for c in self.conds])
-        self.worlds.set_lights(np.tile(lights, (self.max_individuals, 1)))
-        self.yaw = np.tile([c.yaw_deg for c in self.conds], self.max_individuals)
-        # one start posture per condition; a training set may mix them (stand-up also trains from
-        # standing, so that keeping balance is selected for, see tasks.py)
-        self.postures = [c.posture for c in self.conds] * self.max_individuals
-        # a fall counts only after standing (acc's stood time) for F1 and for any start not standing
-        self.fall_after_stand = int(task.fitness == "F1" or any(c.posture != "stand" for c in self.conds))
         self.head = self.worlds.model.body("head")
         m = self.worlds.model
         g = m.geom_names.index("head")
         if m.geom_body[g] != self.head or np.any(m.geom_pos[g] != 0) or np.any(m.geom_quat[g] != [1, 0, 0, 0]):
             raise ValueError("the dog's head ellipsoid must be centred on the head body (afloat test)")
         self.head_axes = tuple(float(x) for x in m.geom_size[g])
-        self.jitter = np.tile(_jitter(self.worlds.model, self.conds), (self.max_individuals, 1))
+        self._physical = False  # whether the worlds' physics was last set away from the model's own
+        self.redraw_seed = None  # set (to the run's seed) for a fresh draw of training starts per generation
+        self.set_conditions(conds)
         self.steps_done = 0
+
+    def set_conditions(self, conds) -> None:
+        """Refill every world's start (posture, heading, light, jitter, physics) from ``conds``, as
+        many as the evaluator was built for (a fresh draw of starts each generation)."""
+        conds = tuple(conds)
+        if len(conds) != self.n_cond:
+            raise ValueError(f"set_conditions: {len(conds)} conditions for an evaluator built for {self.n_cond}")
+        self.conds = conds
+        lights = np.array([world_light(c.light, c.yaw_deg) for c in conds])
+        self.worlds.set_lights(np.tile(lights, (self.max_individuals, 1)))
+        self.yaw = np.tile([c.yaw_deg for c in conds], self.max_individuals)
+        # one start posture per condition; a training set may mix them (stand-up also trains from
+        # standing, so that keeping balance is selected for, see tasks.py)
+        self.postures = [c.posture for c in conds] * self.max_individuals
+        # a fall counts only after standing (acc's stood time) for F1 and for any start not standing
+        self.fall_after_stand = int(self.task.fitness == "F1" or any(c.posture != "stand" for c in conds))
+        self.jitter = np.tile(_jitter(self.worlds.model, conds), (self.max_individuals, 1))
+        self.physics = {k: np.tile([float(getattr(c, k)) for c in conds], self.max_individuals)
+                        for k in ("friction", "mass_scale", "motor_strength", "water_density")}
+        if self.water is not None:
+            self.physics["water_density"] = np.where(self.physics["water_density"] > 0,
+                                                     self.physics["water_density"], self.water.density)
+        self._pushes = _pushes(conds, self.max_individuals, self.task.control_dt, self.n_control,
+                               self.worlds.model.nbody, self.worlds.model.body("torso_front"))
+
+    def apply_physics(self, scale: dict | None = None) -> None:
+        """Give every world its start's physics (ground friction, masses, servo strength, water
+        density), each multiplied by ``scale[name]`` (per world) where given (ablations); the
+        model's own physics where every start has it and nothing is scaled."""
+        ph = {k: v * np.asarray((scale or {}).get(k, 1.0)) for k, v in self.physics.items()}
+        varied = any(c.physical() for c in self.conds) or bool(scale)
+        if not varied and not self._physical:
+            return
+        sim, m = self.worlds.sim, self.worlds.model
+        ms = ph["motor_strength"]
+        sim.set_world_params(friction=ph["friction"], mass_scale=ph["mass_scale"],
+                             actuator_kp=ms[:, None] * m.act_kp[None], actuator_force_scale=ms)
+        if self.water is not None:
+            sim.set_fluid_params(density=ph["water_density"])
+        self._physical = varied
 
     def run(self, genomes, on_step=None, hooks=None) -> np.ndarray:
         """Simulate one episode for up to max_individuals genomes; returns the acc rows (W, A_N).
@@ -108,6 +143,7 @@ class Evaluator:
         if np.any(self.jitter):
             self.worlds.sim.set_qpos(self.worlds.sim.qpos() + self.jitter)
         self.start_q = self.worlds.sim.qpos()
+        self.apply_physics()
         a = np.zeros((len(pad) * self.n_cond, A_N))
         a[:, A_STOOD_T] = -1.0
         a[:, A_MIN_D] = 1e9
@@ -129,6 +165,10 @@ class Evaluator:
             scalars[2] = self.worlds.time  # the time at the start of the period, when the sensors were read
             if hooks is not None:
                 hooks.before(self)
+            if self._pushes is not None:
+                k = int(round(scalars[2] / self.task.control_dt))
+                if k in self._pushes:
+                    self.worlds.sim.set_xfrc_applied(self._pushes[k])
             self.worlds.control_step(None if hooks is None else hooks.after_control)
             self._accumulate(*scalars)
             if on_step is not None:
@@ -136,8 +176,12 @@ class Evaluator:
         self.steps_done += self.n_control * self.worlds.physics_per_control * self.worlds.n_worlds
         return hostmem.to_numpy(self.acc).astype(float)[: n * self.n_cond]
 
-    def evaluate(self, genomes) -> np.ndarray:
-        """Fitness (minimisation form) per genome: the mean over conditions; NaN if a world diverged."""
+    def evaluate(self, genomes, generation: int | None = None) -> np.ndarray:
+        """Fitness (minimisation form) per genome: the mean over conditions; NaN if a world diverged.
+        With ``generation`` and ``redraw_seed`` set (train_starts), the conditions are that
+        generation's fresh draw of the training stream first."""
+        if generation is not None and self.redraw_seed is not None:
+            self.set_conditions(draw(self.task, self.n_cond, self.redraw_seed, "train", generation))
         n = len(genomes)
         acc = self.run(genomes)
         failed = self.worlds.sim.failed()[: n * self.n_cond]
@@ -158,15 +202,25 @@ def pad_batch(G: np.ndarray, n: int) -> np.ndarray:
     return np.concatenate([G, np.repeat(G[:1], n - len(G), axis=0)]) if len(G) < n else G
 
 
+def run_task(cfg: EvolveConfig) -> Task:
+    """The task an evolution with ``cfg`` runs (its episode length overridden by ``episode_s``)."""
+    task = get_task(cfg.task)
+    return task if cfg.episode_s is None else replace(task, duration_s=float(cfg.episode_s))
+
+
 def build_evaluator(cfg: EvolveConfig, n_individuals: int, conditions="train"):
     """The Evaluator an evolution with ``cfg`` uses, for ``n_individuals`` genomes per batch."""
-    task = get_task(cfg.task)
-    if cfg.episode_s is not None:
-        task = replace(task, duration_s=float(cfg.episode_s))
-    return Evaluator(task, n_individuals, ControllerSpec(hidden=cfg.hidden), conditions=conditions,
-                     f1_tilt_weight=cfg.f1_tilt_weight, f3_head_penalty=cfg.f3_head_penalty,
-                     f1_stood_bonus=cfg.f1_stood_bonus, f1_stood_ramp=cfg.f1_stood_ramp,
-                     f1_calm_spin=cfg.f1_calm_spin)
+    task = run_task(cfg)
+    drawn = isinstance(conditions, str) and conditions == "train" and cfg.train_starts > 0
+    if drawn:
+        conditions = draw(task, cfg.train_starts, cfg.seed, "train", generation=0)
+    ev = Evaluator(task, n_individuals, ControllerSpec(hidden=cfg.hidden), conditions=conditions,
+                   f1_tilt_weight=cfg.f1_tilt_weight, f3_head_penalty=cfg.f3_head_penalty,
+                   f1_stood_bonus=cfg.f1_stood_bonus, f1_stood_ramp=cfg.f1_stood_ramp,
+                   f1_calm_spin=cfg.f1_calm_spin)
+    if drawn:
+        ev.redraw_seed = cfg.seed
+    return ev
 
 
 def _jitter(model, conds) -> np.ndarray:
@@ -184,6 +238,30 @@ def _jitter(model, conds) -> np.ndarray:
             lo, hi = model.jnt_range[hinges, 0] + 0.0175, model.jnt_range[hinges, 1] - 0.0175
             q = key[c.posture][adr]
             out[k, adr] = np.clip(q + d, np.minimum(lo, q), np.maximum(hi, q)) - q
+        if c.nudge_rad > 0:
+            out[k, adr] += c.nudge_rad * np.random.default_rng(c.nudge_seed).choice([-1.0, 1.0], len(hinges))
+    return out
+
+
+def _pushes(conds, repeat: int, control_dt: float, n_control: int, nbody: int, body: int):
+    """{control period: (W, nbody, 6) applied forces} at every period where some world's push
+    starts or ends (the force holds in between), or None when no start is pushed."""
+    if not any(c.push for c in conds):
+        return None
+    events = {}
+    for j, c in enumerate(conds):
+        if c.push:
+            t0, dur, fx, fy = c.push
+            k0 = int(round(t0 / control_dt))
+            k1 = k0 + max(1, int(round(dur / control_dt)))
+            events.setdefault(k0, []).append((j, (fx, fy)))
+            events.setdefault(k1, []).append((j, (0.0, 0.0)))
+    out, now = {}, np.zeros((len(conds), nbody, 6))
+    for k in sorted(events):
+        for j, (fx, fy) in events[k]:
+            now[j, body, 0:2] = fx, fy
+        if k < n_control:
+            out[k] = np.tile(now, (repeat, 1, 1))
     return out
 
 

@@ -125,7 +125,8 @@ def _in_part(task: str, part) -> bool:
 def _compositions(part) -> list:
     from .compose import load_composition
 
-    return [n for n in ("land", "water") if part is None or load_composition(n).env == part]
+    # land-to-light first: land runs the balance tuned inside it
+    return [n for n in ("land-to-light", "land", "water") if part is None or load_composition(n).env == part]
 
 
 def plan(out: str, quick: bool = False, seed: int = 0, arch: str | None = None, part=None) -> list:
@@ -247,11 +248,14 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str | None = N
                      "dog_steps_per_s": s["dog_steps_per_s"], "video": os.path.relpath(video, out),
                      "figures": [os.path.relpath(p, out) for p in written if p.endswith(".png")]})
     comps, tuning_s = [], 0.0
+    tuned_files = {}  # a shipped file tuned inside an earlier composition -> the genome this run tuned
     for name in _compositions(part):
         comp = load_composition(name)
         recipes = {r.behaviour: r for r in comp.tuned}
-        comp = replace(comp, behaviours=tuple((b, os.path.join(runs, recipes[b].start if b in recipes else src))
+        comp = replace(comp, behaviours=tuple((b, os.path.join(runs, recipes[b].start if b in recipes else
+                                                               tuned_files.get(src, src)))
                                               for b, src in comp.behaviours))
+        shipped = dict(load_composition(name).behaviours)
         if quick:
             comp = replace(comp, duration_s=2 * QUICK["episode_s"])
         for r in comp.tuned:  # tuned inside the composition, from the ones just evolved (mapped above)
@@ -266,6 +270,7 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str | None = N
             tuning_s += _tuning_wall(d)
             comp = replace(comp, behaviours=tuple((b, os.path.join(d, "best.npz") if b == r.behaviour else src)
                                                   for b, src in comp.behaviours))
+            tuned_files[shipped[r.behaviour]] = os.path.join(d, "best.npz")
         if part is not None:
             continue
         log(f"composition {name}: {' + '.join(b for b, _ in comp.behaviours)}")

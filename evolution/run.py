@@ -22,7 +22,7 @@ from dog.controller import ControllerSpec, neutral_genome
 from evolution.optim import make_optimizer
 
 from .config import ConfigError, EvolveConfig
-from .evaluate import build_evaluator
+from .evaluate import build_evaluator, run_task
 from .tasks import get_task
 
 
@@ -152,7 +152,9 @@ def evolve(cfg: EvolveConfig, out: str, resume: bool = False, progress=None, ray
     spec = ControllerSpec(hidden=cfg.hidden)
     opt = make_optimizer_for(cfg, spec.genome_length)
     ck, log_path, elapsed0 = open_run(opt, out, resume)
-    _atomic(os.path.join(out, "config.toml"), cfg.to_toml())
+    config_path = os.path.join(out, "config.toml")
+    if not (resume and os.path.exists(config_path)):  # a resume never rewrites the run's own configuration
+        _atomic(config_path, cfg.to_toml())
     batch = max(len(opt.ask()), getattr(opt, "n_children", 0), cfg.population)
     if ray is None:
         evaluator = build_evaluator(cfg, batch)
@@ -160,10 +162,13 @@ def evolve(cfg: EvolveConfig, out: str, resume: bool = False, progress=None, ray
         from .distributed import RayEvaluator
 
         evaluator = RayEvaluator(cfg, batch, **ray)
+    cand = Candidates(os.path.join(out, "candidates.npz"), cfg.candidates, opt.generation)
     t0 = time.perf_counter()
     while opt.generation < cfg.generations:
         X = opt.ask()
-        m = opt.tell(X, evaluator.evaluate(X))
+        f = evaluator.evaluate(X, generation=opt.generation)
+        cand.add(opt.generation + 1, X, f)
+        m = opt.tell(X, f)
         record_generation(opt, m, elapsed0 + time.perf_counter() - t0, ck, log_path)
         save_best(os.path.join(out, "best.npz"), cfg, *opt.best)
         if progress:
@@ -171,11 +176,59 @@ def evolve(cfg: EvolveConfig, out: str, resume: bool = False, progress=None, ray
     wall = elapsed0 + time.perf_counter() - t0
     if ray is not None:
         evaluator.close()
-    final = build_evaluator(cfg, 1, conditions="evaluate")
-    outcomes = final.outcomes(opt.best[0][None])
     summary = {"task": cfg.task, "arch": tiphys.backend.current_arch(), "generations": opt.generation,
-               "evaluations": opt.evaluations,
-               "best_fitness": opt.best[1], "success_rate": float(np.mean([o["success"] for o in outcomes])),
-               "evaluation_conditions": outcomes, "wall_s": round(wall, 2),
-               "dog_steps_per_s": round(evaluator.steps_done / max(time.perf_counter() - t0, 1e-9))}
+               "evaluations": opt.evaluations, "best_fitness": opt.best[1]}
+    best = opt.best[0]
+    if cfg.validation_starts:
+        best, summary["validation"] = select_on_validation(cfg, cand, opt.best)
+        save_best(os.path.join(out, "best.npz"), cfg, best, summary["validation"]["fitness"])
+    final = build_evaluator(cfg, 1, conditions="evaluate")
+    outcomes = final.outcomes(best[None])
+    summary.update(success_rate=float(np.mean([o["success"] for o in outcomes])), evaluation_conditions=outcomes,
+                   wall_s=round(wall, 2),
+                   dog_steps_per_s=round(evaluator.steps_done / max(time.perf_counter() - t0, 1e-9)))
     return finish_run(out, summary)
+
+
+class Candidates:
+    """The best genome of each of the last ``keep`` generations, kept in ``path`` (atomically, after
+    every generation; on resume cut back to the generations the checkpoint holds)."""
+
+    def __init__(self, path: str, keep: int, done: int):
+        self.path, self.keep = path, int(keep)
+        self.rows = []  # (generation, fitness, genome)
+        if done and os.path.exists(path):
+            with np.load(path) as z:
+                self.rows = [(int(g), float(v), x) for g, v, x in zip(z["generation"], z["fitness"], z["genome"])
+                             if g <= done]
+
+    def add(self, generation: int, X, f) -> None:
+        f = np.where(np.isfinite(f), f, np.inf)
+        k = int(np.argmin(f))
+        self.rows = (self.rows + [(int(generation), float(f[k]), np.asarray(X[k], float))])[-self.keep:]
+        tmp = f"{self.path}.tmp{os.getpid()}.npz"
+        np.savez(tmp, generation=np.array([r[0] for r in self.rows]), fitness=np.array([r[1] for r in self.rows]),
+                 genome=np.array([r[2] for r in self.rows]))
+        os.replace(tmp, self.path)
+
+
+def select_on_validation(cfg: EvolveConfig, cand: Candidates, best_seen) -> tuple:
+    """(genome, report): of the kept generation bests and the best seen, the one that succeeds on
+    most of ``cfg.validation_starts`` starts of the validation stream (then the lowest mean fitness
+    there); never the starts results are reported on."""
+    from .starts import draw
+
+    genomes = [best_seen[0]] + [x for _, _, x in cand.rows]
+    labels = ["best seen"] + [f"generation {g}" for g, _, _ in cand.rows]
+    conds = draw(run_task(cfg), cfg.validation_starts, cfg.seed, "validation")
+    ev = build_evaluator(cfg, len(genomes), conditions=conds)
+    out = ev.outcomes(np.array(genomes))
+    n = len(conds)
+    ok = np.array([o["success"] for o in out], float).reshape(len(genomes), n)
+    fit = np.array([o["fitness"] for o in out], float).reshape(len(genomes), n).mean(axis=1)
+    fit = np.where(np.isfinite(fit), fit, np.inf)
+    k = int(np.lexsort((fit, -ok.mean(axis=1)))[0])
+    return np.asarray(genomes[k]), {"starts": n, "chosen": labels[k], "success_rate": float(ok[k].mean()),
+                                    "fitness": float(fit[k]),
+                                    "candidates": [{"what": w, "success_rate": float(r), "fitness": float(v)}
+                                                   for w, r, v in zip(labels, ok.mean(axis=1), fit)]}

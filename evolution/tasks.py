@@ -1,31 +1,19 @@
-"""The report's tasks (SPEC sections 5-6) as a registry: environment, start, lights, episode,
-fitness, training and (disjoint) evaluation conditions, and a measurable outcome per task.
+"""The report's tasks (docs/report.md) as a registry: environment, start, lights, episode, fitness,
+the distribution its starts are drawn from (evolution.starts), named training and (disjoint)
+evaluation conditions for figures and videos, and a measurable outcome per task.
 
 Light positions are relative to the dog's start: metres, x forward, y to the left.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from dog import light
 
-
-@dataclass(frozen=True)
-class Condition:
-    """One start: the posture, the heading (degrees about z), the light (a dog.light row in the
-    dog's start frame) and a perturbation: every leg, torso and neck joint angle of the posture plus
-    a normal deviate of ``jitter_deg`` (standard deviation, degrees) drawn from ``seed``, so that
-    conditions differ by more than round-off (on flat ground the heading alone changes nothing)."""
-
-    posture: str = "stand"
-    yaw_deg: float = 0.0
-    light: tuple = tuple(light.fixed(10.0, 0.0))
-    jitter_deg: float = 0.0
-    seed: int = 0
-
+from .starts import Condition, Lights, Physics, StartDistribution
 
 # Task.success's criteria: key -> what it asks (compositions' TOML criteria are checked against these)
 CRITERIA = {
@@ -53,6 +41,7 @@ class Task:
     criteria: dict = field(default_factory=dict)
     f1_tilt_weight: float = 1.0  # the default of the documented F1 shaping option (fitness.py)
     f3_head_penalty: float = 0.0  # the default of the documented F3 shaping option (fitness.py)
+    starts: StartDistribution = field(default_factory=StartDistribution)  # what drawn starts are (starts.py)
 
     def success(self, m: dict) -> bool:
         """Whether one episode's outcome metrics (see evaluate.outcome) meet this task's criteria."""
@@ -100,6 +89,13 @@ def _placed(starts, seed, posture, jitter=JITTER):
                  for k, (yaw, x, y) in enumerate(starts))
 
 
+# What drawn starts are, per task (evolution.starts; docs/robustness.md gives the ranges): the
+# headings are uniform over the circle and the physics varies on every task
+FAR, PLACED = Lights("far"), Lights("placed", (1.0, 3.0), (-180.0, 180.0))
+LAND_STARTS = StartDistribution(("stand",), JITTER, FAR, Physics())
+WATER_STARTS = StartDistribution(("stand",), JITTER, FAR, Physics(push=5.0), water=True)
+
+
 def _headings(yaws, seed, posture="stand", jitter=JITTER):
     return tuple(Condition(posture, yaw, jitter_deg=jitter, seed=seed + k) for k, yaw in enumerate(yaws))
 
@@ -114,43 +110,56 @@ TASKS = {t.name: t for t in [
          + _placed(((60, 1.5, -1.0), (240, 10.0, 0.0)), 50, "stand", 3.0),
          evaluate=_placed(((45, 1.2, 1.6), (135, -2.0, 0.5), (225, 0.5, -2.5), (315, 10.0, 0.0)), 100, "lie-right",
                           3.0),
-         criteria={"stood_at_end": True}, f1_tilt_weight=100.0),
+         criteria={"stood_at_end": True}, f1_tilt_weight=100.0,
+         starts=StartDistribution(("lie-right",), 3.0, PLACED, Physics())),
+    Task("stand", "standing on four legs and keeping balance when pushed (the report's behaviour 3; F1)",
+         "land", "F1", 8.0,
+         train=_placed(((0, 2.0, 0.0), (120, 0.0, 2.0), (240, -1.5, -1.5)), 60, "stand"),
+         evaluate=_placed(((60, 1.2, 1.6), (180, -2.0, 0.5), (300, 0.5, -2.5)), 160, "stand"),
+         criteria={"stood_at_end": True, "must_stand": True, "min_stood_fraction": 0.9, "no_fall": True},
+         f1_tilt_weight=100.0, starts=StartDistribution(("stand",), JITTER, PLACED, Physics(push=20.0))),
     Task("walk", "four-legged walking forward (F2 with a far light ahead)", "land", "F2", 8.0,
          train=_headings((0, 120, 240), 0),
          evaluate=_headings((60, 180, 300), 100),
-         criteria={"min_forward": 1.0, "max_abs_heading_change": 45.0, "no_fall": True}),
+         criteria={"min_forward": 1.0, "max_abs_heading_change": 45.0, "no_fall": True}, starts=LAND_STARTS),
     Task("walk-to-light", "walk to a light placed ahead, to the side or behind (F2)", "land", "F2", 12.0,
          train=_lights([(1.5, 0.0), (1.0, 1.0), (1.0, -1.0), (-1.5, 0.0)]),
          evaluate=_lights([(1.4, 0.5), (0.0, 1.5), (0.0, -1.5), (-1.4, -0.5)], seed=100),
-         criteria={"max_final_distance": 0.4, "no_fall": True}),
+         criteria={"max_final_distance": 0.4, "no_fall": True}, starts=replace(LAND_STARTS, lights=PLACED)),
     Task("follow-light", "follow a light that moves (F2)", "land", "F2", 15.0,
          train=(Condition("stand", 0.0, tuple(light.line(1.0, 0.0, 0.1, 0.05))),
                 Condition("stand", 0.0, tuple(light.circle(0.0, 0.0, 1.2, 0.15)))),
          evaluate=(Condition("stand", 0.0, tuple(light.line(1.0, 0.0, 0.1, -0.05))),
                    Condition("stand", 0.0, tuple(light.waypoints([(1, 0), (1.5, 1), (0.5, 1.5)], 0.12)))),
-         criteria={"max_mean_distance": 0.8, "no_fall": True}),
+         criteria={"max_mean_distance": 0.8, "no_fall": True},
+         starts=replace(LAND_STARTS, lights=Lights("moving", (0.5, 1.5), (-60.0, 60.0), (0.05, 0.12)))),
     Task("swim", "swim straight, staying afloat (F3 with a far light ahead)", "water", "F3", 10.0,
          train=_headings((0, 90), 0),
          evaluate=_headings((45, 200), 100),
-         criteria={"min_forward": 0.5, "min_afloat": 0.9}, gait="trot", f3_head_penalty=HEAD_PENALTY),
+         criteria={"min_forward": 0.5, "min_afloat": 0.9}, gait="trot", f3_head_penalty=HEAD_PENALTY,
+         starts=WATER_STARTS),
     Task("swim-left", "turn left while swimming (F3 with the light on the left)", "water", "F3", 10.0,
          train=_lights([(0.0, 3.0)]) + _lights([(0.0, 3.0)], 90.0, 1),
          evaluate=_lights([(0.5, 3.0)], 45.0, 100) + _lights([(0.0, 3.0)], 200.0, 101),
-         criteria={"min_heading_change": 45.0, "min_afloat": 0.9}, gait="trot", f3_head_penalty=HEAD_PENALTY),
+         criteria={"min_heading_change": 45.0, "min_afloat": 0.9}, gait="trot", f3_head_penalty=HEAD_PENALTY,
+         starts=replace(WATER_STARTS, lights=Lights("placed", (2.5, 3.5), (60.0, 120.0)))),
     Task("swim-right", "turn right while swimming (F3 with the light on the right)", "water", "F3", 10.0,
          train=_lights([(0.0, -3.0)]) + _lights([(0.0, -3.0)], 90.0, 1),
          evaluate=_lights([(0.5, -3.0)], 45.0, 100) + _lights([(0.0, -3.0)], 200.0, 101),
-         criteria={"min_heading_change": -45.0, "min_afloat": 0.9}, gait="trot", f3_head_penalty=HEAD_PENALTY),
+         criteria={"min_heading_change": -45.0, "min_afloat": 0.9}, gait="trot", f3_head_penalty=HEAD_PENALTY,
+         starts=replace(WATER_STARTS, lights=Lights("placed", (2.5, 3.5), (-120.0, -60.0)))),
     Task("swim-to-light", "swim to a light (F3, alpha 30, beta 15, gamma 15)", "water", "F3", 15.0,
          train=_lights([(1.5, 0.0), (1.0, 1.0), (1.0, -1.0), (0.0, 1.5), (0.0, -1.5)]),
          evaluate=_lights([(1.4, 0.5), (0.4, 1.4), (0.4, -1.4)], seed=100),
-         criteria={"max_final_distance": 0.5, "min_afloat": 0.9}, gait="trot", f3_head_penalty=HEAD_PENALTY),
+         criteria={"max_final_distance": 0.5, "min_afloat": 0.9}, gait="trot", f3_head_penalty=HEAD_PENALTY,
+         starts=replace(WATER_STARTS, lights=PLACED)),
     Task("swim-follow-light", "follow a moving light while swimming (F3)", "water", "F3", 20.0,
          train=(Condition("stand", 0.0, tuple(light.line(1.0, 0.0, 0.08, 0.04))),
                 Condition("stand", 0.0, tuple(light.line(1.0, 0.0, 0.08, -0.04)), JITTER, 1)),
          evaluate=(Condition("stand", 30.0, tuple(light.line(1.0, 0.3, 0.085, -0.02)), JITTER, 100),
                    Condition("stand", 200.0, tuple(light.line(1.2, -0.2, 0.07, 0.05)), JITTER, 101)),
-         criteria={"max_mean_distance": 0.9, "min_afloat": 0.9}, gait="trot", f3_head_penalty=HEAD_PENALTY),
+         criteria={"max_mean_distance": 0.9, "min_afloat": 0.9}, gait="trot", f3_head_penalty=HEAD_PENALTY,
+         starts=replace(WATER_STARTS, lights=Lights("moving", (0.8, 1.5), (-45.0, 45.0), (0.04, 0.09)))),
 ]}
 
 

@@ -122,7 +122,13 @@ class Renderer:
 
 
 def open_writer(path: str, fps: float, size):
-    """A cv2.VideoWriter for ``path``: MPEG-4 Part 2, else H.264, else MJPG AVI."""
+    """A cv2.VideoWriter for ``path``: MPEG-4 Part 2, else H.264, else MJPG AVI. A missing or
+    read-only folder is an OSError that names it (OpenCV itself would only fail to open)."""
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise OSError(f"{path}: no such directory {folder}")
+    if not os.access(folder, os.W_OK):
+        raise OSError(f"{path}: the directory {folder} is not writable")
     for fourcc in ("mp4v", "avc1"):
         w = cv2.VideoWriter(path, cv2.VideoWriter_fourcc(*fourcc), fps, size)
         if w.isOpened():

@@ -72,3 +72,23 @@ def test_evolve_mode_writes_csv_md_and_figure(tmp_path):
         assert len(list(csv.DictReader(f))) == len(rows)
     md = (tmp_path / "ablation.md").read_text()
     assert "motor_strength=0.5" in md and "±" in md and (tmp_path / "ablation.png").stat().st_size > 1000
+
+
+def test_drawn_starts_are_shared_by_every_cell_and_success_has_a_wilson_interval():
+    """With --starts 3 every cell runs the same three drawn starts (the identity cell reproduces
+    the plain evaluation of those starts exactly), and the summary's success interval is the
+    Wilson interval of the cell's successes."""
+    from evolution.measure import measure_behaviour
+    from evolution.starts import wilson
+
+    task, spec = get_task("walk"), ControllerSpec(hidden=(4,))
+    genome = neutral_genome(spec)
+    grid = A.parse_grid(["motor_strength=1,0.5"])
+    rows = A.ablate_behaviour(task, spec, genome, grid, seeds=1, starts=3)
+    assert len(rows) == 6
+    plain = measure_behaviour((task, spec, genome), 3, seed=0)
+    same = [r for r in rows if r["motor_strength"] == 1.0]
+    assert [r["final_distance"] for r in same] == [o["final_distance"] for o in plain["outcomes"]]
+    for s in A.summarise(rows, grid, "forward"):
+        k = sum(r["success"] for r in rows if r["motor_strength"] == s["motor_strength"])
+        assert s["success_ci"] == list(wilson(k, 3))

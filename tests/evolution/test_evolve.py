@@ -4,6 +4,7 @@ import json
 import os
 import subprocess
 import sys
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -176,3 +177,104 @@ def test_a_run_can_start_from_another_behaviour(tmp_path):
         start_genome(EvolveConfig(**{**TINY, "hidden": (8,), "init": str(tmp_path / "r")}), 0)
     with pytest.raises(ValueError, match="neither a run directory"):
         start_genome(EvolveConfig(**{**TINY, "init": str(tmp_path / "nothing")}), 0)
+
+
+def test_eval_and_compose_on_drawn_starts_give_a_rate_with_its_interval(capsys):
+    """`dogevo eval NAME --starts 4 --json` and `dogevo compose NAME --starts 2 --json` print one JSON
+    object: the success rate of the drawn starts (equal to the share of their outcomes that
+    succeeded), its Wilson interval around it, and each start with its outcome; the same --seed
+    gives the same starts, another seed others; --starts 0 is a one-line error, exit 2."""
+    from evolution.cli import main
+
+    def run(*args):
+        code = main(list(args))
+        out = capsys.readouterr()
+        return code, out
+
+    code, out = run("eval", "walk", "--starts", "4", "--json")
+    assert code == 0, out.err
+    d = json.loads(out.out)
+    assert d["starts"] == 4 and len(d["outcomes"]) == 4
+    assert d["success_rate"] == np.mean([o["success"] for o in d["outcomes"]])
+    assert d["success_ci"][0] <= d["success_rate"] <= d["success_ci"][1]
+    again = json.loads(run("eval", "walk", "--starts", "4", "--json")[1].out)
+    other = json.loads(run("eval", "walk", "--starts", "4", "--seed", "5", "--json")[1].out)
+    assert again == d and other["outcomes"][0]["start"] != d["outcomes"][0]["start"]
+    code, out = run("compose", "water", "--starts", "2", "--json")
+    c = json.loads(out.out)
+    assert code == 0 and c["starts"] == 2 and all(o["behaviours"] for o in c["outcomes"])
+    code, out = run("eval", "walk", "--starts", "0")
+    assert code == 2 and "--starts must be at least 1" in out.err and out.err.count("\n") == 1
+
+
+def test_drawn_training_starts_and_validation_selection_resume_exactly(tmp_path):
+    """With train_starts = 2 every generation trains on its own fresh draw (the fitness of the same
+    genome differs between generations' draws), the same seed gives the same log, and with
+    validation_starts = 3 best.npz is the candidate that does best on validation starts, which the
+    summary names; a run stopped after generation 2 and resumed ends with the same log and best."""
+    from evolution.evaluate import build_evaluator
+
+    cfg = EvolveConfig(**{**TINY, "train_starts": 2, "validation_starts": 3, "candidates": 2})
+    ev = build_evaluator(cfg, 1)
+    g = np.zeros((1, ev.spec.genome_length))
+    assert ev.evaluate(g, generation=0) != ev.evaluate(g, generation=1)
+    assert ev.evaluate(g, generation=0) == ev.evaluate(g, generation=0)
+    s = evolve(cfg, str(tmp_path / "a"))
+    val = s["validation"]
+    assert val["starts"] == 3 and val["chosen"] in [c["what"] for c in val["candidates"]]
+    assert len(val["candidates"]) == 3  # the best seen and the last two generations' bests
+    chosen = next(c for c in val["candidates"] if c["what"] == val["chosen"])
+    assert chosen["success_rate"] == max(c["success_rate"] for c in val["candidates"])
+    evolve(replace(cfg, generations=2), str(tmp_path / "b"))
+    evolve(cfg, str(tmp_path / "b"), resume=True)
+    assert _log(tmp_path / "a" / "log.jsonl") == _log(tmp_path / "b" / "log.jsonl")
+    a, b = np.load(tmp_path / "a" / "best.npz"), np.load(tmp_path / "b" / "best.npz")
+    assert np.array_equal(a["genome"], b["genome"])
+
+
+def test_resume_continues_the_run_as_configured(tmp_path, capsys):
+    """`--resume` without repeating the options continues the run as its config.toml says (here
+    population 6, hidden 4), `--generations` extends it, config.toml is never rewritten, and an
+    option that contradicts the saved run is a one-line error naming both values, exit 2."""
+    from evolution.cli import main
+
+    conf = tmp_path / "tiny.toml"
+    conf.write_text("hidden = [4]\nepisode_s = 0.1\n")
+    d = str(tmp_path / "r")
+    assert main(["evolve", "stand-up", "--population", "6", "--generations", "1", "--config", str(conf),
+                 "--out", d]) == 0
+    saved = (tmp_path / "r" / "config.toml").read_bytes()
+    assert main(["evolve", "stand-up", "--generations", "2", "--out", d, "--resume"]) == 0
+    assert len(_log(tmp_path / "r" / "log.jsonl")) == 2
+    assert (tmp_path / "r" / "config.toml").read_bytes() == saved
+    capsys.readouterr()
+    assert main(["evolve", "stand-up", "--population", "8", "--generations", "3", "--out", d, "--resume"]) == 2
+    err = capsys.readouterr().err
+    assert "population = 6" in err and "population = 8" in err and err.count("\n") == 1
+    assert (tmp_path / "r" / "config.toml").read_bytes() == saved
+
+
+def test_a_nan_or_misfit_genome_is_named_in_one_line(tmp_path, capsys):
+    """A behaviour file whose genome holds NaN is refused as such, and one of the wrong length as
+    not fitting its controller (with both lengths): one line naming the file, exit 2."""
+    from evolution.behaviours import behaviour_path
+    from evolution.cli import main
+
+    with np.load(behaviour_path("walk")) as z:
+        fields = {k: z[k] for k in z.files}
+    for name, genome, words in (("nan", np.full_like(fields["genome"], np.nan), "NaN"),
+                                ("short", fields["genome"][:10], "does not fit")):
+        path = tmp_path / f"{name}.npz"
+        np.savez(path, **{**fields, "genome": genome})
+        assert main(["eval", str(path), "--starts", "2"]) == 2
+        err = capsys.readouterr().err
+        assert words in err and str(path) in err and err.count("\n") == 1
+
+
+def test_config_toml_round_trips(tmp_path):
+    """A configuration written by to_toml (booleans, tuples, unset fields) loads back equal."""
+    cfg = EvolveConfig(task="walk", hidden=(8, 4), f1_stood_ramp=True, cma_diagonal=False, train_starts=16)
+    path = tmp_path / "c.toml"
+    path.write_text(cfg.to_toml())
+    assert load_config(str(path)) == replace(cfg, f1_tilt_weight=get_task("walk").f1_tilt_weight,
+                                             f3_head_penalty=get_task("walk").f3_head_penalty)

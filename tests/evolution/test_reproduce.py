@@ -42,7 +42,7 @@ def test_reproduce_quick_writes_the_report_videos_and_figures(tmp_path):
         cap = cv2.VideoCapture(str(out / "videos" / f"{e.task}.mp4"))
         ok, frame = cap.read()
         assert ok and frame.shape == (180, 320, 3)
-    for name in ("land", "water"):
+    for name in ("land", "land-to-light", "water"):
         assert f"| {name} |" in report and (out / "videos" / f"compose-{name}.mp4").stat().st_size > 1000
     for line in report.splitlines():
         if line.startswith("!["):

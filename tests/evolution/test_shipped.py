@@ -1,42 +1,41 @@
-"""Shipped behaviours: each one loads by name and, on its task's evaluation conditions, gives exactly
-the outcomes recorded for this platform (evolution/platforms.json; the manifest and docs/results.md
-hold those of the machine it evolved on)."""
+"""Shipped behaviours: each one loads by name and, on starts drawn afresh from its task's
+distribution, clears the success rate measured for it on 64 other held-out starts, whatever CPU
+rounds it."""
 
-import os
-
-import numpy as np
 import pytest
 
-from dog.controller import ControllerSpec
-from evolution.evaluate import Evaluator
-from evolution.tasks import get_task
+from evolution.behaviours import manifest, shipped_names
+from evolution.measure import measure_behaviour
+from evolution.starts import least_successes
 
-SHIPPED = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
-                       "evolution", "behaviours")
-NAMES = sorted(f[:-4] for f in os.listdir(SHIPPED) if f.endswith(".npz")) if os.path.isdir(SHIPPED) else []
+N_STARTS = 16
+CHECK_SEED = 1  # record.py measures on seed 0: these starts are other draws of the same held-out stream
+NAMES = shipped_names()
 
 
 @pytest.mark.skipif(not NAMES, reason="no behaviour shipped yet")
 @pytest.mark.parametrize("name", NAMES)
-def test_shipped_behaviour_gives_its_recorded_outcomes(name):
-    """The genome shipped as NAME.npz, run on conditions it was not trained on, succeeds on exactly
-    the conditions recorded for this platform's fingerprint (deterministic on one CPU model; two
-    models round differently and land runs are chaotic, evolution/platform.py). On a platform
-    never recorded it still succeeds on at least half of them, the report's claim, as it did on
-    the machine it evolved on."""
-    from evolution.behaviours import manifest
-    from evolution.platform import cpu_name, recorded_here
+def test_shipped_behaviour_clears_its_measured_rate(name):
+    """NAME on 16 starts drawn from its task's distribution (held-out stream, seed 1; its rate was
+    measured on seed 0), every joint of every start nudged by 1e-6 rad (a stand-in for another
+    CPU's rounding), succeeds at least as often as a behaviour at its measured rate should: the 0.1%
+    quantile of Binomial(16, p), p the lower end of the measured rate's Wilson 95% interval, and at
+    most 15 of 16, so that no single start can fail the suite."""
+    rec = manifest()[name]["measured"]["nominal"]
+    assert rec["starts"] >= 64 and rec["stream"] == "test" and rec["seed"] != CHECK_SEED
+    r = measure_behaviour(name, N_STARTS, seed=CHECK_SEED, nudge=1e-6)
+    need = least_successes(rec["success_rate"], rec["starts"], N_STARTS)
+    assert r["successes"] >= need, (f"{name}: {r['successes']}/{N_STARTS} on fresh starts, measured "
+                                    f"{rec['successes']}/{rec['starts']}: at least {need} expected")
 
-    with np.load(os.path.join(SHIPPED, f"{name}.npz")) as z:
-        task = get_task(str(z["task"]))
-        spec = ControllerSpec(hidden=tuple(int(h) for h in z["hidden"]))
-        genome = z["genome"]
-    assert task.name == name
-    outcomes = Evaluator(task, 1, spec, conditions="evaluate").outcomes(genome[None])
-    got = [bool(o["success"]) for o in outcomes]
-    here = recorded_here()
-    if here is not None and name in here["behaviours"]:
-        assert got == here["behaviours"][name]
-    else:
-        assert np.mean(got) >= 0.5, f"{name} succeeded on {got} on {cpu_name()}, a platform never recorded"
-    assert np.mean(manifest()[name]["success"]) >= 0.5
+
+def test_every_shipped_behaviour_has_a_measured_rate_on_both_physics():
+    """The manifest gives each shipped behaviour its success on 64 held-out starts under the nominal
+    and the refined physics, as a proportion with a Wilson interval that contains it."""
+    m = manifest()
+    for name in NAMES:
+        for physics in ("nominal", "refined"):
+            r = m[name]["measured"][physics]
+            lo, hi = r["success_ci"]
+            assert r["starts"] >= 64 and r["successes"] == round(r["success_rate"] * r["starts"])
+            assert lo <= r["success_rate"] <= hi

@@ -106,7 +106,7 @@ def test_tune_command_errors_are_one_line(tmp_path):
 
     root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     for args, message in ((["water", "fast"], "no behaviour 'fast' to tune"),
-                          (["land", "walk-to-light", "--generations", "0"], "at least one generation")):
+                          (["land-to-light", "walk-to-light", "--generations", "0"], "at least one generation")):
         r = subprocess.run([sys.executable, "-m", "evolution.cli", "tune", *args, "--out", str(tmp_path / "x")],
                            cwd=root, capture_output=True, text=True, timeout=300)
         assert r.returncode == 2 and message in r.stderr and "Traceback" not in r.stderr

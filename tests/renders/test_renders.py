@@ -141,3 +141,13 @@ def test_figures_from_a_recording_and_a_log(tmp_path, short_recording):
         assert (tmp_path / p.split("/")[-1]).stat().st_size > 1000
     img = cv2.imread(str(tmp_path / "trajectories.png"))
     assert img is not None and img.std() > 5
+
+
+def test_a_video_into_a_missing_directory_names_it(tmp_path, short_recording):
+    """write_video to a path whose folder does not exist raises an OSError naming that folder, and
+    writes nothing."""
+    from renders.video import write_video
+
+    with pytest.raises(OSError, match="no such directory"):
+        write_video(short_recording, str(tmp_path / "nope" / "x.mp4"), width=160, height=90)
+    assert not (tmp_path / "nope").exists()
