@@ -200,7 +200,12 @@ def cmd_evolve(a) -> int:
     ray = None
     if a.ray is not None:
         ray = {"address": a.ray, "workers": a.ray_workers, "threads": a.ray_threads, "gpus": a.ray_gpus}
-    summary = evolve(cfg, a.out, resume=a.resume, progress=progress, ray=ray)
+    try:
+        summary = evolve(cfg, a.out, resume=a.resume, progress=progress, ray=ray)
+    except BaseException:
+        bar.leave = False  # the error (or the interruption) gets its line alone
+        bar.close()
+        raise
     bar.close()
     print(f"{cfg.task}: best {summary['best_fitness']:.4g}, success on the evaluation conditions "
           f"{100 * summary['success_rate']:.0f}%, {summary['wall_s']:.0f} s; results in {a.out}")
@@ -275,8 +280,9 @@ def _load_behaviour(what: str):
 def _print_measured(r) -> None:
     from evolution.starts import fmt_rate
 
+    engine = f", in {r['engine']}" if r.get("engine", "tiphys") != "tiphys" else ""
     print(f"{r['what']}: success {fmt_rate(r)} on starts drawn from its task's distribution "
-          f"(seed {r['seed']}, {r['stream']} stream, {r['physics']} physics)")
+          f"(seed {r['seed']}, {r['stream']} stream, {r['physics']} physics{engine})")
     for i, o in enumerate(r["outcomes"]):
         st = o["start"]
         seq = "  " + " > ".join(b for b, _ in o["behaviours"]) if "behaviours" in o else ""
@@ -313,7 +319,10 @@ def cmd_eval(a) -> int:
         tiphys.init(a.arch)
     task, spec, genome = _load_behaviour(a.what)
     if a.starts is not None:
-        return _measured(a, lambda **kw: {**measure_behaviour((task, spec, genome), **kw), "what": a.what})
+        return _measured(a, lambda **kw: {**measure_behaviour((task, spec, genome), engine=a.engine, **kw),
+                                          "what": a.what})
+    if a.engine != "tiphys":
+        raise ValueError("--engine mujoco measures on drawn starts: give --starts N")
     conds = task.evaluate
     if a.light:
         x, y = _parse_light(a.light)
@@ -739,6 +748,9 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--repeats", type=int, default=1,
                     help="run each condition N times, the start jitter drawn again each time (robustness)")
     ev.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
+    ev.add_argument("--engine", default="tiphys", choices=["tiphys", "mujoco"],
+                    help="mujoco: the same controller (a numpy reference) drives the exported dog in MuJoCo "
+                         "(land tasks, with --starts)")
     _measure_options(ev)
     rp = sub.add_parser("replay", help=cmd_replay.__doc__)
     rp.add_argument("what", help="a run directory (with best.npz) or a shipped behaviour's name")
@@ -812,6 +824,9 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+RESUMABLE = ("evolve", "arbiter", "tune", "reproduce")  # the commands that take --resume (reproduce: rerun)
+
+
 def main(argv=None) -> int:
     p = build_parser()
     a = p.parse_args(argv)
@@ -825,9 +840,25 @@ def main(argv=None) -> int:
 
     try:
         return COMMANDS[a.command](a)
+    except KeyboardInterrupt:
+        out = getattr(a, "out", None)
+        again = "the same command" if a.command == "reproduce" else "the same command with --resume"
+        how = f"; every file in {out} is whole: run {again} to continue" if out and a.command in RESUMABLE else ""
+        print(f"dogevo {a.command}: interrupted{how}", file=sys.stderr)
+        return 130
     except (MJCFError, ModelError, ValueError, OSError, ImportError, RuntimeError) as e:
         print(f"dogevo {a.command}: error: {e}", file=sys.stderr)
         return 2
+    except Exception as e:  # noqa: BLE001 - an internal error: one line, the traceback in a file
+        import tempfile
+        import traceback
+
+        fd, path = tempfile.mkstemp(prefix=f"dogevo-{a.command}-", suffix=".txt")
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            traceback.print_exc(file=f)
+        print(f"dogevo {a.command}: internal error ({type(e).__name__}: {e}); the traceback is in {path}",
+              file=sys.stderr)
+        return 3
 
 
 if __name__ == "__main__":

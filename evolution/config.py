@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, fields, replace
 
 import tomllib
@@ -58,6 +59,10 @@ class EvolveConfig:
     candidates: int = 8
 
     def __post_init__(self):
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, float) and not math.isfinite(v):
+                raise ConfigError(f"{f.name} must be a finite number, not {v}")
         if self.population < 4 or self.generations < 1:
             raise ConfigError("population must be at least 4 and generations at least 1")
         if self.bound <= 0 or self.sigma0 <= 0:
@@ -84,7 +89,8 @@ class EvolveConfig:
 
 
 def load_config(path: str | None, **overrides) -> EvolveConfig:
-    """Defaults, then the TOML file, then the non-None overrides (command-line options)."""
+    """Defaults, then the task's recipe (evolution.recipes), then the TOML file, then the non-None
+    overrides (command-line options)."""
     data = {}
     if path:
         try:
@@ -99,6 +105,9 @@ def load_config(path: str | None, **overrides) -> EvolveConfig:
             if k not in known:
                 raise ConfigError(f"{path}: unknown key {k!r}; known keys: {', '.join(sorted(known))}")
     data.update({k: v for k, v in overrides.items() if v is not None})
+    from .recipes import recipe
+
+    data = {**recipe(data.get("task", EvolveConfig.task)), **data}  # the task's recipe under what was given
     if "hidden" in data:
         data["hidden"] = tuple(int(h) for h in data["hidden"])
     try:

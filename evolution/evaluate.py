@@ -102,7 +102,7 @@ class Evaluator:
         self.postures = [c.posture for c in conds] * self.max_individuals
         # a fall counts only after standing (acc's stood time) for F1 and for any start not standing
         self.fall_after_stand = int(self.task.fitness == "F1" or any(c.posture != "stand" for c in conds))
-        self.jitter = np.tile(_jitter(self.worlds.model, conds), (self.max_individuals, 1))
+        self.jitter = np.tile(joint_offsets(self.worlds.model, conds), (self.max_individuals, 1))
         self.physics = {k: np.tile([float(getattr(c, k)) for c in conds], self.max_individuals)
                         for k in ("friction", "mass_scale", "motor_strength", "water_density")}
         if self.water is not None:
@@ -223,7 +223,7 @@ def build_evaluator(cfg: EvolveConfig, n_individuals: int, conditions="train"):
     return ev
 
 
-def _jitter(model, conds) -> np.ndarray:
+def joint_offsets(model, conds) -> np.ndarray:
     """(n_conditions, nq) start perturbations: each condition's hinge angles plus N(0, jitter_deg),
     drawn from its own seed, clipped to the joint ranges by a margin of one degree."""
     from tiphys.layout import JNT_HINGE

@@ -76,17 +76,29 @@ def summary(name: str, outcomes, conds, **about) -> dict:
     return {"what": name, **about, **r, "outcomes": per}
 
 
+ENGINES = ("tiphys", "mujoco")
+
+
 def measure_behaviour(what, n_starts: int = 64, seed: int = 0, stream: str = "test", physics: str = "nominal",
-                      vary=None, nudge: float = 0.0) -> dict:
-    """A behaviour (a shipped name, a run directory or a .npz) on ``n_starts`` drawn starts."""
+                      vary=None, nudge: float = 0.0, engine: str = "tiphys") -> dict:
+    """A behaviour (a shipped name, a run directory or a .npz) on ``n_starts`` drawn starts, in
+    tiphys (one batch) or, for land tasks, in MuJoCo with the numpy reference of its controller
+    (evolution.transfer)."""
     from .behaviours import load_behaviour
 
+    if engine not in ENGINES:
+        raise ValueError(f"unknown engine {engine!r}; choose {', '.join(ENGINES)}")
     task, spec, genome = load_behaviour(what) if isinstance(what, str) else what
     conds = draw_starts(task, n_starts, seed, stream, vary, nudge)
-    out = Evaluator(task, 1, spec, conditions=conds, worlds_options=physics_options(physics)).outcomes(
-        np.asarray(genome)[None])
+    if engine == "mujoco":
+        from .transfer import run_mujoco
+
+        out = run_mujoco(task, spec, genome, conds, physics_options(physics))
+    else:
+        out = Evaluator(task, 1, spec, conditions=conds, worlds_options=physics_options(physics)).outcomes(
+            np.asarray(genome)[None])
     return summary(str(what) if isinstance(what, str) else task.name, out, conds, task=task.name, seed=seed,
-                   stream=stream, physics=physics, nudge_rad=nudge)
+                   stream=stream, physics=physics, engine=engine, nudge_rad=nudge)
 
 
 def measure_composition(comp, n_starts: int = 64, seed: int = 0, stream: str = "test", physics: str = "nominal",

@@ -4,8 +4,9 @@ maintainers after a behaviour is shipped or the engine's rounding changes:
 
     python -m evolution.record [NAME ...] [--starts 64] [--seed 0]
 
-Each gets ``measured``: under ``nominal`` and ``refined`` physics, its success on ``--starts``
-starts drawn from the held-out stream (seed ``--seed``), with the Wilson 95% interval. The tests
+Each gets ``measured``: under ``nominal`` and ``refined`` physics (and, for land behaviours, in
+MuJoCo through evolution.transfer), its success on ``--starts`` starts drawn from the held-out
+stream (seed ``--seed``), with the Wilson 95% interval. The tests
 check every shipped one against its nominal rate on other draws (tests/evolution/test_shipped*.py).
 """
 
@@ -16,19 +17,21 @@ import sys
 import time
 
 from .behaviours import SHIPPED as BEHAVIOURS
-from .behaviours import manifest, shipped_names, write_manifest
+from .behaviours import load_behaviour, manifest, shipped_names, write_manifest
 from .compose import SHIPPED as COMPOSITIONS
 from .compose import composition_manifest, load_composition, shipped_compositions
 from .measure import PHYSICS, measure_behaviour, measure_composition
 
 
-def measured(run, what, n_starts: int, seed: int) -> dict:
+def measured(run, what, n_starts: int, seed: int, mujoco: bool = False) -> dict:
+    """{"nominal": rate, "refined": rate[, "mujoco": rate]}: each with its Wilson interval and wall time."""
     out = {}
-    for physics in PHYSICS:
+    runs = [(p, {"physics": p}) for p in PHYSICS] + ([("mujoco", {"engine": "mujoco"})] if mujoco else [])
+    for label, kw in runs:
         t0 = time.perf_counter()
-        r = run(what, n_starts=n_starts, seed=seed, physics=physics)
-        out[physics] = {k: r[k] for k in ("success_rate", "success_ci", "successes", "starts", "seed", "stream")}
-        out[physics]["wall_s"] = round(time.perf_counter() - t0, 1)
+        r = run(what, n_starts=n_starts, seed=seed, **kw)
+        out[label] = {k: r[k] for k in ("success_rate", "success_ci", "successes", "starts", "seed", "stream")}
+        out[label]["wall_s"] = round(time.perf_counter() - t0, 1)
     return out
 
 
@@ -50,7 +53,8 @@ def main(argv=None) -> int:
     bm, cm = manifest(), composition_manifest()
     for name in names:
         if name in behaviours:
-            bm.setdefault(name, {})["measured"] = m = measured(measure_behaviour, name, a.starts, a.seed)
+            land = load_behaviour(name)[0].env == "land"  # land behaviours also in MuJoCo (evolution.transfer)
+            bm.setdefault(name, {})["measured"] = m = measured(measure_behaviour, name, a.starts, a.seed, land)
             write_manifest(BEHAVIOURS, bm)
         else:
             cm.setdefault(name, {})["measured"] = m = measured(measure_composition, load_composition(name),

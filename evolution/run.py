@@ -20,6 +20,7 @@ import numpy as np
 import tiphys
 from dog.controller import ControllerSpec, neutral_genome
 from evolution.optim import make_optimizer
+from evolution.optim.base import previous_checkpoint
 
 from .config import ConfigError, EvolveConfig
 from .evaluate import build_evaluator, run_task
@@ -83,8 +84,15 @@ def lock_run(out: str) -> None:
     try:
         fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except OSError:
+        f.seek(0)
+        owner = f.read().strip() or "unknown"
         f.close()
-        raise RuntimeError(f"{out}: another process is evolving this run directory") from None
+        raise RuntimeError(f"{out}: another process (pid {owner}) is evolving this run directory") from None
+    # the kernel releases the lock when its holder dies, so a stale .lock file is simply taken over
+    f.seek(0)
+    f.truncate()
+    f.write(str(os.getpid()))
+    f.flush()
     _LOCKS[key] = f
 
 
@@ -104,6 +112,9 @@ def open_run(opt, out: str, resume: bool):
     lock_run(out)
     ck, log_path = os.path.join(out, "checkpoint.npz"), os.path.join(out, "log.jsonl")
     lines = []
+    prev = previous_checkpoint(ck)
+    if resume and not os.path.exists(ck) and os.path.exists(prev):  # stopped between save's two renames
+        os.replace(prev, ck)
     if resume and os.path.exists(ck):
         opt.load(ck)
         with open(log_path, encoding="utf-8") as f:

@@ -117,7 +117,7 @@ TASKS = {t.name: t for t in [
          train=_placed(((0, 2.0, 0.0), (120, 0.0, 2.0), (240, -1.5, -1.5)), 60, "stand"),
          evaluate=_placed(((60, 1.2, 1.6), (180, -2.0, 0.5), (300, 0.5, -2.5)), 160, "stand"),
          criteria={"stood_at_end": True, "must_stand": True, "min_stood_fraction": 0.9, "no_fall": True},
-         f1_tilt_weight=100.0, starts=StartDistribution(("stand",), JITTER, PLACED, Physics(push=20.0))),
+         f1_tilt_weight=100.0, starts=StartDistribution(("stand",), JITTER, PLACED, Physics(push=60.0))),
     Task("walk", "four-legged walking forward (F2 with a far light ahead)", "land", "F2", 8.0,
          train=_headings((0, 120, 240), 0),
          evaluate=_headings((60, 180, 300), 100),

@@ -8,10 +8,33 @@ whole state, RNG included, round-trips through ``state_dict`` / ``load_state_dic
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 
 import numpy as np
+
+CHECKPOINT_FORMAT = 1
+
+
+class CheckpointError(ValueError):
+    pass
+
+
+def previous_checkpoint(path: str) -> str:
+    """Where ``save`` keeps the checkpoint it replaced: DIR/checkpoint.prev.npz for DIR/checkpoint.npz."""
+    root, ext = os.path.splitext(path)
+    return f"{root}.prev{ext}"
+
+
+def _checksum(d: dict) -> str:
+    """SHA-256 over every array's name, dtype, shape and bytes, in name order."""
+    h = hashlib.sha256()
+    for k in sorted(d):
+        a = np.ascontiguousarray(d[k])
+        h.update(f"{k}|{a.dtype.str}|{a.shape}|".encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
 
 
 class Optimizer:
@@ -104,11 +127,39 @@ class Optimizer:
         self._load_arrays({k[4:]: np.array(v) for k, v in d.items() if k.startswith("sub_")})
 
     def save(self, path: str) -> None:
-        """Write the whole state to ``path`` (.npz), atomically."""
+        """Write the whole state to ``path`` (.npz) with its format version and checksum,
+        atomically; the checkpoint it replaces is kept as ``previous_checkpoint(path)``."""
+        d = self.state_dict()
+        d.update(format=np.asarray(CHECKPOINT_FORMAT), checksum=np.asarray(_checksum(d)))
         tmp = f"{path}.tmp{os.getpid()}.npz"
-        np.savez(tmp, **self.state_dict())
+        with open(tmp, "wb") as f:
+            np.savez(f, **d)
+            f.flush()
+            os.fsync(f.fileno())
+        if os.path.exists(path):
+            os.replace(path, previous_checkpoint(path))
         os.replace(tmp, path)
 
     def load(self, path: str) -> None:
-        with np.load(path, allow_pickle=False) as z:
-            self.load_state_dict({k: z[k] for k in z.files})
+        """Load a checkpoint written by ``save``; a damaged, foreign or mismatched file raises
+        CheckpointError naming it (and the previous checkpoint, where there is one)."""
+        prev = previous_checkpoint(path)
+        hint = f"; the previous checkpoint {prev} is intact: move it to {path} to resume from it" \
+            if os.path.exists(prev) and prev != path else ""
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                d = {k: z[k] for k in z.files}
+        except FileNotFoundError:
+            raise
+        except Exception as e:  # noqa: BLE001 - zip, pickle or header errors: all mean a damaged file
+            raise CheckpointError(f"{path}: damaged or not a checkpoint ({type(e).__name__}: {e}){hint}") from None
+        if "format" in d:  # older checkpoints carry neither field
+            fmt = int(d.pop("format"))
+            if fmt != CHECKPOINT_FORMAT:
+                raise CheckpointError(f"{path}: checkpoint format {fmt} is not this version's {CHECKPOINT_FORMAT}")
+            if str(d.pop("checksum", "")) != _checksum(d):
+                raise CheckpointError(f"{path}: checksum mismatch, the file is damaged{hint}")
+        try:
+            self.load_state_dict(d)
+        except (KeyError, ValueError) as e:
+            raise CheckpointError(f"{path}: not this run's checkpoint ({e})") from None

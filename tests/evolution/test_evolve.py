@@ -241,14 +241,14 @@ def test_resume_continues_the_run_as_configured(tmp_path, capsys):
     conf = tmp_path / "tiny.toml"
     conf.write_text("hidden = [4]\nepisode_s = 0.1\n")
     d = str(tmp_path / "r")
-    assert main(["evolve", "stand-up", "--population", "6", "--generations", "1", "--config", str(conf),
+    assert main(["evolve", "walk", "--population", "6", "--generations", "1", "--config", str(conf),
                  "--out", d]) == 0
     saved = (tmp_path / "r" / "config.toml").read_bytes()
-    assert main(["evolve", "stand-up", "--generations", "2", "--out", d, "--resume"]) == 0
+    assert main(["evolve", "walk", "--generations", "2", "--out", d, "--resume"]) == 0
     assert len(_log(tmp_path / "r" / "log.jsonl")) == 2
     assert (tmp_path / "r" / "config.toml").read_bytes() == saved
     capsys.readouterr()
-    assert main(["evolve", "stand-up", "--population", "8", "--generations", "3", "--out", d, "--resume"]) == 2
+    assert main(["evolve", "walk", "--population", "8", "--generations", "3", "--out", d, "--resume"]) == 2
     err = capsys.readouterr().err
     assert "population = 6" in err and "population = 8" in err and err.count("\n") == 1
     assert (tmp_path / "r" / "config.toml").read_bytes() == saved

@@ -73,7 +73,7 @@ def test_a_run_directory_is_evolved_by_one_process_at_a_time(tmp_path):
     lock_run(str(tmp_path))
     code = f"from evolution.run import lock_run; lock_run({str(tmp_path)!r})"
     r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120)
-    assert r.returncode != 0 and "another process is evolving this run directory" in r.stderr
+    assert r.returncode != 0 and f"another process (pid {os.getpid()}) is evolving this run directory" in r.stderr
     finish_run(str(tmp_path), {"wall_s": 1.0})
     assert json.loads((tmp_path / "summary.json").read_text()) == {"wall_s": 1.0}
     r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120)

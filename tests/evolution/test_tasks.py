@@ -3,7 +3,7 @@
 import numpy as np
 
 from dog.build import build_dog
-from evolution.evaluate import Evaluator, _jitter
+from evolution.evaluate import Evaluator, joint_offsets
 from evolution.tasks import TASKS, Condition, get_task
 
 
@@ -19,7 +19,7 @@ def test_jitter_is_seeded_bounded_and_of_the_stated_size():
     the joint ranges, and has the stated standard deviation (within sampling error)."""
     model = build_dog()
     conds = [Condition("stand", jitter_deg=4.0, seed=s) for s in range(40)] + [Condition("stand")]
-    a, b = _jitter(model, conds), _jitter(model, conds)
+    a, b = joint_offsets(model, conds), joint_offsets(model, conds)
     assert np.array_equal(a, b) and not np.array_equal(a[0], a[1])
     assert np.all(a[:, :7] == 0) and np.all(a[-1] == 0)
     key = model.keyframe("stand")["qpos"]

@@ -1,0 +1,28 @@
+"""Recipes: per task, the evolution that ``dogevo evolve TASK`` runs with no options, fixed before
+it runs (EvolveConfig fields; a TOML file and the command line's options override them). Each
+trains on starts drawn afresh every generation and selects its best on validation starts, so that
+what it reports, on held-out starts (``dogevo eval DIR --starts 64``), is neither trained nor
+selected on. docs/results.md gives what each recipe reaches, from several seeds.
+
+Tasks without a recipe run EvolveConfig's defaults on their named training conditions.
+"""
+
+from __future__ import annotations
+
+DRAWN = {"train_starts": 16, "validation_starts": 32, "candidates": 8}
+
+RECIPES = {
+    # the neutral genome already stands stiffly; pushes up to 60 N topple it on about a quarter of
+    # the starts: evolution tunes the posture and the servos' use around it
+    "stand": {**DRAWN, "init": "neutral", "population": 32, "generations": 12, "sigma0": 0.1,
+              "f1_stood_bonus": 300.0},
+    # continues the shipped stand-up (itself from watched staged runs on the named starts) on drawn
+    # starts, with the F1 shaping it was evolved with
+    "stand-up": {**DRAWN, "init": "stand-up", "population": 64, "generations": 30, "sigma0": 0.05,
+                 "f1_stood_bonus": 300.0, "f1_stood_ramp": True},
+}
+
+
+def recipe(task: str) -> dict:
+    """The recipe's EvolveConfig fields for ``task`` ({} where it has none)."""
+    return dict(RECIPES.get(task, {}))
