@@ -31,10 +31,14 @@ def test_shipped_behaviour_clears_its_measured_rate(name):
 
 def test_every_shipped_behaviour_has_a_measured_rate_on_both_physics():
     """The manifest gives each shipped behaviour its success on 64 held-out starts under the nominal
-    and the refined physics, as a proportion with a Wilson interval that contains it."""
+    and the refined physics (and, on land, in MuJoCo), as a proportion with a Wilson interval that
+    contains it."""
+    from evolution.behaviours import load_behaviour
+
     m = manifest()
     for name in NAMES:
-        for physics in ("nominal", "refined"):
+        land = load_behaviour(name)[0].env == "land"
+        for physics in ("nominal", "refined") + (("mujoco",) if land else ()):
             r = m[name]["measured"][physics]
             lo, hi = r["success_ci"]
             assert r["starts"] >= 64 and r["successes"] == round(r["success_rate"] * r["starts"])
