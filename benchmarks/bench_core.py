@@ -45,7 +45,7 @@ def bench_tiphys(path, n_worlds, n_steps, chunk=10, iterations=None, solver=None
                  clock=time.perf_counter, stages=None):
     """tiphys dog-steps/s and failed worlds: ``path`` an MJCF file or a tiphys.Model; ``solver``
     SolverOptions fields (``iterations`` is one), ``world_params`` for Simulator.set_world_params;
-    ``clock`` times it (time.process_time: CPU seconds of all threads, see bench_cputime);
+    ``clock`` times it (time.process_time: CPU seconds of all threads);
     ``stages`` as Simulator's."""
     model = tiphys.load_mjcf(path) if isinstance(path, str) else path
     solver = {**({} if iterations is None else {"iterations": iterations}), **(solver or {})}

@@ -38,8 +38,8 @@ SHIPPED = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 
 
 def fluid_kernel(func_fluid):
-    """A kernel calling ``func_fluid`` (the step's fluid stage, of this or another version of
-    tiphys: bench_ab_fluid) ``reps`` times per world, with the step's world spread."""
+    """A kernel calling ``func_fluid`` (the step's fluid stage) ``reps`` times per world, with the
+    step's world spread."""
 
     @ti.kernel
     def kernel(reps: int, spread: int, h: float, body_i: nd, body_f: nd, world_f: nd, xpos: nd, xmat: nd,

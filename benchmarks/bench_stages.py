@@ -4,14 +4,14 @@ The report's dog (or ``--model``) is stepped with bench_core's open-loop control
 (the dog's 10 PGS iterations), then one kernel repeats a single stage ``--reps`` times in every
 world on that frozen state. A stage's cost is its CPU time (all threads together, which leaves
 out the time a shared machine's neighbours take) per world and repetition, less that of the same
-kernel with no stage: thread-microseconds per dog-step, directly comparable with bench_profile.
+kernel with no stage: thread-microseconds per dog-step.
 Stages that change their inputs are timed together with the stage that restores them (PGS with
 building the rows, the fused CRBA and factorization reported whole). PGS starts there
 from the state's own velocity, already constrained, so it stops after few sweeps: its figure is a
-lower bound (bench_profile's 1 against 10 iterations gives the step's). The rows and detection
+lower bound (the whole step with 1 against 10 PGS iterations gives the step's). The rows and detection
 are understated too: the frozen state's warm starts are converged and the same branches repeat.
-Writing a stage twice inside the real step is the better measure of those (docs/performance.md,
-sixth session: rows 2.7 against 1.2 here, detection 2.8 against 2.2). Prints JSON.
+Writing a stage twice inside the real step is the better measure of those (rows measured 2.7
+against 1.2 here, detection 2.8 against 2.2). Prints JSON.
 
     python -m benchmarks.bench_stages [--worlds 256] [--reps 40] [--repeat 3] [--model FILE]
     python -m benchmarks.bench_stages --task stand-up [--periods 50] [--population 64]
@@ -20,7 +20,7 @@ sixth session: rows 2.7 against 1.2 here, detection 2.8 against 2.2). Prints JSO
 population of ``dogevo evolve TASK``) after ``--periods`` control periods: where an evolution's
 step time goes. A stand-up population lies on the ground: about 10 contacts per dog (3-4 of them
 with an impulse), against the walking scene's 4 (1), and its rows and PGS cost 7.4 thread-µs per
-dog-step against 2.7 (2026-12-20).
+dog-step against 2.7.
 """
 
 import argparse

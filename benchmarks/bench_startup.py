@@ -2,7 +2,7 @@
 
 Runs ``dogevo evolve TASK --population 4 --generations 1`` with ``episode_s = 0.1`` (so that the
 evaluation itself is negligible) in a fresh interpreter ``--runs`` times, and measures each run's
-wall time from the process's start to its exit: issue 8's start-up (goal: 5 s with a warm cache).
+wall time from the process's start to its exit (the aim: 5 s with a warm cache).
 Each child also times, per Taichi kernel, its frontend (``Kernel.materialize``: the Python AST to
 Taichi's IR, paid again in every process because the cache is looked up by that IR) and its first
 launch (with a warm cache: LLVM's work on the cached IR; with a cold one, the whole compilation).

@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
-# The prepared GPU check (issue 8), for a machine with a GPU (the `device` tool's `run`):
+# The prepared GPU check, for a machine with a GPU:
 # installs the package, runs the GPU-marked tests on the GPU backend, then the benchmarks up to
 # 16,384 worlds. Results go to ${OUT:-gpu-out}/ as JSON and logs; docs/performance.md records them.
-# On the device machines (offline, Python 3.12) fetch their wheels here first, then carry them:
-#   bash benchmarks/gpu_wheels.sh && run(command="bash benchmarks/gpu_check.sh", carry=[".whl"])
+# On an offline GPU machine, fetch the wheels first where the package index is reachable and copy
+# .whl/ along: bash benchmarks/gpu_wheels.sh
 # Elsewhere (a GPU machine with the package index): bash benchmarks/gpu_check.sh
 set -uo pipefail
 cd "$(dirname "$0")/.."
@@ -26,7 +26,7 @@ python3 -c "import taichi, tiphys; print('taichi', taichi.__version__)" 2>&1 | t
 python3 -m evolution.cli backends --json > "$OUT/backends.json" 2> "$OUT/backends.err"
 python3 -m evolution.cli export-mjcf "$OUT/dog" > /dev/null 2>&1
 # most wanted first, each step bounded, so that a slow one leaves the others their time (the
-# device machines give a session 15 minutes in all, 10 a command): the CPU/GPU agreement test,
+# whole check should fit in about 15 minutes): the CPU/GPU agreement test,
 # the dog on land (fused and in stages), in water, then the scaling table, the engine's tests on the
 # GPU, and the Vulkan check
 timeout 200 python3 -m pytest -q -m gpu --arch gpu tests 2>&1 | tail -5 | tee "$OUT/pytest-gpu.txt"

@@ -1,1 +1,1 @@
-"""dog package (grows in later issues)."""
+"""dog package."""

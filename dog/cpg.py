@@ -1,4 +1,4 @@
-"""Four coupled modified Hopf oscillators (SPEC section 4, eqs. 5-7; Righetti and Ijspeert 2008).
+"""Four coupled modified Hopf oscillators (docs/report.md §4.2, eqs. 5-7; Righetti and Ijspeert 2008).
 
     dx_i/dt = alpha (mu - r_i^2) x_i - omega_i y_i                      (+ phase coupling, gallop)
     dy_i/dt = beta  (mu - r_i^2) y_i + omega_i x_i + sum_j k_ij y_j + u_i    (k_ii: see coupling_terms)

@@ -1,4 +1,4 @@
-"""The report's dog, in numbers (SPEC section 2), and the axis convention we adopt.
+"""The report's dog, in numbers (docs/report.md §2), and the axis convention adopted.
 
 The report's frame is y-up (x forward, y up, z lateral); ours is z-up (x forward, y left, z up).
 A report axis maps to ours as: report x -> (1, 0, 0) (roll), report y -> (0, 0, 1) (yaw),

@@ -1,1 +1,1 @@
-"""evolution package (grows in later issues)."""
+"""evolution package."""

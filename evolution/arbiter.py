@@ -1,4 +1,4 @@
-"""Evolving the arbitration itself (issue 7, beyond the report): a small network that chooses, every
+"""Evolving the arbitration itself (beyond the report): a small network that chooses, every
 control period, which evolved behaviour drives the dog, from the same sensed quantities the
 hand-written rules test (compose_kernels.kernel_arbitrate_net).
 

@@ -1,4 +1,4 @@
-"""Behaviour composition (SPEC section 6): evolved controllers run in sequence or by arbitration on
+"""Behaviour composition (docs/report.md §6): evolved controllers run in sequence or by arbitration on
 sensed conditions, batched on the device (``compose_kernels``).
 
 A composition is described in TOML::

@@ -1,13 +1,13 @@
-"""The report's fitness functions (SPEC section 5), per control step, and their units.
+"""The report's fitness functions (docs/report.md §5), per control step, and their units.
 
-Units (our reading of the report, which gives only eq. 8's mm): torso height y in millimetres
+Units (this project's reading of the report, which gives only eq. 8's mm): torso height y in millimetres
 (eqs. 8, 10); distances d, D to the light in centimetres (eqs. 11, 12), so that the report's weights
 (10 on cos theta_light; alpha = 30, beta = 15, gamma = 15) balance a few metres of distance.
 Angles: theta_light is the bearing from the torso's heading to the light; theta' the pitch and
 theta'' the roll of the torso, so cos theta' = cos theta'' = 1 level. sin theta_x and sin theta_z
 of eqs. 9-10 are the tilt sensor's (1 upright).
 
-    F1 = sum_t (y_t + sin theta_x + sin theta_z)                     maximised (we minimise -F1)
+    F1 = sum_t (y_t + sin theta_x + sin theta_z)                     maximised (minimised as -F1)
     F2 = sum_t (d_t - 10 cos theta_light + P_t)                      minimised
     F3 = sum_t (D_t - 30 cos theta_t - 15 cos theta'_t - 15 cos theta''_t)   minimised
 
@@ -23,7 +23,7 @@ eqs. 8 and 9 both hold: with height and tilt rewarded separately, evolution foun
 tall but leaned (roll ~40 deg) or stood level but crouched, and met both criteria only for moments;
 the bonus rewards meeting them together, and for longer. With ``f1_stood_ramp`` the bonus is
 weighted 2 t / T (t the time in the episode of length T, mean weight 1): a dog that stood for 40% of
-the episode and sat down again before the end, as our runs found, gains less than one that stands
+the episode and sat down again before the end, as measured runs found, gains less than one that stands
 up later and stays up, which is what the success criterion asks. With ``f1_calm_spin`` (rad/s,
 default 0 = off) the bonus counts only while the torso also turns slower than that: the shipped
 stand-up met eqs. 8-9 while rolling through upright at a median 2.6-3.0 rad/s, a state no other

@@ -6,7 +6,7 @@ it just evolved, writes a video of every behaviour and composition on its evalua
 the figures, and ``out/report.md``. Every run resumes where it stopped (``evolve --resume``), so a
 killed ``reproduce`` picks up where it was. The recipes (EXPERIMENTS: stages, sigma0, shaping) are
 the ones that evolved the shipped behaviours on this machine (evolution/behaviours/manifest.json);
-for a task that has not shipped they are our best attempt so far (docs/results.md).
+for a task that has not shipped they are the best attempt so far (docs/results.md).
 ``quick=True`` does the same at toy sizes (population 4, one generation per stage, a 4-unit network,
 episodes of 0.4 s, small videos) in a few minutes.
 """
@@ -25,7 +25,7 @@ from .config import EvolveConfig
 class Experiment:
     """One behaviour's recipe: ``stages`` of (generations, EvolveConfig overrides); the first starts
     from ``init`` ("neutral" or an earlier experiment's task), every later one restarts around the
-    previous stage's best genome with a fresh population (the restarts that broke plateaus in our
+    previous stage's best genome with a fresh population (the restarts that broke plateaus in the
     runs, docs/results.md)."""
 
     task: str

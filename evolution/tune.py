@@ -1,4 +1,4 @@
-"""Tuning a behaviour inside its composition (issue 7): the behaviour's genome evolves while the
+"""Tuning a behaviour inside its composition: the behaviour's genome evolves while the
 sequence runs, so that it learns to take over from the states the behaviour before it leaves.
 
 A behaviour evolved on its own starts from a calm posture; in a sequence it takes over a dog that

@@ -1,1 +1,1 @@
-"""renders package (grows in later issues)."""
+"""renders package."""

@@ -112,7 +112,7 @@ def func_shade_pixel(py, px, W, ny, eye, ldir, M, wat, sh0, buf: ti.template(), 
                     shade = ti.min(shade, 0.55 + 0.45 * ti.min(1.0, d / shadow[s, 2]))
         col = col * shade
     if wat[0] > 0.5 and ray[2] != 0:
-        # the surface plane z = level between the eye and what we see tints it
+        # the surface plane z = level between the eye and what it sees tints it
         ts = (wat[1] - eye[2]) / ray[2]
         if ts > 0 and (hit_t < 0 or ts < hit_t) and eye[2] > wat[1]:
             a = wat[5]

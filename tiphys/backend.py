@@ -122,7 +122,7 @@ def init(arch: str = "cpu", precision: str = "f32", threads: int | None = None,
          debug: bool = False, quiet: bool = True) -> str:
     """Start Taichi on ``arch`` ("cpu", "gpu", "cuda", "vulkan") and return the arch in use.
 
-    "gpu" means CUDA, else Vulkan, else the CPU with a one-line warning. We never pass
+    "gpu" means CUDA, else Vulkan, else the CPU with a one-line warning. It never passes
     ``ti.gpu`` itself: on a machine without a GPU it probes OpenGL through EGL and crashes.
     A Vulkan device that cannot run the step kernel (vulkan_problem) is passed over by "gpu", and
     makes "vulkan" raise a one-line RuntimeError. ``threads`` caps the CPU thread pool (default:

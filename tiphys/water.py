@@ -36,8 +36,8 @@ TRI_VERTS, TRI_AREA, TRI_NORMAL, TRI_CENTROID, TRI_NXQ, TRI_AREA_MOMENT, TRI_RAD
 TRI_N = 29
 # each body's triangles are padded to a multiple of this with zero-area ones (chunk_bodies), so that
 # the fluid stage runs in chunks of a fixed count: LLVM then makes a chunk's sweep one straight-line
-# block of vector code, not a loop interleaved 4x whose running totals spill (docs/performance.md,
-# seventeenth session), and a chunk clear of the surface needs no clipping (fluid_rows)
+# block of vector code, not a loop interleaved 4x whose running totals spill, and a chunk clear of
+# the surface needs no clipping (fluid_rows)
 TRI_CHUNK = 16
 # columns of the per-body and per-chunk rows (fluid_rows; body frame), for a body's triangles or a
 # chunk of them wholly under water or wholly in air:

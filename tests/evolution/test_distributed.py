@@ -41,7 +41,7 @@ def ray_cluster():
 
 def test_ray_evolution_gives_the_local_log(tmp_path, ray_cluster):
     """Two generations of six on two Ray workers (chunks of three) write the same log and best genome
-    as the same seed evaluated locally (the workers on this session's backend, as the local run)."""
+    as the same seed evaluated locally (the workers on this test run's backend, as the local run)."""
     cfg = EvolveConfig(**SMALL, arch=tiphys.backend.current_arch())
     evolve(cfg, str(tmp_path / "local"))
     evolve(cfg, str(tmp_path / "ray"), ray={"workers": 2, "threads": 1})
@@ -52,7 +52,7 @@ def test_ray_evolution_gives_the_local_log(tmp_path, ray_cluster):
 
 def test_a_dead_worker_is_replaced_and_its_chunk_rerun(rng, ray_cluster):
     """Killing an actor between generations loses nothing: the next evaluation replaces it and returns
-    the same fitness as before (the workers on this session's backend, as the local evaluation: a
+    the same fitness as before (the workers on this test run's backend, as the local evaluation: a
     config without arch gives them the driver's)."""
     from evolution.distributed import RayEvaluator
 

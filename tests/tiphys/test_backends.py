@@ -1,7 +1,7 @@
 """The CPU and the GPU backend run the same kernels; what differs is the world loop's shape (the CPU
 spreads it over >= 4096 iterations, a GPU runs one iteration per world) and the float rounding.
 
-Tolerance we state for CPU against GPU (f32), after 250 steps (0.5 s) of 8 dogs from jittered
+The stated tolerance for CPU against GPU (f32), after 250 steps (0.5 s) of 8 dogs from jittered
 stands with open-loop servo commands: the median world's largest qpos difference below 1e-3 (m or
 rad) and every world's below 0.1. Contact dynamics are chaotic: a contact that starts one step
 earlier in one world moves it by centimetres, so the bound is on the median, with a loose cap
@@ -79,7 +79,7 @@ def test_the_world_loop_shape_does_not_change_the_results():
 
 
 def test_f32_and_f64_agree_within_the_stated_tolerance(tmp_path):
-    """Rounding sensitivity without a GPU: the scenario in f32 (this session) and in f64 (a
+    """Rounding sensitivity without a GPU: the scenario in f32 (this process) and in f64 (a
     subprocess) agree within the tolerance stated for CPU against GPU."""
     if tiphys.backend.current_arch() != "cpu":
         pytest.skip("the CPU check; on a GPU the next test compares with the CPU directly")

@@ -2,7 +2,7 @@
 
 Rows are velocity-level: contact normals (J v >= target, impulse >= 0), two friction rows per
 contact (impulse inside the Coulomb disk mu * normal impulse) and joint limits (one-sided).
-For each row r we keep J_r and Y_r = M^-1 J_r^T, so an impulse change dl updates the velocity
+For each row r the solver keeps J_r and Y_r = M^-1 J_r^T, so an impulse change dl updates the velocity
 as v += Y_r dl in O(nv); Y_r is solved only once the row needs an impulse. Penetration is
 corrected by a Baumgarte bias beyond a small slop; separated but close contacts are speculative
 (they allow the gap to close, not to overlap).

@@ -23,7 +23,7 @@ finding the few cut ones and clipping them one by one (2x on bench_water's float
 docs/performance.md), and no triangle can be classified twice. A chunk's fixed count makes each
 sweep one straight-line block of vector code whose running totals stay in registers; a loop over a
 body's whole range was interleaved 4x by LLVM, 24 vector totals for 16 registers, and spent half
-its instructions on spills (docs/performance.md, seventeenth session). Forces are reduced per body
+its instructions on spills. Forces are reduced per body
 by the thread that owns the world (no atomics), turned into the world once per body, and taken
 about the centre of mass through the short arm from the body origin. Drag is capped per body so
 that its impulse in one step cannot reverse the body's velocity relative to the fluid (quadratic
