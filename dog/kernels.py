@@ -113,11 +113,13 @@ def func_sensors(w, t, dmap: ti.template(), qpos: ti.template(), xpos: ti.templa
 
 
 @ti.func
-def func_ann(w, layers: ti.template(), genome: ti.template(), sens: ti.template(), act: ti.template(),
-             raw: ti.template()):
-    """Feed-forward tanh network; act (W, 2, width) holds the activations of two layers at a time."""
+def func_ann(w, layers: ti.template(), genome: ti.template(), sens: ti.template(), noise: ti.template(),
+             act: ti.template(), raw: ti.template()):
+    """Feed-forward tanh network on the sensors plus ``noise`` (the network's inputs only: what the
+    fitness and the outcomes read stays exact); act (W, 2, width) holds the activations of two
+    layers at a time."""
     for i in range(layers[0]):
-        act[w, 0, i] = sens[w, i]
+        act[w, 0, i] = sens[w, i] + noise[w, i]
     k = 0
     src = 0
     for layer in range(layers.shape[0] - 1):
@@ -188,8 +190,8 @@ def func_cpg_step(w, dt, substeps, mu, wst, wsw, feet, cpg_f: ti.template(), cpg
 
 @ti.kernel
 def kernel_control(t: float, dt: float, substeps: int, use_ann: int, spread: int, dmap: nd, layers: nd, cpg_f: nd,
-                   genome: nd, act: nd, raw: nd, sens: nd, cpg: nd, light_f: nd, lightpos: nd, qpos: nd, xpos: nd,
-                   xmat: nd, subvol: nd, con_i: nd, ncon: nd, ctrl: nd):
+                   genome: nd, act: nd, raw: nd, sens: nd, noise: nd, cpg: nd, light_f: nd, lightpos: nd, qpos: nd,
+                   xpos: nd, xmat: nd, subvol: nd, con_i: nd, ncon: nd, ctrl: nd):
     """One control period of every world: sensors -> ANN -> CPG -> servo targets (ctrl). The world
     loop is spread over ``spread`` iterations per world (tiphys.backend.world_spread): as a plain
     loop over a population of 512 it ran on one core."""
@@ -199,7 +201,7 @@ def kernel_control(t: float, dt: float, substeps: int, use_ann: int, spread: int
         w = tw // spread
         func_sensors(w, t, dmap, qpos, xpos, xmat, subvol, con_i, ncon, light_f, cpg, sens, lightpos)
         if use_ann != 0:
-            func_ann(w, layers, genome, sens, act, raw)
+            func_ann(w, layers, genome, sens, noise, act, raw)
         mu = ti.Vector([0.0, 0.0, 0.0, 0.0])
         for i in ti.static(range(4)):
             mu[i] = MU_RANGE[0] + (MU_RANGE[1] - MU_RANGE[0]) * 0.5 * (raw[w, OUT_MU + i] + 1.0)

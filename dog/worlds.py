@@ -91,9 +91,10 @@ class DogWorlds:
             return hostmem.new(dt, shape)
 
         self._a = {"genome": nd((W, G)), "act": nd((W, 2, max(self.spec.layers))), "raw": nd((W, C.N_OUT)),
-                   "sens": nd((W, C.N_IN)), "cpg": nd((W, 8)), "light_f": nd((W, LIGHT_N)),
+                   "sens": nd((W, C.N_IN)), "noise": nd((W, C.N_IN)), "cpg": nd((W, 8)), "light_f": nd((W, LIGHT_N)),
                    "lightpos": nd((W, 3)), "dmap": nd((DM_N,), ti.i32), "layers": nd((len(self.spec.layers),), ti.i32),
                    "cpg_f": nd((CF_N,))}
+        hostmem.fill(self._a["noise"], 0)
         hostmem.from_numpy(self._a["dmap"], dog_index_map(self.model))
         hostmem.from_numpy(self._a["layers"], np.array(self.spec.layers, np.int32))
         hostmem.from_numpy(self._a["cpg_f"], self._cpg_constants().astype(self._np))
@@ -129,6 +130,11 @@ class DogWorlds:
             raise ValueError(f"set_genomes: need finite genomes of length {self.spec.genome_length}, got {g.shape}")
         self._put("genome", g)
         self.use_ann = True
+
+    def set_sensor_noise(self, noise) -> None:
+        """(n_worlds, N_IN) added to the network's inputs from the next control period on (the
+        sensors themselves, which fitness and outcomes read, stay exact); zeros for none."""
+        self._put("noise", np.asarray(noise, float))
 
     def set_raw_outputs(self, raw) -> None:
         """Bypass the ANN: fixed raw outputs (n_worlds, N_OUT) in (-1, 1) (for tests and scripted checks)."""
@@ -175,7 +181,8 @@ class DogWorlds:
             self._control_launch = BoundKernel(kernel_control, (
                 self.time, self.control_dt, self.cpg_params.substeps, int(self.use_ann),
                 tiphys.backend.world_spread(self.n_worlds), a["dmap"], a["layers"],
-                a["cpg_f"], a["genome"], a["act"], a["raw"], a["sens"], a["cpg"], a["light_f"], a["lightpos"],
+                a["cpg_f"], a["genome"], a["act"], a["raw"], a["sens"], a["noise"], a["cpg"], a["light_f"],
+                a["lightpos"],
                 d["qpos"], d["xpos"], d["xmat"], d["subvol"], d["con_i"], d["ncon"], d["ctrl"]))
         self._control_launch(self.time, self.control_dt, self.cpg_params.substeps, int(self.use_ann))
         if after_control is not None:

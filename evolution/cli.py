@@ -689,7 +689,7 @@ def _measure_options(p) -> None:
                    help="refined: half the timestep and twice the solver iterations")
     p.add_argument("--vary", action="append", metavar="NAME=X",
                    help="with --starts: widen (X > 1), narrow or switch off (0) a physical variation: friction, "
-                        "mass, motor, density, push, or all (repeatable, or comma-separated)")
+                        "mass, motor, density, push, noise, or all (repeatable, or comma-separated)")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -35,7 +35,7 @@ from .kernels import (
     KIND_F3,
     kernel_accumulate,
 )
-from .starts import draw
+from .starts import draw, sensor_noise
 from .tasks import Task, get_task, world_light
 
 KINDS = {"F1": KIND_F1, "F2": KIND_F2, "F3": KIND_F3}
@@ -83,6 +83,7 @@ class Evaluator:
             raise ValueError("the dog's head ellipsoid must be centred on the head body (afloat test)")
         self.head_axes = tuple(float(x) for x in m.geom_size[g])
         self._physical = False  # whether the worlds' physics was last set away from the model's own
+        self._noisy = False  # whether the last run added sensor noise
         self.redraw_seed = None  # set (to the run's seed) for a fresh draw of training starts per generation
         self.set_conditions(conds)
         self.steps_done = 0
@@ -110,6 +111,9 @@ class Evaluator:
                                                      self.physics["water_density"], self.water.density)
         self._pushes = _pushes(conds, self.max_individuals, self.task.control_dt, self.n_control,
                                self.worlds.model.nbody, self.worlds.model.body("torso_front"))
+        n_in = self.spec.layers[0]
+        self._noise = np.stack([sensor_noise(c, self.n_control, n_in) for c in conds]).astype(self._np) \
+            if any(c.sensor_noise > 0 for c in conds) else None
 
     def apply_physics(self, scale: dict | None = None) -> None:
         """Give every world its start's physics (ground friction, masses, servo strength, water
@@ -144,6 +148,9 @@ class Evaluator:
             self.worlds.sim.set_qpos(self.worlds.sim.qpos() + self.jitter)
         self.start_q = self.worlds.sim.qpos()
         self.apply_physics()
+        if self._noise is None and self._noisy:
+            self.worlds.set_sensor_noise(np.zeros((self.worlds.n_worlds, self.spec.layers[0])))
+        self._noisy = self._noise is not None
         a = np.zeros((len(pad) * self.n_cond, A_N))
         a[:, A_STOOD_T] = -1.0
         a[:, A_MIN_D] = 1e9
@@ -165,10 +172,12 @@ class Evaluator:
             scalars[2] = self.worlds.time  # the time at the start of the period, when the sensors were read
             if hooks is not None:
                 hooks.before(self)
-            if self._pushes is not None:
-                k = int(round(scalars[2] / self.task.control_dt))
-                if k in self._pushes:
-                    self.worlds.sim.set_xfrc_applied(self._pushes[k])
+            k = int(round(scalars[2] / self.task.control_dt))
+            if self._pushes is not None and k in self._pushes:
+                self.worlds.sim.set_xfrc_applied(self._pushes[k])
+            if self._noise is not None:
+                self.worlds.set_sensor_noise(np.tile(self._noise[:, min(k, self.n_control - 1)],
+                                                     (self.max_individuals, 1)))
             self.worlds.control_step(None if hooks is None else hooks.after_control)
             self._accumulate(*scalars)
             if on_step is not None:

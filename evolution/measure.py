@@ -57,7 +57,7 @@ def describe_start(c) -> dict:
     return {"posture": c.posture, "yaw_deg": round(c.yaw_deg, 3), "light": [round(x, 4) for x in c.light[:7]],
             "friction": round(c.friction, 4), "mass_scale": round(c.mass_scale, 4),
             "motor_strength": round(c.motor_strength, 4), "water_density": round(c.water_density, 2),
-            "push": [round(x, 4) for x in c.push], "seed": c.seed}
+            "push": [round(x, 4) for x in c.push], "sensor_noise": round(c.sensor_noise, 5), "seed": c.seed}
 
 
 KEEP = ("success", "fell", "diverged", "final_distance", "mean_distance", "forward", "heading_change_deg", "afloat",

@@ -16,6 +16,9 @@ RECIPES = {
     # the starts: evolution tunes the posture and the servos' use around it
     "stand": {**DRAWN, "init": "neutral", "population": 32, "generations": 12, "sigma0": 0.1,
               "f1_stood_bonus": 300.0},
+    # continues the shipped walk (from watched staged runs on three named headings) on drawn starts:
+    # headings over the circle, friction, mass, servo strength and pushes
+    "walk": {**DRAWN, "init": "walk", "population": 64, "generations": 20, "sigma0": 0.05},
     # continues the shipped stand-up (itself from watched staged runs on the named starts) on drawn
     # starts, with the F1 shaping it was evolved with
     "stand-up": {**DRAWN, "init": "stand-up", "population": 64, "generations": 30, "sigma0": 0.05,

@@ -44,6 +44,7 @@ class Condition:
     motor_strength: float = 1.0
     water_density: float = 0.0
     push: tuple = ()
+    sensor_noise: float = 0.0  # standard deviation of the noise on every network input, each control period
     # a rounding-sized change of every joint angle (+-nudge_rad, signs from nudge_seed; starts.nudged)
     nudge_rad: float = 0.0
     nudge_seed: int = 0
@@ -51,11 +52,11 @@ class Condition:
     def physical(self) -> bool:
         """Whether this start changes the physics (not only the pose and the light)."""
         return (self.friction, self.mass_scale, self.motor_strength, self.water_density) != (1.0, 1.0, 1.0, 0.0) \
-            or bool(self.push)
+            or bool(self.push) or self.sensor_noise > 0
 
 
 STREAMS = {"train": 0, "validation": 1, "test": 2}
-VARIATIONS = ("friction", "mass", "motor", "density", "push")
+VARIATIONS = ("friction", "mass", "motor", "density", "push", "noise")
 
 
 @dataclass(frozen=True)
@@ -65,7 +66,9 @@ class Physics:
     friction: ground and contact friction factor; mass: every body's mass and inertia factor;
     motor: servo gain and torque limit factor; density: water density, kg/m^3 (water only);
     push: the largest horizontal force on the torso, N, held for ``push_s`` at a time uniform in
-    the middle half of the episode, in a uniform direction (0: no push)."""
+    the middle half of the episode, in a uniform direction (0: no push); noise: the largest
+    standard deviation of the Gaussian noise added to every network input at every control period
+    (inputs are of order 1; each start draws its own deviation up to it)."""
 
     friction: tuple = (0.7, 1.3)
     mass: tuple = (0.9, 1.1)
@@ -73,6 +76,7 @@ class Physics:
     density: tuple = (997.0, 1025.0)  # fresh water to sea water
     push: float = 10.0
     push_s: float = 0.1
+    noise: float = 0.02
 
     NOMINAL = {"friction": 1.0, "mass": 1.0, "motor": 1.0, "density": 1000.0}
 
@@ -90,8 +94,8 @@ class Physics:
                 continue
             if not np.isfinite(k) or k < 0:
                 raise ValueError(f"variation {name}: the width factor must be >= 0, not {k}")
-            if name == "push":
-                out = replace(out, push=self.push * k)
+            if name in ("push", "noise"):
+                out = replace(out, **{name: getattr(self, name) * k})
             else:
                 lo, hi = getattr(self, name)
                 c = self.NOMINAL[name] if name != "density" else 0.5 * (lo + hi)
@@ -187,12 +191,22 @@ def draw(task, n: int, seed: int = 0, stream: str = "test", generation: int | No
             t0 = task.duration_s * (0.25 + 0.5 * u[4])
             f, a = ph.push * rng.uniform(), 2 * np.pi * u[5]
             push = (round(t0, 3), ph.push_s, float(f * np.cos(a)), float(f * np.sin(a)))
-        out.append(Condition(posture, yaw, tuple(float(x) for x in row), dist.jitter_deg, int(rng.integers(2**31)),
+        seed = int(rng.integers(2**31))
+        noise = float(ph.noise * np.random.default_rng([seed, 11]).uniform())  # its own stream: the rest as before
+        out.append(Condition(posture, yaw, tuple(float(x) for x in row), dist.jitter_deg, seed,
                              friction=friction,
                              mass_scale=float(ph.mass[0] + u[1] * (ph.mass[1] - ph.mass[0])),
                              motor_strength=float(ph.motor[0] + u[2] * (ph.motor[1] - ph.motor[0])),
-                             water_density=density, push=push))
+                             water_density=density, push=push, sensor_noise=noise))
     return tuple(out)
+
+
+def sensor_noise(cond, n_control: int, n_inputs: int) -> np.ndarray:
+    """(n_control, n_inputs): the noise a start adds to the network's inputs at each control period,
+    N(0, cond.sensor_noise), drawn from the start's own seed (the same in every engine)."""
+    if cond.sensor_noise <= 0:
+        return np.zeros((n_control, n_inputs))
+    return cond.sensor_noise * np.random.default_rng([int(cond.seed), 7]).standard_normal((n_control, n_inputs))
 
 
 def nudged(conds, rad: float = 1e-6, seed: int = 0) -> tuple:

@@ -38,6 +38,7 @@ from .kernels import (
     A_STOOD_T,
     A_SUM_D,
 )
+from .starts import sensor_noise
 from .tasks import world_light
 
 HALF_PI = 1.5707963268
@@ -85,9 +86,10 @@ class NumpyController:
         th = -2 * np.pi * np.asarray(GAIT_PHASES[self.cpg.p.gait])
         self.cpg.x, self.cpg.y = r * np.cos(th)[None], r * np.sin(th)[None]
 
-    def control(self, s) -> np.ndarray:
-        """The servo targets (nu,) for inputs ``s`` (sensors()), advancing the CPG one period."""
-        raw = C.ann_forward(self.spec, self.genome, s)
+    def control(self, s, noise=0.0) -> np.ndarray:
+        """The servo targets (nu,) for inputs ``s`` (sensors()) with ``noise`` added to the network's
+        inputs, advancing the CPG one period."""
+        raw = C.ann_forward(self.spec, self.genome, s + noise)
         mu, wst, wsw, _, _ = C.map_outputs(raw)
         self.cpg.step(self.dt, mu[None], wst, wsw, s[C.IN_FEET:C.IN_FEET + 4][None])
         x, y = self.cpg.x[0], self.cpg.y[0]
@@ -171,6 +173,7 @@ def run_mujoco(task, spec, genome, conds, physics: dict | None = None) -> list:
         mujoco.mj_forward(mm, d)
         q0 = d.qpos.copy()
         ctl = NumpyController(spec, genome, dm, task.gait, task.control_dt)
+        noise = sensor_noise(c, n_control, C.N_IN)
         light_row = world_light(c.light, c.yaw_deg)
         acc = np.zeros(A_N)
         acc[A_STOOD_T], acc[A_MIN_D] = -1.0, 1e9
@@ -184,7 +187,7 @@ def run_mujoco(task, spec, genome, conds, physics: dict | None = None) -> list:
                         feet[leg] = 1.0
             R = d.xmat[torso].reshape(3, 3)
             s, lp = sensors(t, light_row, d.qpos, d.xpos[torso].copy(), R, feet, ctl.cpg.y[0], dm[:16])
-            d.ctrl[:] = ctl.control(s)
+            d.ctrl[:] = ctl.control(s, noise[step])
             if c.push:
                 t0, dur, fx, fy = c.push
                 k0 = int(round(t0 / task.control_dt))

@@ -158,3 +158,32 @@ def test_mass_friction_and_motor_reach_the_worlds():
     wf = ev.worlds.sim._wf  # noqa: SLF001 - the per-world rows the kernels read
     assert wf[0, L.WP_FRICTION] == 1.0 and wf[0, L.WP_MASS] == 1.0
     assert wf[1, L.WP_FRICTION] == 0.5 and wf[1, L.WP_MASS] == pytest.approx(1.1)
+
+
+def test_sensor_noise_reaches_the_network_inputs_only():
+    """Two worlds from the same start, one with sensor noise: after the first control period their
+    sensors (which fitness and outcomes read) are the same bits, the network's inputs differ by
+    exactly the start's drawn noise, so its outputs differ; without noise a later run is exact again."""
+    from dog.controller import ann_forward
+    from evolution.behaviours import load_behaviour
+    from evolution.starts import sensor_noise
+
+    task, spec, genome = load_behaviour("walk")
+    quiet, noisy = Condition("stand"), Condition("stand", sensor_noise=0.05, seed=3)
+    ev = Evaluator(replace_duration(task, 0.02), 1, spec, conditions=(quiet, noisy))
+    ev.run(genome[None])
+    s = ev.worlds.sensors()
+    assert np.array_equal(s[0], s[1])
+    raw = ev.worlds.raw_outputs()
+    n = sensor_noise(noisy, ev.n_control, spec.layers[0])[0]
+    assert np.allclose(raw[1], ann_forward(spec, genome, s[1] + n), atol=1e-5)
+    assert not np.allclose(raw[0], raw[1], atol=1e-4)
+    ev.set_conditions((quiet, quiet))
+    ev.run(genome[None])
+    assert np.array_equal(ev.worlds.raw_outputs()[0], ev.worlds.raw_outputs()[1])
+
+
+def replace_duration(task, seconds):
+    from dataclasses import replace
+
+    return replace(task, duration_s=seconds)
