@@ -1,8 +1,9 @@
 """Start-up: from ``dogevo evolve`` to the end of its first generation, warm and cold Taichi cache.
 
-Runs ``dogevo evolve TASK --population 4 --generations 1`` with ``episode_s = 0.1`` (so that the
-evaluation itself is negligible) in a fresh interpreter ``--runs`` times, and measures each run's
-wall time from the process's start to its exit (the aim: 5 s with a warm cache).
+Runs ``dogevo evolve TASK --population 4 --generations 1`` with ``episode_s = 0.1`` on the named
+training conditions from the neutral genome (so that the evaluation itself is negligible) in a
+fresh interpreter ``--runs`` times, and measures each run's wall time from the process's start to
+its exit (the aim: 5 s with a warm cache).
 Each child also times, per Taichi kernel, its frontend (``Kernel.materialize``: the Python AST to
 Taichi's IR, paid again in every process because the cache is looked up by that IR) and its first
 launch (with a warm cache: LLVM's work on the cached IR; with a cold one, the whole compilation).
@@ -71,7 +72,7 @@ def one_run(tree: str, task: str, cache: str | None, extra_env: dict | None = No
     with tempfile.TemporaryDirectory() as tmp:
         cfg = os.path.join(tmp, "tiny.toml")
         with open(cfg, "w") as f:
-            f.write("episode_s = 0.1\n")
+            f.write('episode_s = 0.1\ninit = "neutral"\ntrain_starts = 0\nvalidation_starts = 0\n')
         out = os.path.join(tmp, "timings.json")
         env = dict(os.environ, PYTHONPATH=tree + os.pathsep + os.environ.get("PYTHONPATH", ""), **(extra_env or {}))
         if cache is not None:

@@ -13,47 +13,14 @@ end DIR/summary.json (success on the evaluation conditions, the behaviours each 
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 
-from .compose_kernels import ARB_IN
-
-
-@dataclass(frozen=True)
-class ArbiterSpec:
-    """A tanh network: ARB_IN inputs (7 scaled quantities, then the active behaviour one-hot),
-    ``hidden`` units, one score per behaviour; the highest score wins."""
-
-    n_behaviours: int
-    hidden: int = 6
-
-    @property
-    def genome_length(self) -> int:
-        return self.hidden * ARB_IN + self.hidden + self.n_behaviours * self.hidden + self.n_behaviours
-
-
-def save_arbiter(path, spec: ArbiterSpec, genome, value=np.nan, composition: str = "") -> None:
-    tmp = f"{path}.tmp{os.getpid()}.npz"
-    np.savez(tmp, arbiter=np.asarray(genome, float), n_behaviours=spec.n_behaviours, hidden=spec.hidden,
-             value=value, composition=composition)
-    os.replace(tmp, path)
-
-
-def load_arbiter(what: str):
-    """(ArbiterSpec, genome) from an arbiter's best.npz or its run directory."""
-    path = os.path.join(what, "best.npz") if os.path.isdir(what) else what
-    try:
-        with np.load(path) as z:
-            spec = ArbiterSpec(int(z["n_behaviours"]), int(z["hidden"]))
-            g = np.array(z["arbiter"], float)
-    except FileNotFoundError:
-        raise FileNotFoundError(f"{path}: no such arbiter file") from None
-    except (KeyError, ValueError, OSError) as e:
-        raise ValueError(f"{path}: not an evolved arbiter ({e})") from None
-    if g.shape != (spec.genome_length,):
-        raise ValueError(f"{path}: arbiter has {g.shape} weights, its spec needs {spec.genome_length}")
-    return spec, g
+from .arbiter_net import ArbiterSpec, save_arbiter
+from .compose import Composer, CompositionError
+from .run import finish_run
+from .tune import evolve_candidates
 
 
 def evolve_arbiter(comp, out: str, population: int = 16, generations: int = 10, seed: int = 0,
@@ -61,9 +28,6 @@ def evolve_arbiter(comp, out: str, population: int = 16, generations: int = 10, 
     """Evolve an arbiter for ``comp`` (a compose.Composition with [[train]] conditions) into ``out``."""
     from evolution.optim import make_optimizer
 
-    from .compose import Composer, CompositionError
-    from .run import finish_run
-    from .tune import evolve_candidates
 
     if not comp.train:
         raise CompositionError(f"composition {comp.name}: evolving an arbiter needs [[train]] conditions")

@@ -15,12 +15,7 @@ from dataclasses import replace
 
 import numpy as np
 
-
-def _atomic_write(path: str, text: str) -> None:
-    tmp = f"{path}.tmp{os.getpid()}"
-    with open(tmp, "w", encoding="utf-8") as f:
-        f.write(text)
-    os.replace(tmp, path)
+from evolution.files import atomic_write_text
 
 
 def cmd_demo(a) -> int:
@@ -80,7 +75,7 @@ def cmd_demo(a) -> int:
     up = [r["world"] for r in rows if r["root_height_m"] > 0.5 * float(start[r["world"], 2])]
     print(f"still standing (root above half its start height): worlds {up}")
     if a.out:
-        _atomic_write(a.out, json.dumps(summary, indent=1))
+        atomic_write_text(a.out, json.dumps(summary, indent=1))
         print(f"wrote {a.out}")
     return 0
 
@@ -346,8 +341,9 @@ def cmd_replay(a) -> int:
     import tiphys
     from dog import light
     from evolution.quiet import stdout_to_stderr
+    from evolution.replay import record, record_worlds
     from evolution.tasks import Condition
-    from renders.recording import record, record_worlds, save_recording
+    from renders.recording import save_recording
     from renders.video import write_video
 
     if not a.video and not a.record:
@@ -440,7 +436,7 @@ def cmd_compose(a) -> int:
 
     composer = Composer(comp, _repeated(conds, a.repeats), worlds_options=physics_options(a.physics))
     if a.video or a.figures:
-        from renders.recording import collect_worlds
+        from evolution.replay import collect_worlds
 
         frames, keep = collect_worlds(composer.ev)
         out = composer.run(on_step=keep)
@@ -478,8 +474,8 @@ def cmd_show(a) -> int:
     import tiphys
     from evolution.behaviours import shipped_names
     from evolution.quiet import stdout_to_stderr
+    from evolution.replay import record_worlds
     from renders import figures as F
-    from renders.recording import record_worlds
     from renders.video import write_video
 
     what = a.what
@@ -630,8 +626,8 @@ def cmd_figures(a) -> int:
     """Write the figures that apply to a behaviour (PNG and PDF): fitness, trajectories, tilt, CPG, gait."""
     import tiphys
     from evolution.quiet import stdout_to_stderr
+    from evolution.replay import record
     from renders import figures as F
-    from renders.recording import record
 
     with stdout_to_stderr():
         tiphys.init(a.arch)
@@ -685,8 +681,8 @@ def _measure_options(p) -> None:
                    help="N starts drawn from the task's distribution, in one batch: the success rate with its "
                         "Wilson 95%% interval and every start's outcome")
     p.add_argument("--seed", type=int, default=0, help="with --starts: which draw (the held-out stream)")
-    p.add_argument("--physics", default="nominal", choices=["nominal", "refined"],
-                   help="refined: half the timestep and twice the solver iterations")
+    p.add_argument("--physics", default="nominal", choices=["nominal", "refined", "coarse"],
+                   help="refined: half the timestep and twice the solver iterations; coarse: twice the timestep")
     p.add_argument("--vary", action="append", metavar="NAME=X",
                    help="with --starts: widen (X > 1), narrow or switch off (0) a physical variation: friction, "
                         "mass, motor, density, push, noise, or all (repeatable, or comma-separated)")

@@ -57,6 +57,7 @@ from dog import light as L
 from tiphys import hostmem
 from tiphys.launch import BoundKernel
 
+from .arbiter_net import ArbiterSpec, load_arbiter
 from .behaviours import load_behaviour
 from .compose_kernels import (
     MAX_BEHAVIOURS,
@@ -393,8 +394,6 @@ class Composer:
         self.arbiter = None  # evolution.arbiter.ArbiterSpec while arbiters drive the choice
         self._arbitrate = self._blend = None  # BoundKernels, made at the first run (start)
         if comp.arbiter or evolving == "arbiter":
-            from .arbiter import ArbiterSpec, load_arbiter
-
             self.arbiter = ArbiterSpec(len(self.names))
             self.arb = hostmem.new(real, (W, self.arbiter.genome_length))
             if comp.arbiter:

@@ -19,6 +19,8 @@ from .starts import draw, nudged, rate
 PHYSICS = {
     "nominal": {},
     "refined": {"timestep": 0.001, "sim_options": {"iterations": 2 * DOG_SOLVER["iterations"]}},
+    # twice the timestep: whether a behaviour would survive evolution at half the cost
+    "coarse": {"timestep": 0.004},
 }
 
 

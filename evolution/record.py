@@ -20,13 +20,14 @@ from .behaviours import SHIPPED as BEHAVIOURS
 from .behaviours import load_behaviour, manifest, shipped_names, write_manifest
 from .compose import SHIPPED as COMPOSITIONS
 from .compose import composition_manifest, load_composition, shipped_compositions
-from .measure import PHYSICS, measure_behaviour, measure_composition
+from .measure import measure_behaviour, measure_composition
 
 
 def measured(run, what, n_starts: int, seed: int, mujoco: bool = False) -> dict:
     """{"nominal": rate, "refined": rate[, "mujoco": rate]}: each with its Wilson interval and wall time."""
     out = {}
-    runs = [(p, {"physics": p}) for p in PHYSICS] + ([("mujoco", {"engine": "mujoco"})] if mujoco else [])
+    runs = [(p, {"physics": p}) for p in ("nominal", "refined")]
+    runs += [("mujoco", {"engine": "mujoco"})] if mujoco else []
     for label, kw in runs:
         t0 = time.perf_counter()
         r = run(what, n_starts=n_starts, seed=seed, **kw)

@@ -19,6 +19,7 @@ import time
 from dataclasses import dataclass, replace
 
 from .config import EvolveConfig
+from .files import atomic_write_text
 
 
 @dataclass(frozen=True)
@@ -61,11 +62,6 @@ EXPERIMENTS = (
 QUICK = dict(population=4, generations=1, hidden=(4,), episode_s=0.4)
 
 
-def _atomic(path, text):
-    tmp = f"{path}.tmp{os.getpid()}"
-    with open(tmp, "w", encoding="utf-8") as f:
-        f.write(text)
-    os.replace(tmp, path)
 
 
 def stage_dirs(e: Experiment, runs_dir: str) -> list:
@@ -184,11 +180,11 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str | None = N
     if part is not None and part not in PARTS:
         raise ValueError(f"reproduce: part must be one of {', '.join(PARTS)}, not {part!r}")
     from renders import figures as F
-    from renders.recording import collect_worlds, record_worlds
     from renders.video import write_video
 
     from .behaviours import load_behaviour
     from .compose import Composer, load_composition
+    from .replay import collect_worlds, record_worlds
     from .run import evolve
     from .tune import tune_recipe
 
@@ -288,10 +284,10 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str | None = N
         return {"part": part, "wall_s": round(wall, 1)}
     compute = sum(r["wall_s"] for r in rows) + tuning_s
     report = _report(rows, comps, quick, seed, wall, compute, status(out, quick, seed)["stages"])
-    _atomic(os.path.join(out, "report.md"), report)
+    atomic_write_text(os.path.join(out, "report.md"), report)
     result = {"experiments": rows, "compositions": comps, "wall_s": round(wall, 1),
               "evolution_and_tuning_s": round(compute, 1)}
-    _atomic(os.path.join(out, "report.json"), json.dumps(result, indent=1, default=str))
+    atomic_write_text(os.path.join(out, "report.json"), json.dumps(result, indent=1, default=str))
     return result
 
 

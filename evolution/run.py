@@ -13,7 +13,6 @@ import fcntl
 import json
 import os
 import time
-from dataclasses import replace
 
 import numpy as np
 
@@ -22,16 +21,11 @@ from dog.controller import ControllerSpec, neutral_genome
 from evolution.optim import make_optimizer
 from evolution.optim.base import previous_checkpoint
 
-from .config import ConfigError, EvolveConfig
+from .arch import on_backend
+from .config import EvolveConfig
 from .evaluate import build_evaluator, run_task
+from .files import atomic_savez, atomic_write_text
 from .tasks import get_task
-
-
-def _atomic(path, text):
-    tmp = f"{path}.tmp{os.getpid()}"
-    with open(tmp, "w", encoding="utf-8") as f:
-        f.write(text)
-    os.replace(tmp, path)
 
 
 def make_optimizer_for(cfg: EvolveConfig, dim: int):
@@ -63,10 +57,8 @@ def start_genome(cfg: EvolveConfig, dim: int) -> np.ndarray:
 
 
 def save_best(path, cfg: EvolveConfig, genome, value):
-    tmp = f"{path}.tmp{os.getpid()}.npz"
-    np.savez(tmp, genome=np.asarray(genome), value=value, task=cfg.task, hidden=np.asarray(cfg.hidden),
-             gait=get_task(cfg.task).gait, control_dt=get_task(cfg.task).control_dt)
-    os.replace(tmp, path)
+    atomic_savez(path, genome=np.asarray(genome), value=value, task=cfg.task, hidden=np.asarray(cfg.hidden),
+                 gait=get_task(cfg.task).gait, control_dt=get_task(cfg.task).control_dt)
 
 
 _LOCKS: dict = {}  # run directory -> its open lock file, held until finish_run (or the process ends)
@@ -98,7 +90,7 @@ def lock_run(out: str) -> None:
 
 def finish_run(out: str, summary: dict) -> dict:
     """Write ``out``'s summary.json (atomically), which marks the run finished, and release its lock."""
-    _atomic(os.path.join(out, "summary.json"), json.dumps(summary, indent=1, default=float))
+    atomic_write_text(os.path.join(out, "summary.json"), json.dumps(summary, indent=1, default=float))
     f = _LOCKS.pop(os.path.realpath(out), None)
     if f is not None:
         f.close()
@@ -119,11 +111,11 @@ def open_run(opt, out: str, resume: bool):
         opt.load(ck)
         with open(log_path, encoding="utf-8") as f:
             lines = [ln for ln in f.read().splitlines() if ln.strip()][: opt.generation]
-        _atomic(log_path, "".join(ln + "\n" for ln in lines))
+        atomic_write_text(log_path, "".join(ln + "\n" for ln in lines))
     elif resume:
         raise FileNotFoundError(f"{ck}: nothing to resume")
     else:
-        _atomic(log_path, "")
+        atomic_write_text(log_path, "")
     return ck, log_path, json.loads(lines[-1])["elapsed_s"] if lines else 0.0
 
 
@@ -136,25 +128,6 @@ def record_generation(opt, m: dict, elapsed_s: float, ck: str, log_path: str) ->
     opt.save(ck)
 
 
-def on_backend(cfg: EvolveConfig) -> EvolveConfig:
-    """``cfg`` with the tiphys backend its evaluations run on: ``cfg.arch`` started if tiphys is not
-    running yet; unset, the running backend (else the CPU), so that config.toml and Ray's workers
-    name it. A running backend that ``cfg.arch`` does not ask for ("gpu" asks for either GPU backend,
-    or for the CPU where ``tiphys.init("gpu")`` fell back to it) is a ConfigError: evaluating on
-    another backend than the config says would be a silent wrong record (restarting Taichi would
-    invalidate the caller's simulators)."""
-    if cfg.arch is None:
-        tiphys.backend.ensure_init()
-        return replace(cfg, arch=tiphys.backend.current_arch())
-    running = tiphys.backend.current_arch()
-    if running is None:
-        tiphys.init(cfg.arch)
-    elif cfg.arch not in (running, tiphys.backend.requested_arch()) and not (cfg.arch == "gpu" and running != "cpu"):
-        raise ConfigError(f"the config asks for arch {cfg.arch!r} but tiphys already runs on {running!r}: "
-                          f"call tiphys.init({cfg.arch!r}) first, or leave arch unset")
-    return cfg
-
-
 def evolve(cfg: EvolveConfig, out: str, resume: bool = False, progress=None, ray: dict | None = None) -> dict:
     """Run (or with ``resume`` continue) an evolution into ``out``. ``ray``: None evaluates here;
     a dict of evolution.distributed.RayEvaluator options (address, workers, threads, chunk)
@@ -165,7 +138,7 @@ def evolve(cfg: EvolveConfig, out: str, resume: bool = False, progress=None, ray
     ck, log_path, elapsed0 = open_run(opt, out, resume)
     config_path = os.path.join(out, "config.toml")
     if not (resume and os.path.exists(config_path)):  # a resume never rewrites the run's own configuration
-        _atomic(config_path, cfg.to_toml())
+        atomic_write_text(config_path, cfg.to_toml())
     batch = max(len(opt.ask()), getattr(opt, "n_children", 0), cfg.population)
     if ray is None:
         evaluator = build_evaluator(cfg, batch)
@@ -217,10 +190,8 @@ class Candidates:
         f = np.where(np.isfinite(f), f, np.inf)
         k = int(np.argmin(f))
         self.rows = (self.rows + [(int(generation), float(f[k]), np.asarray(X[k], float))])[-self.keep:]
-        tmp = f"{self.path}.tmp{os.getpid()}.npz"
-        np.savez(tmp, generation=np.array([r[0] for r in self.rows]), fitness=np.array([r[1] for r in self.rows]),
-                 genome=np.array([r[2] for r in self.rows]))
-        os.replace(tmp, self.path)
+        atomic_savez(self.path, generation=np.array([r[0] for r in self.rows]),
+                     fitness=np.array([r[1] for r in self.rows]), genome=np.array([r[2] for r in self.rows]))
 
 
 def select_on_validation(cfg: EvolveConfig, cand: Candidates, best_seen) -> tuple:

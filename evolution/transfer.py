@@ -20,6 +20,7 @@ import numpy as np
 from dog import controller as C
 from dog.build import build_dog
 from dog.cpg import CPG, GAIT_PHASES, CPGParams
+from dog.kernels import DM_LEG_A, DM_LEG_Q, DM_NECK_A, DM_PAW_G, DM_TORSO_A
 from dog.light import position
 from dog.spec import LEGS
 
@@ -94,19 +95,19 @@ class NumpyController:
         self.cpg.step(self.dt, mu[None], wst, wsw, s[C.IN_FEET:C.IN_FEET + 4][None])
         x, y = self.cpg.x[0], self.cpg.y[0]
         dm = self.dmap
-        nu = int(dm[16:38].max()) + 1
+        nu = int(dm[DM_LEG_A:DM_PAW_G].max()) + 1
         ctrl = np.zeros(nu)
         lift = self.cpg.p.lift
         for leg in range(4):
             flex = 1.0 if leg < 2 else -1.0
             swing = lift * max(0.0, -y[leg])
-            a = dm[16 + 4 * leg: 20 + 4 * leg]
+            a = dm[DM_LEG_A + 4 * leg: DM_LEG_A + 4 * leg + 4]
             ctrl[a[0]] = np.deg2rad(30.0) * raw[C.OUT_ABD + leg]
             ctrl[a[1]] = np.deg2rad(60.0) * raw[C.OUT_OFFSET + leg] + x[leg]
             ctrl[a[2]] = flex * swing
             ctrl[a[3]] = -0.5 * flex * swing
-        ctrl[dm[32:35]] = np.deg2rad(45.0) * raw[C.OUT_TORSO:C.OUT_TORSO + 3]
-        ctrl[dm[35:38]] = np.deg2rad([5.0, 50.0, 30.0]) * raw[C.OUT_NECK:C.OUT_NECK + 3]
+        ctrl[dm[DM_TORSO_A:DM_TORSO_A + 3]] = np.deg2rad(45.0) * raw[C.OUT_TORSO:C.OUT_TORSO + 3]
+        ctrl[dm[DM_NECK_A:DM_NECK_A + 3]] = np.deg2rad([5.0, 50.0, 30.0]) * raw[C.OUT_NECK:C.OUT_NECK + 3]
         return ctrl
 
 
@@ -186,7 +187,8 @@ def run_mujoco(task, spec, genome, conds, physics: dict | None = None) -> list:
                     if (g1 == p and g2 in world_geoms) or (g2 == p and g1 in world_geoms):
                         feet[leg] = 1.0
             R = d.xmat[torso].reshape(3, 3)
-            s, lp = sensors(t, light_row, d.qpos, d.xpos[torso].copy(), R, feet, ctl.cpg.y[0], dm[:16])
+            s, lp = sensors(t, light_row, d.qpos, d.xpos[torso].copy(), R, feet, ctl.cpg.y[0],
+                            dm[DM_LEG_Q:DM_LEG_Q + 16])
             d.ctrl[:] = ctl.control(s, noise[step])
             if c.push:
                 t0, dur, fx, fy = c.push

@@ -24,21 +24,22 @@ from dataclasses import replace
 
 import numpy as np
 
+from .behaviours import load_behaviour
+from .compose import Composer, CompositionError
+from .files import atomic_savez, atomic_write_text
+from .run import finish_run, open_run, record_generation
+
 
 def save_behaviour(path, task, spec, genome, value=np.nan) -> None:
     """A behaviour file (evolution.behaviours.load_behaviour reads it), written atomically."""
-    tmp = f"{path}.tmp{os.getpid()}.npz"
-    np.savez(tmp, genome=np.asarray(genome, float), value=value, task=task.name, hidden=np.asarray(spec.hidden),
-             gait=task.gait, control_dt=task.control_dt)
-    os.replace(tmp, path)
+    atomic_savez(path, genome=np.asarray(genome, float), value=value, task=task.name, hidden=np.asarray(spec.hidden),
+                 gait=task.gait, control_dt=task.control_dt)
 
 
 def evolve_candidates(opt, composer, out: str, generations: int, resume: bool, save, progress=None) -> float:
     """The ask/tell loop shared by arbiter and behaviour tuning: each generation's candidates are
     scored by ``composer.fitness``, logged and checkpointed; ``save(genome, value)`` writes the best
     so far. Returns the wall time in seconds, including that of the run being resumed."""
-    from .run import open_run, record_generation
-
     ck, log_path, elapsed0 = open_run(opt, out, resume)
     t0 = time.perf_counter()
     while opt.generation < generations:
@@ -53,7 +54,6 @@ def evolve_candidates(opt, composer, out: str, generations: int, resume: bool, s
 
 def check_tunable(comp, name: str, population: int = 32, generations: int = 20) -> None:
     """One-line CompositionError unless behaviour ``name`` of ``comp`` can be tuned as asked."""
-    from .compose import CompositionError
 
     if not comp.train:
         raise CompositionError(f"composition {comp.name}: tuning a behaviour needs [[train]] conditions")
@@ -73,9 +73,6 @@ def evolve_behaviour(comp, name: str, out: str, population: int = 32, generation
     it); results in ``out``."""
     from evolution.optim import make_optimizer
 
-    from .behaviours import load_behaviour
-    from .compose import Composer
-    from .run import finish_run
 
     check_tunable(comp, name, population, generations)
     sources = dict(comp.behaviours)
@@ -105,8 +102,6 @@ def tune_recipe(comp, recipe, out: str, resume: bool = False, progress=None, sta
     overrides the first stage's generations, seed or sigma0 (and ``start`` its start); with
     ``resume``, finished stages are kept and an interrupted one continues from its checkpoint.
     ``progress`` gets every generation's log line, generations counted over all stages."""
-    from .run import _atomic
-
     stages = recipe.stages()
     stages = (replace(stages[0], **{k: v for k, v in first.items() if v is not None}),) + stages[1:]
     src, done_gens, summary = start or recipe.start or None, 0, None
@@ -129,5 +124,5 @@ def tune_recipe(comp, recipe, out: str, resume: bool = False, progress=None, sta
         shutil.copyfile(src, tmp)
         os.replace(tmp, os.path.join(out, "best.npz"))
         summary = {**summary, "stages": len(stages), "generations_all_stages": done_gens}
-        _atomic(os.path.join(out, "summary.json"), json.dumps(summary, indent=1, default=float))
+        atomic_write_text(os.path.join(out, "summary.json"), json.dumps(summary, indent=1, default=float))
     return summary

@@ -121,15 +121,30 @@ class Renderer:
             cv2.putText(img, line, (20, 40 + 32 * k), cv2.FONT_HERSHEY_SIMPLEX, 0.9, (20, 20, 20), 2, cv2.LINE_AA)
 
 
+# the codecs tried for a file's extension, in order (OpenCV's FFmpeg backend)
+CODECS = {".webm": ("VP90", "VP80"), ".mp4": ("mp4v", "avc1"), ".avi": ("MJPG",)}
+
+
 def open_writer(path: str, fps: float, size):
-    """A cv2.VideoWriter for ``path``: MPEG-4 Part 2, else H.264, else MJPG AVI. A missing or
-    read-only folder is an OSError that names it (OpenCV itself would only fail to open)."""
+    """A cv2.VideoWriter for ``path``, its codec chosen by the extension: ``.webm`` VP9 (else VP8),
+    which every web browser plays; ``.mp4`` MPEG-4 Part 2 (else H.264), else an MJPG AVI beside it;
+    ``.avi`` Motion-JPEG. A missing or read-only folder is an OSError that names it (OpenCV itself
+    would only fail to open)."""
     folder = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(folder):
         raise OSError(f"{path}: no such directory {folder}")
     if not os.access(folder, os.W_OK):
         raise OSError(f"{path}: the directory {folder} is not writable")
-    for fourcc in ("mp4v", "avc1"):
+    ext = os.path.splitext(path)[1].lower()
+    if ext not in CODECS:
+        raise ValueError(f"{path}: a video is .webm (VP9), .mp4 (MPEG-4) or .avi (Motion-JPEG)")
+    if ext != ".mp4":
+        for fourcc in CODECS[ext]:
+            w = cv2.VideoWriter(path, cv2.VideoWriter_fourcc(*fourcc), fps, size)
+            if w.isOpened():
+                return w, path, fourcc
+        raise OSError(f"{path}: this OpenCV build cannot write {ext} ({', '.join(CODECS[ext])})")
+    for fourcc in CODECS[".mp4"]:
         w = cv2.VideoWriter(path, cv2.VideoWriter_fourcc(*fourcc), fps, size)
         if w.isOpened():
             return w, path, fourcc

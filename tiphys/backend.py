@@ -20,6 +20,8 @@ frontend.install()  # at import, before any kernel module: their decorators are 
 frontend_ops.install()
 
 _ARCHS = ("cpu", "gpu", "cuda", "vulkan")
+# tests set this to compare the host views and bound launches (hostmem, launch) with Taichi's own calls
+fast_paths_disabled = False
 _state: dict = {"key": None, "arch": None, "real": None, "epoch": 0}
 
 

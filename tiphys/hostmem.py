@@ -22,7 +22,7 @@ import ctypes
 import numpy as np
 import taichi as ti
 
-from . import backend, launch
+from . import backend
 
 _NP = {ti.f32: np.float32, ti.f64: np.float64, ti.i32: np.int32, ti.i64: np.int64, ti.u32: np.uint32}
 
@@ -62,7 +62,7 @@ def view(nd) -> np.ndarray | None:
     """A numpy array on the same memory as ndarray ``nd`` (shape ``total_shape``), or None where
     only Taichi's own calls can reach it. Kept on the ndarray, so it lives exactly as long."""
     check(nd)
-    if launch._DISABLED:
+    if backend.fast_paths_disabled:
         return None
     v = getattr(nd, "_tiphys_host_view", (None, False))[1]
     if v is False:

@@ -22,8 +22,6 @@ import taichi as ti
 
 from . import backend, hostmem
 
-_DISABLED = False  # set by tests to compare against Taichi's own call path
-
 
 class BoundKernel:
     """``kernel`` bound to ``args``; ``bound(*scalars)`` replaces the first ``len(scalars)`` of them.
@@ -52,8 +50,8 @@ class BoundKernel:
         args[:len(scalars)] = scalars
         if self._fast is None:
             self._kernel(*args)  # the first call compiles (or loads) through Taichi's own path
-            self._fast = False if _DISABLED else _bind(self._kernel, args)
-        elif self._fast is False or _DISABLED:
+            self._fast = False if backend.fast_paths_disabled else _bind(self._kernel, args)
+        elif self._fast is False or backend.fast_paths_disabled:
             self._kernel(*args)
         else:
             self._fast(args, len(scalars))

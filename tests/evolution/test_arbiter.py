@@ -6,7 +6,8 @@ import json
 import numpy as np
 import pytest
 
-from evolution.arbiter import ArbiterSpec, evolve_arbiter, load_arbiter, save_arbiter
+from evolution.arbiter import evolve_arbiter
+from evolution.arbiter_net import ArbiterSpec, load_arbiter, save_arbiter
 from evolution.compose import Composer, CompositionError
 from evolution.compose_kernels import ARB_IN, Q_TIME
 from tests.evolution.test_compose import _comp

@@ -239,7 +239,7 @@ def test_resume_continues_the_run_as_configured(tmp_path, capsys):
     from evolution.cli import main
 
     conf = tmp_path / "tiny.toml"
-    conf.write_text("hidden = [4]\nepisode_s = 0.1\n")
+    conf.write_text('hidden = [4]\nepisode_s = 0.1\ninit = "neutral"\ntrain_starts = 0\nvalidation_starts = 0\n')
     d = str(tmp_path / "r")
     assert main(["evolve", "walk", "--population", "6", "--generations", "1", "--config", str(conf),
                  "--out", d]) == 0

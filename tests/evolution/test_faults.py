@@ -158,7 +158,7 @@ def test_sigint_stops_evolve_cleanly_and_says_how_to_resume(tmp_path):
     continue, no traceback; the resumed run then completes."""
     d = tmp_path / "r"
     conf = tmp_path / "c.toml"
-    conf.write_text("hidden = [4]\nepisode_s = 0.5\n")
+    conf.write_text('hidden = [4]\nepisode_s = 0.5\ninit = "neutral"\ntrain_starts = 0\nvalidation_starts = 0\n')
     cmd = [sys.executable, "-m", "evolution.cli", "evolve", "walk", "--population", "6", "--generations", "200",
            "--config", str(conf), "--out", str(d)]
     p = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)

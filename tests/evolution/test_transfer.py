@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from dog.controller import N_IN
-from dog.kernels import DM_LEG_Q
+from dog.kernels import DM_BODY, DM_LEG_Q, DM_PAW_G
 from dog.worlds import DogWorlds, dog_index_map
 from evolution.behaviours import load_behaviour
 from evolution.transfer import NumpyController, run_mujoco, sensors
@@ -28,7 +28,7 @@ def test_the_numpy_controller_matches_the_device_on_the_same_states():
     sim = w.sim
     q, xpos, R = sim.qpos(), sim.body_pos(), sim.body_xmat()
     cpg0, lights, t = w.cpg_state(), [[0, 2.0, 0.5, 0.3] + [0] * 8, [0, -1.0, 1.0, 0.3] + [0] * 8] * 2, w.time
-    paws = dm[38:42]
+    paws = dm[DM_PAW_G:DM_PAW_G + 4]
     feet = np.zeros((4, 4))
     for k in range(4):
         for c in sim.contacts(k):
@@ -36,7 +36,7 @@ def test_the_numpy_controller_matches_the_device_on_the_same_states():
                 if c["geom2"] == paws[leg] and c["body1"] == 0:
                     feet[k, leg] = 1.0
     w.control_step()
-    b = dm[42]
+    b = dm[DM_BODY]
     for k in range(4):
         s, _ = sensors(t, lights[k], q[k], xpos[k, b], R[k, b].reshape(3, 3), feet[k], cpg0[k, 4:], dm[DM_LEG_Q:16])
         assert s.shape == (N_IN,)

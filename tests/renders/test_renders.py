@@ -6,9 +6,10 @@ import pytest
 
 from dog.build import build_dog
 from dog.controller import ControllerSpec
+from evolution.replay import record
 from evolution.tasks import get_task
 from renders.camera import look_at, perspective
-from renders.recording import load_recording, record, save_recording
+from renders.recording import load_recording, save_recording
 from renders.video import Renderer, write_video
 
 
@@ -151,3 +152,25 @@ def test_a_video_into_a_missing_directory_names_it(tmp_path, short_recording):
     with pytest.raises(OSError, match="no such directory"):
         write_video(short_recording, str(tmp_path / "nope" / "x.mp4"), width=160, height=90)
     assert not (tmp_path / "nope").exists()
+
+
+def test_a_webm_video_is_vp9_and_decodes(tmp_path, short_recording):
+    """write_video to a .webm path writes VP9 in WebM (what web browsers play), which decodes back
+    to the expected number of frames at the requested size; an unknown extension is refused."""
+    from renders.video import write_video
+
+    path = write_video(short_recording, str(tmp_path / "v.webm"), width=320, height=180)
+    assert path.endswith(".webm")
+    cap = cv2.VideoCapture(path)
+    fourcc = int(cap.get(cv2.CAP_PROP_FOURCC)).to_bytes(4, "little").decode(errors="replace")
+    n = 0
+    while True:
+        ok, frame = cap.read()
+        if not ok:
+            break
+        assert frame.shape == (180, 320, 3)
+        n += 1
+    t = short_recording["t"]
+    assert n == int(round((t[-1] - t[0]) * 30)) + 1 and fourcc.upper().startswith("VP9")
+    with pytest.raises(ValueError, match="webm"):
+        write_video(short_recording, str(tmp_path / "v.mkv"), width=320, height=180)

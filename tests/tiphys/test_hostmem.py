@@ -4,8 +4,7 @@ import numpy as np
 import pytest
 import taichi as ti
 
-import tiphys.launch as launch
-from tiphys import hostmem
+from tiphys import backend, hostmem
 
 
 @ti.kernel
@@ -67,7 +66,7 @@ def test_a_wrong_shape_is_refused_not_broadcast():
 def test_disabled_views_fall_back_to_taichi(monkeypatch):
     """With the fast paths off (as tests compare against Taichi's own calls) the same functions
     give the same values through Taichi."""
-    monkeypatch.setattr(launch, "_DISABLED", True)
+    monkeypatch.setattr(backend, "fast_paths_disabled", True)
     a, *_ = _arrays()
     assert hostmem.view(a) is None
     x = np.arange(12, dtype=np.float32).reshape(4, 3)

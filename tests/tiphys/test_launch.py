@@ -5,8 +5,8 @@ import pytest
 import taichi as ti
 
 import tiphys
-import tiphys.launch as launch
 from dog.build import build_dog
+from tiphys import backend, hostmem
 from tiphys.launch import BoundKernel
 
 
@@ -65,7 +65,7 @@ def test_simulator_step_is_bit_identical_with_and_without_the_binding(monkeypatc
     """200 steps of four dogs with contacts: the bound launch of the step gives the same qpos and
     qvel, bit for bit, as Taichi's own call path."""
     bound = _dog_run()
-    monkeypatch.setattr(launch, "_DISABLED", True)
+    monkeypatch.setattr(backend, "fast_paths_disabled", True)
     plain = _dog_run()
     np.testing.assert_array_equal(bound, plain)
 
@@ -74,7 +74,7 @@ def test_without_array_addresses_each_launch_takes_a_new_context(monkeypatch, ta
     """Where Taichi gives no data address for an array (other internals than 1.7's), the binding
     builds a context per launch with the ndarrays themselves, and still gives the plain call's
     values."""
-    monkeypatch.setattr(launch.hostmem, "data_pointer", lambda nd: None)
+    monkeypatch.setattr(hostmem, "data_pointer", lambda nd: None)
     a, b = _arrays()
     a2, b2 = _arrays()
     bound = BoundKernel(kernel_axpy, (1, 0.5, 2, a, b))
