@@ -59,7 +59,7 @@ kernel_fluid_only = fluid_kernel(func_fluid)
 
 def fluid_timer(sim):
     """A function of reps: CPU seconds of ``reps`` calls of the fluid stage on every world of sim."""
-    m, s = sim._m, sim._s
+    m, s = sim.all_arrays()
 
     def run(reps):
         c0 = time.process_time()
@@ -96,7 +96,7 @@ def floating(model_path, repeat):
     run = fluid_timer(sim)
     run(1)
     fluid_us = min(run(repeat) for _ in range(15)) / (W * repeat) * 1e6
-    ncut = float(sim._s["ncut"].to_numpy().mean())
+    ncut = float(sim.all_arrays()[1]["ncut"].to_numpy().mean())
     on = steps(200)
     oi = sim._opt_i.to_numpy()
     oi[2] = 0

@@ -155,7 +155,7 @@ def task_state(task, population, periods):
 
 def stage_args(sim):
     """kernel_stage's arguments after ``stage`` and ``reps``: sim's model and state arrays."""
-    m, s = sim._m, sim._s
+    m, s = sim.all_arrays()
     return (sim._spread, sim._maxv, sim._maxg, sim._opt_f, sim._opt_i, m["body_i"], m["body_f"], m["jnt_i"],
             m["jnt_f"], m["dof_i"], m["dof_f"], m["geom_i"], m["geom_f"], m["hull"], m["pair_i"], m["act_i"],
             m["act_f"], s["world_f"], s["act_w"], s["qpos"], s["qvel"], s["ctrl"], s["qfrc_applied"], s["xfrc"],

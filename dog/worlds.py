@@ -167,6 +167,17 @@ class DogWorlds:
         self._put("cpg", np.concatenate([r * np.cos(th), r * np.sin(th)]))
         self.time = 0.0
 
+    def device_arrays(self) -> dict:
+        """The controller's arrays as Taichi ndarrays, for kernels of other packages that run
+        between control periods (fitness, composition): genome (W, G), sens (W, N_IN), lightpos
+        (W, 3), light_f (W, LIGHT_N), dmap (DM_N,)."""
+        return {k: self._a[k] for k in ("genome", "sens", "lightpos", "light_f", "dmap")}
+
+    @property
+    def np_dtype(self):
+        """The numpy dtype of the device's reals (float32 or float64)."""
+        return self._np
+
     def sense(self) -> None:
         """Read the sensors now (kernel_control does so at the start of every control period)."""
         a, d = self._a, self.sim.device_arrays()

@@ -369,12 +369,12 @@ class Composer:
         self.ev = Evaluator(self.task, self.candidates, self.spec, conditions=self.conditions,
                             f2_stood_bonus=comp.stood_bonus, worlds_options=worlds_options)
         W = self.ev.worlds.n_worlds
-        real = self.ev.worlds._a["genome"].dtype
+        real = self.ev.worlds.device_arrays()["genome"].dtype
         self.genomes = np.array([g for _, _, g in loaded])  # (n_behaviours, genome_length) as loaded
         self.bank = hostmem.new(real, (W, len(loaded), self.spec.genome_length))
-        hostmem.from_numpy(self.bank, np.broadcast_to(self.genomes, self.bank.shape).astype(self.ev._np))
+        hostmem.from_numpy(self.bank, np.broadcast_to(self.genomes, self.bank.shape).astype(self.ev.worlds.np_dtype))
         ri = np.zeros((max(len(comp.rules), 1), RI_N_COLS), np.int32)
-        rf = np.zeros((max(len(comp.rules), 1), 2 * MAX_CLAUSES), self.ev._np)
+        rf = np.zeros((max(len(comp.rules), 1), 2 * MAX_CLAUSES), self.ev.worlds.np_dtype)
         for k, r in enumerate(comp.rules):
             ri[k, RI_BEHAVIOUR], ri[k, RI_N], ri[k, RI_N_ENTER] = self.names.index(r.use), len(r.clauses), len(r.enter)
             for c, (q, op, v) in enumerate(r.clauses + r.enter):
@@ -412,14 +412,14 @@ class Composer:
 
     def set_arbiters(self, genomes) -> None:
         """(n, arbiter genome_length) arbiter weights, n <= candidates; each runs on every condition."""
-        hostmem.from_numpy(self.arb, self._per_world(genomes).astype(self.ev._np))
+        hostmem.from_numpy(self.arb, self._per_world(genomes).astype(self.ev.worlds.np_dtype))
 
     def set_variants(self, genomes) -> None:
         """(n, genome_length) genomes of the behaviour being evolved, n <= candidates; each runs on
         every condition, the other behaviours as loaded."""
         bank = np.array(np.broadcast_to(self.genomes, self.bank.shape))
         bank[:, self.names.index(self.evolving)] = self._per_world(genomes)
-        hostmem.from_numpy(self.bank, bank.astype(self.ev._np))
+        hostmem.from_numpy(self.bank, bank.astype(self.ev.worlds.np_dtype))
 
     # hooks for Evaluator.run
     def start(self, ev):
@@ -428,8 +428,9 @@ class Composer:
         self.history = []
         if self._arbitrate is None:  # the arrays are fixed from construction on: bind them once
             w, d = ev.worlds, ev.worlds.sim.device_arrays()
-            tail = (w._a["sens"], d["qvel"], self.bank, self.active, self.t_switch, d["ctrl"], self.ctrl_hold,
-                    w._a["genome"])
+            a = w.device_arrays()
+            tail = (a["sens"], d["qvel"], self.bank, self.active, self.t_switch, d["ctrl"], self.ctrl_hold,
+                    a["genome"])
             if self.arbiter is not None:
                 self._arbitrate = BoundKernel(kernel_arbitrate_net, (*self._arbitrate_scalars(w.time), self.arb, *tail))
             else:

@@ -158,7 +158,7 @@ class Evaluator:
         kind = KINDS[self.task.fitness]
         bonus = {KIND_F1: self.f1_stood_bonus, KIND_F2: self.f2_stood_bonus}.get(kind, 0.0)
         level = 0.0 if self.water is None else self.water.level
-        d = self.worlds.sim.device_arrays()
+        d, wa = self.worlds.sim.device_arrays(), self.worlds.device_arrays()
         if hooks is not None:
             hooks.start(self)
         scalars = [kind, self.fall_after_stand, 0.0, level, self.head, *self.head_axes, self.f1_tilt_weight,
@@ -166,8 +166,7 @@ class Evaluator:
                    self.f1_calm_spin if kind == KIND_F1 else 0.0]
         if self._accumulate is None:  # the arrays are fixed from construction on: bind them once
             self._accumulate = BoundKernel(kernel_accumulate, (
-                *scalars, self.worlds._a["dmap"], self.worlds._a["sens"], d["qvel"], d["xpos"], d["xmat"],
-                self.worlds._a["lightpos"], self.acc))
+                *scalars, wa["dmap"], wa["sens"], d["qvel"], d["xpos"], d["xmat"], wa["lightpos"], self.acc))
         for _ in range(self.n_control):
             scalars[2] = self.worlds.time  # the time at the start of the period, when the sensors were read
             if hooks is not None:

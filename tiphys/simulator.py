@@ -543,6 +543,15 @@ class Simulator:
         return {k: self._s[k] for k in ("qpos", "qvel", "ctrl", "xpos", "xmat", "subvol", "con_i", "ncon",
                                         "failed")}
 
+    def all_arrays(self) -> tuple:
+        """(model arrays, state arrays): every ndarray the step kernel reads, by name, for tools that
+        launch its stages on their own (benchmarks, tests); ``device_arrays`` is the stable subset."""
+        return self._m, self._s
+
+    def world_params(self) -> np.ndarray:
+        """(n_worlds, WP_N): the per-world physics rows set_world_params last wrote (layout WP_*)."""
+        return self._wf.copy()
+
     def state_changed(self) -> None:
         """Tell the simulator qpos/qvel were changed by an outside kernel (recomputes the momentum)."""
         hostmem.fill(self._s["momvalid"], 0)

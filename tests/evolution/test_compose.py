@@ -65,7 +65,7 @@ def test_rules_switch_behaviours_at_the_stated_condition(tmp_path):
     t = np.arange(len(hist)) * 0.02
     switch = np.argmax(hist[:, 0] == 1)
     assert np.all(hist[t < 0.5 - 1e-9] == 0) and t[switch] == pytest.approx(0.52) and np.all(hist[switch:] == 1)
-    g = c.ev.worlds._a["genome"].to_numpy()
+    g = c.ev.worlds.device_arrays()["genome"].to_numpy()
     assert np.allclose(g, np.load(tmp_path / "bold.npz")["genome"], atol=1e-6)
 
 

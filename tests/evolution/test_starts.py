@@ -110,7 +110,7 @@ def test_set_conditions_refills_lights_and_starts():
     ev = Evaluator(task, 2, conditions=a)
     ev.set_conditions(b)
     assert list(ev.yaw) == [c.yaw_deg for c in b] * 2
-    rows = ev.worlds._a["light_f"]  # noqa: SLF001 - the refilled device rows
+    rows = ev.worlds.device_arrays()["light_f"]
     from tiphys import hostmem
 
     got = hostmem.to_numpy(rows)[:3]
@@ -155,7 +155,7 @@ def test_mass_friction_and_motor_reach_the_worlds():
     ev.apply_physics()
     from tiphys import layout as L
 
-    wf = ev.worlds.sim._wf  # noqa: SLF001 - the per-world rows the kernels read
+    wf = ev.worlds.sim.world_params()
     assert wf[0, L.WP_FRICTION] == 1.0 and wf[0, L.WP_MASS] == 1.0
     assert wf[1, L.WP_FRICTION] == 0.5 and wf[1, L.WP_MASS] == pytest.approx(1.1)
 

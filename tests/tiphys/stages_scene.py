@@ -32,9 +32,9 @@ def run(stages: bool) -> dict:
     q0 = np.tile(np.asarray(m.keyframe("stand")["qpos"], float), (N_WORLDS, 1))
     q0[:, 7:] += rng.normal(0.0, 0.05, q0[:, 7:].shape)
     sim.set_qpos(q0)
-    before = {k: a.to_numpy() for k, a in sim._s.items()}
+    before = {k: a.to_numpy() for k, a in sim.all_arrays()[1].items()}
     sim.compile()
-    kept = all(np.array_equal(before[k], a.to_numpy()) for k, a in sim._s.items())
+    kept = all(np.array_equal(before[k], a.to_numpy()) for k, a in sim.all_arrays()[1].items())
     phase = rng.uniform(0, 2 * np.pi, (N_WORLDS, m.nu))
     ncon, cut = 0, 0
     for k in range(N_STEPS // 10):

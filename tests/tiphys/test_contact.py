@@ -192,7 +192,7 @@ def test_broad_phase_beyond_32_geoms(monkeypatch):
     sim = tiphys.Simulator(b.finalize(), 2)
     assert sim.model.ngeom == 41 and sim._maxg == 64
     xpos, xmat = forward_kinematics(sim.model, sim.qpos()[0])
-    m, s = sim._m, sim._s
+    m, s = sim.all_arrays()
     s["xpos"].from_numpy(np.tile(xpos, (2, 1, 1)).astype(sim._np_real))
     s["xmat"].from_numpy(np.tile(xmat, (2, 1, 1, 1)).astype(sim._np_real))
     kernel_detect(sim._maxg, sim.options.margin, m["pair_i"], m["geom_i"], m["geom_f"], m["hull"], s["world_f"],
