@@ -4,7 +4,7 @@ A few worlds driven from Python (a replay, ``dogevo eval``, a user's own control
 ``step``, ``qpos`` every control period) pay per call, not per dog-step. This times each call
 on the report's dog (``--worlds`` worlds, the evolution's 10 PGS iterations), alternating the
 fast paths (a bound launch whose one context holds the arrays' addresses, numpy views of the
-arrays: tiphys.launch, tiphys.hostmem) with Taichi's own calls (``launch._DISABLED``) ``--pairs``
+arrays: tiphys.runtime.launch, tiphys.runtime.hostmem) with Taichi's own calls (``launch._DISABLED``) ``--pairs``
 times in one process. Prints JSON: per call, the best µs of each and their ratio, and a control
 period (set_ctrl, step(10), qpos) as steps per second.
 
@@ -40,7 +40,7 @@ def main(argv=None):
     a = ap.parse_args(argv)
     with stdout_to_stderr():
         tiphys.init("cpu", threads=a.threads)
-    import tiphys.launch as launch
+    import tiphys.runtime.launch as launch
     from dog.build import build_dog
 
     model = tiphys.load_mjcf(a.model) if a.model else build_dog()

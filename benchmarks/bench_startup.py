@@ -11,7 +11,7 @@ launch (with a warm cache: LLVM's work on the cached IR; with a cold one, the wh
 DIR`` runs another checkout's packages (a worktree of an older commit), for an A/B alternated with
 this one's (``--runs`` each); ``--llvm-options STR`` instead runs this checkout with
 ``TIPHYS_LLVM_OPTIONS=STR`` as the other (``--llvm-options ""``: LLVM's default code generation,
-with Loop Strength Reduction; tiphys/llvm_options.py). Prints JSON.
+with Loop Strength Reduction; tiphys/runtime/llvm_options.py). Prints JSON.
 
     python -m benchmarks.bench_startup [--task stand-up] [--runs 3] [--cold] [--tree DIR | --llvm-options STR]
 """
@@ -56,7 +56,7 @@ def timed_launch(self, t_kernel, *a, **kw):
     return out
 kernel_impl.Kernel.materialize, kernel_impl.Kernel.launch_kernel = timed_materialize, timed_launch
 def report():
-    llvm = sys.modules.get("tiphys.llvm_options")
+    llvm = sys.modules.get("tiphys.runtime.llvm_options")
     with open(sys.argv[1], "w") as f:
         json.dump({"in_process_s": time.perf_counter() - t0, "kernels": kernels,
                    "llvm_options": list(llvm.in_effect()) if llvm else None}, f)

@@ -22,7 +22,7 @@ fi
 export PYTHONUNBUFFERED=1
 python3 -c "import taichi, tiphys; print('taichi', taichi.__version__)" 2>&1 | tail -1 | tee "$OUT/versions.txt"
 # the machine's CUDA and Vulkan devices, their storage-buffer limits (tiphys refuses a Vulkan device
-# under the step kernel's need: tiphys/vulkan_caps.py) and where --arch gpu runs, for the record
+# under the step kernel's need: tiphys/runtime/vulkan_caps.py) and where --arch gpu runs, for the record
 python3 -m evolution.cli backends --json > "$OUT/backends.json" 2> "$OUT/backends.err"
 python3 -m evolution.cli export-mjcf "$OUT/dog" > /dev/null 2>&1
 # most wanted first, each step bounded, so that a slow one leaves the others their time (the

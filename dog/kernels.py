@@ -193,7 +193,7 @@ def kernel_control(t: float, dt: float, substeps: int, use_ann: int, spread: int
                    genome: nd, act: nd, raw: nd, sens: nd, noise: nd, cpg: nd, light_f: nd, lightpos: nd, qpos: nd,
                    xpos: nd, xmat: nd, subvol: nd, con_i: nd, ncon: nd, ctrl: nd):
     """One control period of every world: sensors -> ANN -> CPG -> servo targets (ctrl). The world
-    loop is spread over ``spread`` iterations per world (tiphys.backend.world_spread): as a plain
+    loop is spread over ``spread`` iterations per world (tiphys.runtime.backend.world_spread): as a plain
     loop over a population of 512 it ran on one core."""
     for tw in range(qpos.shape[0] * spread):
         if tw % spread != 0:

@@ -15,9 +15,9 @@ import numpy as np
 import taichi as ti
 
 import tiphys
-from tiphys import hostmem
-from tiphys.launch import BoundKernel
 from tiphys.rotations import quat_mul
+from tiphys.runtime import hostmem
+from tiphys.runtime.launch import BoundKernel
 
 from . import controller as C
 from .build import build_dog
@@ -83,7 +83,7 @@ class DogWorlds:
         self.control_dt = control_dt
         self.physics_per_control = max(1, int(round(control_dt / self.model.timestep)))
         self.cpg_params = cpg or CPGParams(gait=gait)
-        real = tiphys.backend.real_dtype()
+        real = tiphys.runtime.backend.real_dtype()
         self._np = np.float32 if real == ti.f32 else np.float64
         W, G = n_worlds, self.spec.genome_length
 
@@ -191,7 +191,7 @@ class DogWorlds:
             a, d = self._a, self.sim.device_arrays()
             self._control_launch = BoundKernel(kernel_control, (
                 self.time, self.control_dt, self.cpg_params.substeps, int(self.use_ann),
-                tiphys.backend.world_spread(self.n_worlds), a["dmap"], a["layers"],
+                tiphys.runtime.backend.world_spread(self.n_worlds), a["dmap"], a["layers"],
                 a["cpg_f"], a["genome"], a["act"], a["raw"], a["sens"], a["noise"], a["cpg"], a["light_f"],
                 a["lightpos"],
                 d["qpos"], d["xpos"], d["xmat"], d["subvol"], d["con_i"], d["ncon"], d["ctrl"]))

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 import tiphys
+from tiphys.runtime import backend
 
 from .config import ConfigError, EvolveConfig
 
@@ -17,12 +18,12 @@ def on_backend(cfg: EvolveConfig) -> EvolveConfig:
     another backend than the config says would be a silent wrong record (restarting Taichi would
     invalidate the caller's simulators)."""
     if cfg.arch is None:
-        tiphys.backend.ensure_init()
-        return replace(cfg, arch=tiphys.backend.current_arch())
-    running = tiphys.backend.current_arch()
+        backend.ensure_init()
+        return replace(cfg, arch=backend.current_arch())
+    running = backend.current_arch()
     if running is None:
         tiphys.init(cfg.arch)
-    elif cfg.arch not in (running, tiphys.backend.requested_arch()) and not (cfg.arch == "gpu" and running != "cpu"):
+    elif cfg.arch not in (running, backend.requested_arch()) and not (cfg.arch == "gpu" and running != "cpu"):
         raise ConfigError(f"the config asks for arch {cfg.arch!r} but tiphys already runs on {running!r}: "
                           f"call tiphys.init({cfg.arch!r}) first, or leave arch unset")
     return cfg

@@ -130,8 +130,9 @@ def cmd_backends(a) -> int:
 
     import tiphys
     from evolution.quiet import stdout_to_stderr
+    from tiphys.runtime import backend, llvm_options
 
-    rep = tiphys.backend.devices_report(gpu=a.arch != "vulkan")
+    rep = backend.devices_report(gpu=a.arch != "vulkan")
     with warnings.catch_warnings(record=True) as caught, stdout_to_stderr():  # Taichi's banner: not on stdout
         warnings.simplefilter("always")
         try:
@@ -139,7 +140,7 @@ def cmd_backends(a) -> int:
         except RuntimeError as e:
             rep["runs_on"], rep["why"] = None, str(e)
     rep["arch"] = a.arch
-    rep["llvm_options"] = {"in_effect": list(tiphys.llvm_options.in_effect()), "why_not": tiphys.llvm_options.why_not()}
+    rep["llvm_options"] = {"in_effect": list(llvm_options.in_effect()), "why_not": llvm_options.why_not()}
     if rep["why"] is None:
         rep["why"] = next((str(w.message) for w in caught if "backend available" in str(w.message)), None)
     if a.json:

@@ -54,8 +54,8 @@ import taichi as ti
 import tomllib
 
 from dog import light as L
-from tiphys import hostmem
-from tiphys.launch import BoundKernel
+from tiphys.runtime import hostmem
+from tiphys.runtime.launch import BoundKernel
 
 from .arbiter_net import ArbiterSpec, load_arbiter
 from .behaviours import load_behaviour

@@ -14,8 +14,8 @@ import numpy as np
 import tiphys
 from dog.controller import ControllerSpec
 from dog.worlds import DogWorlds
-from tiphys import hostmem
-from tiphys.launch import BoundKernel
+from tiphys.runtime import hostmem
+from tiphys.runtime.launch import BoundKernel
 
 from .config import EvolveConfig
 from .kernels import (
@@ -70,7 +70,7 @@ class Evaluator:
                                 **(worlds_options or {}))
         self.spec = self.worlds.spec
         self.n_control = int(round(task.duration_s / task.control_dt))
-        real = tiphys.backend.real_dtype()
+        real = tiphys.runtime.backend.real_dtype()
         import taichi as ti
 
         self._np = np.float32 if real == ti.f32 else np.float64

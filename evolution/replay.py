@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from renders.recording import KEYS
-from tiphys import hostmem
+from tiphys.runtime import hostmem
 
 from .evaluate import Evaluator
 from .kernels import A_FIT

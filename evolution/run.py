@@ -160,7 +160,7 @@ def evolve(cfg: EvolveConfig, out: str, resume: bool = False, progress=None, ray
     wall = elapsed0 + time.perf_counter() - t0
     if ray is not None:
         evaluator.close()
-    summary = {"task": cfg.task, "arch": tiphys.backend.current_arch(), "generations": opt.generation,
+    summary = {"task": cfg.task, "arch": tiphys.runtime.backend.current_arch(), "generations": opt.generation,
                "evaluations": opt.evaluations, "best_fitness": opt.best[1]}
     best = opt.best[0]
     if cfg.validation_starts:

@@ -20,8 +20,8 @@ import numpy as np
 import taichi as ti
 
 import tiphys
-from tiphys import hostmem
 from tiphys.rotations import quat_to_mat
+from tiphys.runtime import hostmem
 from tiphys.water import surface_triangles
 
 from .camera import camera_eye_target, look_at, perspective
@@ -36,7 +36,7 @@ class Renderer:
 
     def __init__(self, model, width: int = 1280, height: int = 720, fov: float = 50.0, resolution: int = 2,
                  n_dogs: int = 1):
-        tiphys.backend.ensure_init()
+        tiphys.runtime.backend.ensure_init()
         if not 1 <= n_dogs <= MAX_DOGS:
             raise ValueError(f"Renderer: n_dogs must be 1 to {MAX_DOGS}, not {n_dogs}")
         self.model, self.width, self.height, self.fov, self.n_dogs = model, width, height, fov, n_dogs

@@ -7,11 +7,11 @@
     sim.step(500)
 """
 
-from .backend import init
 from .builder import ModelBuilder, ModelError
 from .config import SolverOptions
 from .mjcf import MJCFError, load_mjcf
 from .model import Model
+from .runtime.backend import init
 from .simulator import Simulator
 from .water import Water
 

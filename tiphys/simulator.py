@@ -10,12 +10,13 @@ from __future__ import annotations
 import numpy as np
 import taichi as ti
 
-from . import backend, hostmem, stages
 from . import layout as L
+from . import stages
 from .config import SolverOptions
-from .launch import BoundKernel
 from .model import Model
 from .pipeline import kernel_step, kernel_wet
+from .runtime import backend, hostmem
+from .runtime.launch import BoundKernel
 from .water import (
     FL_AIR_RHO,
     FL_BUOY,
@@ -603,7 +604,7 @@ class Simulator:
                 s["vnew"], s["vaux"], s["act_force"], s["con_f"], s["con_i"], s["ncon"], s["niter"], s["J"], s["Y"],
                 s["row_f"], s["lim_dof"], s["slot_lam"], s["warm_slot"], m["tri"], m["body_tri"], m["fl"],
                 s["fluid_f"], s["xfrc_fluid"], s["subvol"], s["ncut"]))
-        # the arrays are allocated once, so the launch is bound to them once (tiphys.launch)
+        # the arrays are allocated once, so the launch is bound to them once (tiphys.runtime.launch)
         self._step_launch(n)
 
     def _launch_stages(self, n: int) -> None:

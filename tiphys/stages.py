@@ -2,7 +2,7 @@
 
 Taichi's Vulkan backend binds every ndarray argument of a kernel as a storage buffer of its own
 and does not check the device's limit (``maxPerStageDescriptorStorageBuffers``): past it a kernel
-silently leaves arrays unwritten or crashes the driver (tiphys/vulkan_caps.py). The fused
+silently leaves arrays unwritten or crashes the driver (tiphys/runtime/vulkan_caps.py). The fused
 ``pipeline.kernel_step`` takes 59 arrays; Mesa's llvmpipe binds 32, MoltenVK 31. Here each stage
 is a kernel of its own over the worlds (one iteration per world), taking only the arrays it reads
 or writes: at most 20 (backend.step_buffers). The stages are the same ``func_*`` in the same order

@@ -5,7 +5,7 @@ import os
 import subprocess
 import sys
 
-from tiphys import backend
+from tiphys.runtime import backend
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 

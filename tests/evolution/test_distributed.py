@@ -42,7 +42,7 @@ def ray_cluster():
 def test_ray_evolution_gives_the_local_log(tmp_path, ray_cluster):
     """Two generations of six on two Ray workers (chunks of three) write the same log and best genome
     as the same seed evaluated locally (the workers on this test run's backend, as the local run)."""
-    cfg = EvolveConfig(**SMALL, arch=tiphys.backend.current_arch())
+    cfg = EvolveConfig(**SMALL, arch=tiphys.runtime.backend.current_arch())
     evolve(cfg, str(tmp_path / "local"))
     evolve(cfg, str(tmp_path / "ray"), ray={"workers": 2, "threads": 1})
     assert _log(tmp_path / "ray" / "log.jsonl") == _log(tmp_path / "local" / "log.jsonl")

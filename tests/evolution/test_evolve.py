@@ -39,7 +39,7 @@ def test_tiny_evolution_writes_its_files_and_is_deterministic(tmp_path):
     assert log == _log(tmp_path / "b" / "log.jsonl")
     assert all(b["best"] <= a["best"] for a, b in zip(log, log[1:]))
     assert set(s1) >= {"success_rate", "wall_s", "dog_steps_per_s", "evaluation_conditions"}
-    assert s1["arch"] == tiphys.backend.current_arch()
+    assert s1["arch"] == tiphys.runtime.backend.current_arch()
     assert f'arch = "{s1["arch"]}"' in (tmp_path / "a" / "config.toml").read_text()
     best = np.load(tmp_path / "a" / "best.npz")
     assert best["genome"].shape == (4 * 35 + 4 + 4 * 20 + 20,) and str(best["task"]) == "stand-up"
@@ -90,7 +90,7 @@ def test_config_arch_is_checked(tmp_path):
     p.write_text('arch = "tpu"\n')
     with pytest.raises(ConfigError, match=r"c\.toml: arch must be one of cpu, gpu, cuda, vulkan, not 'tpu'"):
         load_config(str(p))
-    running = tiphys.backend.current_arch()
+    running = tiphys.runtime.backend.current_arch()
     assert on_backend(EvolveConfig(**TINY)).arch == running
     other = "cuda" if running != "cuda" else "cpu"
     with pytest.raises(ConfigError, match=f"asks for arch '{other}' but tiphys already runs on '{running}'"):
@@ -106,8 +106,8 @@ def test_config_arch_gpu_means_either_gpu_backend(monkeypatch):
 
     for running, asked, ok in [("cuda", "cuda", True), ("vulkan", "vulkan", True), ("cpu", "gpu", True),
                                ("cpu", "cpu", False)]:
-        monkeypatch.setattr(tiphys.backend, "current_arch", lambda r=running: r)
-        monkeypatch.setattr(tiphys.backend, "requested_arch", lambda a=asked: a)
+        monkeypatch.setattr(tiphys.runtime.backend, "current_arch", lambda r=running: r)
+        monkeypatch.setattr(tiphys.runtime.backend, "requested_arch", lambda a=asked: a)
         if ok:
             assert on_backend(EvolveConfig(**TINY, arch="gpu")).arch == "gpu"
         else:

@@ -111,7 +111,7 @@ def test_set_conditions_refills_lights_and_starts():
     ev.set_conditions(b)
     assert list(ev.yaw) == [c.yaw_deg for c in b] * 2
     rows = ev.worlds.device_arrays()["light_f"]
-    from tiphys import hostmem
+    from tiphys.runtime import hostmem
 
     got = hostmem.to_numpy(rows)[:3]
     want = np.array([world_light(c.light, c.yaw_deg) for c in b])

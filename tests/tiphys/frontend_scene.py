@@ -2,8 +2,8 @@
 
 Usage: python -m tests.tiphys.frontend_scene plain|frontend|ops oscillate|matrix
 
-``plain`` is Taichi's own frontend: tiphys.frontend and tiphys.frontend_ops are loaded from their
-files, not through ``import tiphys`` (which installs both). ``frontend`` installs tiphys.frontend,
+``plain`` is Taichi's own frontend: tiphys.runtime.frontend and tiphys.runtime.frontend_ops are loaded from their
+files, not through ``import tiphys`` (which installs both). ``frontend`` installs tiphys.runtime.frontend,
 ``ops`` both. Prints the kernel's results as hexadecimal floats, exact to the bit.
 """
 
@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import taichi as ti
 
-TIPHYS = Path(__file__).resolve().parents[2] / "tiphys"
+TIPHYS = Path(__file__).resolve().parents[2] / "tiphys" / "runtime"
 
 
 def load(name):
@@ -51,7 +51,7 @@ def func_rotate(R, a):
 
 @ti.kernel
 def kernel_matrix(a: ti.types.ndarray(), b: ti.types.ndarray(), out: ti.types.ndarray()):
-    """Every operation tiphys.frontend_ops builds itself, on rows of a and b (n, 9)."""
+    """Every operation tiphys.runtime.frontend_ops builds itself, on rows of a and b (n, 9)."""
     for i in range(a.shape[0]):
         R = ti.Matrix([[a[i, 3 * r + c] for c in ti.static(range(3))] for r in ti.static(range(3))])
         u = ti.Vector([b[i, 0], b[i, 1], b[i, 2]])

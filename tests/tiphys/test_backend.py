@@ -23,7 +23,7 @@ def test_gpu_request_falls_back_to_cpu_with_one_warning_line():
 def test_gpu_backends_are_not_probed_without_their_driver():
     """With neither libcuda nor libvulkan on the system, init("gpu") never asks Taichi for CUDA or
     Vulkan (a failed probe made some of those processes crash at exit) and runs on the CPU."""
-    code = ("import warnings, tiphys.backend as b\n"
+    code = ("import warnings, tiphys.runtime.backend as b\n"
             "tried = []\n"
             "real = b._try_init\n"
             "b._try_init = lambda arch, **kw: tried.append(str(arch)) or real(arch, **kw)\n"

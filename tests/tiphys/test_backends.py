@@ -73,7 +73,7 @@ def test_the_world_loop_shape_does_not_change_the_results():
     world per iteration) instead of spread over 4096 iterations with worlds in pairs gives
     bit-identical trajectories: each world is one serial thread either way, with no atomics and
     no cross-world reductions, and a pair's lanes each compute what a lone world does."""
-    if tiphys.backend.current_arch() != "cpu":
+    if tiphys.runtime.backend.current_arch() != "cpu":
         pytest.skip("the spread exists only on the CPU backend")
     assert np.array_equal(scenario(spread=1, lanes=1), scenario())
 
@@ -81,7 +81,7 @@ def test_the_world_loop_shape_does_not_change_the_results():
 def test_f32_and_f64_agree_within_the_stated_tolerance(tmp_path):
     """Rounding sensitivity without a GPU: the scenario in f32 (this process) and in f64 (a
     subprocess) agree within the tolerance stated for CPU against GPU."""
-    if tiphys.backend.current_arch() != "cpu":
+    if tiphys.runtime.backend.current_arch() != "cpu":
         pytest.skip("the CPU check; on a GPU the next test compares with the CPU directly")
     _agree(scenario(), _in_subprocess(tmp_path, "cpu", "f64"))
 

@@ -1,4 +1,4 @@
-"""tiphys.frontend: Taichi's frontend made cheaper without changing what it compiles."""
+"""tiphys.runtime.frontend: Taichi's frontend made cheaper without changing what it compiles."""
 
 import os
 import re
@@ -11,7 +11,7 @@ import pytest
 import taichi as ti
 from taichi.lang.exception import TaichiCompilationError
 
-from tiphys import frontend, frontend_ops
+from tiphys.runtime import frontend, frontend_ops
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -35,7 +35,7 @@ def _instructions(cache, kernel):
 
 
 def test_same_kernel_with_and_without_the_frontend_changes(tmp_path):
-    """A kernel compiled by Taichi's own frontend and by tiphys.frontend gives the same numbers to
+    """A kernel compiled by Taichi's own frontend and by tiphys.runtime.frontend gives the same numbers to
     the last bit, and the patched process finds the plain one's cached kernel: the offline cache
     holds no more files after it (the IR, which keys the cache, is unchanged)."""
     plain = _run("plain", "oscillate", tmp_path)
@@ -47,7 +47,7 @@ def test_same_kernel_with_and_without_the_frontend_changes(tmp_path):
 
 def test_matrix_operations_built_directly_compile_to_the_same_code(tmp_path):
     """Matrix products, cross and dot products, norms, normalisation, transposes and sums built by
-    tiphys.frontend_ops give the numbers of Taichi's inlined versions to the last bit, and LLVM
+    tiphys.runtime.frontend_ops give the numbers of Taichi's inlined versions to the last bit, and LLVM
     gets the same instructions (the order of some loads differs)."""
     plain = _run("plain", "matrix", tmp_path / "plain")
     ops = _run("ops", "matrix", tmp_path / "ops")

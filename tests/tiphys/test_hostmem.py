@@ -1,10 +1,10 @@
-"""tiphys.hostmem: numpy views of the CPU backend's ndarrays read and write what Taichi's own calls do."""
+"""tiphys.runtime.hostmem: numpy views of the CPU backend's ndarrays read and write what Taichi's own calls do."""
 
 import numpy as np
 import pytest
 import taichi as ti
 
-from tiphys import backend, hostmem
+from tiphys.runtime import backend, hostmem
 
 
 @ti.kernel

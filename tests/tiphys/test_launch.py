@@ -1,4 +1,4 @@
-"""tiphys.launch.BoundKernel: a kernel launched on bound arrays gives what Taichi's own call gives."""
+"""tiphys.runtime.launch.BoundKernel: a kernel launched on bound arrays gives what Taichi's own call gives."""
 
 import numpy as np
 import pytest
@@ -6,8 +6,8 @@ import taichi as ti
 
 import tiphys
 from dog.build import build_dog
-from tiphys import backend, hostmem
-from tiphys.launch import BoundKernel
+from tiphys.runtime import backend, hostmem
+from tiphys.runtime.launch import BoundKernel
 
 
 @ti.kernel

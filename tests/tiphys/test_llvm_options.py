@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import tiphys
-from tiphys import llvm_options
+from tiphys.runtime import llvm_options
 
 from .child import run_python
 
@@ -81,6 +81,6 @@ def test_trajectories_are_bit_for_bit_those_of_llvms_default_code_generation():
     operation: the dog's land and water trajectories are the same bits with it (a fresh process with
     TIPHYS_LLVM_OPTIONS empty: LLVM's default passes) and without it (this process)."""
     here = trajectory_hash()
-    code = ("import tiphys\ntiphys.init('cpu')\nassert tiphys.llvm_options.in_effect() == ()\n"
+    code = ("import tiphys\ntiphys.init('cpu')\nassert tiphys.runtime.llvm_options.in_effect() == ()\n"
             "from tests.tiphys.test_llvm_options import trajectory_hash\nprint(trajectory_hash())\n")
     assert run_python(code, env={llvm_options.ENV: ""}) == here

@@ -6,8 +6,9 @@ import os
 import subprocess
 import sys
 
-from tiphys import backend, stages
+from tiphys import stages
 from tiphys.pipeline import kernel_step
+from tiphys.runtime import backend
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 

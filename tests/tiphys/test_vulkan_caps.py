@@ -11,8 +11,8 @@ import struct
 
 import pytest
 
-from tiphys import backend, vulkan_caps
-from tiphys.vulkan_caps import VulkanDevice
+from tiphys.runtime import backend, vulkan_caps
+from tiphys.runtime.vulkan_caps import VulkanDevice
 
 from .child import run_python
 
@@ -64,8 +64,8 @@ def test_a_device_below_the_step_kernels_need_is_refused_with_its_numbers():
     assert backend.vulkan_problem(gpu=True, devs=[]) is None
 
 
-_FAKE = ("import warnings, tiphys.backend as b\n"
-         "from tiphys.vulkan_caps import VulkanDevice\n"
+_FAKE = ("import warnings, tiphys.runtime.backend as b\n"
+         "from tiphys.runtime.vulkan_caps import VulkanDevice\n"
          "tried = []\n"
          "real = b._try_init\n"
          "b._try_init = lambda arch, **kw: tried.append(str(arch)) or real(arch, **kw)\n"

@@ -55,13 +55,14 @@ def _try_init(arch, **kw) -> bool:
         return False
 
 
+STEP_BUFFERS = 20  # the most storage buffers any of tiphys.stages' kernels binds (tests/tiphys/test_stages.py)
+
+
 def step_buffers() -> int:
     """Storage buffers a step binds to one kernel on Vulkan, where Taichi gives each ndarray argument
     one: the most any of tiphys.stages' kernels takes (Vulkan steps with those; the fused
     pipeline.kernel_step would take 59)."""
-    from . import stages
-
-    return max(map(stages.buffers, stages.STEP))
+    return STEP_BUFFERS
 
 
 def vulkan_problem(gpu: bool, devs: list | None = None) -> str | None:
