@@ -212,8 +212,8 @@ def cmd_arbiter(a) -> int:
     """Evolve the arbitration of a composition: a small network choosing the behaviour from the sensors."""
 
     import tiphys
-    from evolution.arbiter import evolve_arbiter
-    from evolution.compose import load_composition
+    from evolution.composition.arbiter import evolve_arbiter
+    from evolution.composition.compose import load_composition
 
     comp = load_composition(a.what)
     tiphys.init(a.arch)
@@ -232,8 +232,8 @@ def cmd_tune(a) -> int:
     """Tune one behaviour of a composition inside it: evolve its genome while the sequence runs."""
 
     import tiphys
-    from evolution.compose import TuneRecipe, load_composition
-    from evolution.tune import check_tunable, tune_recipe
+    from evolution.composition.compose import TuneRecipe, load_composition
+    from evolution.composition.tune import check_tunable, tune_recipe
 
     comp = load_composition(a.what)
     # unset options come from the composition's [tuned] recipe for this behaviour (all its stages),
@@ -416,7 +416,7 @@ def cmd_compose(a) -> int:
     """Run a composition of behaviours (land, water or FILE.toml) on its evaluation conditions or a light."""
     import tiphys
     from dog import light
-    from evolution.compose import Composer, load_composition
+    from evolution.composition.compose import Composer, load_composition
     from evolution.quiet import stdout_to_stderr
     from evolution.tasks import Condition
 

@@ -106,7 +106,7 @@ def measure_behaviour(what, n_starts: int = 64, seed: int = 0, stream: str = "te
 def measure_composition(comp, n_starts: int = 64, seed: int = 0, stream: str = "test", physics: str = "nominal",
                         vary=None, nudge: float = 0.0) -> dict:
     """A composition (compose.Composition) on ``n_starts`` starts drawn from its distribution."""
-    from .compose import Composer
+    from .composition.compose import Composer
 
     task = comp.task()
     conds = draw_starts(task, n_starts, seed, stream, vary, nudge)

@@ -18,8 +18,8 @@ import time
 
 from .behaviours import SHIPPED as BEHAVIOURS
 from .behaviours import load_behaviour, manifest, shipped_names, write_manifest
-from .compose import SHIPPED as COMPOSITIONS
-from .compose import composition_manifest, load_composition, shipped_compositions
+from .composition.compose import SHIPPED as COMPOSITIONS
+from .composition.compose import composition_manifest, load_composition, shipped_compositions
 from .measure import measure_behaviour, measure_composition
 
 

@@ -93,7 +93,7 @@ def _tuning(r, quick: bool, seed: int):
 
 
 def _tuning_dirs(r, d: str) -> list:
-    """Run directories of a tuning's stages (evolution.tune.tune_recipe's layout)."""
+    """Run directories of a tuning's stages (evolution.composition.tune.tune_recipe's layout)."""
     n = len(r.stages())
     return [d] if n == 1 else [os.path.join(d, f"stage-{k + 1}") for k in range(n)]
 
@@ -119,7 +119,7 @@ def _in_part(task: str, part) -> bool:
 
 
 def _compositions(part) -> list:
-    from .compose import load_composition
+    from .composition.compose import load_composition
 
     # land-to-light first: land runs the balance tuned inside it
     return [n for n in ("land-to-light", "land", "water") if part is None or load_composition(n).env == part]
@@ -130,7 +130,7 @@ def plan(out: str, quick: bool = False, seed: int = 0, arch: str | None = None, 
     order, the behaviours' then the compositions' tunings: (label, run directory, generations,
     simulated dog-seconds per generation: population x training conditions x episode), the last as
     the measure of work for the progress bar."""
-    from .compose import load_composition
+    from .composition.compose import load_composition
     from .tasks import get_task
 
     runs, rows = os.path.join(out, "runs"), []
@@ -183,10 +183,10 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str | None = N
     from renders.video import write_video
 
     from .behaviours import load_behaviour
-    from .compose import Composer, load_composition
+    from .composition.compose import Composer, load_composition
+    from .composition.tune import tune_recipe
     from .replay import collect_worlds, record_worlds
     from .run import evolve
-    from .tune import tune_recipe
 
     t0 = time.perf_counter()
     runs, videos, figs = (os.path.join(out, d) for d in ("runs", "videos", "figures"))

@@ -6,10 +6,10 @@ import json
 import numpy as np
 import pytest
 
-from evolution.arbiter import evolve_arbiter
-from evolution.arbiter_net import ArbiterSpec, load_arbiter, save_arbiter
-from evolution.compose import Composer, CompositionError
-from evolution.compose_kernels import ARB_IN, Q_TIME
+from evolution.composition.arbiter import evolve_arbiter
+from evolution.composition.arbiter_net import ArbiterSpec, load_arbiter, save_arbiter
+from evolution.composition.compose import Composer, CompositionError
+from evolution.composition.kernels import ARB_IN, Q_TIME
 from tests.evolution.test_compose import _comp
 
 TRAIN = """

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from dog.controller import OUT_MU, OUT_OFFSET, ControllerSpec, neutral_genome
-from evolution.compose import Composer, CompositionError, load_composition
+from evolution.composition.compose import Composer, CompositionError, load_composition
 
 SPEC = ControllerSpec(hidden=(4,))
 

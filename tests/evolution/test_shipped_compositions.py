@@ -3,7 +3,7 @@ clears the success rate measured for it on 64 other held-out starts, whatever CP
 
 import pytest
 
-from evolution.compose import composition_manifest, load_composition, shipped_compositions
+from evolution.composition.compose import composition_manifest, load_composition, shipped_compositions
 from evolution.measure import measure_composition
 from evolution.starts import least_successes
 

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from evolution.behaviours import load_behaviour
-from evolution.compose import Composer, CompositionError
-from evolution.tune import evolve_behaviour
+from evolution.composition.compose import Composer, CompositionError
+from evolution.composition.tune import evolve_behaviour
 from tests.evolution.test_arbiter import TRAIN
 from tests.evolution.test_compose import _comp
 
@@ -60,8 +60,8 @@ def test_a_staged_recipe_runs_each_stage_from_the_one_before(tmp_path):
     """A recipe with ``then`` stages: stage 1 from the recipe's start, stage 2 from stage 1's best
     (with its own stood_bonus), the last stage's best copied to the run directory; the same run
     with --resume after it finished changes nothing."""
-    from evolution.compose import load_composition
-    from evolution.tune import tune_recipe
+    from evolution.composition.compose import load_composition
+    from evolution.composition.tune import tune_recipe
 
     _comp(tmp_path, 0.3, TRAIN + '\n[tuned.bold]\nfrom = "bold.npz"\npopulation = 4\ngenerations = 1\nseed = 2\n'
           'then = [ { generations = 1, seed = 3, sigma0 = 0.05, stood_bonus = 50.0 } ]\n')

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .compose_kernels import ARB_IN
-from .files import atomic_savez
+from ..files import atomic_savez
+from .kernels import ARB_IN
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,6 @@
 """Evolving the arbitration itself (beyond the report): a small network that chooses, every
 control period, which evolved behaviour drives the dog, from the same sensed quantities the
-hand-written rules test (compose_kernels.kernel_arbitrate_net).
+hand-written rules test (composition.kernels.kernel_arbitrate_net).
 
 The behaviours stay frozen; only the arbiter's weights evolve, with the RCGA, on the composition's
 ``[[train]]`` conditions, against the composition's own fitness (F2 on land, F3 in water). Success is
@@ -17,9 +17,9 @@ from dataclasses import replace
 
 import numpy as np
 
+from ..run import finish_run
 from .arbiter_net import ArbiterSpec, save_arbiter
 from .compose import Composer, CompositionError
-from .run import finish_run
 from .tune import evolve_candidates
 
 

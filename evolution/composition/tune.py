@@ -24,10 +24,10 @@ from dataclasses import replace
 
 import numpy as np
 
-from .behaviours import load_behaviour
+from ..behaviours import load_behaviour
+from ..files import atomic_savez, atomic_write_text
+from ..run import finish_run, open_run, record_generation
 from .compose import Composer, CompositionError
-from .files import atomic_savez, atomic_write_text
-from .run import finish_run, open_run, record_generation
 
 
 def save_behaviour(path, task, spec, genome, value=np.nan) -> None:

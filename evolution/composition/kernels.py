@@ -6,7 +6,7 @@ import taichi as ti
 
 from dog.controller import IN_HEIGHT, IN_LIGHT, IN_TILT, IN_WATER
 
-from .kernels import func_torso_spin
+from ..kernels import func_torso_spin
 
 nd = ti.types.ndarray()
 

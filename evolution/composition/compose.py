@@ -1,5 +1,5 @@
 """Behaviour composition (docs/report.md §6): evolved controllers run in sequence or by arbitration on
-sensed conditions, batched on the device (``compose_kernels``).
+sensed conditions, batched on the device (``evolution.composition.kernels``).
 
 A composition is described in TOML::
 
@@ -57,9 +57,13 @@ from dog import light as L
 from tiphys.runtime import hostmem
 from tiphys.runtime.launch import BoundKernel
 
+from ..behaviours import load_behaviour
+from ..evaluate import Evaluator, outcome, pad_batch
+from ..kernels import A_FIT
+from ..starts import Lights, Physics, StartDistribution
+from ..tasks import CRITERIA, HEAD_PENALTY, PLACED, Condition, Task
 from .arbiter_net import ArbiterSpec, load_arbiter
-from .behaviours import load_behaviour
-from .compose_kernels import (
+from .kernels import (
     MAX_BEHAVIOURS,
     MAX_CLAUSES,
     RI_BEHAVIOUR,
@@ -71,14 +75,10 @@ from .compose_kernels import (
     kernel_arbitrate_net,
     kernel_blend,
 )
-from .evaluate import Evaluator, outcome, pad_batch
-from .kernels import A_FIT
-from .starts import Lights, Physics, StartDistribution
-from .tasks import CRITERIA, HEAD_PENALTY, PLACED, Condition, Task
 
 QUANTITIES = {"upright": 0, "height": 1, "bearing": 2, "abs_bearing": 3, "distance": 4, "water": 5, "time": 6,
               "spin": 7}
-SHIPPED = os.path.join(os.path.dirname(__file__), "compositions")
+SHIPPED = os.path.join(os.path.dirname(os.path.dirname(__file__)), "compositions")
 _CLAUSE = re.compile(r"^\s*([a-z_]+)\s*([<>])\s*(-?\d+(?:\.\d*)?(?:[eE]-?\d+)?)\s*$")
 _KEYS = {"name", "env", "posture", "duration_s", "default", "dwell_s", "blend_s", "criteria", "behaviours", "rule",
          "condition", "summary", "train", "arbiter", "tuned", "stood_bonus", "starts"}
