@@ -1,0 +1,7 @@
+"""python -m evolution.cli: the dogevo command line."""
+
+import sys
+
+from . import main
+
+sys.exit(main())
