@@ -134,3 +134,34 @@ def fig_fitness(log_path, out_dir):
         ax.set_ylabel("fitness (minimised)")
         ax.legend(fontsize=7)
         return _save(fig, out_dir, "fitness")
+
+
+def fig_filmstrip(rec, out_dir, n_poses: int = 8, name="filmstrip", size=(320, 260)):
+    """The report's figure 14: the dog's poses at ``n_poses`` evenly spaced times of a recording, side
+    by side in one image (each panel from the same side camera, aimed at the torso at that time, its
+    time under it), PNG and PDF."""
+    from tiphys.rotations import quat_to_mat
+
+    from .video import Renderer
+
+    t = rec["t"]
+    frames = np.linspace(0, len(t) - 1, n_poses).round().astype(int)
+    renderer = Renderer(rec["model"], *size)
+    panels = []
+    for i in frames:
+        xpos = rec["body_pos"][i][None]
+        xmat = np.array([[quat_to_mat(q) for q in rec["body_quat"][i]]])
+        target = rec["body_pos"][i, 1] * np.array([1.0, 1.0, 0.5])  # the torso, seen from the side, close
+        eye = target + np.array([-0.25, -0.8, 0.3])
+        panels.append(renderer.frame(xpos, xmat, eye, target, water_level=rec.get("water_level")))
+    with plt.rc_context({**STYLE, "axes.grid": False}):
+        fig, axes = plt.subplots(1, n_poses, figsize=(1.6 * n_poses, 1.6 * size[1] / size[0] + 0.4))
+        for ax, img, i in zip(np.atleast_1d(axes), panels, frames):
+            ax.imshow(img[..., ::-1])  # the renderer draws BGR, as OpenCV writes it
+            ax.set_xticks([])
+            ax.set_yticks([])
+            for s in ax.spines.values():
+                s.set_visible(False)
+            ax.set_xlabel(f"{t[i]:.1f} s")
+        fig.suptitle(f"{rec['task']}: the poses over time (the report's figure 14)")
+        return _save(fig, out_dir, name)

@@ -186,6 +186,7 @@ def cmd_show(a) -> int:
                         labels=labels)
     written = F.fig_trajectories(recs, a.out) + F.fig_cpg(F.light_on_the_right(recs), a.out)
     written += F.fig_gait(recs[0], a.out) + (F.fig_tilt(recs[0], a.out) if task.name == "stand-up" else [])
+    written += F.fig_filmstrip(recs[0], a.out)
     from evolution.behaviours import behaviour_log
 
     log = behaviour_log(what)
@@ -220,6 +221,7 @@ def cmd_figures(a) -> int:
     written += F.fig_trajectories(recs, a.out)
     written += F.fig_cpg(F.light_on_the_right(recs), a.out)
     written += F.fig_gait(recs[0], a.out)
+    written += F.fig_filmstrip(recs[0], a.out)
     if task.name == "stand-up":
         written += F.fig_tilt(recs[0], a.out)
     for p in written[::2]:

@@ -1,5 +1,7 @@
 """Renders: frames put bodies where the camera says, videos decode, recordings round-trip."""
 
+import os
+
 import cv2
 import numpy as np
 import pytest
@@ -174,3 +176,17 @@ def test_a_webm_video_is_vp9_and_decodes(tmp_path, short_recording):
     assert n == int(round((t[-1] - t[0]) * 30)) + 1 and fourcc.upper().startswith("VP9")
     with pytest.raises(ValueError, match="webm"):
         write_video(short_recording, str(tmp_path / "v.mkv"), width=320, height=180)
+
+
+def test_the_filmstrip_shows_the_poses_side_by_side(tmp_path, short_recording):
+    """fig_filmstrip (the report's figure 14) writes a PNG and a PDF, one row of panels: the image is
+    several times wider than tall, and the first and last panels differ (the dog moved)."""
+    from renders.figures import fig_filmstrip
+
+    paths = fig_filmstrip(short_recording, str(tmp_path), n_poses=4)
+    assert [os.path.splitext(p)[1] for p in paths] == [".png", ".pdf"] and all(os.path.getsize(p) > 1000 for p in paths)
+    img = cv2.imread(paths[0])
+    h, w, _ = img.shape
+    assert w > 2.5 * h
+    quarter = w // 4
+    assert np.abs(img[:, :quarter].astype(int) - img[:, -quarter:].astype(int)).mean() > 1.0
