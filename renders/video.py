@@ -123,6 +123,9 @@ class Renderer:
 
 # the codecs tried for a file's extension, in order (OpenCV's FFmpeg backend)
 CODECS = {".webm": ("VP90", "VP80"), ".mp4": ("mp4v", "avc1"), ".avi": ("MJPG",)}
+# VP9's constant quality: 32 keeps the rendered scenes sharp at about 6 MB a minute of 1280x720
+# (OpenCV's default, near lossless, wrote 140 MB a minute)
+WEBM_CRF = 32
 
 
 def open_writer(path: str, fps: float, size):
@@ -139,10 +142,19 @@ def open_writer(path: str, fps: float, size):
     if ext not in CODECS:
         raise ValueError(f"{path}: a video is .webm (VP9), .mp4 (MPEG-4) or .avi (Motion-JPEG)")
     if ext != ".mp4":
-        for fourcc in CODECS[ext]:
-            w = cv2.VideoWriter(path, cv2.VideoWriter_fourcc(*fourcc), fps, size)
-            if w.isOpened():
-                return w, path, fourcc
+        level = cv2.utils.logging.getLogLevel()
+        cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_ERROR)  # FFmpeg's note on WebM's codec tag
+        try:
+            for fourcc in CODECS[ext]:
+                if ext == ".webm" and hasattr(cv2, "VIDEOWRITER_PROP_CRF"):  # OpenCV's default is near lossless
+                    w = cv2.VideoWriter(path, cv2.CAP_FFMPEG, cv2.VideoWriter_fourcc(*fourcc), fps, size,
+                                        [cv2.VIDEOWRITER_PROP_CRF, WEBM_CRF])
+                else:
+                    w = cv2.VideoWriter(path, cv2.VideoWriter_fourcc(*fourcc), fps, size)
+                if w.isOpened():
+                    return w, path, fourcc
+        finally:
+            cv2.utils.logging.setLogLevel(level)
         raise OSError(f"{path}: this OpenCV build cannot write {ext} ({', '.join(CODECS[ext])})")
     for fourcc in CODECS[".mp4"]:
         w = cv2.VideoWriter(path, cv2.VideoWriter_fourcc(*fourcc), fps, size)

@@ -151,13 +151,19 @@ def cmd_compose(a) -> int:
     return 0
 
 
+SHOW_STARTS = 32  # drawn starts dogevo show measures a behaviour on
+
+
 def cmd_show(a) -> int:
     """Replay a shipped behaviour (or a run) on its evaluation conditions: video, figures, outcomes in DIR."""
     import tiphys
     from evolution.behaviours import shipped_names
+    from evolution.files import atomic_write_text
+    from evolution.measure import measure_behaviour
     from evolution.quiet import stdout_to_stderr
     from evolution.replay import record_worlds
     from renders import figures as F
+    from renders.html import write_index
     from renders.video import write_video
 
     what = a.what
@@ -178,11 +184,14 @@ def cmd_show(a) -> int:
 
     out = Evaluator(task, 1, spec, conditions="evaluate").outcomes(genome[None])
     agg = outcome_summary(task.name, out, task.duration_s)
-    with open(os.path.join(a.out, "outcome.json"), "w", encoding="utf-8") as f:
-        json.dump(agg, f, indent=1)
     labels = [f"condition {i + 1}: {'success' if o['success'] else 'failure'}" for i, o in enumerate(out)]
+    print(f"measuring on {SHOW_STARTS} drawn starts ...", file=sys.stderr)
+    with stdout_to_stderr():
+        drawn = measure_behaviour((task, spec, genome), SHOW_STARTS, seed=0)
+    agg["drawn_starts"] = {k: drawn[k] for k in ("success_rate", "success_ci", "successes", "starts", "seed")}
+    atomic_write_text(os.path.join(a.out, "outcome.json"), json.dumps(agg, indent=1))
     print("rendering the video ...", file=sys.stderr)
-    video = write_video(recs, os.path.join(a.out, f"{task.name}.mp4"), title=f"{task.name}: evaluation conditions",
+    video = write_video(recs, os.path.join(a.out, f"{task.name}.webm"), title=f"{task.name}: evaluation conditions",
                         labels=labels)
     written = F.fig_trajectories(recs, a.out) + F.fig_cpg(F.light_on_the_right(recs), a.out)
     written += F.fig_gait(recs[0], a.out) + (F.fig_tilt(recs[0], a.out) if task.name == "stand-up" else [])
@@ -192,8 +201,23 @@ def cmd_show(a) -> int:
     log = behaviour_log(what)
     if log:
         written += F.fig_fitness(log, a.out)
-    print(f"{task.name}: success on {sum(o['success'] for o in out)} of {len(out)} evaluation conditions "
-          f"({time.perf_counter() - t0:.0f} s)")
+    pngs = [os.path.relpath(p, a.out) for p in written if p.endswith(".png")]
+    lo, hi = drawn["success_ci"]
+    rows = [[f"named evaluation condition {i + 1}", "yes" if o["success"] else "no", f"{o['final_distance']:.2f} m",
+             "yes" if o["fell"] else "no"] for i, o in enumerate(out)]
+    page = write_index(a.out, f"{what}: {task.summary}", [
+        {"heading": "The evaluation conditions", "videos": [os.path.relpath(video, a.out)],
+         "command": f"dogevo show {what} --out {a.out}"},
+        {"heading": "Success", "text": f"On {drawn['starts']} starts drawn from the task's distribution (held-out "
+                                       f"stream, seed 0): {drawn['successes']} of {drawn['starts']}, "
+                                       f"{100 * drawn['success_rate']:.0f}% (Wilson 95% interval "
+                                       f"{100 * lo:.0f}-{100 * hi:.0f}%).",
+         "table": {"columns": ["episode", "success", "final distance", "fell"], "rows": rows},
+         "command": f"dogevo eval {what} --starts {SHOW_STARTS}"},
+        {"heading": "Figures", "images": pngs, "command": f"dogevo figures {what} --out DIR"}])
+    print(f"{task.name}: success on {sum(o['success'] for o in out)} of {len(out)} evaluation conditions, "
+          f"{100 * drawn['success_rate']:.0f}% of {drawn['starts']} drawn starts ({time.perf_counter() - t0:.0f} s)")
+    print(f"  page:     {page}")
     print(f"  video:    {video}")
     print(f"  figures:  {', '.join(p for p in written if p.endswith('.png'))} (and .pdf)")
     print(f"  outcomes: {os.path.join(a.out, 'outcome.json')}")
