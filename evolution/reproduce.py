@@ -185,6 +185,7 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str | None = N
     from .behaviours import load_behaviour
     from .composition.compose import Composer, load_composition
     from .composition.tune import tune_recipe
+    from .measure import measure_behaviour
     from .replay import collect_worlds, record_worlds
     from .run import evolve
 
@@ -192,7 +193,9 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str | None = N
     runs, videos, figs = (os.path.join(out, d) for d in ("runs", "videos", "figures"))
     for d in (runs, videos, figs):
         os.makedirs(d, exist_ok=True)
-    size = dict(width=320, height=180, fps=10.0) if quick else {}
+    # VP9 in WebM (browsers play it; index.html links it), at 640x360: VP9 encodes at 3-9 frames/s at 1280x720
+    size = dict(width=320, height=180, fps=10.0) if quick else dict(width=640, height=360)
+    n_drawn = 4 if quick else 32  # drawn held-out starts each behaviour is measured on
     stages = plan(out, quick, seed, arch, part)
     total = sum(g * work for _, _, g, work in stages)
     count = [sum(_generations_done(d, g) * work for _, d, g, work in stages)]
@@ -231,7 +234,8 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str | None = N
         if quick:
             task = replace(task, duration_s=cfg.episode_s)
         recs = record_worlds(task, spec, genome[None], task.evaluate)
-        video = write_video(recs, os.path.join(videos, f"{e.task}.mp4"), title=f"{e.task}: evaluation conditions",
+        drawn = measure_behaviour((task, spec, genome), n_drawn, seed=seed)
+        video = write_video(recs, os.path.join(videos, f"{e.task}.webm"), title=f"{e.task}: evaluation conditions",
                             labels=[f"condition {i + 1}" for i in range(len(recs))], **size)
         fig_dir = os.path.join(figs, e.task)
         os.makedirs(fig_dir, exist_ok=True)
@@ -242,6 +246,7 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str | None = N
         rows.append({"task": e.task, "population": cfg.population, "generations": sum(c.generations for c in cfgs),
                      "stages": len(cfgs), "init": e.init, "wall_s": wall, "success_rate": s["success_rate"],
                      "dog_steps_per_s": s["dog_steps_per_s"], "video": os.path.relpath(video, out),
+                     "drawn": {k: drawn[k] for k in ("success_rate", "success_ci", "successes", "starts")},
                      "figures": [os.path.relpath(p, out) for p in written if p.endswith(".png")]})
     comps, tuning_s = [], 0.0
     tuned_files = {}  # a shipped file tuned inside an earlier composition -> the genome this run tuned
@@ -273,7 +278,7 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str | None = N
         composer = Composer(comp)
         frames, keep = collect_worlds(composer.ev)
         res = composer.run(on_step=keep)
-        video = write_video(frames(), os.path.join(videos, f"compose-{name}.mp4"), title=f"composition {name}",
+        video = write_video(frames(), os.path.join(videos, f"compose-{name}.webm"), title=f"composition {name}",
                             labels=[" > ".join(b for b, _ in o["behaviours"]) for o in res], **size)
         comps.append({"name": name, "success_rate": sum(o["success"] for o in res) / len(res),
                       "conditions": res, "video": os.path.relpath(video, out)})
@@ -285,6 +290,7 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str | None = N
     compute = sum(r["wall_s"] for r in rows) + tuning_s
     report = _report(rows, comps, quick, seed, wall, compute, status(out, quick, seed)["stages"])
     atomic_write_text(os.path.join(out, "report.md"), report)
+    _index(out, rows, comps, quick, seed)
     result = {"experiments": rows, "compositions": comps, "wall_s": round(wall, 1),
               "evolution_and_tuning_s": round(compute, 1)}
     atomic_write_text(os.path.join(out, "report.json"), json.dumps(result, indent=1, default=str))
@@ -303,6 +309,31 @@ def _tuning_wall(d: str) -> float:
     return total
 
 
+def _drawn(d) -> str:
+    lo, hi = d["success_ci"]
+    return f"{d['successes']}/{d['starts']} ({100 * lo:.0f}-{100 * hi:.0f}%)"
+
+
+def _index(out, rows, comps, quick, seed) -> str:
+    """out/index.html: every behaviour's and composition's video, success and figures, offline."""
+    from renders.html import write_index
+
+    cmd = f"dogevo reproduce --out DIR{' --quick' if quick else ''}{f' --seed {seed}' if seed else ''}"
+    sections = [{"heading": "Behaviours", "command": cmd, "table": {
+        "columns": ["task", "generations", "wall time", "named conditions", "drawn held-out starts (95% CI)"],
+        "rows": [[r["task"], r["generations"], f"{r['wall_s'] / 60:.1f} min", f"{100 * r['success_rate']:.0f}%",
+                  _drawn(r["drawn"])] for r in rows]}}]
+    for r in rows:
+        sections.append({"heading": r["task"], "videos": [r["video"]], "images": r["figures"],
+                         "command": f"dogevo eval {os.path.join('runs', r['task'])} --starts {r['drawn']['starts']}"})
+    for c in comps:
+        sections.append({"heading": f"composition {c['name']}", "videos": [c["video"]],
+                         "text": f"success on its named conditions: {100 * c['success_rate']:.0f}%",
+                         "command": f"dogevo compose {c['name']} --starts 64"})
+    return write_index(out, "The report, reproduced" + (" (quick: toy sizes, not results)" if quick else ""),
+                       sections)
+
+
 def _report(rows, comps, quick, seed, wall, compute, stages=()) -> str:
     cmd = f"dogevo reproduce --out DIR{' --quick' if quick else ''}{f' --seed {seed}' if seed else ''}"
     lines = ["# The report, reproduced", "",
@@ -311,12 +342,13 @@ def _report(rows, comps, quick, seed, wall, compute, stages=()) -> str:
              f"over its stages; a run killed and resumed counts the time before the kill); this last "
              f"invocation, which found the finished runs and did the rest, {wall / 60:.1f} min.", "",
              "## Behaviours (evaluation conditions, never trained on)", "",
-             "| task | population | generations | stages | starts from | wall time | success | dog-steps/s | video |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "| task | population | generations | stages | starts from | wall time | success | drawn starts (95% CI) "
+             "| dog-steps/s | video |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         lines.append(f"| {r['task']} | {r['population']} | {r['generations']} | {r['stages']} | {r['init']} | "
-                     f"{r['wall_s'] / 60:.1f} min | {100 * r['success_rate']:.0f}% | {r['dog_steps_per_s']:,} | "
-                     f"[{os.path.basename(r['video'])}]({r['video']}) |")
+                     f"{r['wall_s'] / 60:.1f} min | {100 * r['success_rate']:.0f}% | {_drawn(r['drawn'])} | "
+                     f"{r['dog_steps_per_s']:,} | [{os.path.basename(r['video'])}]({r['video']}) |")
     lines += ["", "## Compositions", "", "| composition | success | behaviours used per condition | video |",
               "|---|---|---|---|"]
     for c in comps:

@@ -39,11 +39,13 @@ def test_reproduce_quick_writes_the_report_videos_and_figures(tmp_path):
     report = (out / "report.md").read_text()
     for e in EXPERIMENTS:
         assert f"| {e.task} | 4 | {len(e.stages)} | {len(e.stages)} |" in report  # one generation per stage
-        cap = cv2.VideoCapture(str(out / "videos" / f"{e.task}.mp4"))
+        cap = cv2.VideoCapture(str(out / "videos" / f"{e.task}.webm"))
         ok, frame = cap.read()
         assert ok and frame.shape == (180, 320, 3)
     for name in ("land", "land-to-light", "water"):
-        assert f"| {name} |" in report and (out / "videos" / f"compose-{name}.mp4").stat().st_size > 1000
+        assert f"| {name} |" in report and (out / "videos" / f"compose-{name}.webm").stat().st_size > 1000
+    page = (out / "index.html").read_text()
+    assert all(f'src="videos/{e.task}.webm"' in page for e in EXPERIMENTS)
     for line in report.splitlines():
         if line.startswith("!["):
             assert (out / line.split("(")[-1].rstrip(")")).exists()
