@@ -51,6 +51,9 @@ class EvolveConfig:
     # training starts: 0 = the task's named training conditions; N = N starts drawn afresh every
     # generation from the task's distribution (train stream, keyed by seed and generation), the same
     # for every individual of the generation (evolution.starts)
+    # physics timestep of the evolution's worlds (s); behaviours are measured at the nominal 2 ms
+    # (and refined 1 ms) whatever they were evolved at
+    timestep: float = 0.002
     train_starts: int = 0
     # selection: 0 = the best fitness seen; N = at the end, the best of each of the last
     # ``candidates`` generations (and the best seen) run on N validation starts, the most
@@ -67,6 +70,8 @@ class EvolveConfig:
             raise ConfigError("population must be at least 4 and generations at least 1")
         if self.bound <= 0 or self.sigma0 <= 0:
             raise ConfigError("bound and sigma0 must be positive")
+        if not 0 < self.timestep <= 0.01:
+            raise ConfigError(f"timestep must be in (0, 0.01] s, not {self.timestep}")
         if self.train_starts < 0 or self.validation_starts < 0 or self.candidates < 1:
             raise ConfigError("train_starts and validation_starts must be >= 0 and candidates >= 1")
         if self.arch is not None and self.arch not in ARCHS:

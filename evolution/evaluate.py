@@ -225,7 +225,8 @@ def build_evaluator(cfg: EvolveConfig, n_individuals: int, conditions="train"):
     ev = Evaluator(task, n_individuals, ControllerSpec(hidden=cfg.hidden), conditions=conditions,
                    f1_tilt_weight=cfg.f1_tilt_weight, f3_head_penalty=cfg.f3_head_penalty,
                    f1_stood_bonus=cfg.f1_stood_bonus, f1_stood_ramp=cfg.f1_stood_ramp,
-                   f1_calm_spin=cfg.f1_calm_spin)
+                   f1_calm_spin=cfg.f1_calm_spin,
+                   worlds_options=None if cfg.timestep == 0.002 else {"timestep": cfg.timestep})
     if drawn:
         ev.redraw_seed = cfg.seed
     return ev

@@ -278,3 +278,14 @@ def test_config_toml_round_trips(tmp_path):
     path.write_text(cfg.to_toml())
     assert load_config(str(path)) == replace(cfg, f1_tilt_weight=get_task("walk").f1_tilt_weight,
                                              f3_head_penalty=get_task("walk").f3_head_penalty)
+
+
+def test_an_evolution_can_step_at_another_timestep():
+    """timestep = 0.004 builds the evolution's worlds at 4 ms (5 physics steps per 20 ms control
+    period instead of 10); a timestep outside (0, 10 ms] is a ConfigError."""
+    from evolution.evaluate import build_evaluator
+
+    ev = build_evaluator(EvolveConfig(**{**TINY, "timestep": 0.004}), 1)
+    assert ev.worlds.model.timestep == 0.004 and ev.worlds.physics_per_control == 5
+    with pytest.raises(ConfigError, match="timestep"):
+        EvolveConfig(timestep=0.05)
