@@ -1,70 +1,22 @@
-"""Behaviour composition (docs/report.md §6): evolved controllers run in sequence or by arbitration on
-sensed conditions, batched on the device (``evolution.composition.kernels``).
-
-A composition is described in TOML::
-
-    name = "land"
-    env = "land"                 # or "water"
-    posture = "lie-right"        # start posture of every evaluation condition
-    duration_s = 30.0
-    default = "walk-to-light"    # the behaviour when no rule matches
-    dwell_s = 0.5                # a behaviour runs at least this long before another takes over
-    blend_s = 0.3                # servo targets blend from the old controller to the new one
-    criteria = { max_final_distance = 0.5, stood_at_end = true }   # evolution.tasks.CRITERIA
-    stood_bonus = 0.0            # land: subtracted from F2 per step stood (eqs. 8, 9); 0 = the report's F2
-
-    [behaviours]                 # name -> a shipped behaviour, a run directory or a best.npz
-    stand-up = "stand-up"
-    walk-to-light = "walk-to-light"
-
-    [[rule]]                     # rules in priority order: the first whose clauses all hold wins
-    use = "stand-up"
-    when = ["upright < 1.8"]     # clauses: QUANTITY < VALUE or QUANTITY > VALUE
-    enter = ["upright < 1.3"]    # optional: must also hold to take over (from another behaviour or at the start)
-
-    [[condition]]                # evaluation conditions (lights in the start frame, m)
-    yaw_deg = 30.0
-    light = [2.0, 0.5]
-    light_velocity = [0.0, 0.05] # optional: the light moves on a line (m/s, start frame)
-
-A behaviour may be one tuned inside the composition (``dogevo tune``, evolution.tune); its recipe
-is then kept with the composition, so that ``dogevo reproduce`` makes it again from ``from``::
-
-    [tuned.walk-to-light]        # [behaviours] walk-to-light names the tuned file
-    from = "walk-to-light"       # the behaviour the tuning started from
-    population = 32
-    generations = 40
-    seed = 1
-    sigma0 = 0.1
-
-Quantities: ``upright`` (cos roll + cos pitch, 2 = level), ``height`` (torso, m), ``bearing`` (deg
-to the light, positive left), ``abs_bearing``, ``distance`` (m, to the light, capped at 5), ``water``
-(1 while the torso is wet), ``time`` (s), ``spin`` (the torso's angular speed, rad/s: a dog
-rolling through upright is not standing still). Relative paths in ``[behaviours]`` are relative to the file.
+"""Running a composition (``spec.Composition``, docs in evolution/composition/spec.py) on the device:
+evolved controllers switched per world by rules on sensed conditions or by an evolved arbiter,
+batched with the kernels of ``evolution.composition.kernels``.
 """
+
 
 from __future__ import annotations
 
-import os
-import re
-from dataclasses import dataclass
-
 import numpy as np
 import taichi as ti
-import tomllib
 
-from dog import light as L
 from tiphys.runtime import hostmem
 from tiphys.runtime.launch import BoundKernel
 
 from ..behaviours import load_behaviour
 from ..evaluate import Evaluator, outcome, pad_batch
 from ..kernels import A_FIT
-from ..starts import Lights, Physics, StartDistribution
-from ..tasks import CRITERIA, HEAD_PENALTY, PLACED, Condition, Task
 from .arbiter_net import ArbiterSpec, load_arbiter
 from .kernels import (
-    MAX_BEHAVIOURS,
     MAX_CLAUSES,
     RI_BEHAVIOUR,
     RI_CLAUSES,
@@ -75,263 +27,18 @@ from .kernels import (
     kernel_arbitrate_net,
     kernel_blend,
 )
-
-QUANTITIES = {"upright": 0, "height": 1, "bearing": 2, "abs_bearing": 3, "distance": 4, "water": 5, "time": 6,
-              "spin": 7}
-SHIPPED = os.path.join(os.path.dirname(os.path.dirname(__file__)), "compositions")
-_CLAUSE = re.compile(r"^\s*([a-z_]+)\s*([<>])\s*(-?\d+(?:\.\d*)?(?:[eE]-?\d+)?)\s*$")
-_KEYS = {"name", "env", "posture", "duration_s", "default", "dwell_s", "blend_s", "criteria", "behaviours", "rule",
-         "condition", "summary", "train", "arbiter", "tuned", "stood_bonus", "starts"}
-_STARTS_KEYS = {"light": str, "light_distance": list, "light_bearing": list, "light_speed": list, "jitter_deg": float}
-_CONDITION_KEYS = {"yaw_deg", "light", "light_velocity", "jitter_deg", "seed"}
-_TUNE_KEYS = {"from": str, "population": int, "generations": int, "seed": int, "sigma0": float,
-              "stood_bonus": float, "then": list}
-_STAGE_KEYS = {"generations": int, "seed": int, "sigma0": float, "stood_bonus": float}
-
-
-@dataclass(frozen=True)
-class Rule:
-    use: str
-    clauses: tuple  # ((quantity, "<" or ">", value), ...)
-    enter: tuple = ()  # clauses that must also hold to take over from another behaviour
-
-
-@dataclass(frozen=True)
-class TuneStage:
-    """One tuning run; a later stage starts from the previous stage's best."""
-
-    generations: int = 20
-    seed: int = 0
-    sigma0: float = 0.1
-    stood_bonus: float | None = None  # the composition's F2 shaping for this stage (None: the file's)
-
-
-@dataclass(frozen=True)
-class TuneRecipe:
-    """How a behaviour of a composition was tuned inside it (evolution.tune.tune_recipe): a first
-    run from ``start``, then the ``then`` stages, each from the one before's best."""
-
-    behaviour: str
-    start: str  # the behaviour the tuning started from (a shipped name, run directory or .npz; relative to the file)
-    population: int = 32
-    generations: int = 20
-    seed: int = 0
-    sigma0: float = 0.1
-    stood_bonus: float | None = None
-    then: tuple = ()  # TuneStage, ...
-
-    def stages(self) -> tuple:
-        return (TuneStage(self.generations, self.seed, self.sigma0, self.stood_bonus),) + tuple(self.then)
-
-
-@dataclass(frozen=True)
-class Composition:
-    name: str
-    env: str
-    posture: str
-    duration_s: float
-    default: str
-    behaviours: tuple  # ((name, source), ...)
-    rules: tuple
-    conditions: tuple  # tasks.Condition
-    criteria: dict
-    dwell_s: float = 0.5
-    blend_s: float = 0.3
-    summary: str = ""
-    train: tuple = ()  # conditions an evolved arbiter is trained on (disjoint from ``conditions``)
-    arbiter: str = ""  # an evolved arbiter (evolution.arbiter, a best.npz or run directory) instead of the rules
-    tuned: tuple = ()  # TuneRecipe per behaviour that was tuned inside this composition
-    stood_bonus: float = 0.0  # F2 shaping for tuning and arbiters: subtracted per step stood (0: the report's F2)
-    starts: Lights = PLACED  # where drawn starts put the light ([starts] in the file; evolution.starts)
-    jitter_deg: float = 3.0  # drawn starts' joint jitter
-
-    def task(self, gait: str = "walk") -> Task:
-        """The task this composition is evaluated as (F2 on land; in water F3 with the water tasks'
-        head-under-water penalty, as its behaviours were evolved), its CPG in ``gait``."""
-        water = self.env == "water"
-        dist = StartDistribution((self.posture,), self.jitter_deg, self.starts, Physics(push=5.0 if water else 10.0),
-                                 water=water)
-        return Task(self.name, self.summary, self.env, "F3" if water else "F2", self.duration_s,
-                    train=self.conditions, evaluate=self.conditions, criteria=dict(self.criteria), gait=gait,
-                    f3_head_penalty=HEAD_PENALTY if water else 0.0, starts=dist)
-
-
-class CompositionError(ValueError):
-    pass
-
-
-def _near(base: str, src: str) -> str:
-    """``src`` relative to the composition file's folder if such a file exists there, else as given
-    (a shipped name, or a path relative to the working directory)."""
-    local = os.path.join(base, src)
-    return local if os.path.exists(local) else src
-
-
-def shipped_compositions() -> list:
-    return sorted(f[:-5] for f in os.listdir(SHIPPED) if f.endswith(".toml")) if os.path.isdir(SHIPPED) else []
-
-
-def composition_manifest() -> dict:
-    """SHIPPED/manifest.json: per shipped composition with outcomes on record, how it was tuned and
-    its success per evaluation condition on the machine it was tuned on ({} if there is none)."""
-    import json
-
-    path = os.path.join(SHIPPED, "manifest.json")
-    if not os.path.exists(path):
-        return {}
-    with open(path, encoding="utf-8") as f:
-        return json.load(f)
-
-
-def load_composition(what: str) -> Composition:
-    """A composition from a TOML file or a shipped name (``land``, ``water``)."""
-    path = what if what.endswith(".toml") else os.path.join(SHIPPED, f"{what}.toml")
-    try:
-        with open(path, "rb") as f:
-            d = tomllib.load(f)
-    except FileNotFoundError:
-        raise CompositionError(f"{what}: no such composition file (shipped: {', '.join(shipped_compositions())})") \
-            from None
-    except tomllib.TOMLDecodeError as e:
-        raise CompositionError(f"{path}: malformed TOML ({e})") from None
-
-    def need(k, kind):
-        if k not in d:
-            raise CompositionError(f"{path}: missing key {k!r}")
-        if not isinstance(d[k], kind):
-            raise CompositionError(f"{path}: {k!r} must be a {kind.__name__}")
-        return d[k]
-
-    unknown = set(d) - _KEYS
-    if unknown:
-        raise CompositionError(f"{path}: unknown key(s) {', '.join(sorted(unknown))}; "
-                               f"known: {', '.join(sorted(_KEYS))}")
-    env = need("env", str)
-    if env not in ("land", "water"):
-        raise CompositionError(f"{path}: env must be 'land' or 'water', not {env!r}")
-    base = os.path.dirname(os.path.abspath(path))
-    behaviours = []
-    for name, src in need("behaviours", dict).items():
-        behaviours.append((name, _near(base, src)))
-    names = [b[0] for b in behaviours]
-    rules = []
-    for k, r in enumerate(d.get("rule", [])):
-        if r.get("use") not in names:
-            raise CompositionError(f"{path}: rule {k + 1} uses {r.get('use')!r}, not one of the behaviours {names}")
-        unknown_r = set(r) - {"use", "when", "enter"}
-        if unknown_r:
-            raise CompositionError(f"{path}: rule {k + 1}: unknown key(s) {', '.join(sorted(unknown_r))} "
-                                   f"(known: use, when, enter)")
-        lists = []
-        for key in ("when", "enter"):
-            when = r.get(key, [])
-            if not isinstance(when, list) or len(when) > MAX_CLAUSES:
-                raise CompositionError(f"{path}: rule {k + 1}: {key!r} must be a list of at most {MAX_CLAUSES} "
-                                       f"clauses")
-            clauses = []
-            for c in when:
-                m = _CLAUSE.match(str(c))
-                if not m or m.group(1) not in QUANTITIES:
-                    raise CompositionError(f"{path}: rule {k + 1}: cannot read clause {c!r} (QUANTITY < VALUE or "
-                                           f"QUANTITY > VALUE; quantities: {', '.join(QUANTITIES)})")
-                clauses.append((m.group(1), m.group(2), float(m.group(3))))
-            lists.append(tuple(clauses))
-        rules.append(Rule(r["use"], *lists))
-    default = need("default", str)
-    if default not in names:
-        raise CompositionError(f"{path}: default {default!r} is not one of the behaviours {names}")
-    posture = d.get("posture", "stand")
-
-    def conditions(key):
-        conds = []
-        for k, c in enumerate(d.get(key, [])):
-            unknown_c = set(c) - _CONDITION_KEYS
-            if unknown_c:
-                raise CompositionError(f"{path}: {key} {k + 1}: unknown key(s) {', '.join(sorted(unknown_c))} "
-                                       f"(known: {', '.join(sorted(_CONDITION_KEYS))})")
-            lt, vel = c.get("light", [10.0, 0.0]), c.get("light_velocity", [0.0, 0.0])
-            for what, v in (("light", lt), ("light_velocity", vel)):
-                if not (isinstance(v, list) and len(v) == 2 and all(isinstance(x, (int, float)) for x in v)):
-                    raise CompositionError(f"{path}: {key} {k + 1}: {what} must be [x, y] (m, m/s)")
-            row = L.line(*map(float, lt), *map(float, vel)) if "light_velocity" in c else L.fixed(*map(float, lt))
-            conds.append(Condition(posture, float(c.get("yaw_deg", 0.0)), tuple(row),
-                                   float(c.get("jitter_deg", 0.0)), int(c.get("seed", 0))))
-        return tuple(conds)
-
-    criteria = d.get("criteria", {})
-    if not isinstance(criteria, dict) or set(criteria) - set(CRITERIA):
-        bad = sorted(set(criteria) - set(CRITERIA)) if isinstance(criteria, dict) else criteria
-        raise CompositionError(f"{path}: criteria {bad}: known criteria {', '.join(CRITERIA)}")
-    stood_bonus = d.get("stood_bonus", 0.0)
-    if not isinstance(stood_bonus, (int, float)) or isinstance(stood_bonus, bool) or stood_bonus < 0:
-        raise CompositionError(f"{path}: stood_bonus must be a number >= 0, not {stood_bonus!r}")
-    if stood_bonus and env != "land":
-        raise CompositionError(f"{path}: stood_bonus shapes the land fitness (F2); env is {env!r}")
-    conds, train = conditions("condition"), conditions("train")
-    if not conds:
-        raise CompositionError(f"{path}: no [[condition]]")
-    if set(conds) & set(train):
-        raise CompositionError(f"{path}: a [[train]] condition is also an evaluation [[condition]]")
-    if len(behaviours) > MAX_BEHAVIOURS:
-        raise CompositionError(f"{path}: at most {MAX_BEHAVIOURS} behaviours")
-    arbiter = d.get("arbiter", "")
-    if arbiter:
-        arbiter = _near(base, arbiter)
-    if not isinstance(d.get("tuned", {}), dict):
-        raise CompositionError(f"{path}: 'tuned' must be a table of [tuned.BEHAVIOUR] recipes")
-    def checked(table, keys, where):  # a recipe's or a stage's keys, typed
-        for k, v in table.items():
-            kind = keys.get(k)
-            if kind is None or not isinstance(v, (int, float) if kind is float else kind) or isinstance(v, bool):
-                raise CompositionError(f"{path}: {where} {k} = {v!r}: known keys {', '.join(keys)} (from a "
-                                       f"string, sigma0 and stood_bonus numbers, then a list of stages, the "
-                                       f"others integers)")
-        return {k: float(v) if keys[k] is float else v for k, v in table.items()}
-
-    tuned = []
-    for name, r in d.get("tuned", {}).items():
-        if name not in names:
-            raise CompositionError(f"{path}: [tuned.{name}] is not one of the behaviours {names}")
-        if not isinstance(r, dict) or "from" not in r:
-            raise CompositionError(f"{path}: [tuned.{name}] needs from = \"BEHAVIOUR\" (where the tuning started)")
-        opts = checked(r, _TUNE_KEYS, f"[tuned.{name}]")
-        then = []
-        for k, st in enumerate(opts.pop("then", [])):
-            if not isinstance(st, dict):
-                raise CompositionError(f"{path}: [tuned.{name}] then[{k}] must be a table of stage keys")
-            then.append(TuneStage(**checked(st, _STAGE_KEYS, f"[tuned.{name}] then[{k}]")))
-        opts.pop("from")
-        tuned.append(TuneRecipe(name, _near(base, r["from"]), then=tuple(then), **opts))
-    lights, jitter = _starts_table(path, d.get("starts", {}))
-    return Composition(str(d.get("name", os.path.basename(path)[:-5])), env, posture, float(need("duration_s", float)),
-                       default, tuple(behaviours), tuple(rules), conds, dict(criteria),
-                       float(d.get("dwell_s", 0.5)), float(d.get("blend_s", 0.3)), str(d.get("summary", "")),
-                       train, str(arbiter), tuple(tuned), float(stood_bonus), lights, jitter)
-
-
-def _starts_table(path, t) -> tuple:
-    """The [starts] table: (starts.Lights, jitter_deg). Keys: light = "far" | "placed" | "moving",
-    light_distance = [lo, hi] (m), light_bearing = [lo, hi] (deg, positive left), light_speed =
-    [lo, hi] (m/s, moving lights), jitter_deg."""
-    if not isinstance(t, dict):
-        raise CompositionError(f"{path}: [starts] must be a table")
-    for k, v in t.items():
-        kind = _STARTS_KEYS.get(k)
-        if kind is None:
-            raise CompositionError(f"{path}: [starts] {k}: known keys {', '.join(_STARTS_KEYS)}")
-        ok = isinstance(v, (int, float)) and not isinstance(v, bool) if kind is float else isinstance(v, kind)
-        if kind is list:
-            ok = ok and len(v) == 2 and all(isinstance(x, (int, float)) for x in v) and v[0] <= v[1]
-        if not ok:
-            raise CompositionError(f"{path}: [starts] {k} = {v!r}: expected "
-                                   + {str: "far, placed or moving", list: "[low, high]", float: "a number"}[kind])
-    kind = t.get("light", PLACED.kind)
-    if kind not in ("far", "placed", "moving"):
-        raise CompositionError(f"{path}: [starts] light = {kind!r}: far, placed or moving")
-    lights = Lights(kind, tuple(map(float, t.get("light_distance", PLACED.distance))),
-                    tuple(map(float, t.get("light_bearing", PLACED.bearing))),
-                    tuple(map(float, t.get("light_speed", PLACED.speed))))
-    return lights, float(t.get("jitter_deg", 3.0))
+from .spec import (  # noqa: F401  (the composition's names, for those who import them from here)
+    QUANTITIES,
+    SHIPPED,
+    Composition,
+    CompositionError,
+    Rule,
+    TuneRecipe,
+    TuneStage,
+    composition_manifest,
+    load_composition,
+    shipped_compositions,
+)
 
 
 class Composer:
