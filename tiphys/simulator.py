@@ -14,19 +14,13 @@ from . import layout as L
 from . import stages
 from .config import SolverOptions
 from .model import Model
-from .pipeline import kernel_step, kernel_wet
+from .pipeline import kernel_step
 from .runtime import backend, hostmem
 from .runtime.launch import BoundKernel
+from .sim_params import PhysicsParams
+from .sim_readouts import Readouts
 from .water import (
-    FL_AIR_RHO,
-    FL_BUOY,
-    FL_CD,
-    FL_CF,
-    FL_CURRENT,
-    FL_LEVEL,
-    FL_LIN,
     FL_N,
-    FL_RHO,
     TRI_N,
     Water,
     chunk_bodies,
@@ -98,7 +92,7 @@ def _pack_model(m: Model) -> dict:
                 geom_i=geom_i, geom_f=geom_f, hull=hull, pair_i=pair_i, act_i=act_i, act_f=act_f)
 
 
-class Simulator:
+class Simulator(PhysicsParams, Readouts):
     """``n_worlds`` copies of ``model``; allocate once, then step, reset and refill.
 
     Options: ``timestep`` (default: the model's), ``solver`` (a ``SolverOptions``) or its fields
@@ -332,115 +326,6 @@ class Simulator:
         if self.model.nu:
             self.set_ctrl(k["ctrl"], worlds)
 
-    def set_world_params(self, gravity=None, friction=None, mass_scale=None, damping_scale=None,
-                         limits=None, self_collision=None, actuator_kp=None, actuator_kv=None,
-                         actuator_force_scale=None) -> None:
-        """Per-world physics. Each argument is a scalar (or a 3-vector for gravity) for all worlds,
-        or one value per world; ``actuator_*`` also take (nu,) or (n_worlds, nu). Called with no
-        argument it restores the model's own physics. ``friction`` and ``mass_scale`` scale the
-        model's values; ``self_collision`` switches it (1/0); ``limits`` is 0 (no joint limits), 1 (the
-        model's) or a factor on every range's half-width about its centre (2: twice as wide)."""
-        W, m = self.n_worlds, self.model
-        if not hasattr(self, "_wf"):
-            self._wf = np.zeros((W, L.WP_N))
-            self._aw = np.zeros((W, max(m.nu, 1), L.AW_N))
-        fresh = all(v is None for v in (gravity, friction, mass_scale, damping_scale, limits,
-                                        self_collision, actuator_kp, actuator_kv, actuator_force_scale))
-        if fresh:
-            self._wf[:] = 0
-            self._wf[:, L.WP_GRAVITY:L.WP_GRAVITY + 3] = m.gravity
-            self._wf[:, [L.WP_FRICTION, L.WP_MASS, L.WP_DAMPING, L.WP_LIMITS, L.WP_SELFCOLL]] = 1.0
-            self._aw[:, : m.nu, L.AW_KP] = m.act_kp
-            self._aw[:, : m.nu, L.AW_KV] = m.act_kv
-            self._aw[:, :, L.AW_FSCALE] = 1.0
-        if gravity is not None:
-            self._wf[:, L.WP_GRAVITY:L.WP_GRAVITY + 3] = self._rows("gravity", gravity, 3)
-        for val, col, what in ((friction, L.WP_FRICTION, "friction"), (mass_scale, L.WP_MASS, "mass_scale"),
-                               (damping_scale, L.WP_DAMPING, "damping_scale"), (limits, L.WP_LIMITS, "limits"),
-                               (self_collision, L.WP_SELFCOLL, "self_collision")):
-            if val is not None:
-                v = np.broadcast_to(np.asarray(val, float).reshape(-1), (W,)) if np.size(val) in (1, W) else None
-                if v is None or not np.all(np.isfinite(v)) or np.any(v < 0):
-                    raise ValueError(f"set_world_params: {what} needs one non-negative value or {W}")
-                self._wf[:, col] = v
-        for val, col, what in ((actuator_kp, L.AW_KP, "actuator_kp"), (actuator_kv, L.AW_KV, "actuator_kv"),
-                               (actuator_force_scale, L.AW_FSCALE, "actuator_force_scale")):
-            if val is not None:
-                v = np.asarray(val, float)
-                v = np.broadcast_to(v.reshape(-1, 1) if v.ndim == 1 and v.size == W and W != m.nu else v, (W, m.nu))
-                if not np.all(np.isfinite(v)) or np.any(v < 0):
-                    raise ValueError(f"set_world_params: {what} must be finite and non-negative")
-                self._aw[:, : m.nu, col] = v
-        self._put("world_f", self._wf)
-        self._put("act_w", self._aw)
-        hostmem.fill(self._s["momvalid"], 0)
-
-    # ---- water --------------------------------------------------------------------------
-    def set_fluid_params(self, level=None, density=None, buoyancy=None, pressure_drag=None, skin_friction=None,
-                         linear_drag=None, air_drag=None, current=None) -> None:
-        """Per-world fluid, for ablations in one batch. ``level`` (m) and ``density`` (kg/m^3) are
-        values; ``buoyancy``, ``pressure_drag``, ``skin_friction``, ``linear_drag`` and ``air_drag``
-        scale the ``Water``'s own (0 switches an effect off); ``current`` is (3,) or (n_worlds, 3)
-        m/s. Each takes one value for all worlds or one per world; no argument restores the
-        ``Water``'s settings."""
-        if self.water is None:
-            raise ValueError("set_fluid_params: this simulator has no water (pass water=tiphys.Water())")
-        W = self.n_worlds
-        if not hasattr(self, "_ff") or all(v is None for v in (level, density, buoyancy, pressure_drag,
-                                                                skin_friction, linear_drag, air_drag, current)):
-            self._ff = np.broadcast_to(self.water.world_row(), (W, FL_N)).copy()
-        base = self.water.world_row()
-
-        def per_world(v, what):
-            a = np.asarray(v, float).reshape(-1)
-            if a.size not in (1, W) or not np.all(np.isfinite(a)):
-                raise ValueError(f"set_fluid_params: {what} needs one finite value or {W}")
-            return np.broadcast_to(a, (W,))
-
-        if level is not None:
-            self._ff[:, FL_LEVEL] = per_world(level, "level")
-        if density is not None:
-            self._ff[:, FL_RHO] = per_world(density, "density")
-        for val, cols, what in ((buoyancy, [FL_BUOY], "buoyancy"), (pressure_drag, [FL_CD], "pressure_drag"),
-                                (skin_friction, [FL_CF], "skin_friction"), (linear_drag, [FL_LIN], "linear_drag"),
-                                (air_drag, [FL_AIR_RHO], "air_drag")):
-            if val is not None:
-                v = per_world(val, what)
-                if np.any(v < 0):
-                    raise ValueError(f"set_fluid_params: {what} must be non-negative")
-                for c in cols:
-                    self._ff[:, c] = base[c] * v
-        if current is not None:
-            self._ff[:, FL_CURRENT:FL_CURRENT + 3] = self._rows("current", current, 3)
-        self._put("fluid_f", self._ff)
-
-    def submerged_fraction(self) -> np.ndarray:
-        """(n_worlds, nbody): fraction of each body's volume under water at the last step (0 for the
-        world body and for bodies without geometry)."""
-        v = self._get("subvol")
-        with np.errstate(divide="ignore", invalid="ignore"):
-            f = np.where(self.body_volume > 0, v / self.body_volume, 0.0)
-        return np.clip(f, 0.0, 1.0)
-
-    def wet_triangles(self) -> np.ndarray:
-        """(n_worlds, n_triangles) bool: surface triangles at least partly under water in the current
-        poses (classified as the fluid stage does; computed on request, not in every step)."""
-        if self.water is None:
-            return np.zeros((self.n_worlds, 0), bool)
-        m, s = self._m, self._s
-        hostmem.check(s["wet"])
-        kernel_wet(m["body_i"], s["xpos"], s["xmat"], m["tri"], m["body_tri"], s["fluid_f"], s["wet"])
-        return hostmem.to_numpy(s["wet"])[:, self._tri_index].astype(bool)
-
-    def waterline_triangles(self) -> np.ndarray:
-        """(n_worlds,): surface triangles the waterline cut at the last step (clipped exactly; a
-        finer ``Water.resolution`` makes more of them)."""
-        return hostmem.to_numpy(self._s["ncut"])
-
-    def fluid_force(self) -> np.ndarray:
-        """(n_worlds, nbody, 6): fluid force and torque (about the centre of mass) of the last step."""
-        return self._get("xfrc_fluid")
-
     def reset(self, worlds=None) -> None:
         """Back to the model's qpos0, zero velocity, control and applied forces; clears ``failed``."""
         m = self.model
@@ -471,69 +356,6 @@ class Simulator:
     def failed(self) -> np.ndarray:
         """(n_worlds,) bool: worlds that diverged and are frozen until reset."""
         return hostmem.to_numpy(self._s["failed"]).astype(bool)
-
-    # ---- derived quantities -------------------------------------------------------------
-    def body_pos(self) -> np.ndarray:
-        """Body frame origins, (n_worlds, nbody, 3), world frame (body 0 is the world)."""
-        return self._get("xpos")
-
-    def body_quat(self) -> np.ndarray:
-        """Body orientations, (n_worlds, nbody, 4) wxyz."""
-        return self._get("xquat")
-
-    def body_xmat(self) -> np.ndarray:
-        """Body rotation matrices, (n_worlds, nbody, 3, 3)."""
-        return self._get("xmat")
-
-    def body_com(self) -> np.ndarray:
-        """Body centres of mass, (n_worlds, nbody, 3)."""
-        return self._get("xipos")
-
-    def body_velocity(self) -> np.ndarray:
-        """Body velocities, (n_worlds, nbody, 6): world angular velocity, then the world linear
-        velocity of the body's centre of mass."""
-        cv = self._get("cvel")
-        w, v0 = cv[..., :3], cv[..., 3:]
-        return np.concatenate([w, v0 + np.cross(w, self.body_com())], axis=-1)
-
-    def actuator_force(self) -> np.ndarray:
-        """Actuator forces of the last step (after clipping), (n_worlds, nu)."""
-        return self._get("act_force")[:, : self.model.nu]
-
-    def ncon(self) -> np.ndarray:
-        """Active contacts of the last step, (n_worlds,)."""
-        return hostmem.to_numpy(self._s["ncon"])
-
-    def solver_iterations(self) -> np.ndarray:
-        """Projected Gauss-Seidel sweeps the last step took, (n_worlds,): ``iterations`` unless the
-        sweeps met ``tolerance`` earlier (1 where a world had no constraint rows: a sweep over
-        nothing changes nothing)."""
-        return hostmem.to_numpy(self._s["niter"])
-
-    def contacts(self, world: int = 0) -> list:
-        """Active contacts of the last step in one world: dicts with point, normal, separation,
-        bodies, geoms and the normal impulse (N s)."""
-        world = int(world)
-        n = int(self.ncon()[world])
-        cf, ci, rf = (self._one_world(k, world) for k in ("con_f", "con_i", "row_f"))
-        cf, ci = cf[:n], ci[:n]
-        return [dict(point=cf[c, 0:3], normal=cf[c, 3:6], separation=float(cf[c, 6]),
-                     body1=int(ci[c, 1]), body2=int(ci[c, 2]), geom1=int(ci[c, 3]), geom2=int(ci[c, 4]),
-                     normal_impulse=float(rf[3 * c, L.RF_LAMBDA])) for c in range(n)]
-
-    def _one_world(self, name, world) -> np.ndarray:
-        """A copy of one world's rows of a state array (without copying the other worlds' first)."""
-        v = hostmem.view(self._s[name])
-        return (hostmem.to_numpy(self._s[name]) if v is None else v)[world].copy()
-
-    def memory_per_world(self) -> int:
-        """Bytes of device memory one world's state takes (every (n_worlds, ...) array; the model's
-        arrays, shared by all worlds, are not counted)."""
-        total = 0
-        for a in self._s.values():
-            itemsize = 8 if a.dtype in (ti.f64, ti.i64) else 4
-            total += int(np.prod(a.shape)) * int(np.prod(a.element_shape or (1,))) * itemsize
-        return total // self.n_worlds
 
     # ---- for kernels of other packages ----------------------------------------------------
     def device_arrays(self) -> dict:
