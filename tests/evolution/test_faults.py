@@ -189,3 +189,32 @@ def test_an_internal_error_is_one_line_with_the_traceback_in_a_file(monkeypatch,
     path = err.strip().rsplit(" ", 1)[-1]
     assert "Traceback" in open(path).read()
     os.remove(path)
+
+
+def test_sigkill_at_random_moments_then_resume_gives_the_uninterrupted_log(tmp_path):
+    """A run killed with SIGKILL at three moments drawn at random while it evolves (inside a
+    generation, between its files' writes or in the middle of one) and resumed each time ends
+    with the log and best genome of the run that was never interrupted, bit for bit."""
+    rng = np.random.default_rng(7)
+    conf = tmp_path / "c.toml"
+    conf.write_text('hidden = [4]\nepisode_s = 0.2\ninit = "neutral"\ntrain_starts = 0\nvalidation_starts = 0\n')
+    d = tmp_path / "killed"
+    base = [sys.executable, "-m", "evolution.cli", "evolve", "walk", "--population", "6", "--generations", "12",
+            "--config", str(conf), "--out", str(d)]
+    for k in range(3):
+        p = subprocess.Popen(base + (["--resume"] if k else []), cwd=ROOT, stdout=subprocess.DEVNULL,
+                             stderr=subprocess.DEVNULL)
+        t0 = time.time()
+        while not (d / "checkpoint.npz").exists() and time.time() - t0 < 300:
+            time.sleep(0.05)
+        time.sleep(float(rng.uniform(0.0, 1.5)))
+        p.kill()
+        p.wait()
+    r = subprocess.run(base + ["--resume"], cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-500:]
+    whole = tmp_path / "whole"
+    r = subprocess.run(base[:-1] + [str(whole)], cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-500:]
+    assert _log(d / "log.jsonl") == _log(whole / "log.jsonl")
+    with np.load(d / "best.npz") as a, np.load(whole / "best.npz") as b:
+        assert np.array_equal(a["genome"], b["genome"])
