@@ -28,8 +28,14 @@ def _save(fig, out_dir, name):
     for ext in ("png", "pdf"):
         p = os.path.join(out_dir, f"{name}.{ext}")
         tmp = f"{p}.tmp{os.getpid()}.{ext}"
-        fig.savefig(tmp)
-        os.replace(tmp, p)
+        try:
+            fig.savefig(tmp)
+            os.replace(tmp, p)
+        except BaseException:
+            plt.close(fig)
+            if os.path.exists(tmp):
+                os.remove(tmp)
+            raise
         paths.append(p)
     plt.close(fig)
     return paths

@@ -191,6 +191,7 @@ def write_video(rec, path: str, camera: str = "follow", width: int = 1280, heigh
         renderer = Renderer(model, width // cols, height // rows)
     tmp = path + f".tmp{os.getpid()}" + os.path.splitext(path)[1]
     writer, written, _ = open_writer(tmp, fps, (width, height))
+    done = False
     try:
         for k in range(n_frames):
             i = min(int(np.searchsorted(t, t[0] + k / fps)), len(t) - 1)
@@ -206,8 +207,11 @@ def write_video(rec, path: str, camera: str = "follow", width: int = 1280, heigh
                 cv2.putText(img, title, (20, height - 20), cv2.FONT_HERSHEY_SIMPLEX, 0.8, (20, 20, 20), 2,
                             cv2.LINE_AA)
             writer.write(img)
+        done = True
     finally:
         writer.release()
+        if not done and os.path.exists(written):  # a failed write leaves no half video behind
+            os.remove(written)
     final = path if written == tmp else os.path.splitext(path)[0] + ".avi"
     os.replace(written, final)
     return final

@@ -19,7 +19,8 @@ def test_reproduce_quick_writes_the_report_videos_and_figures(tmp_path):
     figures it links, its progress bar ending at 100% of the planned work exactly; a second run finds
     every behaviour done, does not evolve again, starts its bar at 100%, and reports the same
     evolution and tuning wall time (the runs' own, summed over stages and resumes); --status then
-    shows every stage done and the report written, and the report has a row for every stage."""
+    shows every stage done and the report written, and the report has a row for every stage; its
+    index.html, opened in headless Chromium, plays every video and loads every figure."""
     out = tmp_path / "r"
     cmd = [sys.executable, "-m", "evolution.cli", "reproduce", "--quick", "--out", str(out)]
     water = [e.task for e in EXPERIMENTS if e.task.startswith("swim")]
@@ -46,6 +47,13 @@ def test_reproduce_quick_writes_the_report_videos_and_figures(tmp_path):
         assert f"| {name} |" in report and (out / "videos" / f"compose-{name}.webm").stat().st_size > 1000
     page = (out / "index.html").read_text()
     assert all(f'src="videos/{e.task}.webm"' in page for e in EXPERIMENTS)
+    from tests.renders.test_html import CHROMIUM, page_check
+
+    if CHROMIUM:  # the page as a browser shows it: every video plays, every figure loads
+        check = page_check(str(out / "index.html"))
+        assert check["videos"] and all(v["error"] == 0 and v["ready"] >= 2 and v["duration"] > 0
+                                       for v in check["videos"])
+        assert check["images"] and all(i["ok"] for i in check["images"])
     for line in report.splitlines():
         if line.startswith("!["):
             assert (out / line.split("(")[-1].rstrip(")")).exists()

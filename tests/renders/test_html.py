@@ -22,6 +22,14 @@ def _browse(page, *extra):
                            f"file://{page}"], capture_output=True, text=True, timeout=120)
 
 
+def page_check(page) -> dict:
+    """The page's own self-check (every video's state, every image's), as headless Chromium runs it."""
+    r = _browse(page, "--dump-dom")
+    m = re.search(r'<pre id="selfcheck" hidden="">(.*?)</pre>', r.stdout, re.S)
+    assert m and m.group(1), r.stderr[-2000:]
+    return json.loads(m.group(1).replace("&lt;", "<").replace("&gt;", ">").replace("&amp;", "&"))
+
+
 def _folder(tmp_path):
     for ext, fourcc in ((".webm", "VP90"), (".png", None)):
         path = str(tmp_path / f"clip{ext}")
@@ -43,10 +51,7 @@ def test_the_page_plays_its_videos_and_shows_its_images_in_chromium(tmp_path):
     with a duration of 1.5 s (45 frames at 30 fps, within a frame) and its 160x120 first frame
     loaded, the image loaded, and Chromium's screenshot of the page is a non-empty PNG."""
     page = _folder(tmp_path)
-    r = _browse(page, "--dump-dom")
-    m = re.search(r'<pre id="selfcheck" hidden="">(.*?)</pre>', r.stdout, re.S)
-    assert m and m.group(1), r.stderr[-2000:]
-    check = json.loads(m.group(1).replace("&lt;", "<").replace("&gt;", ">").replace("&amp;", "&"))
+    check = page_check(page)
     (video,) = check["videos"]
     assert video["error"] == 0 and video["ready"] >= 2
     assert abs(video["duration"] - 1.5) < 1 / 30 + 1e-6 and (video["width"], video["height"]) == (160, 120)

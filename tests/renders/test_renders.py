@@ -190,3 +190,27 @@ def test_the_filmstrip_shows_the_poses_side_by_side(tmp_path, short_recording):
     assert w > 2.5 * h
     quarter = w // 4
     assert np.abs(img[:, :quarter].astype(int) - img[:, -quarter:].astype(int)).mean() > 1.0
+
+
+def test_a_failed_video_or_figure_write_leaves_the_old_file_whole(tmp_path, short_recording, monkeypatch):
+    """Disk full while a video's frames or a figure are written (the OSError injected into the
+    writer): the error reaches the caller, the file written before is byte for byte as it was, and
+    no temporary file is left."""
+    import renders.figures as F
+    from renders.video import write_video
+
+    video = write_video(short_recording, str(tmp_path / "v.mp4"), width=160, height=90)
+    figs = F.fig_tilt(short_recording, str(tmp_path))
+    before = {p: open(p, "rb").read() for p in [video, *figs]}
+
+    def full(*a, **k):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(cv2.VideoWriter, "write", full)
+    with pytest.raises(OSError, match="No space"):
+        write_video(short_recording, video, width=160, height=90)
+    monkeypatch.setattr(F.plt.Figure, "savefig", full)
+    with pytest.raises(OSError, match="No space"):
+        F.fig_tilt(short_recording, str(tmp_path))
+    assert {p: open(p, "rb").read() for p in before} == before
+    assert not [f for f in os.listdir(tmp_path) if ".tmp" in f]
