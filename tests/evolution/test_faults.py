@@ -218,3 +218,23 @@ def test_sigkill_at_random_moments_then_resume_gives_the_uninterrupted_log(tmp_p
     assert _log(d / "log.jsonl") == _log(whole / "log.jsonl")
     with np.load(d / "best.npz") as a, np.load(whole / "best.npz") as b:
         assert np.array_equal(a["genome"], b["genome"])
+
+
+@pytest.mark.parametrize("command, resume", [("reproduce", "the same command to continue"),
+                                              ("arbiter", "--resume"), ("tune", "--resume"), ("ablate", None)])
+def test_sigint_in_any_long_command_is_a_clean_stop(monkeypatch, capsys, tmp_path, command, resume):
+    """Ctrl-C (KeyboardInterrupt) anywhere in reproduce, arbiter, tune or ablate: exit 130 and one
+    line, naming how to continue where the command resumes (ablate writes its outputs only at the
+    end, so it is simply run again), never a traceback."""
+    import evolution.cli as cli
+
+    def interrupted(a):
+        raise KeyboardInterrupt
+
+    monkeypatch.setitem(cli.COMMANDS, command, interrupted)
+    args = {"reproduce": ["reproduce"], "arbiter": ["arbiter", "water"], "tune": ["tune", "water", "swim-to-light"],
+            "ablate": ["ablate", "walk", "--grid", "gravity=9.81"]}[command]
+    code = main([*args, "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert code == 130 and "interrupted" in err and err.count("\n") == 1 and "Traceback" not in err
+    assert (resume in err) if resume else ("resume" not in err)
