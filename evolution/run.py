@@ -25,6 +25,7 @@ from .arch import on_backend
 from .config import EvolveConfig
 from .evaluate import build_evaluator, run_task
 from .files import atomic_savez, atomic_write_text
+from .starts import wilson
 from .tasks import get_task
 
 
@@ -168,7 +169,9 @@ def evolve(cfg: EvolveConfig, out: str, resume: bool = False, progress=None, ray
         save_best(os.path.join(out, "best.npz"), cfg, best, summary["validation"]["fitness"])
     final = build_evaluator(cfg, 1, conditions="evaluate")
     outcomes = final.outcomes(best[None])
-    summary.update(success_rate=float(np.mean([o["success"] for o in outcomes])), evaluation_conditions=outcomes,
+    ok = [bool(o["success"]) for o in outcomes]
+    summary.update(success_rate=float(np.mean(ok)), success_ci=list(wilson(sum(ok), len(ok))),
+                   evaluation_conditions=outcomes,
                    wall_s=round(wall, 2),
                    dog_steps_per_s=round(evaluator.steps_done / max(time.perf_counter() - t0, 1e-9)))
     return finish_run(out, summary)

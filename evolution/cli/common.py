@@ -8,6 +8,8 @@ from dataclasses import replace
 
 import numpy as np
 
+from evolution.starts import wilson
+
 
 def generation_bar(total: int, desc: str):
     """A progress bar over generations and the callback that moves it (best, mean, seconds)."""
@@ -50,7 +52,9 @@ def repeated(conds, repeats: int) -> tuple:
 
 
 def print_rate(what, agg, n_episodes):
-    print(f"{what}: success {100 * agg['success_rate']:.0f}% of {n_episodes} episode(s)")
+    lo, hi = agg["success_ci"]
+    print(f"{what}: success {100 * agg['success_rate']:.0f}% of {n_episodes} episode(s) (95% CI "
+          f"{100 * lo:.0f}-{100 * hi:.0f}%; --starts N measures on drawn starts)")
     if "repeats" in agg:
         print("  success by condition over", agg["repeats"], "starts each:",
               ", ".join(f"{100 * v:.0f}%" for v in agg["success_by_condition"]))
@@ -62,7 +66,8 @@ def outcome_summary(name, out, duration_s, n_conditions=None) -> dict:
     keys = ("final_distance", "min_distance", "distance", "forward", "heading_change_deg", "afloat",
             "time_to_stand_s", "stood_fraction")
     agg = {"task": name, "success": all(o["success"] for o in out),
-           "success_rate": float(np.mean([o["success"] for o in out])), "fell": any(o["fell"] for o in out),
+           "success_rate": float(np.mean([o["success"] for o in out])),
+           "success_ci": wilson(sum(bool(o["success"]) for o in out), len(out)), "fell": any(o["fell"] for o in out),
            "duration_s": duration_s, "stood": all(o["stood"] for o in out)}
     for k in keys:
         vals = [o[k] for o in out if o[k] is not None]
