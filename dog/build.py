@@ -23,7 +23,7 @@ DARK = (0.35, 0.22, 0.14, 1.0)
 @functools.cache
 def torso_scale(s: DogShape) -> float:
     """Factor on both torso radii that gives the dog the report's mass at the report's density
-    (kept per shape: the bisection builds the dog 50 times, a tenth of a second per process)."""
+    (cached per shape: the bisection builds the dog 50 times)."""
     lo, hi = 0.2, 3.0
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

@@ -1,4 +1,4 @@
-"""Shared test set-up: one Taichi runtime per session, on the backend chosen by --arch."""
+"""Shared test set-up: one Taichi runtime for the whole test run, on the backend chosen by --arch."""
 
 import numpy as np
 import pytest

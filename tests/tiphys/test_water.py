@@ -243,7 +243,7 @@ def _paddler(power_s, recovery_s):
 
 def test_fast_power_stroke_slow_recovery_gives_net_thrust():
     """Quadratic drag makes a fast backward sweep push harder than a slow forward one: the float moves
-    forward (+x); with the timing reversed it moves backward. This is how the dog will swim."""
+    forward (+x); with the timing reversed it moves backward: the principle of the dog's paddling."""
     forward = _paddler(0.1, 0.4)
     backward = _paddler(0.4, 0.1)
     assert forward > 0.05

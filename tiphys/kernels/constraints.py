@@ -85,7 +85,7 @@ def func_store_y(w, r, nr, y0, y1, y2, J: ti.template(), Y: ti.template(), row_f
             Y[w, r + q, d] = ti.select(q == 0, y0[d], ti.select(q == 1, y1[d], y2[d]))
         a = 0.0
         for d in range(ncol):
-            a += J[w, r + q, d] * Y[w, r + q, d]  # on the stored rows: a sum over local arrays rounds differently
+            a += J[w, r + q, d] * Y[w, r + q, d]  # over the stored rows, as the solves read them
         a = ti.max(a, 1e-12)
         row_f[w, r + q, RF_DIAG] = a
         row_f[w, r + q, RF_INV] = 1.0 / a
