@@ -70,11 +70,8 @@ class Evaluator:
                                 **(worlds_options or {}))
         self.spec = self.worlds.spec
         self.n_control = int(round(task.duration_s / task.control_dt))
-        real = tiphys.runtime.backend.real_dtype()
-        import taichi as ti
-
-        self._np = np.float32 if real == ti.f32 else np.float64
-        self.acc = hostmem.new(real, (W, A_N))
+        self._np = self.worlds.np_dtype
+        self.acc = hostmem.new(tiphys.runtime.backend.real_dtype(), (W, A_N))
         self._accumulate = None  # the fitness kernel bound to its arrays, at the first run
         self.head = self.worlds.model.body("head")
         m = self.worlds.model
@@ -109,8 +106,8 @@ class Evaluator:
         if self.water is not None:
             self.physics["water_density"] = np.where(self.physics["water_density"] > 0,
                                                      self.physics["water_density"], self.water.density)
-        self._pushes = _pushes(conds, self.max_individuals, self.task.control_dt, self.n_control,
-                               self.worlds.model.nbody, self.worlds.model.body("torso_front"))
+        self._pushes = _pushes(conds, self.task.control_dt, self.n_control, self.worlds.model.nbody,
+                               self.worlds.model.body("torso_front"))
         n_in = self.spec.layers[0]
         self._noise = np.stack([sensor_noise(c, self.n_control, n_in) for c in conds]).astype(self._np) \
             if any(c.sensor_noise > 0 for c in conds) else None
@@ -120,7 +117,8 @@ class Evaluator:
         density), each multiplied by ``scale[name]`` (per world) where given (ablations); the
         model's own physics where every start has it and nothing is scaled."""
         ph = {k: v * np.asarray((scale or {}).get(k, 1.0)) for k, v in self.physics.items()}
-        varied = any(c.physical() for c in self.conds) or bool(scale)
+        varied = bool(scale) or any(np.any(ph[k] != 1.0) for k in ("friction", "mass_scale", "motor_strength")) \
+            or (self.water is not None and np.any(ph["water_density"] != self.water.density))
         if not varied and not self._physical:
             return
         sim, m = self.worlds.sim, self.worlds.model
@@ -173,7 +171,7 @@ class Evaluator:
                 hooks.before(self)
             k = int(round(scalars[2] / self.task.control_dt))
             if self._pushes is not None and k in self._pushes:
-                self.worlds.sim.set_xfrc_applied(self._pushes[k])
+                self.worlds.sim.set_xfrc_applied(np.tile(self._pushes[k], (self.max_individuals, 1, 1)))
             if self._noise is not None:
                 self.worlds.set_sensor_noise(np.tile(self._noise[:, min(k, self.n_control - 1)],
                                                      (self.max_individuals, 1)))
@@ -252,9 +250,9 @@ def joint_offsets(model, conds) -> np.ndarray:
     return out
 
 
-def _pushes(conds, repeat: int, control_dt: float, n_control: int, nbody: int, body: int):
-    """{control period: (W, nbody, 6) applied forces} at every period where some world's push
-    starts or ends (the force holds in between), or None when no start is pushed."""
+def _pushes(conds, control_dt: float, n_control: int, nbody: int, body: int):
+    """{control period: (n_conditions, nbody, 6) applied forces} at every period where some start's
+    push starts or ends (the force holds in between), or None when no start is pushed."""
     if not any(c.push for c in conds):
         return None
     events = {}
@@ -270,7 +268,7 @@ def _pushes(conds, repeat: int, control_dt: float, n_control: int, nbody: int, b
         for j, (fx, fy) in events[k]:
             now[j, body, 0:2] = fx, fy
         if k < n_control:
-            out[k] = np.tile(now, (repeat, 1, 1))
+            out[k] = now.copy()
     return out
 
 

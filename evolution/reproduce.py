@@ -252,11 +252,11 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str | None = N
     tuned_files = {}  # a shipped file tuned inside an earlier composition -> the genome this run tuned
     for name in _compositions(part):
         comp = load_composition(name)
+        shipped = dict(comp.behaviours)
         recipes = {r.behaviour: r for r in comp.tuned}
         comp = replace(comp, behaviours=tuple((b, os.path.join(runs, recipes[b].start if b in recipes else
                                                                tuned_files.get(src, src)))
                                               for b, src in comp.behaviours))
-        shipped = dict(load_composition(name).behaviours)
         if quick:
             comp = replace(comp, duration_s=2 * QUICK["episode_s"])
         for r in comp.tuned:  # tuned inside the composition, from the ones just evolved (mapped above)

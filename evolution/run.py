@@ -25,7 +25,7 @@ from .arch import on_backend
 from .config import EvolveConfig
 from .evaluate import build_evaluator, run_task
 from .files import atomic_savez, atomic_write_text
-from .starts import wilson
+from .starts import draw, wilson
 from .tasks import get_task
 
 
@@ -121,12 +121,19 @@ def open_run(opt, out: str, resume: bool):
 
 
 def record_generation(opt, m: dict, elapsed_s: float, ck: str, log_path: str) -> None:
-    """Append a generation's line to the log and checkpoint the optimiser (atomically)."""
+    """Append a generation's line to the log and checkpoint the optimiser (atomically); if the
+    checkpoint cannot be written, the log is cut back to what it was, so both stay as before."""
     m["elapsed_s"] = round(elapsed_s, 3)
     line = json.dumps({k: m[k] for k in ("generation", "best", "mean", "evaluations", "elapsed_s")})
+    size = os.path.getsize(log_path) if os.path.exists(log_path) else 0
     with open(log_path, "a", encoding="utf-8") as f:
         f.write(line + "\n")
-    opt.save(ck)
+    try:
+        opt.save(ck)
+    except BaseException:
+        with open(log_path, "r+", encoding="utf-8") as f:
+            f.truncate(size)
+        raise
 
 
 def evolve(cfg: EvolveConfig, out: str, resume: bool = False, progress=None, ray: dict | None = None) -> dict:
@@ -152,7 +159,8 @@ def evolve(cfg: EvolveConfig, out: str, resume: bool = False, progress=None, ray
     while opt.generation < cfg.generations:
         X = opt.ask()
         f = evaluator.evaluate(X, generation=opt.generation)
-        cand.add(opt.generation + 1, X, f)
+        if cfg.validation_starts:
+            cand.add(opt.generation + 1, X, f)
         m = opt.tell(X, f)
         record_generation(opt, m, elapsed0 + time.perf_counter() - t0, ck, log_path)
         save_best(os.path.join(out, "best.npz"), cfg, *opt.best)
@@ -201,8 +209,6 @@ def select_on_validation(cfg: EvolveConfig, cand: Candidates, best_seen) -> tupl
     """(genome, report): of the kept generation bests and the best seen, the one that succeeds on
     most of ``cfg.validation_starts`` starts of the validation stream (then the lowest mean fitness
     there); never the starts results are reported on."""
-    from .starts import draw
-
     genomes = [best_seen[0]] + [x for _, _, x in cand.rows]
     labels = ["best seen"] + [f"generation {g}" for g, _, _ in cand.rows]
     conds = draw(run_task(cfg), cfg.validation_starts, cfg.seed, "validation")

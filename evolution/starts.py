@@ -78,7 +78,7 @@ class Physics:
     push_s: float = 0.1
     noise: float = 0.02
 
-    NOMINAL = {"friction": 1.0, "mass": 1.0, "motor": 1.0, "density": 1000.0}
+    NOMINAL = {"friction": 1.0, "mass": 1.0, "motor": 1.0}  # factors; density widens about its range's middle
 
     def scaled(self, **width) -> Physics:
         """Each named range's half-width about its nominal value times the given factor (0 switches
@@ -98,7 +98,7 @@ class Physics:
                 out = replace(out, **{name: getattr(self, name) * k})
             else:
                 lo, hi = getattr(self, name)
-                c = self.NOMINAL[name] if name != "density" else 0.5 * (lo + hi)
+                c = self.NOMINAL.get(name, 0.5 * (lo + hi))
                 out = replace(out, **{name: (c + k * (lo - c), c + k * (hi - c))})
         return out
 

@@ -78,6 +78,7 @@ class NumpyController:
                  cpg: CPGParams | None = None):
         self.spec, self.genome = spec, np.asarray(genome, float)
         self.dmap = np.asarray(dmap)
+        self.nu = int(self.dmap[DM_LEG_A:DM_PAW_G].max()) + 1
         self.dt = control_dt
         self.cpg = CPG(1, cpg or CPGParams(gait=gait))
         self.reset()
@@ -95,8 +96,7 @@ class NumpyController:
         self.cpg.step(self.dt, mu[None], wst, wsw, s[C.IN_FEET:C.IN_FEET + 4][None])
         x, y = self.cpg.x[0], self.cpg.y[0]
         dm = self.dmap
-        nu = int(dm[DM_LEG_A:DM_PAW_G].max()) + 1
-        ctrl = np.zeros(nu)
+        ctrl = np.zeros(self.nu)
         lift = self.cpg.p.lift
         for leg in range(4):
             flex = 1.0 if leg < 2 else -1.0

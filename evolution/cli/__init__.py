@@ -97,7 +97,7 @@ def build_parser() -> argparse.ArgumentParser:
     _measure_options(ev)
     rp = sub.add_parser("replay", help=cmd_replay.__doc__)
     rp.add_argument("what", help="a run directory (with best.npz) or a shipped behaviour's name")
-    rp.add_argument("--video", help="FILE.mp4")
+    rp.add_argument("--video", help="FILE.webm (VP9, browsers play it) or FILE.mp4")
     rp.add_argument("--record", help="FILE.npz: the documented recording (renders/recording.py)")
     rp.add_argument("--camera", default="follow", choices=["follow", "fixed", "top"])
     rp.add_argument("--light", help="X,Y: one light at this place (m, x forward, y left of the start)")
@@ -109,7 +109,7 @@ def build_parser() -> argparse.ArgumentParser:
     cp.add_argument("--json", action="store_true", help="print one JSON object")
     cp.add_argument("--repeats", type=int, default=1,
                     help="run each condition N times, the start jitter drawn again each time (robustness)")
-    cp.add_argument("--video", help="FILE.mp4: every condition, one tile each")
+    cp.add_argument("--video", help="FILE.webm or FILE.mp4: every condition, one tile each")
     cp.add_argument("--figures", help="DIR: top view of every condition's path and its tilt (eq. 9) over time")
     cp.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
     _measure_options(cp)

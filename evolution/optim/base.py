@@ -132,10 +132,15 @@ class Optimizer:
         d = self.state_dict()
         d.update(format=np.asarray(CHECKPOINT_FORMAT), checksum=np.asarray(_checksum(d)))
         tmp = f"{path}.tmp{os.getpid()}.npz"
-        with open(tmp, "wb") as f:
-            np.savez(f, **d)
-            f.flush()
-            os.fsync(f.fileno())
+        try:
+            with open(tmp, "wb") as f:
+                np.savez(f, **d)
+                f.flush()
+                os.fsync(f.fileno())
+        except BaseException:  # a failed write leaves no temporary behind
+            if os.path.exists(tmp):
+                os.remove(tmp)
+            raise
         if os.path.exists(path):
             os.replace(path, previous_checkpoint(path))
         os.replace(tmp, path)
