@@ -131,6 +131,11 @@ def build_parser() -> argparse.ArgumentParser:
     tu.add_argument("--sigma0", type=float, help="initial spread around the start genome (recipe's, else 0.1)")
     tu.add_argument("--start", help="the behaviour to start from (default: the recipe's 'from', else the "
                                     "composition's own)")
+    tu.add_argument("--train-starts", type=int, metavar="N",
+                    help="train on N starts drawn afresh every generation (default: the recipe's, else the "
+                         "composition's [[train]] conditions)")
+    tu.add_argument("--validation-starts", type=int, metavar="N",
+                    help="choose best.npz among the last generations' bests on N validation starts")
     tu.add_argument("--out", required=True)
     tu.add_argument("--resume", action="store_true", help="continue from DIR/checkpoint.npz")
     tu.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])

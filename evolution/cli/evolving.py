@@ -74,12 +74,13 @@ def cmd_tune(a) -> int:
     # unset options come from the composition's [tuned] recipe for this behaviour (all its stages),
     # else the defaults; --generations, --seed and --sigma0 set the first stage's
     recipe = {r.behaviour: r for r in comp.tuned}.get(a.behaviour) or TuneRecipe(a.behaviour, "")
-    if a.population is not None:
-        recipe = replace(recipe, population=a.population)
+    for k in ("population", "train_starts", "validation_starts"):
+        if getattr(a, k) is not None:
+            recipe = replace(recipe, **{k: getattr(a, k)})
     first = {k: getattr(a, k) for k in ("generations", "seed", "sigma0")}
     stages = recipe.stages()
     total = (first["generations"] or stages[0].generations) + sum(st.generations for st in stages[1:])
-    check_tunable(comp, a.behaviour, recipe.population, total)
+    check_tunable(comp, a.behaviour, recipe.population, total, drawn=recipe.train_starts > 0)
     tiphys.init(a.arch)
     bar, progress = generation_bar(total, f"tune {a.behaviour} in {comp.name}")
     summary = tune_recipe(comp, recipe, a.out, resume=a.resume, progress=progress, start=a.start or None, **first)

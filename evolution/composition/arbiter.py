@@ -38,8 +38,8 @@ def evolve_arbiter(comp, out: str, population: int = 16, generations: int = 10, 
     batch = max(len(opt.ask()), getattr(opt, "n_children", 0), population)
     composer = Composer(comp, comp.train, candidates=batch, evolving="arbiter")
     best = os.path.join(out, "best.npz")
-    wall = evolve_candidates(opt, composer, out, generations, resume,
-                             lambda g, v: save_arbiter(best, spec, g, v, composition=comp.name), progress)
+    wall, _ = evolve_candidates(opt, composer, out, generations, resume,
+                                lambda g, v: save_arbiter(best, spec, g, v, composition=comp.name), progress)
     final = Composer(replace(comp, arbiter=best))
     outcomes = final.run()
     summary = {"composition": comp.name, "generations": opt.generation, "evaluations": opt.evaluations,

@@ -174,15 +174,26 @@ class Composer:
         failed = self.ev.worlds.sim.failed()[: n * len(self.conditions)]
         return np.where(failed, np.nan, acc[:, A_FIT]).reshape(n, -1).mean(axis=1)
 
-    def run(self, on_step=None):
+    def set_conditions(self, conditions) -> None:
+        """Refill the starts (as many as the composer was built for): a fresh draw per generation."""
+        self.ev.set_conditions(conditions)
+        self.conditions = tuple(conditions)
+
+    def run(self, on_step=None, candidates=None):
         """Run every condition once; returns the outcome metrics per condition, with the sequence of
-        behaviours each used (``behaviours``: [[name, start time s], ...])."""
+        behaviours each used (``behaviours``: [[name, start time s], ...]). With ``candidates``
+        (n, genome length) of what is being evolved, every candidate runs on every condition and
+        the list is candidate-major: index k * len(conditions) + c."""
         ev = self.ev
-        acc = ev.run(np.zeros((1, self.spec.genome_length)), on_step=on_step, hooks=self)
+        n = 1
+        if candidates is not None:
+            n = len(candidates)
+            (self.set_arbiters if self.evolving == "arbiter" else self.set_variants)(candidates)
+        acc = ev.run(np.zeros((n, self.spec.genome_length)), on_step=on_step, hooks=self)
         q, failed = ev.worlds.sim.qpos(), ev.worlds.sim.failed()
         hist = np.array(self.history)  # (T, W)
         out = []
-        for w in range(len(self.conditions)):
+        for w in range(n * len(self.conditions)):
             m = outcome(self.task, acc[w], ev.start_q[w], q[w], failed[w])
             seq, last = [], None
             for k, b in enumerate(hist[:, w]):

@@ -66,7 +66,7 @@ _KEYS = {"name", "env", "posture", "duration_s", "default", "dwell_s", "blend_s"
 _STARTS_KEYS = {"light": str, "light_distance": list, "light_bearing": list, "light_speed": list, "jitter_deg": float}
 _CONDITION_KEYS = {"yaw_deg", "light", "light_velocity", "jitter_deg", "seed"}
 _TUNE_KEYS = {"from": str, "population": int, "generations": int, "seed": int, "sigma0": float,
-              "stood_bonus": float, "then": list}
+              "stood_bonus": float, "then": list, "train_starts": int, "validation_starts": int, "candidates": int}
 _STAGE_KEYS = {"generations": int, "seed": int, "sigma0": float, "stood_bonus": float}
 
 
@@ -100,6 +100,9 @@ class TuneRecipe:
     sigma0: float = 0.1
     stood_bonus: float | None = None
     then: tuple = ()  # TuneStage, ...
+    train_starts: int = 0  # > 0: that many starts drawn afresh per generation instead of the [[train]] ones
+    validation_starts: int = 0  # > 0: best.npz chosen on that many validation starts (of the last candidates)
+    candidates: int = 8
 
     def stages(self) -> tuple:
         return (TuneStage(self.generations, self.seed, self.sigma0, self.stood_bonus),) + tuple(self.then)

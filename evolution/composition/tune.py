@@ -26,7 +26,8 @@ import numpy as np
 
 from ..behaviours import load_behaviour
 from ..files import atomic_savez, atomic_write_text
-from ..run import finish_run, open_run, record_generation
+from ..run import Candidates, finish_run, open_run, record_generation
+from ..starts import draw
 from .compose import Composer, CompositionError
 
 
@@ -36,26 +37,55 @@ def save_behaviour(path, task, spec, genome, value=np.nan) -> None:
                  gait=task.gait, control_dt=task.control_dt)
 
 
-def evolve_candidates(opt, composer, out: str, generations: int, resume: bool, save, progress=None) -> float:
+def evolve_candidates(opt, composer, out: str, generations: int, resume: bool, save, progress=None,
+                      redraw=None, keep: int = 0) -> tuple:
     """The ask/tell loop shared by arbiter and behaviour tuning: each generation's candidates are
     scored by ``composer.fitness``, logged and checkpointed; ``save(genome, value)`` writes the best
-    so far. Returns the wall time in seconds, including that of the run being resumed."""
+    so far. ``redraw(generation)``, if given, returns that generation's starts (a fresh draw);
+    with ``keep``, the last ``keep`` generations' bests are kept (out/candidates.npz) for selection
+    on validation starts. Returns (wall time in seconds, including that of the run being resumed,
+    run.Candidates or None)."""
     ck, log_path, elapsed0 = open_run(opt, out, resume)
+    candidates = Candidates(os.path.join(out, "candidates.npz"), keep, opt.generation) if keep else None
     t0 = time.perf_counter()
     while opt.generation < generations:
+        if redraw is not None:
+            composer.set_conditions(redraw(opt.generation))
         X = opt.ask()
-        m = opt.tell(X, composer.fitness(X))
+        f = composer.fitness(X)
+        if candidates is not None:
+            candidates.add(opt.generation + 1, X, f)
+        m = opt.tell(X, f)
         record_generation(opt, m, elapsed0 + time.perf_counter() - t0, ck, log_path)
         save(*opt.best)
         if progress:
             progress(m)
-    return elapsed0 + time.perf_counter() - t0
+    return elapsed0 + time.perf_counter() - t0, candidates
 
 
-def check_tunable(comp, name: str, population: int = 32, generations: int = 20) -> None:
-    """One-line CompositionError unless behaviour ``name`` of ``comp`` can be tuned as asked."""
+def select_in_composition(comp, name: str, cand: Candidates, best_seen, n_starts: int, seed: int) -> tuple:
+    """(genome, report): of the kept generation bests and the best seen, the one with which the
+    composition succeeds on most of ``n_starts`` starts of the validation stream (then the lowest
+    mean fitness there); never the starts results are reported on."""
+    genomes = [best_seen[0]] + [x for _, _, x in cand.rows]
+    labels = ["best seen"] + [f"generation {g}" for g, _, _ in cand.rows]
+    conds = draw(comp.task(), n_starts, seed, "validation")
+    out = Composer(comp, conds, candidates=len(genomes), evolving=name).run(candidates=np.array(genomes))
+    ok = np.array([o["success"] for o in out], float).reshape(len(genomes), n_starts)
+    fit = np.array([o["fitness"] for o in out], float).reshape(len(genomes), n_starts).mean(axis=1)
+    fit = np.where(np.isfinite(fit), fit, np.inf)
+    k = int(np.lexsort((fit, -ok.mean(axis=1)))[0])
+    return np.asarray(genomes[k]), {"starts": n_starts, "chosen": labels[k], "success_rate": float(ok[k].mean()),
+                                    "fitness": float(fit[k]),
+                                    "candidates": [{"what": w, "success_rate": float(r), "fitness": float(v)}
+                                                   for w, r, v in zip(labels, ok.mean(axis=1), fit)]}
 
-    if not comp.train:
+
+def check_tunable(comp, name: str, population: int = 32, generations: int = 20, drawn: bool = False) -> None:
+    """One-line CompositionError unless behaviour ``name`` of ``comp`` can be tuned as asked
+    (``drawn``: on drawn starts, which needs no [[train]] conditions)."""
+
+    if not comp.train and not drawn:
         raise CompositionError(f"composition {comp.name}: tuning a behaviour needs [[train]] conditions")
     if name not in dict(comp.behaviours):
         raise CompositionError(f"composition {comp.name}: no behaviour {name!r} to tune (its behaviours: "
@@ -67,30 +97,43 @@ def check_tunable(comp, name: str, population: int = 32, generations: int = 20) 
 
 def evolve_behaviour(comp, name: str, out: str, population: int = 32, generations: int = 20, seed: int = 0,
                      sigma0: float = 0.1, bound: float = 3.0, resume: bool = False, progress=None,
-                     start: str | None = None) -> dict:
-    """Evolve behaviour ``name`` of ``comp`` (a compose.Composition with [[train]] conditions) in
-    place, starting around the genome of ``start`` (default: the behaviour as the composition names
-    it); results in ``out``."""
+                     start: str | None = None, train_starts: int = 0, validation_starts: int = 0,
+                     candidates: int = 8) -> dict:
+    """Evolve behaviour ``name`` of ``comp`` in place, starting around the genome of ``start``
+    (default: the behaviour as the composition names it); results in ``out``. It trains on the
+    composition's [[train]] conditions, or with ``train_starts`` on that many starts drawn afresh
+    every generation from the composition's distribution (training stream); with
+    ``validation_starts`` the best of the last ``candidates`` generations' bests on that many
+    validation starts becomes best.npz (DIR/candidates.npz keeps them, for --resume)."""
     from evolution.optim import make_optimizer
 
 
-    check_tunable(comp, name, population, generations)
+    check_tunable(comp, name, population, generations, drawn=train_starts > 0)
     sources = dict(comp.behaviours)
     start = sources[name] if start is None else start
     task, spec, x0 = load_behaviour(start)
     opt = make_optimizer("rcga", spec.genome_length, seed=seed, bounds=(-bound, bound), pop_size=population,
                          x0=np.clip(x0, -bound, bound), sigma0=sigma0)
     batch = max(len(opt.ask()), getattr(opt, "n_children", 0), population)
-    composer = Composer(comp, comp.train, candidates=batch, evolving=name)
+    redraw = None
+    if train_starts:
+        def redraw(generation):
+            return draw(comp.task(), train_starts, seed, "train", generation)
+    composer = Composer(comp, redraw(0) if redraw else comp.train, candidates=batch, evolving=name)
     best = os.path.join(out, "best.npz")
-    wall = evolve_candidates(opt, composer, out, generations, resume,
-                             lambda g, v: save_behaviour(best, task, spec, g, v), progress)
-    tuned = replace(comp, behaviours=tuple((b, best if b == name else s) for b, s in comp.behaviours))
-    outcomes = Composer(tuned).run()
+    wall, cand = evolve_candidates(opt, composer, out, generations, resume,
+                                   lambda g, v: save_behaviour(best, task, spec, g, v), progress, redraw,
+                                   candidates if validation_starts else 0)
     summary = {"composition": comp.name, "behaviour": name, "started_from": start,
                "generations": opt.generation, "evaluations": opt.evaluations, "best_fitness": opt.best[1],
-               "success_rate": float(np.mean([o["success"] for o in outcomes])),
-               "evaluation_conditions": outcomes, "wall_s": round(wall, 2)}
+               "train_starts": train_starts}
+    if validation_starts:
+        genome, summary["validation"] = select_in_composition(comp, name, cand, opt.best, validation_starts, seed)
+        save_behaviour(best, task, spec, genome, summary["validation"]["fitness"])
+    tuned = replace(comp, behaviours=tuple((b, best if b == name else s) for b, s in comp.behaviours))
+    outcomes = Composer(tuned).run()
+    summary.update(success_rate=float(np.mean([o["success"] for o in outcomes])),
+                   evaluation_conditions=outcomes, wall_s=round(wall, 2))
     return finish_run(out, summary)
 
 
@@ -117,7 +160,8 @@ def tune_recipe(comp, recipe, out: str, resume: bool = False, progress=None, sta
 
             summary = evolve_behaviour(c, recipe.behaviour, d, recipe.population, st.generations, st.seed, st.sigma0,
                                        resume=resume and os.path.exists(os.path.join(d, "checkpoint.npz")),
-                                       progress=moved, start=src)
+                                       progress=moved, start=src, train_starts=recipe.train_starts,
+                                       validation_starts=recipe.validation_starts, candidates=recipe.candidates)
         src, done_gens = os.path.join(d, "best.npz"), done_gens + st.generations
     if len(stages) > 1:
         tmp = os.path.join(out, f"best.npz.tmp{os.getpid()}")

@@ -111,3 +111,38 @@ def test_tune_command_errors_are_one_line(tmp_path):
                            cwd=root, capture_output=True, text=True, timeout=300)
         assert r.returncode == 2 and message in r.stderr and "Traceback" not in r.stderr
         assert not (tmp_path / "x").exists()
+
+
+def test_tuning_on_drawn_starts_redraws_selects_on_validation_and_resumes_exactly(tmp_path):
+    """With train_starts, every generation trains on its own draw of the training stream (no [[train]]
+    needed); with validation_starts, best.npz is the kept candidate that does best on validation
+    starts, and the choice is reported; a run stopped after one generation and resumed gives the
+    same log, candidates and best genome as one run straight through."""
+    from evolution.composition.compose import Composer as C
+    from evolution.starts import draw
+
+    comp = _comp(tmp_path, 0.3)
+    seen = []
+    set_conditions = C.set_conditions
+
+    def spy(self, conds):
+        seen.append(tuple(conds))
+        set_conditions(self, conds)
+
+    C.set_conditions = spy
+    try:
+        kw = dict(population=4, seed=1, train_starts=3, validation_starts=4, candidates=2)
+        a = evolve_behaviour(comp, "bold", str(tmp_path / "a"), generations=2, **kw)
+    finally:
+        C.set_conditions = set_conditions
+    assert seen == [draw(comp.task(), 3, 1, "train", g) for g in (0, 1)] and seen[0] != seen[1]
+    evolve_behaviour(comp, "bold", str(tmp_path / "b"), generations=1, **kw)
+    b = evolve_behaviour(comp, "bold", str(tmp_path / "b"), generations=2, resume=True, **kw)
+    log = [[{k: v for k, v in json.loads(ln).items() if k != "elapsed_s"}
+            for ln in (tmp_path / d / "log.jsonl").read_text().splitlines()] for d in "ab"]
+    assert len(log[0]) == 2 and log[0] == log[1]
+    assert np.array_equal(load_behaviour(str(tmp_path / "a"))[2], load_behaviour(str(tmp_path / "b"))[2])
+    v = a["validation"]
+    assert v["starts"] == 4 and len(v["candidates"]) == 3 and v == b["validation"]
+    best = max(v["candidates"], key=lambda c: (c["success_rate"], -c["fitness"]))
+    assert v["chosen"] == best["what"] and v["success_rate"] == best["success_rate"]
