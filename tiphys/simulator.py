@@ -415,26 +415,23 @@ class Simulator(PhysicsParams, Readouts):
             self._launch_stages(n)
             return
         if self._step_launch is None:
-            m, s = self._m, self._s
-            self._step_launch = BoundKernel(kernel_step, (
-                n, self._spread, self._lanes, self._maxv, self._maxg, self.water is not None, self._opt_f, self._opt_i,
-                m["body_i"], m["body_f"], m["jnt_i"], m["jnt_f"], m["dof_i"], m["dof_f"], m["geom_i"],
-                m["geom_f"], m["hull"], m["pair_i"], m["act_i"], m["act_f"], s["world_f"], s["act_w"],
-                s["qpos"], s["qvel"], s["mom"], s["momvalid"], s["ctrl"], s["qfrc_applied"], s["xfrc"],
-                s["failed"], s["xpos"], s["xquat"], s["xmat"], s["xipos"], s["gxpos"], s["gxmat"], s["cdof"],
-                s["cvel"], s["cfrc"], s["binert"], s["crb"], s["M"], s["qfrc"], s["rhs"], s["adiag"],
-                s["vnew"], s["vaux"], s["act_force"], s["con_f"], s["con_i"], s["ncon"], s["niter"], s["J"], s["Y"],
-                s["row_f"], s["lim_dof"], s["slot_lam"], s["warm_slot"], m["tri"], m["body_tri"], m["fl"],
-                s["fluid_f"], s["xfrc_fluid"], s["subvol"], s["ncut"]))
+            named = self._step_arrays(nsteps=n, spread=self._spread, lanes=self._lanes, water=self.water is not None,
+                                      ncon_out=self._s["ncon"])
+            self._step_launch = BoundKernel.by_name(kernel_step, named)
         # the arrays are allocated once, so the launch is bound to them once (tiphys.runtime.launch)
         self._step_launch(n)
+
+    def _step_arrays(self, **extra) -> dict:
+        """The step kernels' arguments by parameter name: the model's and the state's arrays, the
+        options and the compile-time sizes, with ``extra``."""
+        return dict(self._m, **self._s, opt_f=self._opt_f, opt_i=self._opt_i, maxv=self._maxv, maxg=self._maxg,
+                    **extra)
 
     def _launch_stages(self, n: int) -> None:
         """The stage kernels of tiphys.stages, in order, n times, then the final kinematics."""
         if self._step_launch is None:
-            named = dict(self._m, **self._s, opt_f=self._opt_f, opt_i=self._opt_i, maxv=self._maxv, maxg=self._maxg,
-                         nwc=stages.world_class(self.n_worlds), final=0)
-            launches = [BoundKernel(kernel, [named[name] for name in stages.arguments(kernel)])
+            named = self._step_arrays(nwc=stages.world_class(self.n_worlds), final=0)
+            launches = [BoundKernel.by_name(kernel, named)
                         for kernel in stages.STEP if kernel is not stages.kernel_stage_fluid or self.water is not None]
             self._step_launch = (launches[0], launches[1:])
         kinematics, rest = self._step_launch

@@ -189,11 +189,6 @@ STEP = (kernel_stage_kinematics, kernel_stage_fluid, kernel_stage_inertia, kerne
         kernel_stage_integrate)
 
 
-def arguments(kernel) -> list[str]:
-    """The names of ``kernel``'s parameters, in order."""
-    return [a.name for a in kernel._primal.arguments]
-
-
 def buffers(kernel) -> int:
     """How many ndarrays ``kernel`` takes: the storage buffers Taichi binds to it on Vulkan."""
     return sum(isinstance(a.annotation, ti.types.ndarray_type.NdarrayType) for a in kernel._primal.arguments)

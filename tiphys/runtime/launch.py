@@ -40,6 +40,16 @@ class BoundKernel:
         self._what = f"an array bound to {getattr(kernel, '__name__', 'a kernel')}"
         self._fixed = _fixed_positions(kernel)
 
+    @classmethod
+    def by_name(cls, kernel: Callable, named: dict) -> BoundKernel:
+        """``kernel`` bound to ``named[p]`` for each of its parameters ``p``, in order: a kernel of
+        many arrays is bound from one table of them, never from a positional list."""
+        missing = [p for p in parameters(kernel) if p not in named]
+        if missing:
+            raise KeyError(f"BoundKernel.by_name: nothing named {', '.join(missing)} for "
+                           f"{getattr(kernel, '__name__', 'a kernel')}")
+        return cls(kernel, [named[p] for p in parameters(kernel)])
+
     def __call__(self, *scalars) -> None:
         backend.check_alive(self._epoch, self._what)
         args = self._args
@@ -55,6 +65,11 @@ class BoundKernel:
             self._kernel(*args)
         else:
             self._fast(args, len(scalars))
+
+
+def parameters(kernel) -> list[str]:
+    """The names of a Taichi kernel's parameters, in order."""
+    return [a.name for a in kernel._primal.arguments]
 
 
 def _bind(kernel, args):
