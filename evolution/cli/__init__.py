@@ -99,6 +99,8 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("what", help="a run directory (with best.npz) or a shipped behaviour's name")
     rp.add_argument("--video", help="FILE.webm (VP9, browsers play it) or FILE.mp4")
     rp.add_argument("--record", help="FILE.npz: the documented recording (renders/recording.py)")
+    rp.add_argument("--rerun", metavar="FILE.rrd", help="a Rerun recording: every body's pose and shape, the light, "
+                                                        "CPG, sensors and fitness over time (rerun FILE.rrd)")
     rp.add_argument("--camera", default="follow", choices=["follow", "fixed", "top"])
     rp.add_argument("--light", help="X,Y: one light at this place (m, x forward, y left of the start)")
     rp.add_argument("--grid", action="store_true", help="every evaluation condition, one tile each, in one video")
@@ -111,6 +113,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="run each condition N times, the start jitter drawn again each time (robustness)")
     cp.add_argument("--video", help="FILE.webm or FILE.mp4: every condition, one tile each")
     cp.add_argument("--figures", help="DIR: top view of every condition's path and its tilt (eq. 9) over time")
+    cp.add_argument("--rerun", metavar="FILE.rrd", help="a Rerun recording of every condition, the switches between "
+                                                        "behaviours as events")
     cp.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
     _measure_options(cp)
     ar = sub.add_parser("arbiter", help=cmd_arbiter.__doc__)

@@ -63,8 +63,8 @@ def cmd_replay(a) -> int:
     from renders.recording import save_recording
     from renders.video import write_video
 
-    if not a.video and not a.record:
-        raise ValueError("replay: give --video FILE.mp4 and/or --record FILE.npz")
+    if not a.video and not a.record and not a.rerun:
+        raise ValueError("replay: give --video FILE.webm, --record FILE.npz and/or --rerun FILE.rrd")
     with stdout_to_stderr():
         tiphys.init(a.arch)
     task, spec, genome = load_behaviour_arg(a.what)
@@ -73,8 +73,8 @@ def cmd_replay(a) -> int:
         x, y = parse_light(a.light)
         cond = Condition(cond.posture, 0.0, tuple(light.fixed(x, y)))
     if a.grid:
-        if not a.video or a.record or a.light:
-            raise ValueError("replay --grid: give --video FILE.mp4 only (no --record, no --light)")
+        if not a.video or a.record or a.light or a.rerun:
+            raise ValueError("replay --grid: give --video FILE.webm only (no --record, --rerun or --light)")
         recs = record_worlds(task, spec, genome[None], task.evaluate)
         labels = [f"heading {c.yaw_deg:g} deg" + ("" if task.fitness == "F1" else
                                                     f", light at ({c.light[1]:g}, {c.light[2]:g}) m")
@@ -87,6 +87,10 @@ def cmd_replay(a) -> int:
     if a.record:
         save_recording(rec, a.record)
         print(f"wrote {a.record}")
+    if a.rerun:
+        from renders.rrd import write_rrd
+
+        print(f"wrote {write_rrd(rec, a.rerun, name=f'dogevo {task.name}')} (view it: rerun {a.rerun})")
     if a.video:
         path = write_video(rec, a.video, camera=a.camera, title=f"{task.name} ({os.path.basename(a.what)})")
         print(f"wrote {path}")
@@ -105,8 +109,8 @@ def cmd_compose(a) -> int:
     with stdout_to_stderr():
         tiphys.init(a.arch)
     if a.starts is not None:
-        if a.video or a.figures:
-            raise ValueError("compose --starts: measures only (leave out --video and --figures)")
+        if a.video or a.figures or a.rerun:
+            raise ValueError("compose --starts: measures only (leave out --video, --figures and --rerun)")
         from evolution.measure import measure_composition
 
         return measured(a, lambda **kw: measure_composition(comp, **kw))
@@ -117,7 +121,7 @@ def cmd_compose(a) -> int:
     from evolution.measure import physics_options
 
     composer = Composer(comp, repeated(conds, a.repeats), worlds_options=physics_options(a.physics))
-    if a.video or a.figures:
+    if a.video or a.figures or a.rerun:
         from evolution.replay import collect_worlds
 
         frames, keep = collect_worlds(composer.ev)
@@ -130,6 +134,11 @@ def cmd_compose(a) -> int:
             path = write_video(recs if len(recs) > 1 else recs[0], a.video, title=f"composition {comp.name}",
                                labels=labels)
             print(f"wrote {path}", file=sys.stderr)
+        if a.rerun:
+            from renders.rrd import write_rrd
+
+            events = [[(t, f"{comp.name}: {b}") for b, t in o["behaviours"]] for o in out]
+            print(f"wrote {write_rrd(recs, a.rerun, name=f'dogevo {comp.name}', events=events)}", file=sys.stderr)
         if a.figures:
             from renders import figures as F
 
