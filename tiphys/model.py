@@ -12,6 +12,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import layout as L
+
 
 @dataclass(frozen=True)
 class Model:
@@ -148,3 +150,57 @@ def _index(names, name, what) -> int:
         return names.index(name)
     except ValueError:
         raise KeyError(f"no {what} named {name!r}") from None
+
+
+def pack_model(m) -> dict:
+    """A tiphys.model.Model's arrays in the packed column layouts above (numpy, float64 / int32),
+    as the simulator uploads them."""
+    nb = m.nbody
+    body_i = np.stack([m.body_parent, m.body_jntadr, m.body_jntnum, m.body_dofadr, m.body_dofnum,
+                       m.body_lastdof], axis=1)
+    body_f = np.concatenate([m.body_pos, m.body_quat, m.body_ipos, m.body_inertia.reshape(nb, 9),
+                             m.body_mass[:, None]], axis=1)
+    jnt_i = np.stack([m.jnt_type, m.jnt_body, m.jnt_qposadr, m.jnt_dofadr, m.jnt_limited], axis=1)
+    jnt_f = np.concatenate([m.jnt_pos, m.jnt_axis, m.jnt_range], axis=1)
+    dof_q = np.full(m.nv, -1)
+    for j in range(m.njnt):
+        if m.jnt_type[j] in (L.JNT_HINGE, L.JNT_SLIDE):
+            dof_q[m.jnt_dofadr[j]] = m.jnt_qposadr[j]
+    # every dof's ancestors as a flat list: the tree walks of the solves then load indices that do
+    # not depend on one another, instead of chasing parent links (a chain of dependent loads)
+    anc = []
+    for d in range(m.nv):
+        a, p = [], int(m.dof_parent[d])
+        while p >= 0:
+            a.append(p)
+            p = int(m.dof_parent[p])
+        anc.append(a)
+    depth = max([len(a) for a in anc] + [1])
+    dof_anc = np.array([a + [-1] * (depth - len(a)) for a in anc], dtype=int).reshape(m.nv, depth)
+    # and its descendants (the rows that update its own in the factorization), in increasing order
+    desc = [[] for _ in range(m.nv)]
+    for k in range(m.nv):
+        for a in anc[k]:
+            desc[a].append(k)
+    ndesc = max([len(a) for a in desc] + [1])
+    dof_desc = np.array([a + [-1] * (ndesc - len(a)) for a in desc], dtype=int).reshape(m.nv, ndesc)
+    dof_i = np.concatenate([np.stack([m.dof_body, m.dof_jnt, m.dof_parent, dof_q, [len(a) for a in anc],
+                                      [len(a) for a in desc], np.full(m.nv, L.DI_ANC + depth)], axis=1)
+                            .reshape(m.nv, L.DI_ANC), dof_anc, dof_desc], axis=1)
+    dof_f = np.stack([m.dof_damping, m.dof_armature], axis=1)
+    geom_i = np.stack([m.geom_type, m.geom_body, m.geom_contype, m.geom_conaffinity, m.geom_hulladr,
+                       m.geom_hullnum], axis=1)
+    geom_f = np.concatenate([m.geom_pos, m.geom_quat, m.geom_size, m.geom_friction[:, None],
+                             m.geom_rbound[:, None]], axis=1)
+    pair_i = np.stack([m.pair_kind, m.pair_geom1, m.pair_geom2, m.pair_slotadr, m.pair_slotnum, m.pair_self], axis=1) \
+        if m.npair else np.zeros((1, L.PI_N))
+    if m.nu:
+        act_dof = m.jnt_dofadr[m.act_jnt]
+        act_i = np.stack([m.act_type, act_dof, m.act_ctrllimited, m.act_forcelimited], axis=1)
+        act_f = np.concatenate([m.act_gear[:, None], m.act_ctrlrange, m.act_forcerange], axis=1)
+    else:
+        act_i = np.array([[0, -1, 0, 0]])
+        act_f = np.zeros((1, L.AF_N))
+    hull = m.hull_vert if len(m.hull_vert) else np.zeros((1, 3))
+    return dict(body_i=body_i, body_f=body_f, jnt_i=jnt_i, jnt_f=jnt_f, dof_i=dof_i, dof_f=dof_f,
+                geom_i=geom_i, geom_f=geom_f, hull=hull, pair_i=pair_i, act_i=act_i, act_f=act_f)

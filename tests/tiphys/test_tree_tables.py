@@ -7,7 +7,7 @@ import numpy as np
 
 import tiphys
 from tiphys import layout as L
-from tiphys.simulator import _pack_model
+from tiphys.model import pack_model
 
 ASSET = os.path.join(os.path.dirname(tiphys.__file__), "assets", "quadruped.xml")
 
@@ -25,7 +25,7 @@ def test_ancestor_lists_are_the_parent_chains():
     first, padded with -1: the solves and the factorisation walk them instead of the links, and
     must visit the same dofs in the same order (the same arithmetic, bit for bit)."""
     for m in _models():
-        dof_i = _pack_model(m)["dof_i"]
+        dof_i = pack_model(m)["dof_i"]
         assert dof_i.shape[0] == m.nv and dof_i.shape[1] >= L.DI_ANC + 1
         assert np.array_equal(dof_i[:, L.DI_PARENT], m.dof_parent)
         for d in range(m.nv):
@@ -54,7 +54,7 @@ def test_descendant_lists_are_the_dofs_whose_chains_contain_it():
     for body in (a1, a2, c1):
         b.add_geom(body, "sphere", size=(0.1,), density=1000)
     for m in _models() + [b.finalize()]:
-        dof_i = _pack_model(m)["dof_i"]
+        dof_i = pack_model(m)["dof_i"]
         anc = [list(dof_i[k, L.DI_ANC:L.DI_ANC + dof_i[k, L.DI_DEPTH]]) for k in range(m.nv)]
         for d in range(m.nv):
             expect = [k for k in range(m.nv) if d in anc[k]]
@@ -68,6 +68,6 @@ def test_a_free_body_and_its_leg_chain_have_the_expected_depths():
     hip hinge hangs below all six (depth 6): the ancestor lists reproduce the tree, not just a
     consistent table."""
     m = tiphys.load_mjcf(ASSET)
-    dof_i = _pack_model(m)["dof_i"]
+    dof_i = pack_model(m)["dof_i"]
     assert list(dof_i[:6, L.DI_DEPTH]) == [0, 1, 2, 3, 4, 5]
     assert int(dof_i[6, L.DI_DEPTH]) == 6 and list(dof_i[6, L.DI_ANC:L.DI_ANC + 6]) == [5, 4, 3, 2, 1, 0]
