@@ -95,8 +95,8 @@ def derivative(x, y, mu, w_stance, w_swing, p: CPGParams, K, R, contact=0.0):
     dy = p.beta * (mu - r2) * y + omega * x + p.coupling * (y @ K.T)
     if R is not None:
         z = np.stack([x, y], -1)  # (..., 4, 2)
-        rz = np.einsum("ijab,...jb->...ia", R, z)  # sum_j R_ij z_j
-        cz = p.coupling * (rz - 3 * z)
+        rz = np.einsum("ijab,...jb->...ia", R, z)  # sum_j R_ij z_j, j = i included
+        cz = p.coupling * (rz - 4 * z)  # the j = i term of the sum is zero (R_ii = 1)
         dx, dy = dx + cz[..., 0], dy + cz[..., 1]
     if p.feedback > 0:
         hold = p.feedback * np.asarray(contact, float) * (y <= 0)

@@ -31,15 +31,18 @@ def test_device_ann_matches_numpy(worlds):
     np.testing.assert_allclose(worlds.raw_outputs(), ann_forward(worlds.spec, G, worlds.sensors()), atol=1e-5)
 
 
-def test_device_cpg_matches_numpy_rk4(worlds):
-    """With fixed outputs (so fixed mu and frequencies), the device CPG follows the numpy RK4 CPG."""
+@pytest.mark.parametrize("gait", ["trot", "gallop"])
+def test_device_cpg_matches_numpy_rk4(gait):
+    """With fixed outputs (so fixed mu and frequencies), the device CPG follows the numpy RK4 CPG, for
+    a sign-matrix gait and for gallop's rotation coupling (sum over j != i of R_ij z_j - z_i)."""
+    worlds = DogWorlds(3, gait=gait)
     raw = np.zeros((3, N_OUT))
     raw[:, :4] = [[0.2, -0.3, 0.5, 0.0], [0.0] * 4, [-0.5, 0.5, -0.5, 0.5]]
     raw[:, 4], raw[:, 5] = [-0.5, 0.0, 0.3], [0.2, 0.6, -0.4]
     worlds.set_raw_outputs(raw)
     worlds.reset("stand")
     x0 = worlds.cpg_state()
-    ref = CPG(3, CPGParams(gait="trot"))
+    ref = CPG(3, CPGParams(gait=gait))
     ref.x, ref.y = x0[:, :4].copy(), x0[:, 4:].copy()
     u = 0.5 * (raw + 1)
     mu = 0.36 * u[:, :4]

@@ -19,9 +19,9 @@ def test_limit_cycle_radius_is_sqrt_mu():
 @pytest.mark.parametrize("gait", GAITS)
 def test_coupled_gait_amplitude_follows_mu(gait):
     """Coupled and locked, the swing amplitude (max |x|) is sqrt(mu) within 5% for mu = 0.25 and 1
-    (15% for gallop's rotation coupling), and below 0.35 rad for mu = 0.04: the coupling sets phases,
+    (8% for gallop's rotation coupling), and below 0.35 rad for mu = 0.04: the coupling sets phases,
     not amplitudes (with a zero diagonal the trot swung 0.58 rad at mu = 0.04)."""
-    tol = 0.15 if gait == "gallop" else 0.05
+    tol = 0.08 if gait == "gallop" else 0.05
     for mu in (0.25, 1.0):
         t, x, y = run_free(gait, 20.0, mu=mu)
         amp = np.max(np.abs(x[-500:]), axis=0)
