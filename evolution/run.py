@@ -159,9 +159,9 @@ def evolve(cfg: EvolveConfig, out: str, resume: bool = False, progress=None, ray
     while opt.generation < cfg.generations:
         X = opt.ask()
         f = evaluator.evaluate(X, generation=opt.generation)
-        if cfg.validation_starts:
-            cand.add(opt.generation + 1, X, f)
         m = opt.tell(X, f)
+        if cfg.validation_starts:  # after tell: the centre has learnt from this generation
+            cand.add(opt.generation, X, f, opt.center())
         record_generation(opt, m, elapsed0 + time.perf_counter() - t0, ck, log_path)
         save_best(os.path.join(out, "best.npz"), cfg, *opt.best)
         if progress:
@@ -186,31 +186,41 @@ def evolve(cfg: EvolveConfig, out: str, resume: bool = False, progress=None, ray
 
 
 class Candidates:
-    """The best genome of each of the last ``keep`` generations, kept in ``path`` (atomically, after
-    every generation; on resume cut back to the generations the checkpoint holds)."""
+    """The best genome of each of the last ``keep`` generations, and the optimiser's centre after
+    each where it has one (Optimizer.center), kept in ``path`` (atomically, after every generation;
+    on resume cut back to the generations the checkpoint holds)."""
 
     def __init__(self, path: str, keep: int, done: int):
         self.path, self.keep = path, int(keep)
-        self.rows = []  # (generation, fitness, genome)
+        self.rows = []  # (generation, fitness (nan for a centre), genome, label)
         if done and os.path.exists(path):
             with np.load(path) as z:
-                self.rows = [(int(g), float(v), x) for g, v, x in zip(z["generation"], z["fitness"], z["genome"])
-                             if g <= done]
+                kind = z["kind"] if "kind" in z.files else np.zeros(len(z["generation"]), int)
+                self.rows = [(int(g), float(v), x, _label(int(g), int(c)))
+                             for g, v, x, c in zip(z["generation"], z["fitness"], z["genome"], kind) if g <= done]
 
-    def add(self, generation: int, X, f) -> None:
+    def add(self, generation: int, X, f, center=None) -> None:
         f = np.where(np.isfinite(f), f, np.inf)
         k = int(np.argmin(f))
-        self.rows = (self.rows + [(int(generation), float(f[k]), np.asarray(X[k], float))])[-self.keep:]
+        new = [(int(generation), float(f[k]), np.asarray(X[k], float), _label(generation, 0))]
+        if center is not None:
+            new.append((int(generation), float("nan"), np.asarray(center, float), _label(generation, 1)))
+        self.rows = [r for r in self.rows + new if r[0] > generation - self.keep]
         atomic_savez(self.path, generation=np.array([r[0] for r in self.rows]),
-                     fitness=np.array([r[1] for r in self.rows]), genome=np.array([r[2] for r in self.rows]))
+                     fitness=np.array([r[1] for r in self.rows]), genome=np.array([r[2] for r in self.rows]),
+                     kind=np.array([int(r[3].startswith("centre")) for r in self.rows]))
+
+
+def _label(generation: int, kind: int) -> str:
+    return f"{'centre after' if kind else 'generation'} {generation}"
 
 
 def select_on_validation(cfg: EvolveConfig, cand: Candidates, best_seen) -> tuple:
     """(genome, report): of the kept generation bests and the best seen, the one that succeeds on
     most of ``cfg.validation_starts`` starts of the validation stream (then the lowest mean fitness
     there); never the starts results are reported on."""
-    genomes = [best_seen[0]] + [x for _, _, x in cand.rows]
-    labels = ["best seen"] + [f"generation {g}" for g, _, _ in cand.rows]
+    genomes = [best_seen[0]] + [r[2] for r in cand.rows]
+    labels = ["best seen"] + [r[3] for r in cand.rows]
     conds = draw(run_task(cfg), cfg.validation_starts, cfg.seed, "validation")
     ev = build_evaluator(cfg, len(genomes), conditions=conds)
     out = ev.outcomes(np.array(genomes))

@@ -53,9 +53,9 @@ def evolve_candidates(opt, composer, out: str, generations: int, resume: bool, s
             composer.set_conditions(redraw(opt.generation))
         X = opt.ask()
         f = composer.fitness(X)
-        if candidates is not None:
-            candidates.add(opt.generation + 1, X, f)
         m = opt.tell(X, f)
+        if candidates is not None:
+            candidates.add(opt.generation, X, f, opt.center())
         record_generation(opt, m, elapsed0 + time.perf_counter() - t0, ck, log_path)
         save(*opt.best)
         if progress:
@@ -67,8 +67,8 @@ def select_in_composition(comp, name: str, cand: Candidates, best_seen, n_starts
     """(genome, report): of the kept generation bests and the best seen, the one with which the
     composition succeeds on most of ``n_starts`` starts of the validation stream (then the lowest
     mean fitness there); never the starts results are reported on."""
-    genomes = [best_seen[0]] + [x for _, _, x in cand.rows]
-    labels = ["best seen"] + [f"generation {g}" for g, _, _ in cand.rows]
+    genomes = [best_seen[0]] + [r[2] for r in cand.rows]
+    labels = ["best seen"] + [r[3] for r in cand.rows]
     conds = draw(comp.task(), n_starts, seed, "validation")
     out = Composer(comp, conds, candidates=len(genomes), evolving=name).run(candidates=np.array(genomes))
     ok = np.array([o["success"] for o in out], float).reshape(len(genomes), n_starts)

@@ -88,6 +88,11 @@ class Optimizer:
         """(genome, value) of the best candidate told so far."""
         return (None if self.best_x is None else self.best_x.copy()), self.best_f
 
+    def center(self):
+        """The search distribution's centre (a genome) where the optimiser has one (CMA-ES's mean,
+        often a better estimate than any one sample when fitness is noisy); None otherwise."""
+        return None
+
     # ---- to implement ---------------------------------------------------------------------
     def _ask(self) -> np.ndarray:
         raise NotImplementedError

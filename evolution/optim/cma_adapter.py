@@ -36,6 +36,9 @@ class CMA(Optimizer):
     def _tell(self, X, f):
         self.es.tell(list(X), list(np.where(np.isfinite(f), f, 1e300)))
 
+    def center(self):
+        return np.clip(np.asarray(self.es.mean, float), self.lo, self.hi)
+
     def _arrays(self):
         return {"es": np.frombuffer(pickle.dumps(self.es), dtype=np.uint8)}
 

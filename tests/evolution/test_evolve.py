@@ -232,6 +232,24 @@ def test_drawn_training_starts_and_validation_selection_resume_exactly(tmp_path)
     assert np.array_equal(a["genome"], b["genome"])
 
 
+def test_validation_also_weighs_the_cma_mean_and_resumes_exactly(tmp_path):
+    """With CMA-ES, the candidates for validation are each kept generation's best and the search
+    distribution's centre after it (Optimizer.center, the mean); a run stopped after generation 2
+    and resumed keeps the same candidates and ends with the same log and best."""
+    pytest.importorskip("cma")
+    cfg = EvolveConfig(**{**TINY, "optimizer": "cma", "cma_diagonal": True, "train_starts": 2,
+                          "validation_starts": 2, "candidates": 2})
+    s = evolve(cfg, str(tmp_path / "a"))
+    whats = [c["what"] for c in s["validation"]["candidates"]]
+    assert whats == ["best seen", "generation 2", "centre after 2", "generation 3", "centre after 3"]
+    evolve(replace(cfg, generations=2), str(tmp_path / "b"))
+    b = evolve(cfg, str(tmp_path / "b"), resume=True)
+    assert b["validation"] == s["validation"]
+    assert _log(tmp_path / "a" / "log.jsonl") == _log(tmp_path / "b" / "log.jsonl")
+    za, zb = np.load(tmp_path / "a" / "candidates.npz"), np.load(tmp_path / "b" / "candidates.npz")
+    assert all(np.array_equal(za[k], zb[k], equal_nan=k == "fitness") for k in za.files)
+
+
 def test_resume_continues_the_run_as_configured(tmp_path, capsys):
     """`--resume` without repeating the options continues the run as its config.toml says (here
     population 6, hidden 4), `--generations` extends it, config.toml is never rewritten, and an
