@@ -2,7 +2,9 @@
 
 One fused kernel advances every world by ``nsteps`` steps: the world index is the outer
 parallel loop, so each world's working set stays in cache through all stages and the launch
-cost is paid once per call, not once per stage. Each stage is a ``func_*`` in ``tiphys/kernels``.
+cost is paid once per call, not once per stage. Each stage is a ``func_*`` in ``tiphys/kernels``,
+called in the order of ``stages.STEP``, the one list of the step's stages (tests/tiphys/test_stages.py
+checks that both kernels call the same stages in the same order).
 ``lanes`` (a template) worlds go through the symplectic sweeps together (2 on the CPU, 1 on a GPU).
 ``opt_f`` = (h, margin, angle_margin, erp, slop, warmstart, max_speed, max_push, PGS tolerance); ``opt_i`` =
 (PGS iterations, fixed-point sweeps of the symplectic step, water on). ``water`` (a template) compiles

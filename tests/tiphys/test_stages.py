@@ -34,3 +34,25 @@ def test_every_stage_kernel_binds_fewer_buffers_than_small_vulkan_devices_allow(
     check (backend.step_buffers) compares with a device's limit."""
     assert stages.buffers(kernel_step) == 59
     assert backend.step_buffers() == max(stages.buffers(k) for k in stages.STEP) == 20
+
+
+def _stage_calls(module, kernel: str) -> list:
+    """The func_* calls in ``kernel``'s body, in source order (read from the module's file)."""
+    import ast
+
+    with open(module.__file__, encoding="utf-8") as f:
+        tree = ast.parse(f.read())
+    fn = next(n for n in tree.body if isinstance(n, ast.FunctionDef) and n.name == kernel)
+    calls = [n for n in ast.walk(fn) if isinstance(n, ast.Call) and isinstance(n.func, ast.Name)
+             and n.func.id.startswith("func_")]
+    return [n.func.id for n in sorted(calls, key=lambda n: (n.lineno, n.col_offset))]
+
+
+def test_the_stage_list_is_one():
+    """stages.STEP is the step's one list of stages: the fused kernel calls the same func_* stages,
+    each once, in the same order as the stage kernels taken in STEP's order."""
+    from tiphys import pipeline
+
+    fused = _stage_calls(pipeline, "kernel_step")
+    staged = [c for k in stages.STEP for c in _stage_calls(stages, k.__name__)]
+    assert fused == staged and len(set(fused)) == len(fused) and len(fused) >= 10
