@@ -41,7 +41,11 @@ from .rotations import quat_normalize
 JOINT_TYPES = {"free": JNT_FREE, "ball": JNT_BALL, "slide": JNT_SLIDE, "hinge": JNT_HINGE}
 
 class ModelError(ValueError):
-    """A model description that cannot be compiled."""
+    """A model description that cannot be compiled; ``line``: where in its source file, if known."""
+
+    def __init__(self, msg: str, line: int | None = None):
+        super().__init__(msg)
+        self.line = line
 
 
 @dataclass
@@ -254,8 +258,9 @@ class ModelBuilder:
         return len(self._acts) - 1
 
     # ---- misc ---------------------------------------------------------------------------
-    def add_keyframe(self, name: str, qpos=None, qvel=None, ctrl=None) -> None:
-        self._keys[name] = {"qpos": qpos, "qvel": qvel, "ctrl": ctrl}
+    def add_keyframe(self, name: str, qpos=None, qvel=None, ctrl=None, line: int | None = None) -> None:
+        """A named state (None: qpos0, zero velocities and controls); ``line``: its source line."""
+        self._keys[name] = {"qpos": qpos, "qvel": qvel, "ctrl": ctrl, "line": line}
 
     def exclude_contact(self, body1: int, body2: int) -> None:
         """Never collide these two bodies with each other."""
@@ -401,7 +406,8 @@ class ModelBuilder:
             v = key.get(label)
             v = np.asarray(default if v is None else v, float).ravel()
             if v.size != n:
-                raise ModelError(f"keyframe {name!r}: {label} has {v.size} values, the model needs {n}")
+                raise ModelError(f"keyframe {name!r}: {label} has {v.size} values, the model needs {n}",
+                                 key.get("line"))
             out[label] = v
         return out
 

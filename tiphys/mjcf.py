@@ -14,155 +14,26 @@ change the physics is an error naming the element or attribute and its line.
 from __future__ import annotations
 
 import os
-import xml.etree.ElementTree as ET
-from xml.parsers import expat
 
 import numpy as np
 
 from .builder import ModelBuilder, ModelError
-from .rotations import axis_angle_quat, euler_quat, quat_mul, quat_normalize, zaxis_quat
+from .mjcf_read import IGNORED_ELEMENTS, MJCFError, MJCFReader
+from .model import Model
+from .rotations import quat_mul, zaxis_quat
 
 
-class MJCFError(ValueError):
-    """A malformed or unsupported MJCF file; the message is ``file:line: problem``."""
-
-
-_VISUAL = {"name", "class", "rgba", "material", "group", "user"}
-_ORIENT = {"quat", "euler", "axisangle", "zaxis", "xyaxes"}
-_ALLOWED = {
-    "geom": _VISUAL | _ORIENT | {"type", "size", "fromto", "pos", "density", "mass", "friction", "contype",
-                                  "conaffinity", "condim", "mesh", "margin"},
-    "joint": _VISUAL | {"type", "axis", "pos", "range", "limited", "damping", "armature", "stiffness",
-                        "frictionloss", "ref", "springref"},
-    "position": _VISUAL | {"joint", "kp", "kv", "ctrlrange", "ctrllimited", "forcerange", "forcelimited", "gear"},
-    "motor": _VISUAL | {"joint", "gear", "ctrlrange", "ctrllimited", "forcerange", "forcelimited"},
-    "mesh": {"name", "class", "file", "scale"},
-    "body": _VISUAL | _ORIENT | {"pos", "childclass", "mocap"},
-    "inertial": _ORIENT | {"pos", "mass", "diaginertia", "fullinertia"},
-    "freejoint": {"name", "group"},
-    "key": {"name", "qpos", "qvel", "ctrl", "time", "act", "mpos", "mquat"},
-    "exclude": {"name", "body1", "body2"},
-}
-_IGNORED_ELEMENTS = {"site", "camera", "light", "texture", "material", "sensor", "visual", "statistic",
-                     "size", "hfield_visual"}
-# attributes whose presence is fine only at these values (they would change the physics otherwise)
-_NEUTRAL = {"stiffness": "0", "frictionloss": "0", "ref": "0", "springref": "0", "margin": "0",
-            "mocap": "false"}
-
-
-class _El(ET.Element):
-    """An element that remembers its source line."""
-
-    sourceline = None
-
-
-class _Loader:
+class _Loader(MJCFReader):
     def __init__(self, path: str, text: str, base: str):
-        self.path, self.base = path, base
-        self.root = self._parse(text)
-        self.angle_deg = True
+        super().__init__(path, text)
+        self.base = base
         self.meshdir = base
-        self.eulerseq = "xyz"
         self.autolimits = True
-        self.defaults: dict = {}
         self.meshes: dict = {}
         self.builder = ModelBuilder(source=path)
         self.body_ids: dict = {"world": 0}
         self.joint_ids: dict = {}
-
-    # ---- errors and parsing -------------------------------------------------------------
-    def err(self, el, msg):
-        line = getattr(el, "sourceline", None)
-        where = f"{self.path}:{line}" if line else self.path
-        return MJCFError(f"{where}: {msg}")
-
-    def _parse(self, text):
-        stack, out = [], []
-        parser = expat.ParserCreate()
-
-        def start(tag, attrs):
-            el = _El(tag, attrs)
-            el.sourceline = parser.CurrentLineNumber
-            (stack[-1].append(el) if stack else out.append(el))
-            stack.append(el)
-
-        parser.StartElementHandler = start
-        parser.EndElementHandler = lambda tag: stack.pop()
-        try:
-            parser.Parse(text, True)
-        except expat.ExpatError as e:
-            raise MJCFError(f"{self.path}:{e.lineno}: malformed XML ({expat.ErrorString(e.code)})") from None
-        root = out[0]
-        if root.tag != "mujoco":
-            raise MJCFError(f"{self.path}:{root.sourceline}: root element is <{root.tag}>, expected <mujoco>")
-        return root
-
-    def floats(self, el, key, n=None, default=None):
-        v = el.get(key)
-        if v is None:
-            return default
-        try:
-            a = np.array([float(x) for x in v.split()])
-        except ValueError:
-            raise self.err(el, f"<{el.tag}> attribute {key}={v!r} is not a list of numbers") from None
-        if n is not None and a.size != n:
-            raise self.err(el, f"<{el.tag}> attribute {key} needs {n} numbers, got {a.size}")
-        if not np.all(np.isfinite(a)):
-            raise self.err(el, f"<{el.tag}> attribute {key}={v!r} is not finite")
-        return a
-
-    def num(self, el, key, default=None):
-        a = self.floats(el, key, 1)
-        return default if a is None else float(a[0])
-
-    def check_attrs(self, el, tag=None):
-        tag = tag or el.tag
-        allowed = _ALLOWED.get(tag, set())
-        for k, v in el.attrib.items():
-            if k not in allowed:
-                raise self.err(el, f"<{el.tag}> attribute {k!r} is not supported by tiphys")
-            if k in _NEUTRAL and v.strip().lower() not in (_NEUTRAL[k], "0.0", "0 0", "false"):
-                raise self.err(el, f"<{el.tag}> attribute {k}={v!r} is not supported by tiphys "
-                                   f"(only {_NEUTRAL[k]})")
-
-    def with_defaults(self, el, tag, cls):
-        """Attributes of ``el`` over those of its default class for ``tag``."""
-        merged = dict(self.defaults.get(cls, {}).get(tag, {}))
-        merged.update(el.attrib)
-        out = _El(el.tag, merged)
-        out.sourceline = getattr(el, "sourceline", None)
-        self.check_attrs(out, tag)
-        return out
-
-    def angle(self, a):
-        return np.deg2rad(a) if self.angle_deg else a
-
-    def orientation(self, el):
-        keys = [k for k in _ORIENT if el.get(k) is not None]
-        if len(keys) > 1:
-            raise self.err(el, f"<{el.tag}> has more than one orientation ({', '.join(sorted(keys))})")
-        if not keys:
-            return np.array([1.0, 0, 0, 0])
-        k = keys[0]
-        if k == "quat":
-            q = self.floats(el, "quat", 4)
-            try:
-                return quat_normalize(q)
-            except ValueError as e:
-                raise self.err(el, str(e)) from None
-        if k == "euler":
-            return euler_quat(self.angle(self.floats(el, "euler", 3)), self.eulerseq)
-        if k == "axisangle":
-            a = self.floats(el, "axisangle", 4)
-            return axis_angle_quat(a[:3], self.angle(a[3]))
-        if k == "zaxis":
-            return zaxis_quat(self.floats(el, "zaxis", 3))
-        xy = self.floats(el, "xyaxes", 6)
-        x = xy[:3] / np.linalg.norm(xy[:3])
-        y = xy[3:] - x * (x @ xy[3:])
-        y /= np.linalg.norm(y)
-        from .rotations import mat_to_quat
-        return mat_to_quat(np.stack([x, y, np.cross(x, y)], axis=1))
+        self.n_keys = 0
 
     # ---- sections -----------------------------------------------------------------------
     def load(self):
@@ -171,7 +42,7 @@ class _Loader:
                     "keyframe": self.keyframe, "contact": self.contact}
         order = ["compiler", "option", "default", "asset", "worldbody", "contact", "actuator", "keyframe"]
         for el in self.root:
-            if el.tag not in handlers and el.tag not in _IGNORED_ELEMENTS:
+            if el.tag not in handlers and el.tag not in IGNORED_ELEMENTS:
                 raise self.err(el, f"element <{el.tag}> is not supported by tiphys")
         for tag in order:
             for el in self.root.findall(tag):
@@ -179,7 +50,8 @@ class _Loader:
         try:
             return self.builder.finalize()
         except ModelError as e:
-            raise MJCFError(f"{self.path}: {e}") from None
+            line = getattr(e, "line", None)
+            raise MJCFError(f"{self.path}:{line}: {e}" if line else f"{self.path}: {e}") from None
 
     def compiler(self, el):
         for k, v in el.attrib.items():
@@ -222,7 +94,7 @@ class _Loader:
             elif child.tag in ("geom", "joint", "position", "motor", "mesh"):
                 self.check_attrs(child)
                 base.setdefault(child.tag, {}).update(child.attrib)
-            elif child.tag not in _IGNORED_ELEMENTS:
+            elif child.tag not in IGNORED_ELEMENTS:
                 raise self.err(child, f"<default> child <{child.tag}> is not supported by tiphys")
 
     def asset(self, el):
@@ -271,7 +143,7 @@ class _Loader:
                     body, name=child.get("name"))
             elif child.tag == "inertial":
                 pass  # read by body()
-            elif child.tag not in _IGNORED_ELEMENTS:
+            elif child.tag not in IGNORED_ELEMENTS:
                 raise self.err(child, f"element <{child.tag}> inside a body is not supported by tiphys")
 
     def body(self, el, parent, cls):
@@ -401,10 +273,10 @@ class _Loader:
             if child.tag != "key":
                 raise self.err(child, f"<keyframe> child <{child.tag}> is not supported")
             self.check_attrs(child)
-            name = child.get("name") or f"key{len(self.builder._keys)}"
+            name = child.get("name") or f"key{self.n_keys}"
+            self.n_keys += 1
             self.builder.add_keyframe(name, qpos=self.floats(child, "qpos"), qvel=self.floats(child, "qvel"),
-                                      ctrl=self.floats(child, "ctrl"))
-            self.builder._keys[name]["line"] = getattr(child, "sourceline", None)
+                                      ctrl=self.floats(child, "ctrl"), line=getattr(child, "sourceline", None))
 
     def contact(self, el):
         for child in el:
@@ -423,7 +295,7 @@ def _quat_mat(q):
     return quat_to_mat(q)
 
 
-def load_mjcf(source: str) -> Model:  # noqa: F821
+def load_mjcf(source: str) -> Model:
     """Load an MJCF file (a path) or an MJCF string (starting with '<')."""
     if source.lstrip().startswith("<"):
         path, text, base = "<string>", source, os.getcwd()
@@ -434,11 +306,7 @@ def load_mjcf(source: str) -> Model:  # noqa: F821
         with open(path, encoding="utf-8") as f:
             text = f.read()
         base = os.path.dirname(os.path.abspath(path))
-    loader = _Loader(path, text, base)
-    model = loader.load()
-    for key in loader.builder._keys.values():
-        del key["line"]
-    return model
+    return _Loader(path, text, base).load()
 
 
 __all__ = ["load_mjcf", "MJCFError", "quat_mul"]

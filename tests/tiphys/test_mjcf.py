@@ -123,6 +123,14 @@ def test_malformed_mjcf_names_problem_and_line(body, needle, line):
     assert "\n" not in msg
 
 
+def test_a_keyframe_of_the_wrong_size_names_its_line():
+    """A keyframe whose qpos does not fit the model is refused at the line of its <key>."""
+    xml = ("<mujoco>\n<worldbody><body><freejoint/><geom type='sphere' size='0.1'/></body></worldbody>\n"
+           "<keyframe>\n<key name='k' qpos='1 2 3'/>\n</keyframe>\n</mujoco>")
+    with pytest.raises(MJCFError, match=r"^<string>:4: keyframe 'k': qpos has 3 values, the model needs 7$"):
+        tiphys.load_mjcf(xml)
+
+
 def test_missing_mesh_file_is_named(tmp_path):
     """A mesh asset whose file does not exist gives an error naming the file."""
     p = tmp_path / "m.xml"
