@@ -137,7 +137,7 @@ def label(cell) -> str:
     return " ".join(fmt(k, v) for k, v in cell.items())
 
 
-def _batch_key(cell):
+def batch_key(cell):
     return tuple(sorted((k, v) for k, v in cell.items() if SWITCHES[k].level == "batch"))
 
 
@@ -209,7 +209,7 @@ def ablate_behaviour(task, spec, genome, grid, seeds: int = 1, progress=None, st
     all_cells = cells(grid)
     groups = {}
     for c in all_cells:
-        groups.setdefault(_batch_key(c), []).append(c)
+        groups.setdefault(batch_key(c), []).append(c)
     for key, group in groups.items():
         conds, world_cells, tags = [], [], []
         for c in group:
@@ -240,7 +240,7 @@ def ablate_evolve(task, spec, grid, seeds, population, generations, make_opt, pr
     rows = []
     groups = {}
     for c in cells(grid):
-        groups.setdefault(_batch_key(c), []).append(c)
+        groups.setdefault(batch_key(c), []).append(c)
     for key, group in groups.items():
         runs = [(c, k, make_opt(k)) for c in group for k in range(seeds)]
         n_ask = max(len(o.ask()) if o.generation == 0 else o.pop_size for _, _, o in runs)

@@ -33,6 +33,14 @@ from .layout import (
 )
 from .rotations import quat_to_mat
 
+
+class ModelError(ValueError):
+    """A model description that cannot be compiled; ``line``: where in its source file, if known."""
+
+    def __init__(self, msg: str, line: int | None = None):
+        super().__init__(msg)
+        self.line = line
+
 _PLANE_PAIR = {GEOM_SPHERE: PAIR_PLANE_SPHERE, GEOM_CAPSULE: PAIR_PLANE_CAPSULE,
                GEOM_ELLIPSOID: PAIR_PLANE_ELLIPSOID, GEOM_CYLINDER: PAIR_PLANE_CYLINDER,
                GEOM_BOX: PAIR_PLANE_BOX, GEOM_MESH: PAIR_PLANE_MESH}
@@ -139,3 +147,29 @@ def contact_pairs(bodies, joints, geoms, exclude, self_collision: bool, hullnum,
                       "(tiphys collides planes with everything, and spheres, capsules and boxes "
                       "with each other)", stacklevel=3)
     return pairs
+
+
+def subtree_mass(bodies, b: int, mass) -> float:
+    """The mass of body ``b`` and every body below it."""
+    tot = mass[b]
+    for c in range(b + 1, len(bodies)):
+        p = bodies[c].parent
+        while p > b:
+            p = bodies[p].parent
+        if p == b:
+            tot += mass[c]
+    return tot
+
+
+def keyframe_state(name: str, key: dict, nq: int, nv: int, nu: int, qpos0) -> dict:
+    """A keyframe's qpos, qvel and ctrl, the model's defaults where it gives none; a size that does
+    not fit the model is a ModelError (with the keyframe's source line where known)."""
+    out = {}
+    for label, n, default in (("qpos", nq, qpos0), ("qvel", nv, np.zeros(nv)), ("ctrl", nu, np.zeros(nu))):
+        v = key.get(label)
+        v = np.asarray(default if v is None else v, float).ravel()
+        if v.size != n:
+            raise ModelError(f"keyframe {name!r}: {label} has {v.size} values, the model needs {n}",
+                             key.get("line"))
+        out[label] = v
+    return out

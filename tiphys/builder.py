@@ -21,7 +21,7 @@ if TYPE_CHECKING:
     import trimesh  # only meshes need it: importing it takes longer than the rest of tiphys
 
 from . import geometry as geo
-from .assembly import contact_pairs, mass_properties
+from .assembly import ModelError, contact_pairs, keyframe_state, mass_properties, subtree_mass
 from .layout import (
     ACT_MOTOR,
     ACT_POSITION,
@@ -39,14 +39,6 @@ from .model import Model
 from .rotations import quat_normalize
 
 JOINT_TYPES = {"free": JNT_FREE, "ball": JNT_BALL, "slide": JNT_SLIDE, "hinge": JNT_HINGE}
-
-class ModelError(ValueError):
-    """A model description that cannot be compiled; ``line``: where in its source file, if known."""
-
-    def __init__(self, msg: str, line: int | None = None):
-        super().__init__(msg)
-        self.line = line
-
 
 @dataclass
 class _Body:
@@ -142,6 +134,13 @@ class ModelBuilder:
         return len(self._bodies) - 1
 
     # ---- joints -------------------------------------------------------------------------
+    def body_name(self, body: int) -> str:
+        """The name of body ``body`` (as given, or the one made for it)."""
+        return self._bodies[body].name
+
+    def joint_name(self, joint: int) -> str:
+        return self._joints[joint].name
+
     def add_joint(self, body: int, type: str = "hinge", axis=(0, 0, 1), pos=(0, 0, 0), range=None,
                   damping: float = 0.0, armature: float = 0.0, name: str | None = None) -> int:
         """Add a joint to ``body`` (between it and its parent). ``range`` in radians (hinge) or
@@ -324,7 +323,7 @@ class ModelBuilder:
             body_lastdof[bi] = prev
         mass, ipos, inertia = mass_properties(self._bodies, self._geoms)
         for bi in range(1, nb):
-            if body_dofnum[bi] > 0 and self._subtree_mass(bi, mass) <= 0:
+            if body_dofnum[bi] > 0 and subtree_mass(self._bodies, bi, mass) <= 0:
                 raise ModelError(f"body {self._bodies[bi].name!r} moves but has no mass")
         geoms = self._geoms
         hulls, hulladr, hullnum, rbound, volume = [], [], [], [], []
@@ -341,7 +340,7 @@ class ModelBuilder:
         pairs = contact_pairs(self._bodies, self._joints, self._geoms, self._exclude, self_collision, hullnum,
                               self.source)
         acts = self._acts
-        keyframes = {k: self._keyframe(k, v, nq, nv, len(acts), qpos0) for k, v in self._keys.items()}
+        keyframes = {k: keyframe_state(k, v, nq, nv, len(acts), qpos0) for k, v in self._keys.items()}
 
         def arr(x, dt=float, shape=None):
             a = np.asarray(x, dtype=dt)
@@ -389,27 +388,6 @@ class ModelBuilder:
             act_forcelimited=arr([a.forcerange is not None for a in acts], int),
             act_forcerange=arr([a.forcerange or (0.0, 0.0) for a in acts], shape=(-1, 2)),
             qpos0=arr(qpos0), keyframes=keyframes, source=self.source)
-
-    def _subtree_mass(self, b, mass) -> float:
-        tot = mass[b]
-        for c in range(b + 1, len(self._bodies)):
-            p = self._bodies[c].parent
-            while p > b:
-                p = self._bodies[p].parent
-            if p == b:
-                tot += mass[c]
-        return tot
-
-    def _keyframe(self, name, key, nq, nv, nu, qpos0):
-        out = {}
-        for label, n, default in (("qpos", nq, qpos0), ("qvel", nv, np.zeros(nv)), ("ctrl", nu, np.zeros(nu))):
-            v = key.get(label)
-            v = np.asarray(default if v is None else v, float).ravel()
-            if v.size != n:
-                raise ModelError(f"keyframe {name!r}: {label} has {v.size} values, the model needs {n}",
-                                 key.get("line"))
-            out[label] = v
-        return out
 
 
 __all__ = ["ModelBuilder", "ModelError", "JOINT_TYPES"]

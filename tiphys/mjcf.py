@@ -172,7 +172,7 @@ class _Loader(MJCFReader):
                                       quat=self.orientation(el), name=name, **kw)
         except ModelError as e:
             raise self.err(el, str(e)) from None
-        self.body_ids[self.builder._bodies[b].name] = b
+        self.body_ids[self.builder.body_name(b)] = b
         self.body_children(el, b, cls)
 
     def geom(self, el, body, cls):
@@ -235,7 +235,7 @@ class _Loader(MJCFReader):
                 damping=self.num(j, "damping", 0.0), armature=self.num(j, "armature", 0.0), name=j.get("name"))
         except ModelError as e:
             raise self.err(el, str(e)) from None
-        self.joint_ids[self.builder._joints[jid].name] = jid
+        self.joint_ids[self.builder.joint_name(jid)] = jid
 
     def actuator(self, el):
         for child in el:

@@ -29,6 +29,7 @@ from .kernels.dynamics import (
 from .kernels.fluid import func_fluid
 from .kernels.integrate import func_integrate, func_new_momentum, func_velocity_ok
 from .kernels.kinematics import func_kinematics
+from .runtime.launch import ndarray_parameters
 
 nd = ti.types.ndarray()
 
@@ -191,4 +192,4 @@ STEP = (kernel_stage_kinematics, kernel_stage_fluid, kernel_stage_inertia, kerne
 
 def buffers(kernel) -> int:
     """How many ndarrays ``kernel`` takes: the storage buffers Taichi binds to it on Vulkan."""
-    return sum(isinstance(a.annotation, ti.types.ndarray_type.NdarrayType) for a in kernel._primal.arguments)
+    return ndarray_parameters(kernel)

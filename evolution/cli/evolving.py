@@ -170,7 +170,7 @@ def cmd_ablate(a) -> int:
     if a.evolve:
         cfg = EvolveConfig(task=task.name, population=a.population, generations=a.generations,
                            hidden=spec.hidden)
-        groups = len({A._batch_key(c) for c in A.cells(grid)})
+        groups = len({A.batch_key(c) for c in A.cells(grid)})
         bar = tqdm(total=a.generations * groups, desc=f"ablate {task.name} (evolve)", unit="gen", file=sys.stderr)
 
         def make_opt(k):

@@ -72,6 +72,11 @@ def parameters(kernel) -> list[str]:
     return [a.name for a in kernel._primal.arguments]
 
 
+def ndarray_parameters(kernel) -> int:
+    """How many ndarrays a Taichi kernel takes (on Vulkan, the storage buffers bound to it)."""
+    return sum(isinstance(a.annotation, ti.types.ndarray_type.NdarrayType) for a in kernel._primal.arguments)
+
+
 def _bind(kernel, args):
     """A launcher ``f(args, n)`` for ``kernel`` with ``args``' ndarrays (the first n of ``args`` just
     replaced), or False where unsupported.
