@@ -44,9 +44,9 @@ from tiphys.kernels.dynamics import (
     func_crba,
     func_gravity_forces,
     func_mass_factor,
-    func_solve,
 )
 from tiphys.kernels.kinematics import func_kinematics
+from tiphys.kernels.tree_solve import func_solve
 
 from .bench_core import DEFAULT_MODEL, controls
 

@@ -100,7 +100,7 @@ class Simulator(PhysicsParams, Readouts):
         for k, shape in (("qpos", (W, nq)), ("qvel", (W, nv)), ("ctrl", (W, nu)),
                          ("qfrc_applied", (W, nv)), ("xfrc", (W, nb, 6)), ("qfrc", (W, nv)),
                          ("vnew", (W, 1, nv)), ("vaux", (W, 1, nv)), ("act_force", (W, nu)),
-                         ("M", (W * nv * nv,)),  # flat: kernels/dynamics.func_mi
+                         ("M", (W * nv * nv,)),  # flat: kernels/tree_solve.func_mi
                          ("mom", (W, nv)), ("rhs", (W, nv)), ("adiag", (W, nv)),
                          ("con_f", (W, C, L.CF_N)), ("J", (W, R, maxv)),
                          ("Y", (W, R, maxv)), ("row_f", (W, R, L.RF_N)), ("slot_lam", (W, nslot, 3))):

@@ -33,8 +33,8 @@ from ..layout import (
     RF_TARGET,
     WP_LIMITS,
 )
-from .dynamics import func_tree_solve3
 from .spatial import func_ang, func_lin, func_tangents
+from .tree_solve import func_tree_solve3
 
 
 @ti.func
