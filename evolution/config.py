@@ -60,6 +60,9 @@ class EvolveConfig:
     # successful (then the fittest there) is best.npz
     validation_starts: int = 0
     candidates: int = 8
+    # evaluation: a world fallen this long (s) is decided and no longer simulated, its fitness
+    # accumulating at the pose it lies in (0 = off; land tasks that start standing only)
+    pause_down_s: float = 0.0
 
     def __post_init__(self):
         for f in fields(self):
@@ -72,6 +75,8 @@ class EvolveConfig:
             raise ConfigError("bound and sigma0 must be positive")
         if not 0 < self.timestep <= 0.01:
             raise ConfigError(f"timestep must be in (0, 0.01] s, not {self.timestep}")
+        if self.pause_down_s < 0:
+            raise ConfigError(f"pause_down_s must be 0 (off) or positive, got {self.pause_down_s}")
         if self.train_starts < 0 or self.validation_starts < 0 or self.candidates < 1:
             raise ConfigError("train_starts and validation_starts must be >= 0 and candidates >= 1")
         if self.arch is not None and self.arch not in ARCHS:

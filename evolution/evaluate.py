@@ -45,7 +45,8 @@ class Evaluator:
     def __init__(self, task: Task, max_individuals: int, spec: ControllerSpec | None = None,
                  conditions="train", f1_tilt_weight: float | None = None, worlds_options: dict | None = None,
                  f3_head_penalty: float | None = None, f1_stood_bonus: float = 0.0,
-                 f1_stood_ramp: bool = False, f2_stood_bonus: float = 0.0, f1_calm_spin: float = 0.0):
+                 f1_stood_ramp: bool = False, f2_stood_bonus: float = 0.0, f1_calm_spin: float = 0.0,
+                 pause_down_s: float = 0.0):
         """``conditions``: "train", "evaluate", or a tuple of tasks.Condition; ``f1_tilt_weight``: the
         documented F1 shaping option (1 = the report's F1; None = the task's default);
         ``f3_head_penalty``: the documented F3 shaping option (0 = the report's F3; None = the task's
@@ -53,13 +54,16 @@ class Evaluator:
         growing over the episode (2 t / T) with ``f1_stood_ramp``; ``f2_stood_bonus``: the same
         subtracted from F2 per step stood (0 = the report's F2; a composition's ``stood_bonus``);
         ``f1_calm_spin`` (rad/s, 0 = off): F1's bonus counts only while the torso turns slower;
-        ``worlds_options``: passed to DogWorlds (``cpg``, ``timestep``, ``sim_options``), for ablations."""
+        ``worlds_options``: passed to DogWorlds (``cpg``, ``timestep``, ``sim_options``), for ablations;
+        ``pause_down_s`` (s, 0 = off): on land, with every start standing, a world that has been
+        fallen that long is decided and paused (no longer simulated; kernels.kernel_accumulate)."""
         self.f1_tilt_weight = float(task.f1_tilt_weight if f1_tilt_weight is None else f1_tilt_weight)
         self.f3_head_penalty = float(task.f3_head_penalty if f3_head_penalty is None else f3_head_penalty)
         self.f1_stood_bonus = float(f1_stood_bonus)
         self.f1_stood_ramp = bool(f1_stood_ramp)
         self.f2_stood_bonus = float(f2_stood_bonus)
         self.f1_calm_spin = float(f1_calm_spin)
+        self.pause_down_s = float(pause_down_s)
         self.task = task
         conds = {"train": task.train, "evaluate": task.evaluate}.get(conditions, conditions)
         self.n_cond = len(conds)
@@ -161,10 +165,11 @@ class Evaluator:
             hooks.start(self)
         scalars = [kind, self.fall_after_stand, 0.0, level, self.head, *self.head_axes, self.f1_tilt_weight,
                    self.f3_head_penalty, bonus, self.task.duration_s if self.f1_stood_ramp and kind == KIND_F1 else 0.0,
-                   self.f1_calm_spin if kind == KIND_F1 else 0.0]
+                   self.f1_calm_spin if kind == KIND_F1 else 0.0, self.pausing(), self.task.control_dt]
         if self._accumulate is None:  # the arrays are fixed from construction on: bind them once
             self._accumulate = BoundKernel(kernel_accumulate, (
-                *scalars, wa["dmap"], wa["sens"], d["qvel"], d["xpos"], d["xmat"], wa["lightpos"], self.acc))
+                *scalars, wa["dmap"], wa["sens"], d["qvel"], d["xpos"], d["xmat"], wa["lightpos"], self.acc,
+                d["failed"]))
         for _ in range(self.n_control):
             scalars[2] = self.worlds.time  # the time at the start of the period, when the sensors were read
             if hooks is not None:
@@ -181,6 +186,13 @@ class Evaluator:
                 on_step(self)
         self.steps_done += self.n_control * self.worlds.physics_per_control * self.worlds.n_worlds
         return hostmem.to_numpy(self.acc).astype(float)[: n * self.n_cond]
+
+    def pausing(self) -> float:
+        """The fall length (s) after which a world is paused in this evaluation: ``pause_down_s`` on
+        land where every start stands (a dog that has lain that long is decided; one that starts
+        lying may yet get up), else 0 (never)."""
+        standing = self.water is None and all(c.posture == "stand" for c in self.conds)
+        return self.pause_down_s if standing else 0.0
 
     def evaluate(self, genomes, generation: int | None = None) -> np.ndarray:
         """Fitness (minimisation form) per genome: the mean over conditions; NaN if a world diverged.
@@ -223,7 +235,7 @@ def build_evaluator(cfg: EvolveConfig, n_individuals: int, conditions="train"):
     ev = Evaluator(task, n_individuals, ControllerSpec(hidden=cfg.hidden), conditions=conditions,
                    f1_tilt_weight=cfg.f1_tilt_weight, f3_head_penalty=cfg.f3_head_penalty,
                    f1_stood_bonus=cfg.f1_stood_bonus, f1_stood_ramp=cfg.f1_stood_ramp,
-                   f1_calm_spin=cfg.f1_calm_spin,
+                   f1_calm_spin=cfg.f1_calm_spin, pause_down_s=cfg.pause_down_s,
                    worlds_options=None if cfg.timestep == 0.002 else {"timestep": cfg.timestep})
     if drawn:
         ev.redraw_seed = cfg.seed

@@ -4,12 +4,14 @@ import taichi as ti
 
 from dog.controller import IN_HEIGHT, IN_LIGHT, IN_TILT
 from dog.kernels import DM_BODY
+from tiphys.layout import WORLD_LIVE, WORLD_PAUSED
 
 from . import fitness as F
 
 # acc columns
-A_FIT, A_STEPS, A_STOOD, A_STOOD_T, A_FELL, A_MIN_D, A_LAST_D, A_SUM_D, A_AFLOAT, A_SUM_D2, A_STOOD_N = range(11)
-A_N = 11
+(A_FIT, A_STEPS, A_STOOD, A_STOOD_T, A_FELL, A_MIN_D, A_LAST_D, A_SUM_D, A_AFLOAT, A_SUM_D2, A_STOOD_N,
+ A_DOWN_S) = range(12)
+A_N = 12
 KIND_F1, KIND_F2, KIND_F3 = 1, 2, 3
 
 nd = ti.types.ndarray()
@@ -24,7 +26,8 @@ def func_torso_spin(w, qvel: ti.template()):
 @ti.kernel
 def kernel_accumulate(kind: int, fall_after_stand: int, t: float, level: float, head: int, ha: float, hb: float,
                       hc: float, tilt_weight: float, head_penalty: float, stood_bonus: float, ramp_T: float,
-                      calm_spin: float, dmap: nd, sens: nd, qvel: nd, xpos: nd, xmat: nd, lightpos: nd, acc: nd):
+                      calm_spin: float, pause_down_s: float, dt: float, dmap: nd, sens: nd, qvel: nd, xpos: nd,
+                      xmat: nd, lightpos: nd, acc: nd, failed: nd):
     """Add this control period's terms (from the sensors read at its start) to every world's row.
 
     ``fall_after_stand``: a fall counts only once the dog has stood (episodes that start lying).
@@ -36,7 +39,10 @@ def kernel_accumulate(kind: int, fall_after_stand: int, t: float, level: float, 
     water (0: the report's F3 exactly); ``stood_bonus`` is subtracted from -F1 or F2 per step while
     eqs. 8 and 9 hold (0: the report's F1 and F2 exactly), times 2 t / ramp_T when ramp_T > 0, and
     with ``calm_spin`` > 0 only while the torso's angular speed (the free joint's, qvel[w, 3:6]) is
-    below it; see fitness.py."""
+    below it; see fitness.py. With ``pause_down_s`` > 0 a world fallen (a counted fall) for that
+    long without a break is paused (``failed`` = WORLD_PAUSED): the physics skips it from then on and
+    its terms go on accumulating at the pose it lies in (A_DOWN_S: the current fall's length, s;
+    ``dt`` the control period)."""
     for w in range(acc.shape[0]):
         b = dmap[DM_BODY]
         h = sens[w, IN_HEIGHT] * 0.3
@@ -75,6 +81,9 @@ def kernel_accumulate(kind: int, fall_after_stand: int, t: float, level: float, 
         if fall_after_stand != 0 and acc[w, A_STOOD_T] < 0:  # starting lying, a fall is one after standing
             fall = 0.0
         acc[w, A_FELL] = ti.max(acc[w, A_FELL], fall)
+        acc[w, A_DOWN_S] = (acc[w, A_DOWN_S] + dt) * fall
+        if pause_down_s > 0 and acc[w, A_DOWN_S] >= pause_down_s and failed[w] == WORLD_LIVE:
+            failed[w] = WORLD_PAUSED
         acc[w, A_MIN_D] = ti.min(acc[w, A_MIN_D], d)
         acc[w, A_LAST_D] = d
         acc[w, A_SUM_D] = acc[w, A_SUM_D] + d

@@ -70,6 +70,10 @@ AI_N = 4
 AF_GEAR, AF_CTRLLO, AF_CTRLHI, AF_FORCELO, AF_FORCEHI = range(5)
 AF_N = 5
 
+# a world's state in ``failed`` (W,): stepping, diverged (frozen, reported failed), or paused by its
+# owner (frozen, its outcome decided; not a failure). Every stage skips a world that is not live.
+WORLD_LIVE, WORLD_FAILED, WORLD_PAUSED = 0, 1, 2
+
 # per-world physics parameters (world_f columns); defaults give the model's own physics
 WP_GRAVITY, WP_FRICTION, WP_MASS, WP_DAMPING, WP_LIMITS, WP_SELFCOLL = 0, 3, 4, 5, 6, 7
 WP_N = 8

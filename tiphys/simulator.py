@@ -274,7 +274,8 @@ class Simulator(PhysicsParams, Readouts):
             self.set_ctrl(k["ctrl"], worlds)
 
     def reset(self, worlds=None) -> None:
-        """Back to the model's qpos0, zero velocity, control and applied forces; clears ``failed``."""
+        """Back to the model's qpos0, zero velocity, control and applied forces; clears ``failed``
+        (diverged and paused worlds)."""
         m = self.model
         idx = self._world_index(worlds)
         if idx is None:
@@ -302,14 +303,29 @@ class Simulator(PhysicsParams, Readouts):
 
     def failed(self) -> np.ndarray:
         """(n_worlds,) bool: worlds that diverged and are frozen until reset."""
-        return hostmem.to_numpy(self._s["failed"]).astype(bool)
+        return hostmem.to_numpy(self._s["failed"]) == L.WORLD_FAILED
+
+    def paused(self) -> np.ndarray:
+        """(n_worlds,) bool: worlds paused by ``pause`` (or by a kernel writing WORLD_PAUSED into
+        ``failed``): not stepped, their state kept, until reset."""
+        return hostmem.to_numpy(self._s["failed"]) == L.WORLD_PAUSED
+
+    def pause(self, worlds) -> None:
+        """Stop stepping ``worlds`` (a (n_worlds,) bool mask or indices) whose outcome is decided:
+        each keeps its state and is skipped by every stage until reset; a diverged one stays failed."""
+        st = hostmem.to_numpy(self._s["failed"])
+        mask = np.zeros(self.n_worlds, bool)
+        mask[np.asarray(worlds)] = True
+        st = np.where(mask & (st == L.WORLD_LIVE), L.WORLD_PAUSED, st)
+        hostmem.from_numpy(self._s["failed"], st.astype(np.int32))
 
     # ---- for kernels of other packages ----------------------------------------------------
     def device_arrays(self) -> dict:
         """The state as Taichi ndarrays, for kernels that run between steps on the same device (a
         controller reading sensors and writing ``ctrl``): qpos (W, nq), qvel (W, nv), ctrl (W, nu),
         xpos (W, nbody) vec3, xmat (W, nbody) mat3, subvol (W, nbody), con_i (W, C, 5), ncon (W,),
-        failed (W,). A kernel that writes qpos or qvel must call ``state_changed()`` afterwards."""
+        failed (W,) (layout.WORLD_LIVE, WORLD_FAILED or WORLD_PAUSED). A kernel that writes qpos or
+        qvel must call ``state_changed()`` afterwards."""
         return {k: self._s[k] for k in ("qpos", "qvel", "ctrl", "xpos", "xmat", "subvol", "con_i", "ncon",
                                         "failed")}
 

@@ -62,6 +62,33 @@ def test_diverging_world_is_marked_and_frozen():
     assert sim.failed().tolist() == [False, False, False]
 
 
+def test_a_paused_world_keeps_its_state_and_the_others_step_as_without_it():
+    """pause() stops stepping a world: its qpos and qvel stay as they were while the others end
+    bit-identical to a batch with no pause; a paused world is not failed, a failed one is not
+    paused by pause(); reset clears both."""
+    sim, ref = scene(4), scene(4)
+    sim.step(20)
+    ref.step(20)
+    v = sim.qvel()
+    v[3, :] = 1e5
+    sim.set_qvel(v)
+    ref.set_qvel(v)
+    sim.step(5)
+    ref.step(5)
+    assert sim.failed()[3]
+    q1, v1 = sim.qpos()[1], sim.qvel()[1]
+    sim.pause([1, 3])
+    sim.step(200)
+    ref.step(200)
+    assert sim.paused().tolist() == [False, True, False, False]
+    assert sim.failed().tolist() == [False, False, False, True] == ref.failed().tolist()
+    assert np.array_equal(sim.qpos()[1], q1) and np.array_equal(sim.qvel()[1], v1)
+    assert not np.array_equal(ref.qpos()[1], q1)
+    assert np.array_equal(sim.qpos()[[0, 2]], ref.qpos()[[0, 2]])
+    sim.reset()
+    assert not sim.paused().any() and not sim.failed().any()
+
+
 def test_nan_input_is_rejected():
     """Setting a NaN into the state is refused with a clear message, before it reaches a kernel."""
     sim = scene(2)
