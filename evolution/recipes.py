@@ -10,11 +10,17 @@ Tasks without a recipe run EvolveConfig's defaults on their named training condi
 from __future__ import annotations
 
 DRAWN = {"train_starts": 16, "validation_starts": 32, "candidates": 8}
+# separable CMA-ES: every individual of a generation is ranked on the same draw of starts, and its
+# mean (a candidate for selection on validation) averages the noise of the draws; at equal budgets
+# it beat the RCGA on stand (92% against 86% median of three seeds) and stand-up (73% against 36%)
+CMA = {"optimizer": "cma", "cma_diagonal": True}
+# the physics at 4 ms: the behaviours keep their rates at the nominal 2 ms and refined 1 ms
+COARSE = {"timestep": 0.004}
 
 RECIPES = {
     # the neutral genome already stands stiffly; pushes up to 60 N topple it on about a quarter of
     # the starts: evolution tunes the posture and the servos' use around it
-    "stand": {**DRAWN, "init": "neutral", "population": 32, "generations": 12, "sigma0": 0.1,
+    "stand": {**DRAWN, **CMA, **COARSE, "init": "neutral", "population": 32, "generations": 12, "sigma0": 0.1,
               "f1_stood_bonus": 300.0},
     # continues the shipped walk (from watched staged runs on three named headings) on drawn starts:
     # headings over the circle, friction, mass, servo strength and pushes
