@@ -22,13 +22,13 @@ RECIPES = {
     # the starts: evolution tunes the posture and the servos' use around it
     "stand": {**DRAWN, **CMA, **COARSE, "init": "neutral", "population": 32, "generations": 12, "sigma0": 0.1,
               "f1_stood_bonus": 300.0},
-    # continues the shipped walk (from watched staged runs on three named headings) on drawn starts:
-    # headings over the circle, friction, mass, servo strength and pushes
-    "walk": {**DRAWN, "init": "walk", "population": 64, "generations": 20, "sigma0": 0.05},
-    # continues the shipped stand-up (itself from watched staged runs on the named starts) on drawn
+    # continues a walk from watched staged runs on three named headings (behaviours/starts/) on drawn
+    # starts: headings over the circle, friction, mass, servo strength and pushes
+    "walk": {**DRAWN, "init": "starts/walk-staged", "population": 64, "generations": 20, "sigma0": 0.05},
+    # continues a stand-up from watched staged runs on the named starts (behaviours/starts/) on drawn
     # starts, with the F1 shaping it was evolved with
-    "stand-up": {**DRAWN, "init": "stand-up", "population": 64, "generations": 30, "sigma0": 0.05,
-                 "f1_stood_bonus": 300.0, "f1_stood_ramp": True},
+    "stand-up": {**DRAWN, **CMA, "init": "starts/stand-up-staged", "population": 64, "generations": 30,
+                 "sigma0": 0.05, "f1_stood_bonus": 300.0, "f1_stood_ramp": True},
 }
 
 
