@@ -2,6 +2,7 @@
 
 from dataclasses import fields
 
+from dog.controller import ControllerSpec
 from evolution.config import EvolveConfig
 from evolution.recipes import RECIPES, recipe
 from evolution.run import start_genome
@@ -16,8 +17,6 @@ def test_every_recipe_is_a_configuration_whose_start_loads():
         assert set(r) <= names, set(r) - names
         cfg = EvolveConfig(task=task, **r)
         assert cfg.train_starts > 0 and cfg.validation_starts > 0
-        from dog.controller import ControllerSpec
-
         g = start_genome(cfg, ControllerSpec(hidden=cfg.hidden).genome_length)
         assert g.shape == (ControllerSpec(hidden=cfg.hidden).genome_length,)
     r = recipe("stand")
