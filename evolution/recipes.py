@@ -12,7 +12,8 @@ from __future__ import annotations
 DRAWN = {"train_starts": 16, "validation_starts": 32, "candidates": 8}
 # separable CMA-ES: every individual of a generation is ranked on the same draw of starts, and its
 # mean (a candidate for selection on validation) averages the noise of the draws; at equal budgets
-# it beat the RCGA on stand (92% against 86% median of three seeds) and stand-up (73% against 36%)
+# it beat the RCGA on stand (92% against 86% median of three seeds) and stand-up (73% against 36%,
+# at 2 ms)
 CMA = {"optimizer": "cma", "cma_diagonal": True}
 # the physics at 4 ms: the behaviours keep their rates at the nominal 2 ms and refined 1 ms
 COARSE = {"timestep": 0.004}
@@ -27,7 +28,7 @@ RECIPES = {
     "walk": {**DRAWN, "init": "starts/walk-staged", "population": 64, "generations": 20, "sigma0": 0.05},
     # continues a stand-up from watched staged runs on the named starts (behaviours/starts/) on drawn
     # starts, with the F1 shaping it was evolved with
-    "stand-up": {**DRAWN, **CMA, "init": "starts/stand-up-staged", "population": 64, "generations": 30,
+    "stand-up": {**DRAWN, **CMA, **COARSE, "init": "starts/stand-up-staged", "population": 64, "generations": 30,
                  "sigma0": 0.05, "f1_stood_bonus": 300.0, "f1_stood_ramp": True},
 }
 
