@@ -210,6 +210,10 @@ class Candidates:
                      fitness=np.array([r[1] for r in self.rows]), genome=np.array([r[2] for r in self.rows]),
                      kind=np.array([int(r[3].startswith("centre")) for r in self.rows]))
 
+    def with_best(self, best_seen) -> tuple:
+        """(genomes, labels): the best seen, then every kept row, for selection on validation."""
+        return [best_seen[0]] + [r[2] for r in self.rows], ["best seen"] + [r[3] for r in self.rows]
+
 
 def _label(generation: int, kind: int) -> str:
     return f"{'centre after' if kind else 'generation'} {generation}"
@@ -219,17 +223,20 @@ def select_on_validation(cfg: EvolveConfig, cand: Candidates, best_seen) -> tupl
     """(genome, report): of the kept generation bests and the best seen, the one that succeeds on
     most of ``cfg.validation_starts`` starts of the validation stream (then the lowest mean fitness
     there); never the starts results are reported on."""
-    genomes = [best_seen[0]] + [r[2] for r in cand.rows]
-    labels = ["best seen"] + [r[3] for r in cand.rows]
+    genomes, labels = cand.with_best(best_seen)
     conds = draw(run_task(cfg), cfg.validation_starts, cfg.seed, "validation")
     ev = build_evaluator(cfg, len(genomes), conditions=conds)
-    out = ev.outcomes(np.array(genomes))
-    n = len(conds)
-    ok = np.array([o["success"] for o in out], float).reshape(len(genomes), n)
-    fit = np.array([o["fitness"] for o in out], float).reshape(len(genomes), n).mean(axis=1)
+    return choose(genomes, labels, ev.outcomes(np.array(genomes)), len(conds))
+
+
+def choose(genomes, labels, outcomes, n_starts: int) -> tuple:
+    """(genome, report): of ``genomes``, whose ``outcomes`` are genome-major over ``n_starts``
+    starts, the one that succeeds most often, then with the lowest mean fitness."""
+    ok = np.array([o["success"] for o in outcomes], float).reshape(len(genomes), n_starts)
+    fit = np.array([o["fitness"] for o in outcomes], float).reshape(len(genomes), n_starts).mean(axis=1)
     fit = np.where(np.isfinite(fit), fit, np.inf)
     k = int(np.lexsort((fit, -ok.mean(axis=1)))[0])
-    return np.asarray(genomes[k]), {"starts": n, "chosen": labels[k], "success_rate": float(ok[k].mean()),
+    return np.asarray(genomes[k]), {"starts": n_starts, "chosen": labels[k], "success_rate": float(ok[k].mean()),
                                     "fitness": float(fit[k]),
                                     "candidates": [{"what": w, "success_rate": float(r), "fitness": float(v)}
                                                    for w, r, v in zip(labels, ok.mean(axis=1), fit)]}

@@ -26,7 +26,7 @@ import numpy as np
 
 from ..behaviours import load_behaviour
 from ..files import atomic_savez, atomic_write_text
-from ..run import Candidates, finish_run, open_run, record_generation
+from ..run import Candidates, choose, finish_run, open_run, record_generation
 from ..starts import draw
 from .compose import Composer, CompositionError
 
@@ -67,18 +67,10 @@ def select_in_composition(comp, name: str, cand: Candidates, best_seen, n_starts
     """(genome, report): of the kept generation bests and the best seen, the one with which the
     composition succeeds on most of ``n_starts`` starts of the validation stream (then the lowest
     mean fitness there); never the starts results are reported on."""
-    genomes = [best_seen[0]] + [r[2] for r in cand.rows]
-    labels = ["best seen"] + [r[3] for r in cand.rows]
+    genomes, labels = cand.with_best(best_seen)
     conds = draw(comp.task(), n_starts, seed, "validation")
     out = Composer(comp, conds, candidates=len(genomes), evolving=name).run(candidates=np.array(genomes))
-    ok = np.array([o["success"] for o in out], float).reshape(len(genomes), n_starts)
-    fit = np.array([o["fitness"] for o in out], float).reshape(len(genomes), n_starts).mean(axis=1)
-    fit = np.where(np.isfinite(fit), fit, np.inf)
-    k = int(np.lexsort((fit, -ok.mean(axis=1)))[0])
-    return np.asarray(genomes[k]), {"starts": n_starts, "chosen": labels[k], "success_rate": float(ok[k].mean()),
-                                    "fitness": float(fit[k]),
-                                    "candidates": [{"what": w, "success_rate": float(r), "fitness": float(v)}
-                                                   for w, r, v in zip(labels, ok.mean(axis=1), fit)]}
+    return choose(genomes, labels, out, n_starts)
 
 
 def check_tunable(comp, name: str, population: int = 32, generations: int = 20, drawn: bool = False) -> None:
