@@ -25,7 +25,9 @@ RECIPES = {
               "f1_stood_bonus": 300.0},
     # continues a walk from watched staged runs on three named headings (behaviours/starts/) on drawn
     # starts: headings over the circle, friction, mass, servo strength and pushes
-    "walk": {**DRAWN, "init": "starts/walk-staged", "population": 64, "generations": 20, "sigma0": 0.05},
+    # a dog down for 1 s stays down: its world is paused (pause_down_s, 1.36x on this population)
+    "walk": {**DRAWN, **CMA, **COARSE, "init": "starts/walk-staged", "population": 64, "generations": 20,
+             "sigma0": 0.05, "pause_down_s": 1.0},
     # continues a stand-up from watched staged runs on the named starts (behaviours/starts/) on drawn
     # starts, with the F1 shaping it was evolved with
     "stand-up": {**DRAWN, **CMA, **COARSE, "init": "starts/stand-up-staged", "population": 64, "generations": 30,
