@@ -28,6 +28,10 @@ RECIPES = {
     # a dog down for 1 s stays down: its world is paused (pause_down_s, 1.36x on this population)
     "walk": {**DRAWN, **CMA, **COARSE, "init": "starts/walk-staged", "population": 64, "generations": 20,
              "sigma0": 0.05, "pause_down_s": 1.0},
+    # continues a walk-to-light from watched staged runs (behaviours/starts/) on drawn starts: lights
+    # 1-3 m away at any bearing
+    "walk-to-light": {**DRAWN, **CMA, **COARSE, "init": "starts/walk-to-light-staged", "population": 64,
+                      "generations": 20, "sigma0": 0.05, "pause_down_s": 1.0},
     # continues a stand-up from watched staged runs on the named starts (behaviours/starts/) on drawn
     # starts, with the F1 shaping it was evolved with
     "stand-up": {**DRAWN, **CMA, **COARSE, "init": "starts/stand-up-staged", "population": 64, "generations": 30,
