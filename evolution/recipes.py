@@ -36,6 +36,15 @@ RECIPES = {
     # starts, with the F1 shaping it was evolved with
     "stand-up": {**DRAWN, **CMA, **COARSE, "init": "starts/stand-up-staged", "population": 64, "generations": 30,
                  "sigma0": 0.05, "f1_stood_bonus": 300.0, "f1_stood_ramp": True},
+    # continues a follow-light from watched staged runs (behaviours/starts/) on drawn starts: lights
+    # 0.5-1.5 m away within 60 degrees of ahead, moving at 0.05-0.12 m/s
+    "follow-light": {**DRAWN, **CMA, **COARSE, "init": "starts/follow-light-staged", "population": 64,
+                     "generations": 20, "sigma0": 0.05, "pause_down_s": 1.0},
+    # the water tasks continue the swimmers of watched staged runs (behaviours/starts/) on drawn
+    # starts: headings, water density, mass, servo strength, pushes, noise; F3 with the task's head
+    # penalty; nothing is paused (a dog in water is never down for good)
+    **{task: {**DRAWN, **CMA, **COARSE, "init": f"starts/{task}-staged", "population": 64, "generations": 20,
+              "sigma0": 0.05} for task in ("swim", "swim-left", "swim-right", "swim-to-light", "swim-follow-light")},
 }
 
 

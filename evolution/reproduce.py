@@ -1,14 +1,13 @@
 """The whole report with one command: evolve every behaviour, compose, evaluate, render, report.
 
-``reproduce(out)`` runs the EXPERIMENTS in order (each starts from the behaviour named in ``init``,
-as the report builds behaviours on one another), then the shipped compositions on the behaviours
-it just evolved, writes a video of every behaviour and composition on its evaluation conditions,
-the figures, and ``out/report.md``. Every run resumes where it stopped (``evolve --resume``), so a
-killed ``reproduce`` picks up where it was. The recipes (EXPERIMENTS: stages, sigma0, shaping) are
-the ones that evolved the shipped behaviours on this machine (evolution/behaviours/manifest.json);
-for a task that has not shipped they are the best attempt so far (docs/results.md).
-``quick=True`` does the same at toy sizes (population 4, one generation per stage, a 4-unit network,
-episodes of 0.4 s, small videos) in a few minutes.
+``reproduce(out)`` runs every task's recipe (evolution.recipes: what ``dogevo evolve TASK`` runs,
+each from its own fixed starting genome), then the shipped compositions on the behaviours it just
+evolved (tuning inside them as the compositions' [tuned] recipes say), measures every behaviour on
+64 held-out drawn starts, writes a video of every behaviour and composition on its evaluation
+conditions, the figures, and ``out/report.md``. Every run resumes where it stopped (``evolve
+--resume``), so a killed ``reproduce`` picks up where it was. ``quick=True`` does the same at toy
+sizes (population 4, one generation, a 4-unit network from neutral, episodes of 0.4 s, two drawn
+starts, small videos) in a few minutes.
 """
 
 from __future__ import annotations
@@ -20,14 +19,14 @@ from dataclasses import dataclass, replace
 
 from .config import EvolveConfig
 from .files import atomic_write_text
+from .recipes import recipe
 
 
 @dataclass(frozen=True)
 class Experiment:
-    """One behaviour's recipe: ``stages`` of (generations, EvolveConfig overrides); the first starts
-    from ``init`` ("neutral" or an earlier experiment's task), every later one restarts around the
-    previous stage's best genome with a fresh population (the restarts that broke plateaus in the
-    runs, docs/results.md)."""
+    """One behaviour's evolution: ``stages`` of (generations, EvolveConfig overrides); the first
+    starts from ``init`` ("neutral" or a genome under evolution/behaviours/), every later one
+    restarts around the previous stage's best genome with a fresh population."""
 
     task: str
     population: int
@@ -39,33 +38,27 @@ class Experiment:
         return sum(g for g, _ in self.stages)
 
 
-HEAD = {"f3_head_penalty": 1000.0}  # the swim-family shaping that kept the head up 90% of the time
-EXPERIMENTS = (
-    Experiment("stand-up", 64, ((36, {"sigma0": 0.25, "f1_stood_bonus": 300.0}),
-                                (15, {"sigma0": 0.15, "f1_tilt_weight": 200.0, "f1_stood_bonus": 300.0}),
-                                (40, {"sigma0": 0.2, "f1_tilt_weight": 200.0, "f1_stood_bonus": 300.0}),
-                                (30, {"sigma0": 0.15, "f1_tilt_weight": 200.0, "f1_stood_bonus": 300.0,
-                                      "f1_stood_ramp": True}),
-                                # the shipped run: with the standing and half-way training starts
-                                (60, {"sigma0": 0.15, "f1_stood_bonus": 300.0, "f1_stood_ramp": True}))),
-    Experiment("walk", 64, ((30, {}), (15, {"sigma0": 0.1}))),
-    Experiment("walk-to-light", 64, ((25, {}), (12, {"sigma0": 0.1})), init="walk"),
-    Experiment("follow-light", 64, ((8, {"sigma0": 0.1}),), init="walk-to-light"),
-    Experiment("swim", 64, ((18, {"sigma0": 0.4}), (5, {"sigma0": 0.1}),
-                            (14, {"sigma0": 0.1, "f3_head_penalty": 400.0}), (6, {"sigma0": 0.1, **HEAD}))),
-    Experiment("swim-left", 64, ((14, {"sigma0": 0.1, **HEAD}),), init="swim"),
-    Experiment("swim-right", 64, ((14, {"sigma0": 0.1, **HEAD}),), init="swim"),
-    Experiment("swim-follow-light", 64, ((24, {"sigma0": 0.1, **HEAD}), (8, {"sigma0": 0.1, **HEAD})), init="swim"),
-    Experiment("swim-to-light", 32, ((40, {"sigma0": 0.1, **HEAD}), (15, {"sigma0": 0.1, "f3_head_penalty": 2000.0})),
-               init="swim-follow-light"),
-)
-QUICK = dict(population=4, generations=1, hidden=(4,), episode_s=0.4)
+def from_recipe(task: str) -> Experiment:
+    """The task's recipe (evolution.recipes: what ``dogevo evolve TASK`` runs) as one stage."""
+    opts = recipe(task)
+    if not opts:
+        raise ValueError(f"reproduce: task {task!r} has no recipe")
+    population, generations = opts.pop("population"), opts.pop("generations")
+    return Experiment(task, population, ((generations, opts),), init=opts.pop("init", "neutral"))
 
 
+# every task's recipe, in the report's order; each starts from its own fixed genome (no experiment
+# starts from another's result, so a seed's runs are independent of one another)
+ORDER = ("stand", "stand-up", "walk", "walk-to-light", "follow-light", "swim", "swim-left", "swim-right",
+         "swim-to-light", "swim-follow-light")
+EXPERIMENTS = tuple(from_recipe(t) for t in ORDER)
+# toy sizes: a 4-unit network (so every experiment starts from neutral), episodes of 0.4 s, a few starts
+QUICK = dict(population=4, generations=1, hidden=(4,), episode_s=0.4, init="neutral", train_starts=2,
+             validation_starts=2, candidates=1)
 
 
 def stage_dirs(e: Experiment, runs_dir: str) -> list:
-    """Run directories of the stages; the last is runs_dir/TASK, which later experiments start from."""
+    """Run directories of the stages; the last is runs_dir/TASK, which compositions start from."""
     n = len(e.stages)
     return [os.path.join(runs_dir, e.task if k == n - 1 else f"{e.task}.stage{k + 1}") for k in range(n)]
 
@@ -74,10 +67,7 @@ def experiment_configs(e: Experiment, runs_dir: str, quick: bool, seed: int = 0,
     """One EvolveConfig per stage (quick: every stage at toy sizes)."""
     dirs, cfgs = stage_dirs(e, runs_dir), []
     for k, (gens, opts) in enumerate(e.stages):
-        if k > 0:
-            init = dirs[k - 1]
-        else:
-            init = e.init if e.init == "neutral" else os.path.join(runs_dir, e.init)
+        init = dirs[k - 1] if k > 0 else e.init
         cfg = EvolveConfig(task=e.task, population=e.population, generations=gens, seed=seed + k, arch=arch,
                            init=init, **opts)
         cfgs.append(replace(cfg, **QUICK) if quick else cfg)
@@ -138,7 +128,7 @@ def plan(out: str, quick: bool = False, seed: int = 0, arch: str | None = None, 
         cfgs, dirs = experiment_configs(e, runs, quick, seed, arch), stage_dirs(e, runs)
         task = get_task(e.task)
         for k, (c, d) in enumerate(zip(cfgs, dirs)):
-            work = c.population * len(task.train) * (c.episode_s or task.duration_s)
+            work = c.population * (c.train_starts or len(task.train)) * (c.episode_s or task.duration_s)
             rows.append((f"{e.task} {k + 1}/{len(cfgs)}", d, c.generations, work))
     for name in _compositions(part):
         comp = load_composition(name)
@@ -195,7 +185,7 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str | None = N
         os.makedirs(d, exist_ok=True)
     # VP9 in WebM (browsers play it; index.html links it), at 640x360: VP9 encodes at 3-9 frames/s at 1280x720
     size = dict(width=320, height=180, fps=10.0) if quick else dict(width=640, height=360)
-    n_drawn = 4 if quick else 32  # drawn held-out starts each behaviour is measured on
+    n_drawn = 4 if quick else 64  # drawn held-out starts each behaviour is measured on
     stages = plan(out, quick, seed, arch, part)
     total = sum(g * work for _, _, g, work in stages)
     count = [sum(_generations_done(d, g) * work for _, d, g, work in stages)]
