@@ -13,7 +13,7 @@ from .mjcf import MJCFError, load_mjcf
 from .model import Model
 from .runtime.backend import init
 from .simulator import Simulator
-from .water import Water
+from .water import Water, air
 
 __all__ = ["init", "load_mjcf", "MJCFError", "ModelBuilder", "ModelError", "Model", "Simulator", "SolverOptions",
-           "Water"]
+           "Water", "air"]

@@ -25,6 +25,7 @@ from .assembly import ModelError, contact_pairs, keyframe_state, mass_properties
 from .layout import (
     ACT_MOTOR,
     ACT_POSITION,
+    ACT_THRUST,
     GEOM_MESH,
     GEOM_NAMES,
     GEOM_PLANE,
@@ -93,6 +94,10 @@ class _Actuator:
     kv: float
     ctrlrange: tuple | None
     forcerange: tuple | None
+    body: int = -1  # a thrust's body, site, unit axis (body frame) and reaction-torque ratio
+    site: tuple = (0.0, 0.0, 0.0)
+    axis: tuple = (0.0, 0.0, 0.0)
+    torque: float = 0.0
 
 
 @dataclass
@@ -239,21 +244,50 @@ class ModelBuilder:
         """Torque (or force) motor: joint force = gear * ctrl."""
         return self._add_act(ACT_MOTOR, joint, gear, 0.0, 0.0, ctrlrange, forcerange, name)
 
-    def _add_act(self, kind, joint, gear, kp, kv, ctrlrange, forcerange, name):
-        if not 0 <= joint < len(self._joints):
-            raise ModelError(f"actuator: joint {joint} does not exist")
-        if self._joints[joint].type not in (JNT_HINGE, JNT_SLIDE):
-            raise ModelError(f"actuator on joint {self._joints[joint].name!r}: only hinge and slide "
-                             "joints can be actuated")
+    def add_thrust(self, body: int, pos=(0, 0, 0), axis=(0, 0, 1), k: float = 1.0, torque: float = 0.0,
+                   ctrlrange=None, forcerange=None, name: str | None = None) -> int:
+        """A rotor on ``body``: ctrl is its speed w (rad/s, signed) and it pushes the body with the
+        thrust k w|w| (N) along ``axis`` (body frame) at the point ``pos`` (body frame), clipped to
+        ``forcerange``, and with the reaction torque -torque * thrust about the axis (``torque``: the
+        drag-to-thrust ratio of the rotor, m; positive for a rotor spinning about +axis for w > 0).
+        The thrust turns with the body (it is a body force, in no joint)."""
+        if not 0 < body < len(self._bodies):
+            raise ModelError(f"thrust: body {body} does not exist or is the world")
+        a = np.asarray(axis, float)
+        if a.shape != (3,) or not np.isfinite(a).all() or np.linalg.norm(a) == 0:
+            raise ModelError(f"thrust {name!r}: axis must be a nonzero 3-vector, got {axis}")
+        if not (np.isfinite(k) and k >= 0 and np.isfinite(torque)):
+            raise ModelError(f"thrust {name!r}: k must be finite and non-negative, torque finite")
+        u = self._check_act(None, 0.0, 0.0, ctrlrange, forcerange, name)
+        self._acts.append(_Actuator(u, ACT_THRUST, -1, float(k), 0.0, 0.0, *self._ranges(ctrlrange, forcerange),
+                                    body=int(body), site=tuple(map(float, pos)),
+                                    axis=tuple(a / np.linalg.norm(a)), torque=float(torque)))
+        return len(self._acts) - 1
+
+    @staticmethod
+    def _ranges(ctrlrange, forcerange):
+        return (None if ctrlrange is None else tuple(map(float, ctrlrange)),
+                None if forcerange is None else tuple(map(float, forcerange)))
+
+    def _check_act(self, joint, kp, kv, ctrlrange, forcerange, name) -> str:
+        """The actuator's name once its joint (None: none), gains and ranges are checked."""
+        if joint is not None:
+            if not 0 <= joint < len(self._joints):
+                raise ModelError(f"actuator: joint {joint} does not exist")
+            if self._joints[joint].type not in (JNT_HINGE, JNT_SLIDE):
+                raise ModelError(f"actuator on joint {self._joints[joint].name!r}: only hinge and slide "
+                                 "joints can be actuated")
         for label, r in (("ctrlrange", ctrlrange), ("forcerange", forcerange)):
             if r is not None and not float(r[0]) <= float(r[1]):
                 raise ModelError(f"actuator {name!r}: {label} lower bound above upper: {r}")
         if kp < 0 or kv < 0:
             raise ModelError(f"actuator {name!r}: kp and kv must be non-negative")
-        name = name or f"actuator{len(self._acts)}"
+        return name or f"actuator{len(self._acts)}"
+
+    def _add_act(self, kind, joint, gear, kp, kv, ctrlrange, forcerange, name):
+        name = self._check_act(joint, kp, kv, ctrlrange, forcerange, name)
         self._acts.append(_Actuator(name, kind, joint, float(gear), float(kp), float(kv),
-                                    None if ctrlrange is None else tuple(map(float, ctrlrange)),
-                                    None if forcerange is None else tuple(map(float, forcerange))))
+                                    *self._ranges(ctrlrange, forcerange)))
         return len(self._acts) - 1
 
     # ---- misc ---------------------------------------------------------------------------
@@ -381,12 +415,15 @@ class ModelBuilder:
             pair_geom2=arr([p[2] for p in pairs], int), pair_slotadr=arr([p[3] for p in pairs], int),
             pair_slotnum=arr([p[4] for p in pairs], int), pair_self=arr([p[5] for p in pairs], int),
             act_names=tuple(a.name for a in acts), act_type=arr([a.type for a in acts], int),
-            act_jnt=arr([remap[a.joint] for a in acts], int), act_gear=arr([a.gear for a in acts]),
+            act_jnt=arr([remap[a.joint] if a.joint >= 0 else -1 for a in acts], int),
+            act_gear=arr([a.gear for a in acts]),
             act_kp=arr([a.kp for a in acts]), act_kv=arr([a.kv for a in acts]),
             act_ctrllimited=arr([a.ctrlrange is not None for a in acts], int),
             act_ctrlrange=arr([a.ctrlrange or (0.0, 0.0) for a in acts], shape=(-1, 2)),
             act_forcelimited=arr([a.forcerange is not None for a in acts], int),
             act_forcerange=arr([a.forcerange or (0.0, 0.0) for a in acts], shape=(-1, 2)),
+            act_body=arr([a.body for a in acts], int), act_site=arr([a.site for a in acts], shape=(-1, 3)),
+            act_axis=arr([a.axis for a in acts], shape=(-1, 3)), act_torque=arr([a.torque for a in acts]),
             qpos0=arr(qpos0), keyframes=keyframes, source=self.source)
 
 

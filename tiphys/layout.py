@@ -16,8 +16,8 @@ GEOM_PLANE, GEOM_SPHERE, GEOM_CAPSULE, GEOM_ELLIPSOID, GEOM_CYLINDER, GEOM_BOX, 
 GEOM_NAMES = {"plane": GEOM_PLANE, "sphere": GEOM_SPHERE, "capsule": GEOM_CAPSULE,
               "ellipsoid": GEOM_ELLIPSOID, "cylinder": GEOM_CYLINDER, "box": GEOM_BOX, "mesh": GEOM_MESH}
 
-# actuator kinds
-ACT_MOTOR, ACT_POSITION = 0, 1
+# actuator kinds: on a joint (motor, PD servo), or a rotor's thrust on a body (no joint)
+ACT_MOTOR, ACT_POSITION, ACT_THRUST = 0, 1, 2
 
 # contact pair kinds, and how many candidate points (slots) each kind produces
 PAIR_PLANE_SPHERE, PAIR_PLANE_CAPSULE, PAIR_PLANE_ELLIPSOID = 0, 1, 2
@@ -63,12 +63,13 @@ GF_N = 12
 PI_KIND, PI_GEOM1, PI_GEOM2, PI_SLOTADR, PI_SLOTNUM, PI_SELF = range(6)
 PI_N = 6
 
-# act_i columns
-AI_TYPE, AI_DOF, AI_CTRLLIMITED, AI_FORCELIMITED = range(4)
-AI_N = 4
-# act_f columns
-AF_GEAR, AF_CTRLLO, AF_CTRLHI, AF_FORCELO, AF_FORCEHI = range(5)
-AF_N = 5
+# act_i columns (AI_DOF -1 and AI_BODY the body pushed, for a thrust)
+AI_TYPE, AI_DOF, AI_CTRLLIMITED, AI_FORCELIMITED, AI_BODY = range(5)
+AI_N = 5
+# act_f columns: gear (a thrust's k: thrust = k ctrl |ctrl|), ranges, then a thrust's point and
+# unit axis in its body's frame and its reaction-torque ratio (torque = -ratio thrust about the axis)
+AF_GEAR, AF_CTRLLO, AF_CTRLHI, AF_FORCELO, AF_FORCEHI, AF_SITE, AF_AXIS, AF_TORQUE = 0, 1, 2, 3, 4, 5, 8, 11
+AF_N = 12
 
 # a world's state in ``failed`` (W,): stepping, diverged (frozen, reported failed), or paused by its
 # owner (frozen, its outcome decided; not a failure). Every stage skips a world that is not live.

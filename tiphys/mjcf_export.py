@@ -9,7 +9,7 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from .layout import ACT_POSITION, GEOM_MESH, GEOM_PLANE, JNT_FREE
+from .layout import ACT_POSITION, ACT_THRUST, GEOM_MESH, GEOM_PLANE, JNT_FREE
 from .rotations import mat_to_quat
 
 _GEOM = {0: "plane", 2: "sphere", 3: "capsule", 4: "ellipsoid", 5: "cylinder", 6: "box", 7: "mesh"}
@@ -33,6 +33,10 @@ def save_mjcf(model, directory: str, name: str = "model") -> str:
     if order != list(range(m.nbody)):
         raise ValueError("save_mjcf: bodies are not in depth-first order (MuJoCo's), so MuJoCo would number them "
                          "differently; add each body's subtree before its next sibling")
+    thrusts = [m.act_names[u] for u in range(m.nu) if m.act_type[u] == ACT_THRUST]
+    if thrusts:
+        raise ValueError(f"save_mjcf: thrust actuator(s) {', '.join(thrusts)} have no MJCF form (MuJoCo's site "
+                         "actuators are linear in their control, a rotor's thrust is quadratic in its speed)")
     os.makedirs(directory, exist_ok=True)
     lines = [f'<mujoco model={quoteattr(name)}>',
              '  <compiler angle="radian" autolimits="true"/>',

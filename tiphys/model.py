@@ -85,6 +85,10 @@ class Model:
     act_ctrlrange: np.ndarray
     act_forcelimited: np.ndarray
     act_forcerange: np.ndarray
+    act_body: np.ndarray  # (nu,) the body a thrust pushes (-1 for joint actuators)
+    act_site: np.ndarray  # (nu, 3) where a thrust acts, body frame
+    act_axis: np.ndarray  # (nu, 3) a thrust's unit direction, body frame
+    act_torque: np.ndarray  # (nu,) a thrust's reaction-torque ratio (m): torque = -ratio * thrust about the axis
     # defaults and postures
     qpos0: np.ndarray  # (nq,)
     keyframes: dict = field(default_factory=dict)  # name -> {"qpos", "qvel", "ctrl"}
@@ -195,11 +199,12 @@ def pack_model(m) -> dict:
     pair_i = np.stack([m.pair_kind, m.pair_geom1, m.pair_geom2, m.pair_slotadr, m.pair_slotnum, m.pair_self], axis=1) \
         if m.npair else np.zeros((1, L.PI_N))
     if m.nu:
-        act_dof = m.jnt_dofadr[m.act_jnt]
-        act_i = np.stack([m.act_type, act_dof, m.act_ctrllimited, m.act_forcelimited], axis=1)
-        act_f = np.concatenate([m.act_gear[:, None], m.act_ctrlrange, m.act_forcerange], axis=1)
+        act_dof = np.where(m.act_jnt >= 0, m.jnt_dofadr[np.maximum(m.act_jnt, 0)], -1)
+        act_i = np.stack([m.act_type, act_dof, m.act_ctrllimited, m.act_forcelimited, m.act_body], axis=1)
+        act_f = np.concatenate([m.act_gear[:, None], m.act_ctrlrange, m.act_forcerange, m.act_site, m.act_axis,
+                                m.act_torque[:, None]], axis=1)
     else:
-        act_i = np.array([[0, -1, 0, 0]])
+        act_i = np.array([[0, -1, 0, 0, -1]])
         act_f = np.zeros((1, L.AF_N))
     hull = m.hull_vert if len(m.hull_vert) else np.zeros((1, 3))
     return dict(body_i=body_i, body_f=body_f, jnt_i=jnt_i, jnt_f=jnt_f, dof_i=dof_i, dof_f=dof_f,

@@ -86,7 +86,7 @@ def kernel_step(nsteps: int, spread: int, lanes: ti.template(), maxv: ti.templat
                             momvalid[w] = 1
                         # forces: gravity and external, actuators and damping (implicit part into M)
                         func_gravity_forces(w, body_i, dof_i, world_f, xipos, xfrc, xfrc_fluid, cdof, binert, cfrc,
-                                            qfrc)
+                                            qfrc, act_i, act_f, act_w, ctrl, xpos, xmat)
                         func_actuation(w, h, dof_i, dof_f, act_i, act_f, act_w, world_f, qpos, qvel, ctrl,
                                        qfrc_applied, rhs, adiag, act_force)
                         for d in range(nv):

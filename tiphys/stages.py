@@ -87,13 +87,15 @@ def kernel_stage_inertia(nwc: ti.template(), body_i: nd, body_f: nd, world_f: nd
 
 @ti.kernel
 def kernel_stage_gravity(nwc: ti.template(), body_i: nd, dof_i: nd, world_f: nd, xipos: nd, xfrc: nd, xfrc_fluid: nd,
-                         cdof: nd, binert: nd, cfrc: nd, qfrc: nd, failed: nd):
-    """forces: gravity, applied and fluid body forces."""
+                         cdof: nd, binert: nd, cfrc: nd, qfrc: nd, act_i: nd, act_f: nd, act_w: nd, ctrl: nd, xpos: nd,
+                         xmat: nd, failed: nd):
+    """forces: gravity, applied, fluid and thrust body forces."""
     for w in range(nwc):
         if w >= failed.shape[0]:
             continue  # past the population: see world_class
         if failed[w] == 0:
-            func_gravity_forces(w, body_i, dof_i, world_f, xipos, xfrc, xfrc_fluid, cdof, binert, cfrc, qfrc)
+            func_gravity_forces(w, body_i, dof_i, world_f, xipos, xfrc, xfrc_fluid, cdof, binert, cfrc, qfrc, act_i,
+                                act_f, act_w, ctrl, xpos, xmat)
 
 
 @ti.kernel

@@ -101,6 +101,16 @@ class Water:
         return r
 
 
+def air(top: float = 100.0, density: float = 1.204, cd: float = 1.0, cf: float = 0.01, wind=(0.0, 0.0, 0.0),
+        resolution: int = 1) -> Water:
+    """Air as the fluid: a medium of ``density`` (kg/m^3; 1.204 at 20 C and sea level) filling space
+    from the ground up to ``top`` (m), with the water's per-triangle law: buoyancy rho g V on every
+    body in it (an envelope of helium floats at the weight of the air it displaces), pressure drag
+    and skin friction against the relative ``wind`` (m/s; per world and in time with
+    ``Simulator.set_fluid_params(current=...)``, e.g. for gusts). Above ``top`` nothing acts."""
+    return Water(level=top, density=density, cd=cd, cf=cf, current=tuple(wind), air=False, resolution=resolution)
+
+
 def surface_triangles(model, resolution: int = 1, return_geom: bool = False):
     """Every non-world geom's closed surface, in its body's frame, grouped by body.
 

@@ -18,11 +18,16 @@ import taichi as ti
 
 from ..layout import (
     ACT_MOTOR,
+    ACT_THRUST,
+    AF_AXIS,
     AF_CTRLHI,
     AF_CTRLLO,
     AF_FORCEHI,
     AF_FORCELO,
     AF_GEAR,
+    AF_SITE,
+    AF_TORQUE,
+    AI_BODY,
     AI_CTRLLIMITED,
     AI_DOF,
     AI_FORCELIMITED,
@@ -138,10 +143,25 @@ def func_momentum(w, dof_i: ti.template(), M: ti.template(), qvel: ti.template()
 
 
 @ti.func
+def func_thrust(w, u, act_i: ti.template(), act_f: ti.template(), act_w: ti.template(), ctrl: ti.template()):
+    """Actuator u's thrust (N, along its axis) in world w: k c|c| for the rotor speed c (clipped to
+    its control range), clipped to its force range, times the world's strength factor."""
+    c = ctrl[w, u]
+    if act_i[u, AI_CTRLLIMITED] != 0:
+        c = ti.min(ti.max(c, act_f[u, AF_CTRLLO]), act_f[u, AF_CTRLHI])
+    f = act_f[u, AF_GEAR] * c * ti.abs(c)
+    if act_i[u, AI_FORCELIMITED] != 0:
+        f = ti.min(ti.max(f, act_f[u, AF_FORCELO]), act_f[u, AF_FORCEHI])
+    return f * act_w[w, u, AW_FSCALE]
+
+
+@ti.func
 def func_gravity_forces(w, body_i: ti.template(), dof_i: ti.template(), world_f: ti.template(),
                         xipos: ti.template(), xfrc: ti.template(), xfrc_fluid: ti.template(), cdof: ti.template(),
-                        binert: ti.template(), cfrc: ti.template(), qfrc: ti.template()):
-    """qfrc <- generalized gravity, applied and fluid body forces (constant during the step)."""
+                        binert: ti.template(), cfrc: ti.template(), qfrc: ti.template(), act_i: ti.template(),
+                        act_f: ti.template(), act_w: ti.template(), ctrl: ti.template(), xpos: ti.template(),
+                        xmat: ti.template()):
+    """qfrc <- generalized gravity, applied, fluid and thrust body forces (constant during the step)."""
     g = func_vec3_at(world_f, w, WP_GRAVITY)
     nb = body_i.shape[0]
     for b in range(1, nb):
@@ -151,6 +171,13 @@ def func_gravity_forces(w, body_i: ti.template(), dof_i: ti.template(), world_f:
         T = vec3(xfrc[w, b, 3] + xfrc_fluid[w, b, 3], xfrc[w, b, 4] + xfrc_fluid[w, b, 4],
                  xfrc[w, b, 5] + xfrc_fluid[w, b, 5])
         cfrc[w, b] = func_sv(T + xipos[w, b].cross(F), F)
+    for u in range(act_i.shape[0]):
+        if act_i[u, AI_TYPE] == ACT_THRUST:  # a rotor: its thrust at its point, its reaction about its axis
+            b = act_i[u, AI_BODY]
+            a = xmat[w, b] @ func_vec3_at(act_f, u, AF_AXIS)
+            p = xpos[w, b] + xmat[w, b] @ func_vec3_at(act_f, u, AF_SITE)
+            F = func_thrust(w, u, act_i, act_f, act_w, ctrl) * a
+            cfrc[w, b] = cfrc[w, b] + func_sv(p.cross(F) - act_f[u, AF_TORQUE] * F, F)
     func_subtree_sum(w, body_i, cfrc)
     for d in range(dof_i.shape[0]):
         qfrc[w, d] = cdof[w, d].dot(cfrc[w, dof_i[d, DI_BODY]])
@@ -276,6 +303,8 @@ def func_actuation(w, h, dof_i: ti.template(), dof_f: ti.template(), act_i: ti.t
                     rhs[w, d] = rhs[w, d] + h * g * kp * (c - g * qpos[w, dof_i[d, DI_QPOSADR]])
                     adiag[w, d] = adiag[w, d] + (h * kv + h * h * kp) * g * g
             act_force[w, u] = f
+        elif act_i[u, AI_TYPE] == ACT_THRUST:
+            act_force[w, u] = func_thrust(w, u, act_i, act_f, act_w, ctrl)  # its force enters as a body force
 
 
 @ti.func

@@ -1,0 +1,149 @@
+"""Thrust actuators (a rotor's force along a body axis and its reaction torque) and air as a
+fluid (buoyancy and drag from the water's per-triangle law), against analytic results."""
+
+import numpy as np
+import pytest
+
+import tiphys
+from tiphys.rotations import euler_quat
+
+
+def _box(mass=1.0, half=(0.1, 0.2, 0.05), gravity=(0, 0, -9.81), thrusts=(), quat=(1, 0, 0, 0)):
+    """A free box of ``mass`` at 1 m with the given thrusts (dicts of add_thrust's arguments)."""
+    b = tiphys.ModelBuilder(timestep=0.002, gravity=gravity)
+    body = b.add_body(pos=(0, 0, 1.0), quat=quat)
+    b.add_free_joint(body)
+    vol = 8 * np.prod(half)
+    b.add_geom(body, "box", size=half, density=mass / vol)
+    for t in thrusts:
+        b.add_thrust(body, **t)
+    return b.finalize()
+
+
+def test_thrust_equal_to_weight_hovers_and_more_climbs_at_the_excess():
+    """A 1 kg box with a rotor of k = 1e-3 N s^2 along its z at its centre: at w = sqrt(m g / k) it
+    hovers (height within 1e-5 m of its start after 1 s), at 1.1 w it climbs with a = 0.21 g
+    (z - z0 = a t (t + h) / 2, symplectic Euler's exact sum over the steps, within 1e-4 after 1 s),
+    a w of the opposite sign pushes down (thrust k w|w|), and the actuator's force readout is the
+    thrust."""
+    m = _box(thrusts=[dict(k=1e-3)])
+    g = 9.81
+    w0 = np.sqrt(1.0 * g / 1e-3)
+    sim = tiphys.Simulator(m, 3)
+    sim.set_ctrl([[w0], [1.1 * w0], [-w0]])
+    sim.step(500)
+    z = sim.body_pos()[:, 1, 2]
+    assert abs(z[0] - 1.0) < 1e-5
+    climb = 0.5 * 1.0 * (1.0 + 0.002)  # t (t + h) / 2
+    assert z[1] - 1.0 == pytest.approx(0.21 * g * climb, rel=1e-4)
+    assert z[2] - 1.0 == pytest.approx(-2 * g * climb, rel=1e-4)  # thrust and gravity both down
+    np.testing.assert_allclose(sim.actuator_force()[:, 0], [g, 1.21 * g, -g], rtol=1e-5)
+
+
+def test_thrust_turns_with_the_body():
+    """The thrust is along the body's axis, not the world's: the box tilted 30 degrees about x and
+    held in zero gravity accelerates along its own z, (0, -sin 30, cos 30) a, at a = F / m (the
+    displacement a t (t + h) / 2 within 1e-6 m after 0.5 s)."""
+    q = euler_quat(np.deg2rad([30.0, 0.0, 0.0]))
+    m = _box(gravity=(0, 0, 0), thrusts=[dict(k=1.0)], quat=q)
+    sim = tiphys.Simulator(m, 1)
+    sim.set_ctrl([[2.0]])  # 4 N on 1 kg
+    sim.step(250)  # 0.5 s
+    d = sim.body_pos()[0, 1] - np.array([0, 0, 1.0])
+    want = 0.5 * 4.0 * 0.5 * 0.502 * np.array([0.0, -np.sin(np.pi / 6), np.cos(np.pi / 6)])
+    np.testing.assert_allclose(d, want, atol=1e-6)
+
+
+def test_reaction_torque_spins_the_body_at_ratio_times_thrust_over_inertia():
+    """In zero gravity, a rotor through the centre with a reaction-torque ratio of 0.02 m and 5 N of
+    thrust turns the box about its z the other way, at alpha = -0.02 * 5 / Izz: the spin rate after
+    0.5 s within 0.2% of alpha t (a principal axis: no gyroscopic coupling)."""
+    half = np.array([0.1, 0.2, 0.05])
+    m = _box(gravity=(0, 0, 0), half=half, thrusts=[dict(k=5.0, torque=0.02)])
+    izz = 1.0 * ((2 * half[0]) ** 2 + (2 * half[1]) ** 2) / 12
+    sim = tiphys.Simulator(m, 1)
+    sim.set_ctrl([[1.0]])
+    sim.step(250)
+    wz = sim.qvel()[0, 5]
+    assert wz == pytest.approx(-0.02 * 5.0 / izz * 0.5, rel=2e-3)
+
+
+def test_off_centre_thrust_gives_the_lever_arm_torque():
+    """A rotor 0.1 m along the box's x, pushing along z, in zero gravity: the box's angular
+    acceleration about y is -0.1 F / Iyy and its centre accelerates at F / m at first (spin rate
+    and climb over 0.1 s within 1% of the analytic ones)."""
+    half = np.array([0.1, 0.2, 0.05])
+    m = _box(gravity=(0, 0, 0), half=half, thrusts=[dict(k=2.0, pos=(0.1, 0.0, 0.0))])
+    iyy = 1.0 * ((2 * half[0]) ** 2 + (2 * half[2]) ** 2) / 12
+    sim = tiphys.Simulator(m, 1)
+    sim.set_ctrl([[1.0]])  # 2 N
+    sim.step(50)  # 0.1 s: the tilt stays under 10 degrees
+    assert sim.qvel()[0, 4] == pytest.approx(-0.1 * 2.0 / iyy * 0.1, rel=1e-2)
+    assert sim.qvel()[0, 2] == pytest.approx(2.0 * 0.1, rel=1e-2)
+
+
+def test_ranges_clip_the_speed_and_the_thrust():
+    """ctrlrange clips the rotor speed before squaring, forcerange the thrust after."""
+    m = _box(thrusts=[dict(k=1.0, ctrlrange=(-2.0, 2.0)), dict(k=1.0, forcerange=(0.0, 3.0))])
+    sim = tiphys.Simulator(m, 1)
+    sim.set_ctrl([[5.0, 5.0]])
+    sim.step(1)
+    np.testing.assert_allclose(sim.actuator_force()[0], [4.0, 3.0], rtol=1e-6)
+
+
+def test_bad_thrusts_are_refused_and_not_exported():
+    """A thrust on the world, along a zero axis or with a negative k is refused with a ModelError;
+    a model with a thrust is not written as MJCF (MuJoCo has no quadratic rotor)."""
+    for bad in (dict(body=0), dict(axis=(0, 0, 0)), dict(k=-1.0)):
+        b = tiphys.ModelBuilder()
+        body = b.add_body(pos=(0, 0, 1))
+        b.add_free_joint(body)
+        b.add_geom(body, "sphere", size=(0.1,))
+        with pytest.raises(tiphys.ModelError):
+            b.add_thrust(**{"body": body, **bad})
+    from tiphys.mjcf_export import save_mjcf
+
+    with pytest.raises(ValueError, match="thrust"):
+        save_mjcf(_box(thrusts=[dict(k=1.0)]), "/nonexistent")
+
+
+def test_air_buoys_a_body_by_the_weight_of_the_air_it_displaces():
+    """In air (tiphys.air), a 1 m sphere wholly in it feels rho_air g V upward within 0.1%, at 1 m
+    and at 20 m (the depth below the medium's top does not matter), and nothing above the top."""
+    R = 0.5
+    b = tiphys.ModelBuilder(timestep=0.002)
+    for z in (1.0, 20.0, 150.0):
+        body = b.add_body(pos=(4 * z, 0, z))
+        b.add_free_joint(body)
+        b.add_geom(body, "sphere", size=(R,), density=0.2)
+    m = b.finalize()
+    sim = tiphys.Simulator(m, 1, water=tiphys.air(top=100.0, resolution=2))
+    sim.forward()
+    sim.step(1)
+    F = sim.fluid_force()[0]
+    V = 4 / 3 * np.pi * R ** 3
+    want = 1.204 * 9.81 * V
+    assert F[1, 2] == pytest.approx(want, rel=1e-3) and F[2, 2] == pytest.approx(want, rel=1e-3)
+    assert abs(F[3, 2]) < 1e-9
+
+
+def test_a_helium_balloon_at_neutral_weight_hovers_and_a_lighter_one_rises_to_terminal_speed():
+    """A sphere whose mass is that of the air it displaces hovers (within 1 mm over 2 s); one of
+    half that mass rises and reaches the terminal speed where drag balances the net lift,
+    v = sqrt(2 (rho V - m) g / (rho cd_sphere A)) with the law's sphere coefficient cd / 2 = 0.5,
+    within 5% after 20 s."""
+    R, rho = 0.5, 1.204
+    V, A = 4 / 3 * np.pi * R ** 3, np.pi * R ** 2
+    b = tiphys.ModelBuilder(timestep=0.002)
+    for k, frac in enumerate((1.0, 0.5)):
+        body = b.add_body(pos=(3.0 * k, 0, 2.0))
+        b.add_free_joint(body)
+        b.add_geom(body, "sphere", size=(R,), density=frac * rho)
+    m = b.finalize()
+    sim = tiphys.Simulator(m, 1, water=tiphys.air(top=1000.0, resolution=2))
+    sim.step(1000)
+    assert abs(sim.body_pos()[0, 1, 2] - 2.0) < 1e-3
+    sim.step(9000)
+    v = sim.qvel()[0, 8]
+    want = np.sqrt(2 * (rho * V - 0.5 * rho * V) * 9.81 / (rho * 0.5 * A))
+    assert v == pytest.approx(want, rel=0.05)
