@@ -104,6 +104,12 @@ class Physics:
 
 
 NO_PHYSICS = Physics().scaled(all=0.0)
+# In water the mass factor is the dog's density too (its volume is fixed): the report's dog (970
+# kg/m^3) is lighter than the water, and its heavier variants are kept so (x1.02: 989 kg/m^3, below
+# fresh water's 997). With x0.9-1.1 two starts in five drew a dog denser than the water, and every
+# one of those sank (the swimmers kept their head up 3-90% of the time, against 90-100% on every
+# start with the dog 1% lighter than the water or more): a different task, not a variation of it.
+WATER_PHYSICS = Physics(mass=(0.9, 1.02), push=5.0)
 
 
 @dataclass(frozen=True)

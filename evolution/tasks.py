@@ -13,7 +13,7 @@ import numpy as np
 
 from dog import light
 
-from .starts import Condition, Lights, Physics, StartDistribution
+from .starts import WATER_PHYSICS, Condition, Lights, Physics, StartDistribution
 
 # Task.success's criteria: key -> what it asks (compositions' TOML criteria are checked against these)
 CRITERIA = {
@@ -93,7 +93,7 @@ def _placed(starts, seed, posture, jitter=JITTER):
 # headings are uniform over the circle and the physics varies on every task
 FAR, PLACED = Lights("far"), Lights("placed", (1.0, 3.0), (-180.0, 180.0))
 LAND_STARTS = StartDistribution(("stand",), JITTER, FAR, Physics())
-WATER_STARTS = StartDistribution(("stand",), JITTER, FAR, Physics(push=5.0), water=True)
+WATER_STARTS = StartDistribution(("stand",), JITTER, FAR, WATER_PHYSICS, water=True)
 
 
 def _headings(yaws, seed, posture="stand", jitter=JITTER):

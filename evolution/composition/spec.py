@@ -53,7 +53,7 @@ import tomllib
 
 from dog import light as L
 
-from ..starts import Lights, Physics, StartDistribution
+from ..starts import WATER_PHYSICS, Lights, Physics, StartDistribution
 from ..tasks import CRITERIA, HEAD_PENALTY, PLACED, Condition, Task
 from .kernels import MAX_BEHAVIOURS, MAX_CLAUSES
 
@@ -133,7 +133,7 @@ class Composition:
         """The task this composition is evaluated as (F2 on land; in water F3 with the water tasks'
         head-under-water penalty, as its behaviours were evolved), its CPG in ``gait``."""
         water = self.env == "water"
-        dist = StartDistribution((self.posture,), self.jitter_deg, self.starts, Physics(push=5.0 if water else 10.0),
+        dist = StartDistribution((self.posture,), self.jitter_deg, self.starts, WATER_PHYSICS if water else Physics(),
                                  water=water)
         return Task(self.name, self.summary, self.env, "F3" if water else "F2", self.duration_s,
                     train=self.conditions, evaluate=self.conditions, criteria=dict(self.criteria), gait=gait,
