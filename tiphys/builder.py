@@ -26,6 +26,7 @@ from .layout import (
     ACT_MOTOR,
     ACT_POSITION,
     ACT_THRUST,
+    ACT_VELOCITY,
     GEOM_MESH,
     GEOM_NAMES,
     GEOM_PLANE,
@@ -243,6 +244,12 @@ class ModelBuilder:
                   name: str | None = None) -> int:
         """Torque (or force) motor: joint force = gear * ctrl."""
         return self._add_act(ACT_MOTOR, joint, gear, 0.0, 0.0, ctrlrange, forcerange, name)
+
+    def add_velocity_actuator(self, joint: int, kv: float, ctrlrange=None, forcerange=None, gear: float = 1.0,
+                              name: str | None = None) -> int:
+        """Velocity servo (a wheel's motor): force = kv (ctrl - gear qdot), clipped to ``forcerange``;
+        MuJoCo's ``velocity`` actuator. Implicit in the step, as a position servo's damping."""
+        return self._add_act(ACT_VELOCITY, joint, gear, 0.0, kv, ctrlrange, forcerange, name)
 
     def add_thrust(self, body: int, pos=(0, 0, 0), axis=(0, 0, 1), k: float = 1.0, torque: float = 0.0,
                    ctrlrange=None, forcerange=None, name: str | None = None) -> int:

@@ -16,8 +16,8 @@ GEOM_PLANE, GEOM_SPHERE, GEOM_CAPSULE, GEOM_ELLIPSOID, GEOM_CYLINDER, GEOM_BOX, 
 GEOM_NAMES = {"plane": GEOM_PLANE, "sphere": GEOM_SPHERE, "capsule": GEOM_CAPSULE,
               "ellipsoid": GEOM_ELLIPSOID, "cylinder": GEOM_CYLINDER, "box": GEOM_BOX, "mesh": GEOM_MESH}
 
-# actuator kinds: on a joint (motor, PD servo), or a rotor's thrust on a body (no joint)
-ACT_MOTOR, ACT_POSITION, ACT_THRUST = 0, 1, 2
+# actuator kinds: on a joint (motor, PD servo, velocity servo), or a rotor's thrust on a body (no joint)
+ACT_MOTOR, ACT_POSITION, ACT_THRUST, ACT_VELOCITY = 0, 1, 2, 3
 
 # contact pair kinds, and how many candidate points (slots) each kind produces
 PAIR_PLANE_SPHERE, PAIR_PLANE_CAPSULE, PAIR_PLANE_ELLIPSOID = 0, 1, 2

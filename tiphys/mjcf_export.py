@@ -9,7 +9,7 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from .layout import ACT_POSITION, ACT_THRUST, GEOM_MESH, GEOM_PLANE, JNT_FREE
+from .layout import ACT_POSITION, ACT_THRUST, ACT_VELOCITY, GEOM_MESH, GEOM_PLANE, JNT_FREE
 from .rotations import mat_to_quat
 
 _GEOM = {0: "plane", 2: "sphere", 3: "capsule", 4: "ellipsoid", 5: "cylinder", 6: "box", 7: "mesh"}
@@ -114,6 +114,9 @@ def save_mjcf(model, directory: str, name: str = "model") -> str:
             if m.act_type[u] == ACT_POSITION:
                 attrs += [f'kp="{m.act_kp[u]:.10g}"', f'kv="{m.act_kv[u]:.10g}"']
                 lines.append(f"    <position {' '.join(attrs)}/>")
+            elif m.act_type[u] == ACT_VELOCITY:
+                attrs.append(f'kv="{m.act_kv[u]:.10g}"')
+                lines.append(f"    <velocity {' '.join(attrs)}/>")
             else:
                 lines.append(f"    <motor {' '.join(attrs)}/>")
         lines.append("  </actuator>")

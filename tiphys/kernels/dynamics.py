@@ -19,6 +19,7 @@ import taichi as ti
 from ..layout import (
     ACT_MOTOR,
     ACT_THRUST,
+    ACT_VELOCITY,
     AF_AXIS,
     AF_CTRLHI,
     AF_CTRLLO,
@@ -290,6 +291,15 @@ def func_actuation(w, h, dof_i: ti.template(), dof_f: ti.template(), act_i: ti.t
                 if limited:
                     f = ti.min(ti.max(f, lo), hi)
                 rhs[w, d] = rhs[w, d] + h * g * f
+            elif act_i[u, AI_TYPE] == ACT_VELOCITY:
+                kv = act_w[w, u, AW_KV]
+                f = kv * (c - g * qvel[w, d])
+                if limited and (f < lo or f > hi):
+                    f = ti.min(ti.max(f, lo), hi)
+                    rhs[w, d] = rhs[w, d] + h * g * f
+                else:  # -kv g qd is implicit (the damping kv g^2 in the matrix), as a position servo's
+                    rhs[w, d] = rhs[w, d] + h * g * kv * c
+                    adiag[w, d] = adiag[w, d] + h * kv * g * g
             else:
                 kp = act_w[w, u, AW_KP]
                 kv = act_w[w, u, AW_KV]
