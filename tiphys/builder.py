@@ -113,6 +113,7 @@ class ModelBuilder:
     _geoms: list = field(default_factory=list)
     _acts: list = field(default_factory=list)
     _keys: dict = field(default_factory=dict)
+    _rays: list = field(default_factory=list)  # (name, body, pos, unit axis, cutoff)
     _exclude: set = field(default_factory=set)
 
     def __post_init__(self):
@@ -297,6 +298,23 @@ class ModelBuilder:
                                     *self._ranges(ctrlrange, forcerange)))
         return len(self._acts) - 1
 
+    # ---- sensors --------------------------------------------------------------------------
+    def add_rangefinder(self, body: int, pos=(0, 0, 0), axis=(1, 0, 0), cutoff: float = 10.0,
+                        name: str | None = None) -> int:
+        """A range sensor on ``body`` (0: fixed in the world): the distance from ``pos`` along
+        ``axis`` (body frame) to the first geom of another body or of the world, ``cutoff`` (m) if
+        none is nearer (``Simulator.ranges``)."""
+        if not 0 <= body < len(self._bodies):
+            raise ModelError(f"rangefinder: body {body} does not exist")
+        a = np.asarray(axis, float)
+        if a.shape != (3,) or not np.isfinite(a).all() or np.linalg.norm(a) == 0:
+            raise ModelError(f"rangefinder {name!r}: axis must be a nonzero 3-vector, got {axis}")
+        if not (np.isfinite(cutoff) and cutoff > 0):
+            raise ModelError(f"rangefinder {name!r}: cutoff must be positive, got {cutoff}")
+        self._rays.append((name or f"ray{len(self._rays)}", int(body), tuple(map(float, pos)),
+                           tuple(a / np.linalg.norm(a)), float(cutoff)))
+        return len(self._rays) - 1
+
     # ---- misc ---------------------------------------------------------------------------
     def add_keyframe(self, name: str, qpos=None, qvel=None, ctrl=None, line: int | None = None) -> None:
         """A named state (None: qpos0, zero velocities and controls); ``line``: its source line."""
@@ -431,6 +449,10 @@ class ModelBuilder:
             act_forcerange=arr([a.forcerange or (0.0, 0.0) for a in acts], shape=(-1, 2)),
             act_body=arr([a.body for a in acts], int), act_site=arr([a.site for a in acts], shape=(-1, 3)),
             act_axis=arr([a.axis for a in acts], shape=(-1, 3)), act_torque=arr([a.torque for a in acts]),
+            ray_names=tuple(r[0] for r in self._rays), ray_body=arr([r[1] for r in self._rays], int),
+            ray_pos=arr([r[2] for r in self._rays], shape=(-1, 3)),
+            ray_axis=arr([r[3] for r in self._rays], shape=(-1, 3)),
+            ray_cutoff=arr([r[4] for r in self._rays]),
             qpos0=arr(qpos0), keyframes=keyframes, source=self.source)
 
 

@@ -71,6 +71,11 @@ AI_N = 5
 AF_GEAR, AF_CTRLLO, AF_CTRLHI, AF_FORCELO, AF_FORCEHI, AF_SITE, AF_AXIS, AF_TORQUE = 0, 1, 2, 3, 4, 5, 8, 11
 AF_N = 12
 
+# range sensors: ray_i columns (the body carrying it), ray_f columns (origin and unit direction in
+# that body's frame, the distance reported when nothing is hit nearer)
+RAYI_BODY, RAYI_N = 0, 1
+RAYF_POS, RAYF_AXIS, RAYF_CUTOFF, RAYF_N = 0, 3, 6, 7
+
 # a world's state in ``failed`` (W,): stepping, diverged (frozen, reported failed), or paused by its
 # owner (frozen, its outcome decided; not a failure). Every stage skips a world that is not live.
 WORLD_LIVE, WORLD_FAILED, WORLD_PAUSED = 0, 1, 2

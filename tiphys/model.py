@@ -89,6 +89,12 @@ class Model:
     act_site: np.ndarray  # (nu, 3) where a thrust acts, body frame
     act_axis: np.ndarray  # (nu, 3) a thrust's unit direction, body frame
     act_torque: np.ndarray  # (nu,) a thrust's reaction-torque ratio (m): torque = -ratio * thrust about the axis
+    # range sensors (tiphys.kernels.rays)
+    ray_names: tuple
+    ray_body: np.ndarray  # (nray,) the body carrying each (0: fixed in the world)
+    ray_pos: np.ndarray  # (nray, 3) origin, body frame
+    ray_axis: np.ndarray  # (nray, 3) unit direction, body frame
+    ray_cutoff: np.ndarray  # (nray,) the longest distance measured (reported when nothing is nearer)
     # defaults and postures
     qpos0: np.ndarray  # (nq,)
     keyframes: dict = field(default_factory=dict)  # name -> {"qpos", "qvel", "ctrl"}
@@ -207,5 +213,9 @@ def pack_model(m) -> dict:
         act_i = np.array([[0, -1, 0, 0, -1]])
         act_f = np.zeros((1, L.AF_N))
     hull = m.hull_vert if len(m.hull_vert) else np.zeros((1, 3))
+    nray = len(m.ray_body)
+    ray_i = m.ray_body[:, None] if nray else np.zeros((1, L.RAYI_N))
+    ray_f = np.concatenate([m.ray_pos, m.ray_axis, m.ray_cutoff[:, None]], axis=1) if nray else np.zeros((1, L.RAYF_N))
     return dict(body_i=body_i, body_f=body_f, jnt_i=jnt_i, jnt_f=jnt_f, dof_i=dof_i, dof_f=dof_f,
-                geom_i=geom_i, geom_f=geom_f, hull=hull, pair_i=pair_i, act_i=act_i, act_f=act_f)
+                geom_i=geom_i, geom_f=geom_f, hull=hull, pair_i=pair_i, act_i=act_i, act_f=act_f, ray_i=ray_i,
+                ray_f=ray_f)

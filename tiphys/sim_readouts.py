@@ -6,6 +6,7 @@ import numpy as np
 import taichi as ti
 
 from . import layout as L
+from .kernels.rays import kernel_ranges
 from .pipeline import kernel_wet
 from .runtime import hostmem
 
@@ -68,6 +69,15 @@ class Readouts:
     def actuator_force(self) -> np.ndarray:
         """Actuator forces of the last step (after clipping), (n_worlds, nu)."""
         return self._get("act_force")[:, : self.model.nu]
+
+    def ranges(self) -> np.ndarray:
+        """(n_worlds, nray): every range sensor's distance (m) to the first geom it hits in the
+        current poses, its cutoff where none is nearer (ModelBuilder.add_rangefinder; computed on
+        request, not in every step)."""
+        m, s = self._m, self._s
+        hostmem.check(s["ranges"])
+        kernel_ranges(m["ray_i"], m["ray_f"], m["geom_i"], m["geom_f"], s["xpos"], s["xmat"], s["ranges"])
+        return hostmem.to_numpy(s["ranges"])[:, : len(self.model.ray_body)]
 
     def ncon(self) -> np.ndarray:
         """Active contacts of the last step, (n_worlds,)."""

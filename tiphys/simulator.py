@@ -105,6 +105,7 @@ class Simulator(PhysicsParams, Readouts):
                          ("con_f", (W, C, L.CF_N)), ("J", (W, R, maxv)),
                          ("Y", (W, R, maxv)), ("row_f", (W, R, L.RF_N)), ("slot_lam", (W, nslot, 3))):
             s[k] = nd(shape)
+        s["ranges"] = nd((W, max(len(model.ray_body), 1)))
         s["failed"] = nd((W,), ti.i32)
         s["momvalid"] = nd((W,), ti.i32)
         s["ncon"] = nd((W,), ti.i32)
