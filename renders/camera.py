@@ -29,7 +29,7 @@ def perspective(fov_y_deg: float, aspect: float, near: float = 0.05, far: float 
     return P
 
 
-MODES = ("follow", "fixed", "top")
+MODES = ("follow", "fixed", "top", "wide")
 
 
 def camera_eye_target(mode: str, subject, start) -> tuple:
@@ -43,4 +43,6 @@ def camera_eye_target(mode: str, subject, start) -> tuple:
         return s + np.array([-1.5, -2.2, 1.2]), p
     if mode == "top":
         return p + np.array([0.0, -0.01, 3.0]), p
+    if mode == "wide":  # for creatures of metres (the airship): the follow view from four times as far
+        return p + np.array([-3.6, -5.2, 2.0]), p
     raise ValueError(f"unknown camera {mode!r}; choose one of {', '.join(MODES)}")

@@ -89,6 +89,28 @@ def fig_trajectories(recs, out_dir, name="trajectories"):
         return _save(fig, out_dir, name)
 
 
+def fig_flight(recs, out_dir, name="flight"):
+    """A flying creature's paths: the top view (start dot, goal star) and the height over time (the
+    goal's height dotted), one colour per episode."""
+    with plt.rc_context(STYLE):
+        fig, (ax, az) = plt.subplots(1, 2, figsize=(8, 3.6))
+        for k, rec in enumerate(recs):
+            c = f"C{k % 10}"
+            p, g = rec["body_pos"][:, 1], rec["light_pos"][-1]
+            ax.plot(p[:, 0], p[:, 1], color=c, lw=1.2)
+            ax.plot(p[0, 0], p[0, 1], "o", color=c, ms=3)
+            ax.plot(g[0], g[1], "*", color=c, ms=10)
+            az.plot(rec["t"], p[:, 2], color=c, lw=1.2)
+            az.axhline(g[2], color=c, ls=":", lw=1)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        az.set_xlabel("time (s)")
+        az.set_ylabel("height (m)")
+        fig.tight_layout()
+        return _save(fig, out_dir, name)
+
+
 def light_on_the_right(recs):
     """The recording whose light starts farthest to the dog's right (figures 18 and 20)."""
     return min(recs, key=lambda r: r["sensors"][0, IN_LIGHT + 2])  # sin(bearing) < 0: to the right

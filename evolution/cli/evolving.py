@@ -22,6 +22,11 @@ def cmd_evolve(a) -> int:
     from evolution.run import evolve, on_backend
     from evolution.tasks import get_task
 
+    from . import creatures
+
+    if creatures.is_creature_task(a.task):
+        return creatures.evolve(a)
+
     options = dict(task=a.task, population=a.population, generations=a.generations, seed=a.seed, arch=a.arch)
     cfg = resume_config(a.out, a.config, **options) if a.resume else load_config(a.config, **options)
     get_task(cfg.task)

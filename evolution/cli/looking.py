@@ -27,6 +27,10 @@ def cmd_eval(a) -> int:
     from evolution.quiet import stdout_to_stderr
     from evolution.tasks import Condition
 
+    from . import creatures
+
+    if creatures.is_creature_run(a.what):
+        return creatures.evaluate(a)
     with stdout_to_stderr():
         tiphys.init(a.arch)
     task, spec, genome = load_behaviour_arg(a.what)
@@ -63,6 +67,10 @@ def cmd_replay(a) -> int:
     from renders.recording import save_recording
     from renders.video import write_video
 
+    from . import creatures
+
+    if creatures.is_creature_run(a.what):
+        return creatures.replay(a)
     if not a.video and not a.record and not a.rerun:
         raise ValueError("replay: give --video FILE.webm, --record FILE.npz and/or --rerun FILE.rrd")
     with stdout_to_stderr():
@@ -79,7 +87,7 @@ def cmd_replay(a) -> int:
         labels = [f"heading {c.yaw_deg:g} deg" + ("" if task.fitness == "F1" else
                                                     f", light at ({c.light[1]:g}, {c.light[2]:g}) m")
                   for c in task.evaluate]
-        path = write_video(recs, a.video, camera=a.camera, title=f"{task.name}: evaluation conditions",
+        path = write_video(recs, a.video, camera=a.camera or "follow", title=f"{task.name}: evaluation conditions",
                            labels=labels)
         print(f"wrote {path}")
         return 0
@@ -92,7 +100,8 @@ def cmd_replay(a) -> int:
 
         print(f"wrote {write_rrd(rec, a.rerun, name=f'dogevo {task.name}')} (view it: rerun {a.rerun})")
     if a.video:
-        path = write_video(rec, a.video, camera=a.camera, title=f"{task.name} ({os.path.basename(a.what)})")
+        path = write_video(rec, a.video, camera=a.camera or "follow",
+                           title=f"{task.name} ({os.path.basename(a.what)})")
         print(f"wrote {path}")
     return 0
 

@@ -1,0 +1,168 @@
+"""The creatures' tasks as a registry: what a start is (drawn from a distribution, by seed stream
+as the dog's are: train, validation and test never share a draw), how an episode runs on a batch
+of worlds, its fitness and its success.
+
+``airship-to-goal``: the airship starts level at 1.5-3 m with any heading; a goal is placed 2-5 m
+away horizontally at any bearing and at 1-4 m height; a horizontal gust of up to 0.3 m/s in a
+uniform direction blows and changes every 3 s. Success: within 0.5 m of the goal for the whole of
+the last 5 s of the 30 s episode (flown there and held there against the gusts). Fitness (lower
+is better): the mean distance to the goal over the episode plus twice its mean over the last 5 s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+import tiphys
+from tiphys.rotations import euler_quat
+
+from . import airship
+from .policy import MLP
+
+STREAMS = {"train": 0, "validation": 1, "test": 2}
+
+
+def _rng(stream: str, seed: int, *more: int) -> np.random.Generator:
+    if stream not in STREAMS:
+        raise ValueError(f"unknown seed stream {stream!r}; streams: {', '.join(STREAMS)}")
+    return np.random.default_rng(np.random.SeedSequence([7, STREAMS[stream], int(seed), *map(int, more)]))
+
+
+@dataclass(frozen=True)
+class Starts:
+    """n starts: heading yaw (n,) rad, start height z0 (n,) m, goal (n, 3) world m, gusts (n, k, 3) m/s
+    (the wind from k * gust_s s on)."""
+
+    yaw: np.ndarray
+    z0: np.ndarray
+    goal: np.ndarray
+    gusts: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.yaw)
+
+    def row(self, i: int) -> dict:
+        return {"yaw_deg": round(float(np.rad2deg(self.yaw[i])), 2), "start_height": round(float(self.z0[i]), 3),
+                "goal": [round(float(x), 3) for x in self.goal[i]]}
+
+
+@dataclass(frozen=True)
+class FlyToGoal:
+    name: str = "airship-to-goal"
+    creature: str = "airship"
+    summary: str = "fly to a goal at another height and bearing, and hold there against gusts"
+    duration_s: float = 30.0
+    start_height: tuple = (1.5, 3.0)
+    distance: tuple = (2.0, 5.0)
+    goal_height: tuple = (1.0, 4.0)
+    gust: float = 0.3  # m/s at most
+    gust_s: float = 3.0
+    hold_s: float = 5.0
+    tolerance: float = 0.5  # m
+    hidden: int = 8
+
+    def policy(self) -> MLP:
+        return MLP(airship.N_INPUTS, self.hidden, airship.N_OUTPUTS)
+
+    def draw(self, n: int, seed: int = 0, stream: str = "test", generation: int | None = None) -> Starts:
+        rng = _rng(stream, seed, *(() if generation is None else (generation,)))
+        yaw = rng.uniform(-np.pi, np.pi, n)
+        z0 = rng.uniform(*self.start_height, n)
+        r, bearing = rng.uniform(*self.distance, n), rng.uniform(-np.pi, np.pi, n)
+        goal = np.stack([r * np.cos(yaw + bearing), r * np.sin(yaw + bearing), rng.uniform(*self.goal_height, n)], 1)
+        k = int(np.ceil(self.duration_s / self.gust_s))
+        speed, way = self.gust * np.sqrt(rng.uniform(0, 1, (n, k))), rng.uniform(-np.pi, np.pi, (n, k))
+        gusts = np.stack([speed * np.cos(way), speed * np.sin(way), np.zeros((n, k))], 2)
+        return Starts(yaw, z0, goal, gusts)
+
+    def success(self, m: dict) -> bool:
+        return bool(not m["diverged"] and m["hold_distance"] <= self.tolerance)
+
+
+TASKS = {t.name: t for t in [FlyToGoal()]}
+
+
+def get_task(name: str):
+    if name not in TASKS:
+        raise ValueError(f"unknown creature task {name!r}; the creature tasks are: {', '.join(TASKS)}")
+    return TASKS[name]
+
+
+class Episodes:
+    """Runs a task's episodes for batches of genomes on drawn starts: one Simulator, allocated for
+    the largest batch asked so far and reused (worlds past a batch's end are left as they are)."""
+
+    def __init__(self, task):
+        self.task = task
+        self.model = airship.build()
+        self.sim = None
+        self.policy = task.policy()
+
+    def _simulator(self, n: int) -> tiphys.Simulator:
+        if self.sim is None or self.sim.n_worlds != n:
+            self.sim = tiphys.Simulator(self.model, n, water=airship.medium())
+        return self.sim
+
+    def run(self, genomes: np.ndarray, starts: Starts, trace: bool = False) -> dict:
+        """Every genome (G, D) on every start (S): metrics per world (G * S, genome-major): mean and
+        hold-phase mean distance, the hold-phase largest distance, the final distance, whether it
+        diverged; with ``trace`` also the body poses at every control period: "body_pos" (steps,
+        G * S, nbody, 3), "body_quat" (steps, G * S, nbody, 4) and "t" (steps,)."""
+        t = self.task
+        G, S = len(genomes), len(starts)
+        n = G * S
+        sim = self._simulator(n)
+        params = self.policy.unpack(np.repeat(np.asarray(genomes, float), S, axis=0))
+        idx = np.tile(np.arange(S), G)
+        sim.reset()
+        q = sim.qpos()
+        q[:, 2] = starts.z0[idx]
+        q[:, 3:7] = np.array([euler_quat([0.0, 0.0, y]) for y in starts.yaw[idx]])
+        sim.set_qpos(q)
+        sim.forward()
+        goal = starts.goal[idx]
+        sub = int(round(airship.CONTROL_DT / self.model.timestep))
+        steps = int(round(t.duration_s / airship.CONTROL_DT))
+        hold = int(round(t.hold_s / airship.CONTROL_DT))
+        per_gust = int(round(t.gust_s / airship.CONTROL_DT))
+        dsum = np.zeros(n)
+        hsum, hmax = np.zeros(n), np.zeros(n)
+        path, quat = [], []
+        for k in range(steps):
+            if k % per_gust == 0:
+                sim.set_fluid_params(current=starts.gusts[idx, k // per_gust])
+            sim.set_ctrl(self.policy(params, airship.observe(sim, goal)))
+            sim.step(sub)
+            p = sim.body_pos()[:, 1]
+            d = np.linalg.norm(p - goal, axis=1)
+            dsum += d
+            if k >= steps - hold:
+                hsum += d
+                hmax = np.maximum(hmax, d)
+            if trace:
+                path.append(sim.body_pos())
+                quat.append(sim.body_quat())
+        out = {"mean_distance": dsum / steps, "hold_mean": hsum / hold, "hold_distance": hmax, "final_distance": d,
+               "diverged": sim.failed().astype(bool)}
+        if trace:
+            out["body_pos"], out["body_quat"] = np.array(path), np.array(quat)
+            out["t"] = airship.CONTROL_DT * np.arange(1, steps + 1)
+        return out
+
+    def fitness(self, genomes: np.ndarray, starts: Starts) -> np.ndarray:
+        """(G,) the mean over the starts of mean distance + 2 x the hold phase's; NaN if a world diverged."""
+        m = self.run(genomes, starts)
+        f = (m["mean_distance"] + 2.0 * m["hold_mean"]).reshape(len(genomes), len(starts))
+        f[m["diverged"].reshape(f.shape)] = np.nan
+        return f.mean(axis=1)
+
+    def outcomes(self, genome: np.ndarray, starts: Starts) -> list:
+        """One genome on every start: each start's metrics and success."""
+        m = self.run(np.asarray(genome, float)[None], starts)
+        rows = []
+        for i in range(len(starts)):
+            r = {k: (bool(v[i]) if k == "diverged" else float(v[i])) for k, v in m.items()}
+            rows.append({"start": starts.row(i), **r, "success": self.task.success(r)})
+        return rows

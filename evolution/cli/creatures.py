@@ -1,0 +1,88 @@
+"""The commands for the creatures other than the dog (creatures/): evolve, eval and replay take a
+creature task or a creature's run directory where they take the dog's."""
+
+from __future__ import annotations
+
+import json
+import os
+
+import numpy as np
+
+
+def is_creature_task(name: str) -> bool:
+    from creatures.tasks import TASKS
+
+    return name in TASKS
+
+
+def is_creature_run(what: str) -> bool:
+    """Whether ``what`` is a creature's run directory (or its best.npz)."""
+    path = os.path.join(what, "best.npz") if os.path.isdir(what) else what
+    if not (path.endswith(".npz") and os.path.exists(path)):
+        return False
+    with np.load(path) as d:
+        return "task" in d.files and is_creature_task(str(d["task"]))
+
+
+def evolve(a) -> int:
+    from tqdm import tqdm
+
+    import tiphys
+    from creatures.run import RECIPES, Recipe, evolve
+
+    tiphys.init(a.arch)
+    recipe = RECIPES.get(a.task, Recipe())
+    options = {k: getattr(a, k) for k in ("population", "generations") if getattr(a, k) is not None}
+    if options:
+        from dataclasses import replace
+
+        recipe = replace(recipe, **options)
+    bar = tqdm(total=recipe.generations, desc=f"evolve {a.task}", unit="gen")
+
+    def progress(m):
+        bar.n = m["generation"]
+        bar.set_postfix(best=f"{m['best']:.3g}", mean=f"{m['mean']:.3g}")
+
+    s = evolve(a.task, a.out, seed=a.seed or 0, recipe=recipe, resume=a.resume, progress=progress)
+    bar.close()
+    print(f"{a.task}: chose {s['chosen']} ({s['validation_successes']}/{s['validation_starts']} validation starts), "
+          f"{s['wall_s']:.0f} s; results in {a.out}")
+    return 0
+
+
+def evaluate(a) -> int:
+    import tiphys
+    from creatures.run import measure
+
+    tiphys.init(a.arch)
+    if a.starts is None:
+        raise ValueError("eval: a creature is measured on drawn starts: give --starts N")
+    r = measure(a.what, a.starts, seed=a.seed)
+    if a.json:
+        print(json.dumps(r))
+        return 0
+    lo, hi = r["success_ci"]
+    print(f"{a.what}: success {100 * r['success_rate']:.0f}% ({r['successes']}/{r['starts']}; 95% CI "
+          f"{100 * lo:.0f}-{100 * hi:.0f}%) on starts drawn from {r['task']}'s distribution (seed {a.seed}, "
+          f"{r['stream']} stream)")
+    for i, o in enumerate(r["outcomes"]):
+        print(f"  {i}: success={o['success']} goal={o['start']['goal']} final_distance={o['final_distance']:.2f} m "
+              f"last 5 s within {o['hold_distance']:.2f} m")
+    return 0
+
+
+def replay(a) -> int:
+    import tiphys
+    from creatures.run import recordings
+    from renders.video import write_video
+
+    tiphys.init(a.arch)
+    if not a.video:
+        raise ValueError("replay: a creature's replay writes a video: give --video FILE.webm")
+    recs = recordings(a.what, 4 if a.grid else 1)
+    labels = [f"goal ({r['light_pos'][0][0]:.1f}, {r['light_pos'][0][1]:.1f}, {r['light_pos'][0][2]:.1f}) m"
+              for r in recs]
+    path = write_video(recs, a.video, camera=a.camera or "wide", title=f"{recs[0]['task']} (held-out starts)",
+                       labels=labels)
+    print(f"wrote {path}")
+    return 0
