@@ -30,7 +30,7 @@ def evolve(a) -> int:
     import tiphys
     from creatures.run import RECIPES, Recipe, evolve
 
-    tiphys.init(a.arch)
+    tiphys.init(a.arch or "cpu")
     recipe = RECIPES.get(a.task, Recipe())
     options = {k: getattr(a, k) for k in ("population", "generations") if getattr(a, k) is not None}
     if options:
@@ -54,7 +54,7 @@ def evaluate(a) -> int:
     import tiphys
     from creatures.run import measure
 
-    tiphys.init(a.arch)
+    tiphys.init(a.arch or "cpu")
     if a.starts is None:
         raise ValueError("eval: a creature is measured on drawn starts: give --starts N")
     r = measure(a.what, a.starts, seed=a.seed)
@@ -76,7 +76,7 @@ def replay(a) -> int:
     from creatures.run import recordings
     from renders.video import write_video
 
-    tiphys.init(a.arch)
+    tiphys.init(a.arch or "cpu")
     if not a.video:
         raise ValueError("replay: a creature's replay writes a video: give --video FILE.webm")
     recs = recordings(a.what, 4 if a.grid else 1)
