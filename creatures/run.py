@@ -108,8 +108,10 @@ def evolve(task_name: str, out: str, seed: int = 0, recipe: Recipe | None = None
 
 
 def load(what: str):
-    """(task, genome) of a run directory or its best.npz."""
-    path = os.path.join(what, "best.npz") if os.path.isdir(what) else what
+    """(task, genome) of a run directory, its best.npz, or a shipped behaviour's name."""
+    from .shipped import path as shipped
+
+    path = os.path.join(what, "best.npz") if os.path.isdir(what) else (shipped(what) or what)
     if not os.path.exists(path):
         raise ValueError(f"{path}: no such run (expected a run directory with best.npz)")
     d = np.load(path)

@@ -16,8 +16,10 @@ def is_creature_task(name: str) -> bool:
 
 
 def is_creature_run(what: str) -> bool:
-    """Whether ``what`` is a creature's run directory (or its best.npz)."""
-    path = os.path.join(what, "best.npz") if os.path.isdir(what) else what
+    """Whether ``what`` is a creature's run directory, its best.npz, or a shipped creature behaviour."""
+    from creatures.shipped import path as shipped
+
+    path = os.path.join(what, "best.npz") if os.path.isdir(what) else (shipped(what) or what)
     if not (path.endswith(".npz") and os.path.exists(path)):
         return False
     with np.load(path) as d:

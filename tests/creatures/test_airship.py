@@ -112,3 +112,17 @@ def test_a_killed_run_resumes_bit_for_bit(tmp_path):
     assert measure(str(a), 2)["outcomes"] == measure(str(b), 2)["outcomes"]
     with pytest.raises(ValueError, match="already holds a run"):
         evolve("airship-to-goal", str(a), seed=3, recipe=tiny)
+
+
+def test_the_shipped_airship_clears_its_measured_rate_on_other_starts():
+    """The shipped airship-to-goal on 16 other held-out starts (seed 1; its rate was measured on 64
+    of seed 0) succeeds at least as often as a behaviour at its measured rate should: the 0.1%
+    quantile of Binomial(16, p), p the lower end of the measured rate's Wilson interval, at most
+    15 of 16; its measured rate is at least 90% on 64 starts."""
+    from creatures.shipped import manifest
+    from evolution.starts import least_successes
+
+    rec = manifest()["airship-to-goal"]["measured"]["nominal"]
+    assert rec["starts"] == 64 and rec["seed"] == 0 and rec["stream"] == "test" and rec["success_rate"] >= 0.9
+    r = measure("airship-to-goal", 16, seed=1)
+    assert r["successes"] >= least_successes(rec["success_rate"], rec["starts"], 16)
