@@ -67,11 +67,11 @@ def evolve(task_name: str, out: str, seed: int = 0, recipe: Recipe | None = None
     dim = task.policy().genome_length
     opt = make_optimizer("cma", dim, seed=seed, bounds=(-recipe.bound, recipe.bound), pop_size=recipe.population,
                          x0=np.zeros(dim), sigma0=recipe.sigma0, diagonal=True)
-    start, cands, wall = 0, [], 0.0
+    start, cands, wall, best = 0, [], 0.0, np.inf
     if resume and os.path.exists(ck_path):
         ck = np.load(ck_path)
         opt.load(os.path.join(out, "optimizer.npz"))
-        start, wall = int(ck["generation"]), float(ck["wall_s"])
+        start, wall, best = int(ck["generation"]), float(ck["wall_s"]), float(ck["best"])
         cands = [(str(lab), g) for lab, g in zip(ck["labels"], ck["genomes"])]
     log_path = os.path.join(out, "log.jsonl")
     for gen in range(start, recipe.generations):
@@ -83,11 +83,13 @@ def evolve(task_name: str, out: str, seed: int = 0, recipe: Recipe | None = None
         cands = (cands + [(f"generation {gen + 1}", X[i]), (f"centre after {gen + 1}", opt.center())])
         cands = cands[-2 * recipe.candidates:]
         wall += time.perf_counter() - t0
-        m = {"generation": gen + 1, "best": float(f[i]), "mean": float(np.nanmean(f)), "wall_s": round(wall, 2)}
+        best = min(best, float(f[i]))  # on its own draw: the best seen, not a measure of the genome
+        m = {"generation": gen + 1, "best": best, "generation_best": float(f[i]), "mean": float(np.nanmean(f)),
+             "wall_s": round(wall, 2)}
         with open(log_path, "a", encoding="utf-8") as fh:
             fh.write(json.dumps(m) + "\n")
         opt.save(os.path.join(out, "optimizer.npz"))
-        atomic_savez(ck_path, generation=gen + 1, wall_s=wall, labels=np.array([c[0] for c in cands]),
+        atomic_savez(ck_path, generation=gen + 1, wall_s=wall, best=best, labels=np.array([c[0] for c in cands]),
                      genomes=np.array([c[1] for c in cands]))
         if progress:
             progress(m)
@@ -119,6 +121,20 @@ def load(what: str):
     if int(d["hidden"]) != task.hidden:
         raise ValueError(f"{path}: a network of {int(d['hidden'])} hidden units; {task.name} uses {task.hidden}")
     return task, np.asarray(d["genome"], float)
+
+
+def log_path(what: str) -> str | None:
+    """The generation log of a run directory or shipped behaviour, or None."""
+    from .shipped import SHIPPED
+    from .shipped import path as shipped
+
+    if os.path.isdir(what):
+        p = os.path.join(what, "log.jsonl")
+    elif shipped(what):
+        p = os.path.join(SHIPPED, f"{what}.log.jsonl")
+    else:
+        p = os.path.join(os.path.dirname(what), "log.jsonl")
+    return p if os.path.exists(p) else None
 
 
 def measure(what: str, n_starts: int = 64, seed: int = 0, stream: str = "test") -> dict:

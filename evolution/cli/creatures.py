@@ -88,3 +88,18 @@ def replay(a) -> int:
                        labels=labels)
     print(f"wrote {path}")
     return 0
+
+
+def figures(a) -> int:
+    import tiphys
+    from creatures.run import log_path, recordings
+    from renders import figures as F
+
+    tiphys.init(a.arch or "cpu")
+    os.makedirs(a.out, exist_ok=True)
+    log = log_path(a.what)
+    written = F.fig_fitness(log, a.out) if log else []
+    written += F.fig_flight(recordings(a.what, 6), a.out)
+    for p in written[::2]:
+        print(f"wrote {p} (and .pdf)")
+    return 0

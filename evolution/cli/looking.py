@@ -249,6 +249,10 @@ def cmd_figures(a) -> int:
     from evolution.replay import record
     from renders import figures as F
 
+    from . import creatures
+
+    if creatures.is_creature_run(a.what):
+        return creatures.figures(a)
     with stdout_to_stderr():
         tiphys.init(a.arch)
     task, spec, genome = load_behaviour_arg(a.what)
