@@ -187,3 +187,21 @@ def replace_duration(task, seconds):
     from dataclasses import replace
 
     return replace(task, duration_s=seconds)
+
+
+@pytest.mark.parametrize("name", [t.name for t in TASKS.values() if t.env == "water"])
+def test_every_drawn_water_start_keeps_the_dog_lighter_than_the_water(name):
+    """On 500 starts of every water task (and the water compositions' physics), the dog's mean
+    density (its mass over the volume its surface encloses) times the drawn mass factor stays below
+    the drawn water density, by at least 0.5%: no start asks a dog denser than the water to float."""
+    from dog.build import build_dog
+    from evolution.starts import WATER_PHYSICS
+    from tiphys.water import surface_triangles
+
+    model = build_dog()
+    density = model.body_mass.sum() / surface_triangles(model)[3].sum()
+    assert 950.0 < density < 990.0  # the report's 970 kg/m^3
+    task = get_task(name)
+    assert task.starts.physics == WATER_PHYSICS
+    ratio = [c.mass_scale * density / c.water_density for c in draw(task, 500, seed=0, stream="train")]
+    assert max(ratio) < 0.995
