@@ -16,18 +16,19 @@ from dataclasses import dataclass
 import numpy as np
 
 import tiphys
+from evolution.starts import STREAMS
 from tiphys.rotations import euler_quat
 
 from . import airship
 from .policy import MLP
 
-STREAMS = {"train": 0, "validation": 1, "test": 2}
+CREATURE_KEY = 7  # in every creature draw's seed sequence: never one of the dog's draws
 
 
 def _rng(stream: str, seed: int, *more: int) -> np.random.Generator:
     if stream not in STREAMS:
         raise ValueError(f"unknown seed stream {stream!r}; streams: {', '.join(STREAMS)}")
-    return np.random.default_rng(np.random.SeedSequence([7, STREAMS[stream], int(seed), *map(int, more)]))
+    return np.random.default_rng(np.random.SeedSequence([CREATURE_KEY, STREAMS[stream], int(seed), *map(int, more)]))
 
 
 @dataclass(frozen=True)
