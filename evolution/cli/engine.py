@@ -111,11 +111,14 @@ def cmd_cpg(a) -> int:
 
 
 def cmd_tasks(a) -> int:
-    """List the tasks."""
+    """List the tasks: the dog's, then the other creatures'."""
+    from creatures.tasks import TASKS as CREATURE_TASKS
     from evolution.tasks import TASKS
 
     for t in TASKS.values():
         print(f"{t.name:<18} {t.env:<5} {t.fitness}  {t.duration_s:>4.0f} s  {t.summary}")
+    for t in CREATURE_TASKS.values():
+        print(f"{t.name:<18} {'air':<5} ({t.creature}) {t.duration_s:>4.0f} s  {t.summary}")
     return 0
 
 
