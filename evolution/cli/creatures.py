@@ -39,6 +39,8 @@ def evolve(a) -> int:
         from dataclasses import replace
 
         recipe = replace(recipe, **options)
+    if os.path.exists(os.path.join(a.out, "config.json")) and not a.resume:  # before the bar: the error alone
+        raise ValueError(f"{a.out}: already holds a run; resume it (--resume) or choose another directory")
     bar = tqdm(total=recipe.generations, desc=f"evolve {a.task}", unit="gen")
 
     def progress(m):
