@@ -92,8 +92,8 @@ def get_task(name: str):
 
 
 class Episodes:
-    """Runs a task's episodes for batches of genomes on drawn starts: one Simulator, allocated for
-    the largest batch asked so far and reused (worlds past a batch's end are left as they are)."""
+    """Runs a task's episodes for batches of genomes on drawn starts: one Simulator per batch size,
+    kept and refilled while the batch size stays the same (every generation of a run)."""
 
     def __init__(self, task):
         self.task = task
