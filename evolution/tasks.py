@@ -73,6 +73,7 @@ class Task:
         return bool(ok)
 
 
+F1_TILT_WEIGHT = 100.0  # F1 shaping for the stand tasks: eq. 10's tilt terms against its height in mm (fitness.py)
 HEAD_PENALTY = 100.0  # F3 shaping for the water tasks: per step with the head under water (fitness.py)
 JITTER = 2.0  # degrees: every start's joint angles are perturbed (Condition), training and evaluation seeds differ
 
@@ -110,14 +111,14 @@ TASKS = {t.name: t for t in [
          + _placed(((60, 1.5, -1.0), (240, 10.0, 0.0)), 50, "stand", 3.0),
          evaluate=_placed(((45, 1.2, 1.6), (135, -2.0, 0.5), (225, 0.5, -2.5), (315, 10.0, 0.0)), 100, "lie-right",
                           3.0),
-         criteria={"stood_at_end": True}, f1_tilt_weight=100.0,
+         criteria={"stood_at_end": True}, f1_tilt_weight=F1_TILT_WEIGHT,
          starts=StartDistribution(("lie-right",), 3.0, PLACED, Physics())),
     Task("stand", "standing on four legs and keeping balance when pushed (the report's behaviour 3; F1)",
          "land", "F1", 8.0,
          train=_placed(((0, 2.0, 0.0), (120, 0.0, 2.0), (240, -1.5, -1.5)), 60, "stand"),
          evaluate=_placed(((60, 1.2, 1.6), (180, -2.0, 0.5), (300, 0.5, -2.5)), 160, "stand"),
          criteria={"stood_at_end": True, "must_stand": True, "min_stood_fraction": 0.9, "no_fall": True},
-         f1_tilt_weight=100.0, starts=StartDistribution(("stand",), JITTER, PLACED, Physics(push=60.0))),
+         f1_tilt_weight=F1_TILT_WEIGHT, starts=StartDistribution(("stand",), JITTER, PLACED, Physics(push=60.0))),
     Task("walk", "four-legged walking forward (F2 with a far light ahead)", "land", "F2", 8.0,
          train=_headings((0, 120, 240), 0),
          evaluate=_headings((60, 180, 300), 100),

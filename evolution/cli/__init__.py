@@ -130,6 +130,8 @@ def build_parser() -> argparse.ArgumentParser:
     tu = sub.add_parser("tune", help=cmd_tune.__doc__)
     tu.add_argument("what", help="land, water (shipped) or FILE.toml, with [[train]] conditions")
     tu.add_argument("behaviour", help="the name of one of its behaviours (its [behaviours] key)")
+    tu.add_argument("--optimizer", choices=["rcga", "cma"],
+                    help="rcga (AREX/JGG) or cma (separable CMA-ES); default: the recipe's, else rcga")
     tu.add_argument("--population", type=int, help="default: the composition's [tuned] recipe, else 32")
     tu.add_argument("--generations", type=int, help="default: the recipe's, else 20")
     tu.add_argument("--seed", type=int, help="default: the recipe's, else 0")

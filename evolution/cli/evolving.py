@@ -79,7 +79,7 @@ def cmd_tune(a) -> int:
     # unset options come from the composition's [tuned] recipe for this behaviour (all its stages),
     # else the defaults; --generations, --seed and --sigma0 set the first stage's
     recipe = {r.behaviour: r for r in comp.tuned}.get(a.behaviour) or TuneRecipe(a.behaviour, "")
-    for k in ("population", "train_starts", "validation_starts"):
+    for k in ("optimizer", "population", "train_starts", "validation_starts"):
         if getattr(a, k) is not None:
             recipe = replace(recipe, **{k: getattr(a, k)})
     first = {k: getattr(a, k) for k in ("generations", "seed", "sigma0")}

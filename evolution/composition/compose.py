@@ -74,7 +74,9 @@ class Composer:
                                    f"{', '.join(self.names)})")
         self.evolving = evolving
         self.ev = Evaluator(self.task, self.candidates, self.spec, conditions=self.conditions,
-                            f2_stood_bonus=comp.stood_bonus, worlds_options=worlds_options)
+                            worlds_options=worlds_options,
+                            **({"f1_stood_bonus": comp.stood_bonus, "f1_calm_spin": comp.calm_spin}
+                               if self.task.fitness == "F1" else {"f2_stood_bonus": comp.stood_bonus}))
         W = self.ev.worlds.n_worlds
         real = self.ev.worlds.device_arrays()["genome"].dtype
         self.genomes = np.array([g for _, _, g in loaded])  # (n_behaviours, genome_length) as loaded

@@ -11,7 +11,9 @@ A composition is described in TOML::
     dwell_s = 0.5                # a behaviour runs at least this long before another takes over
     blend_s = 0.3                # servo targets blend from the old controller to the new one
     criteria = { max_final_distance = 0.5, stood_at_end = true }   # evolution.tasks.CRITERIA
-    stood_bonus = 0.0            # land: subtracted from F2 per step stood (eqs. 8, 9); 0 = the report's F2
+    stood_bonus = 0.0            # land: per step stood (eqs. 8, 9), off F2 or onto F1; 0 = the report's fitness
+    fitness = "F2"               # land: "F2" (the default, to a light) or "F1" (standing); water is F3
+    calm_spin = 0.0              # F1: the stood bonus counts only while the torso turns slower (rad/s; 0 = off)
 
     [behaviours]                 # name -> a shipped behaviour, a run directory or a best.npz
     stand-up = "stand-up"
@@ -54,7 +56,7 @@ import tomllib
 from dog import light as L
 
 from ..starts import WATER_PHYSICS, Lights, Physics, StartDistribution
-from ..tasks import CRITERIA, HEAD_PENALTY, PLACED, Condition, Task
+from ..tasks import CRITERIA, F1_TILT_WEIGHT, HEAD_PENALTY, PLACED, Condition, Task
 from .kernels import MAX_BEHAVIOURS, MAX_CLAUSES
 
 QUANTITIES = {"upright": 0, "height": 1, "bearing": 2, "abs_bearing": 3, "distance": 4, "water": 5, "time": 6,
@@ -62,10 +64,11 @@ QUANTITIES = {"upright": 0, "height": 1, "bearing": 2, "abs_bearing": 3, "distan
 SHIPPED = os.path.join(os.path.dirname(os.path.dirname(__file__)), "compositions")
 _CLAUSE = re.compile(r"^\s*([a-z_]+)\s*([<>])\s*(-?\d+(?:\.\d*)?(?:[eE]-?\d+)?)\s*$")
 _KEYS = {"name", "env", "posture", "duration_s", "default", "dwell_s", "blend_s", "criteria", "behaviours", "rule",
-         "condition", "summary", "train", "arbiter", "tuned", "stood_bonus", "starts"}
+         "condition", "summary", "train", "arbiter", "tuned", "stood_bonus", "starts",
+         "fitness", "calm_spin"}
 _STARTS_KEYS = {"light": str, "light_distance": list, "light_bearing": list, "light_speed": list, "jitter_deg": float}
 _CONDITION_KEYS = {"yaw_deg", "light", "light_velocity", "jitter_deg", "seed"}
-_TUNE_KEYS = {"from": str, "population": int, "generations": int, "seed": int, "sigma0": float,
+_TUNE_KEYS = {"from": str, "optimizer": str, "population": int, "generations": int, "seed": int, "sigma0": float,
               "stood_bonus": float, "then": list, "train_starts": int, "validation_starts": int, "candidates": int}
 _STAGE_KEYS = {"generations": int, "seed": int, "sigma0": float, "stood_bonus": float}
 
@@ -94,6 +97,7 @@ class TuneRecipe:
 
     behaviour: str
     start: str  # the behaviour the tuning started from (a shipped name, run directory or .npz; relative to the file)
+    optimizer: str = "rcga"  # or "cma": separable CMA-ES, as the recipes (evolution.recipes)
     population: int = 32
     generations: int = 20
     seed: int = 0
@@ -125,18 +129,23 @@ class Composition:
     train: tuple = ()  # conditions an evolved arbiter is trained on (disjoint from ``conditions``)
     arbiter: str = ""  # an evolved arbiter (evolution.arbiter, a best.npz or run directory) instead of the rules
     tuned: tuple = ()  # TuneRecipe per behaviour that was tuned inside this composition
-    stood_bonus: float = 0.0  # F2 shaping for tuning and arbiters: subtracted per step stood (0: the report's F2)
+    stood_bonus: float = 0.0  # shaping for tuning and arbiters, per step stood: off F2, onto F1 (0: the report's)
     starts: Lights = PLACED  # where drawn starts put the light ([starts] in the file; evolution.starts)
     jitter_deg: float = 3.0  # drawn starts' joint jitter
+    fitness: str = "F2"  # on land, "F2" or "F1" (a sequence that ends standing); water is always F3
+    calm_spin: float = 0.0  # F1: the stood bonus counts only while the torso turns slower (rad/s; 0 = off)
 
     def task(self, gait: str = "walk") -> Task:
-        """The task this composition is evaluated as (F2 on land; in water F3 with the water tasks'
-        head-under-water penalty, as its behaviours were evolved), its CPG in ``gait``."""
+        """The task this composition is evaluated as (on land F2, or F1 with the stand tasks' tilt
+        weight; in water F3 with the water tasks' head-under-water penalty, as its behaviours were
+        evolved), its CPG in ``gait``."""
         water = self.env == "water"
         dist = StartDistribution((self.posture,), self.jitter_deg, self.starts, WATER_PHYSICS if water else Physics(),
                                  water=water)
-        return Task(self.name, self.summary, self.env, "F3" if water else "F2", self.duration_s,
+        fitness = "F3" if water else self.fitness
+        return Task(self.name, self.summary, self.env, fitness, self.duration_s,
                     train=self.conditions, evaluate=self.conditions, criteria=dict(self.criteria), gait=gait,
+                    f1_tilt_weight=F1_TILT_WEIGHT if fitness == "F1" else 1.0,
                     f3_head_penalty=HEAD_PENALTY if water else 0.0, starts=dist)
 
 
@@ -250,7 +259,14 @@ def load_composition(what: str) -> Composition:
     if not isinstance(stood_bonus, (int, float)) or isinstance(stood_bonus, bool) or stood_bonus < 0:
         raise CompositionError(f"{path}: stood_bonus must be a number >= 0, not {stood_bonus!r}")
     if stood_bonus and env != "land":
-        raise CompositionError(f"{path}: stood_bonus shapes the land fitness (F2); env is {env!r}")
+        raise CompositionError(f"{path}: stood_bonus shapes the land fitness (F1 or F2); env is {env!r}")
+    fitness = d.get("fitness", "F2")
+    if env == "water" and "fitness" in d or fitness not in ("F1", "F2"):
+        raise CompositionError(f"{path}: fitness = {fitness!r}: on land \"F1\" or \"F2\" (water is always F3)")
+    calm_spin = d.get("calm_spin", 0.0)
+    if not isinstance(calm_spin, (int, float)) or isinstance(calm_spin, bool) or calm_spin < 0 \
+            or calm_spin and fitness != "F1":
+        raise CompositionError(f"{path}: calm_spin = {calm_spin!r}: a number >= 0 (rad/s), with fitness = \"F1\"")
     conds, train = conditions("condition"), conditions("train")
     if not conds:
         raise CompositionError(f"{path}: no [[condition]]")
@@ -285,12 +301,15 @@ def load_composition(what: str) -> Composition:
                 raise CompositionError(f"{path}: [tuned.{name}] then[{k}] must be a table of stage keys")
             then.append(TuneStage(**checked(st, _STAGE_KEYS, f"[tuned.{name}] then[{k}]")))
         opts.pop("from")
+        if opts.get("optimizer", "rcga") not in ("rcga", "cma"):
+            raise CompositionError(f"{path}: [tuned.{name}] optimizer = {opts['optimizer']!r}: \"rcga\" or \"cma\"")
         tuned.append(TuneRecipe(name, _near(base, r["from"]), then=tuple(then), **opts))
     lights, jitter = _starts_table(path, d.get("starts", {}))
     return Composition(str(d.get("name", os.path.basename(path)[:-5])), env, posture, float(need("duration_s", float)),
                        default, tuple(behaviours), tuple(rules), conds, dict(criteria),
                        float(d.get("dwell_s", 0.5)), float(d.get("blend_s", 0.3)), str(d.get("summary", "")),
-                       train, str(arbiter), tuple(tuned), float(stood_bonus), lights, jitter)
+                       train, str(arbiter), tuple(tuned), float(stood_bonus), lights, jitter, fitness,
+                       float(calm_spin))
 
 
 def _starts_table(path, t) -> tuple:

@@ -90,13 +90,14 @@ def check_tunable(comp, name: str, population: int = 32, generations: int = 20, 
 def evolve_behaviour(comp, name: str, out: str, population: int = 32, generations: int = 20, seed: int = 0,
                      sigma0: float = 0.1, bound: float = 3.0, resume: bool = False, progress=None,
                      start: str | None = None, train_starts: int = 0, validation_starts: int = 0,
-                     candidates: int = 8) -> dict:
+                     candidates: int = 8, optimizer: str = "rcga") -> dict:
     """Evolve behaviour ``name`` of ``comp`` in place, starting around the genome of ``start``
     (default: the behaviour as the composition names it); results in ``out``. It trains on the
     composition's [[train]] conditions, or with ``train_starts`` on that many starts drawn afresh
     every generation from the composition's distribution (training stream); with
     ``validation_starts`` the best of the last ``candidates`` generations' bests on that many
-    validation starts becomes best.npz (DIR/candidates.npz keeps them, for --resume)."""
+    validation starts becomes best.npz (DIR/candidates.npz keeps them, for --resume). ``optimizer``:
+    "rcga" (AREX/JGG) or "cma" (separable CMA-ES, as the recipes; its means are candidates too)."""
     from evolution.optim import make_optimizer
 
 
@@ -104,8 +105,9 @@ def evolve_behaviour(comp, name: str, out: str, population: int = 32, generation
     sources = dict(comp.behaviours)
     start = sources[name] if start is None else start
     task, spec, x0 = load_behaviour(start)
-    opt = make_optimizer("rcga", spec.genome_length, seed=seed, bounds=(-bound, bound), pop_size=population,
-                         x0=np.clip(x0, -bound, bound), sigma0=sigma0)
+    opt = make_optimizer(optimizer, spec.genome_length, seed=seed, bounds=(-bound, bound), pop_size=population,
+                         x0=np.clip(x0, -bound, bound), sigma0=sigma0,
+                         **({"diagonal": True} if optimizer == "cma" else {}))
     batch = max(len(opt.ask()), getattr(opt, "n_children", 0), population)
     redraw = None
     if train_starts:
@@ -153,7 +155,8 @@ def tune_recipe(comp, recipe, out: str, resume: bool = False, progress=None, sta
             summary = evolve_behaviour(c, recipe.behaviour, d, recipe.population, st.generations, st.seed, st.sigma0,
                                        resume=resume and os.path.exists(os.path.join(d, "checkpoint.npz")),
                                        progress=moved, start=src, train_starts=recipe.train_starts,
-                                       validation_starts=recipe.validation_starts, candidates=recipe.candidates)
+                                       validation_starts=recipe.validation_starts, candidates=recipe.candidates,
+                                       optimizer=recipe.optimizer)
         src, done_gens = os.path.join(d, "best.npz"), done_gens + st.generations
     if len(stages) > 1:
         tmp = os.path.join(out, f"best.npz.tmp{os.getpid()}")

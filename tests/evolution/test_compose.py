@@ -128,6 +128,28 @@ def test_must_stand_and_stood_bonus(tmp_path):
     assert Composer(_comp(tmp_path, 0.3, "stood_bonus = 200.0")).ev.f2_stood_bonus == 200.0
 
 
+def test_a_land_composition_may_be_scored_by_f1(tmp_path):
+    """``fitness = "F1"`` (a sequence that ends standing): one behaviour in both slots, unblended, the
+    composition scores exactly what the Evaluator gives that behaviour alone on the same starts under
+    F1 with the stand tasks' tilt weight, the file's stood bonus and calm spin; under F2 the same
+    run scores otherwise (distance to the light, not height)."""
+    from dataclasses import replace
+
+    from evolution.evaluate import Evaluator
+
+    f1 = _comp(tmp_path, 0.0, 'fitness = "F1"\nstood_bonus = 300.0\ncalm_spin = 1.0')
+    calm = str(tmp_path / "calm.npz")
+    f1 = replace(f1, behaviours=(("calm", calm), ("bold", calm)))
+    task = f1.task()
+    assert task.fitness == "F1" and task.f1_tilt_weight == 100.0
+    alone = Evaluator(task, 1, SPEC, conditions=f1.conditions, f1_stood_bonus=300.0, f1_calm_spin=1.0)
+    want = alone.evaluate(np.load(calm)["genome"][None])[0]
+    got = Composer(f1, candidates=1, evolving="bold").fitness(np.load(calm)["genome"][None])[0]
+    assert np.isfinite(want) and got == pytest.approx(want, rel=1e-6)
+    f2 = Composer(replace(f1, fitness="F2", calm_spin=0.0), candidates=1, evolving="bold")
+    assert abs(f2.fitness(np.load(calm)["genome"][None])[0] - got) > 100.0
+
+
 def test_spin_is_the_torso_angular_speed(tmp_path):
     """A rule on ``spin`` takes over at the first control period whose start has the torso turning
     faster than the threshold (|qvel[3:6]| of the free joint, rad/s), not before."""
@@ -169,6 +191,9 @@ def test_a_condition_light_may_move_on_a_line(tmp_path):
     ("[[rule]]\nuse = \"bold\"\nuntil = [\"time > 1\"]", "rule 2: unknown key"),
     ("criteria = { no_fal = true }", "criteria \\['no_fal'\\]: known criteria"),
     ("stood_bonus = -1.0", "stood_bonus must be a number >= 0"),
+    ("fitness = \"F3\"", "fitness = 'F3': on land"),
+    ("calm_spin = 1.0", "calm_spin = 1.0: a number >= 0 \\(rad/s\\), with fitness"),
+    ("[tuned.bold]\nfrom = \"bold.npz\"\noptimizer = \"pso\"", "optimizer = 'pso'"),
     ("[[condition]]\nlight = [1.0, 0.0]\nspeed = 2", "condition 1: unknown key"),
     ("[[condition]]\nlight_velocity = [0.1]", "condition 1: light_velocity must be"),
 ])
@@ -180,6 +205,8 @@ def test_bad_composition_files_are_one_line_errors(tmp_path, bad, message):
     text = p.read_text()
     if bad.startswith("[[rule]]") or bad.startswith("[[condition]]"):
         text = text.replace("[[condition]]", bad + "\n\n[[condition]]", 1)
+    elif bad.startswith("[tuned"):
+        text = text + "\n" + bad + "\n"
     elif bad.startswith("criteria"):
         text = text.replace("criteria = { no_fall = true }", bad)
     else:

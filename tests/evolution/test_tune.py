@@ -113,11 +113,13 @@ def test_tune_command_errors_are_one_line(tmp_path):
         assert not (tmp_path / "x").exists()
 
 
-def test_tuning_on_drawn_starts_redraws_selects_on_validation_and_resumes_exactly(tmp_path):
+@pytest.mark.parametrize("optimizer", ["rcga", "cma"])
+def test_tuning_on_drawn_starts_redraws_selects_on_validation_and_resumes_exactly(tmp_path, optimizer):
     """With train_starts, every generation trains on its own draw of the training stream (no [[train]]
     needed); with validation_starts, best.npz is the kept candidate that does best on validation
     starts, and the choice is reported; a run stopped after one generation and resumed gives the
-    same log, candidates and best genome as one run straight through."""
+    same log, candidates and best genome as one run straight through, with either optimiser (CMA-ES
+    keeps its means as candidates too)."""
     from evolution.composition.compose import Composer as C
     from evolution.starts import draw
 
@@ -131,7 +133,7 @@ def test_tuning_on_drawn_starts_redraws_selects_on_validation_and_resumes_exactl
 
     C.set_conditions = spy
     try:
-        kw = dict(population=4, seed=1, train_starts=3, validation_starts=4, candidates=2)
+        kw = dict(population=4, seed=1, train_starts=3, validation_starts=4, candidates=2, optimizer=optimizer)
         a = evolve_behaviour(comp, "bold", str(tmp_path / "a"), generations=2, **kw)
     finally:
         C.set_conditions = set_conditions
@@ -143,6 +145,6 @@ def test_tuning_on_drawn_starts_redraws_selects_on_validation_and_resumes_exactl
     assert len(log[0]) == 2 and log[0] == log[1]
     assert np.array_equal(load_behaviour(str(tmp_path / "a"))[2], load_behaviour(str(tmp_path / "b"))[2])
     v = a["validation"]
-    assert v["starts"] == 4 and len(v["candidates"]) == 3 and v == b["validation"]
+    assert v["starts"] == 4 and len(v["candidates"]) == (3 if optimizer == "rcga" else 5) and v == b["validation"]
     best = max(v["candidates"], key=lambda c: (c["success_rate"], -c["fitness"]))
     assert v["chosen"] == best["what"] and v["success_rate"] == best["success_rate"]
