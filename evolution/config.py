@@ -13,6 +13,7 @@ class ConfigError(ValueError):
 
 
 ARCHS = ("cpu", "gpu", "cuda", "vulkan")
+OPTIMIZERS = ("rcga", "pso", "cma", "openai-es")
 
 
 @dataclass(frozen=True)
@@ -24,7 +25,7 @@ class EvolveConfig:
     # tiphys backend: "cpu", "gpu" (CUDA, else Vulkan), "cuda", "vulkan"; unset = the one tiphys
     # already runs on, else the CPU (evolution.run.evolve; Ray workers start the same one)
     arch: str | None = None
-    optimizer: str = "rcga"  # rcga, pso, cma
+    optimizer: str = "rcga"  # rcga, pso, cma, openai-es
     crossover: str = "arex"
     generation_model: str = "jgg"
     mutation: str = "none"  # none, gaussian, polynomial
@@ -79,6 +80,8 @@ class EvolveConfig:
             raise ConfigError(f"pause_down_s must be 0 (off) or positive, got {self.pause_down_s}")
         if self.train_starts < 0 or self.validation_starts < 0 or self.candidates < 1:
             raise ConfigError("train_starts and validation_starts must be >= 0 and candidates >= 1")
+        if self.optimizer not in OPTIMIZERS:
+            raise ConfigError(f"optimizer must be one of {', '.join(OPTIMIZERS)}, not {self.optimizer!r}")
         if self.arch is not None and self.arch not in ARCHS:
             raise ConfigError(f"arch must be one of {', '.join(ARCHS)}, not {self.arch!r}")
 

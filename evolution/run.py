@@ -37,7 +37,9 @@ def make_optimizer_for(cfg: EvolveConfig, dim: int):
                   x0=x0, sigma0=cfg.sigma0, mutation=cfg.mutation, mutation_rate=cfg.mutation_rate,
                   sigma=cfg.mutation_sigma)
     elif cfg.optimizer == "pso":
-        kw.update(pop_size=cfg.population)
+        kw.update(pop_size=cfg.population, x0=x0, sigma0=cfg.sigma0)
+    elif cfg.optimizer == "openai-es":
+        kw.update(pop_size=cfg.population, x0=x0, sigma0=cfg.sigma0)
     elif cfg.optimizer == "cma":
         kw.update(pop_size=cfg.population, x0=x0, sigma0=cfg.sigma0, diagonal=cfg.cma_diagonal)
     return make_optimizer(cfg.optimizer, dim, **kw)

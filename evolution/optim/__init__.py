@@ -8,7 +8,7 @@ __all__ = ["Optimizer", "RCGA", "PSO", "make_optimizer"]
 
 
 def make_optimizer(name: str, dim: int, **kw) -> Optimizer:
-    """An optimiser by name: "rcga", "pso" or "cma"."""
+    """An optimiser by name: "rcga", "pso", "cma" or "openai-es"."""
     if name == "rcga":
         return RCGA(dim, **kw)
     if name == "pso":
@@ -17,4 +17,8 @@ def make_optimizer(name: str, dim: int, **kw) -> Optimizer:
         from .cma_adapter import CMA
 
         return CMA(dim, **kw)
-    raise ValueError(f"unknown optimiser {name!r}; choose rcga, pso or cma")
+    if name == "openai-es":
+        from .openai_es import OpenAIES
+
+        return OpenAIES(dim, **kw)
+    raise ValueError(f"unknown optimiser {name!r}; choose rcga, pso, cma or openai-es")

@@ -140,7 +140,8 @@ def test_nan_in_a_config_is_named(tmp_path):
 def test_no_nan_reaches_the_optimiser(tmp_path):
     """Diverged worlds give NaN fitness; told NaN and inf values, every optimiser ranks them worst,
     keeps a finite best, and its state holds no NaN."""
-    for name, kw in (("rcga", {"pop_size": 6}), ("pso", {"pop_size": 6}), ("cma", {"pop_size": 6})):
+    for name, kw in (("rcga", {"pop_size": 6}), ("pso", {"pop_size": 6}), ("cma", {"pop_size": 6}),
+                     ("openai-es", {"pop_size": 6})):
         opt = make_optimizer(name, 5, seed=0, **kw)
         for _ in range(3):
             X = opt.ask()

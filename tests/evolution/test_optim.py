@@ -73,7 +73,7 @@ def test_tell_rejects_foreign_candidates():
         opt.tell(X + 1, sphere(X))
 
 
-@pytest.mark.parametrize("name", ["rcga", "pso"])
+@pytest.mark.parametrize("name", ["rcga", "pso", "openai-es"])
 def test_checkpoint_resumes_exactly(tmp_path, name):
     """Saving after 7 generations and loading into a fresh optimiser gives exactly the candidates and
     best of an uninterrupted run (RNG included)."""
@@ -111,3 +111,30 @@ def test_reflection_keeps_points_inside():
     assert np.all(np.abs(Y) <= 1.0)
     np.testing.assert_allclose(Y[1], X[1])
     np.testing.assert_allclose(Y[0], [-0.5, 0.2, -0.3])
+
+
+def test_openai_es_samples_antithetic_pairs_and_descends_a_sphere():
+    """The OpenAI-style ES samples theta +- sigma eps in pairs (their mean is theta exactly); its
+    centred ranks span [-0.5, 0.5] and sum to zero; on a 10-D sphere from (2, ..., 2), 150
+    generations of 20 bring the mean within 0.25 of the optimum (it starts 5.4 away; over seeds 0-4
+    it ends 0.06-0.17 away, the floor its fixed sigma 0.3 and step 0.15 leave)."""
+    from evolution.optim.openai_es import centred_ranks
+
+    r = centred_ranks(np.array([3.0, -1.0, 2.0, 7.0]))
+    assert r.tolist() == [0.5 / 1.5 - 0.5 + 0.5 / 1.5, -0.5, 0.5 / 1.5 - 0.5, 0.5] and r.sum() == pytest.approx(0.0)
+    opt = make_optimizer("openai-es", 10, seed=3, bounds=(-5, 5), pop_size=20, x0=np.full(10, 2.0), sigma0=0.3)
+    X = opt.ask()
+    assert X.shape == (20, 10) and np.allclose(X.mean(axis=0), 2.0)
+    assert np.allclose(X[:10] - 2.0, -(X[10:] - 2.0))
+    for _ in range(150):
+        X = opt.ask()
+        opt.tell(X, sphere(X))
+    assert np.linalg.norm(opt.center() - 0.3) < 0.25
+
+
+def test_pso_continues_a_genome():
+    """Given x0, the swarm starts as a cloud of spread sigma0 around it (mean within 3 standard errors)."""
+    opt = make_optimizer("pso", 5, seed=1, bounds=(-4, 4), pop_size=400, x0=np.full(5, 1.0), sigma0=0.1)
+    X = opt.ask()
+    assert np.all(np.abs(X.mean(axis=0) - 1.0) < 3 * 0.1 / 20)
+    assert X.std(axis=0) == pytest.approx(np.full(5, 0.1), rel=0.15)
