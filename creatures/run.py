@@ -23,7 +23,7 @@ from evolution.files import atomic_savez, atomic_write_text
 from evolution.optim import make_optimizer
 from evolution.starts import rate
 
-from .tasks import Episodes, get_task
+from .tasks import get_task
 
 
 @dataclass(frozen=True)
@@ -39,7 +39,7 @@ class Recipe:
     bound: float = 4.0  # genes in [-bound, bound]
 
 
-RECIPES = {"airship-to-goal": Recipe()}
+RECIPES = {"airship-to-goal": Recipe(), "agv-to-goal": Recipe(generations=60)}
 
 
 def _load_json(path):
@@ -63,7 +63,7 @@ def evolve(task_name: str, out: str, seed: int = 0, recipe: Recipe | None = None
         raise ValueError(f"{out}: already holds a run; resume it (--resume) or choose another directory")
     else:
         atomic_write_text(cfg_path, json.dumps(config, indent=1) + "\n")
-    episodes = Episodes(task)
+    episodes = task.episodes()
     dim = task.policy().genome_length
     opt = make_optimizer("cma", dim, seed=seed, bounds=(-recipe.bound, recipe.bound), pop_size=recipe.population,
                          x0=np.zeros(dim), sigma0=recipe.sigma0, diagonal=True)
@@ -142,7 +142,7 @@ def measure(what: str, n_starts: int = 64, seed: int = 0, stream: str = "test") 
     start's outcome."""
     task, genome = load(what)
     starts = task.draw(n_starts, seed, stream)
-    ep = Episodes(task)
+    ep = task.episodes()
     rows = ep.outcomes(genome, starts)
     return {"what": what, "task": task.name, "seed": seed, "stream": stream,
             **rate([r["success"] for r in rows]), "outcomes": rows}
@@ -153,13 +153,14 @@ def recordings(what: str, n_starts: int = 4, seed: int = 0, stream: str = "test"
     light_pos) per start of the run's best on ``n_starts`` drawn starts, with its outcome."""
     task, genome = load(what)
     starts = task.draw(n_starts, seed, stream)
-    ep = Episodes(task)
+    ep = task.episodes()
     m = ep.run(genome[None], starts, trace=True)
     recs = []
+    scalars = [k for k, v in m.items() if k not in ("diverged", "t") and np.ndim(v) == 1]
     for i in range(n_starts):
-        r = {k: float(m[k][i]) for k in ("mean_distance", "hold_distance", "final_distance")}
+        r = {k: float(m[k][i]) for k in scalars}
         recs.append({"t": m["t"], "body_pos": m["body_pos"][:, i], "body_quat": m["body_quat"][:, i],
-                     "light_pos": np.broadcast_to(starts.goal[i], (len(m["t"]), 3)).copy(), "model": ep.model,
-                     "water_level": None, "task": task.name,
+                     "light_pos": np.broadcast_to(starts.goal3(i), (len(m["t"]), 3)).copy(), "model": ep.model,
+                     "water_level": None, "task": task.name, "start": starts.row(i),
                      "success": task.success({**r, "diverged": bool(m["diverged"][i])}), **r})
     return recs

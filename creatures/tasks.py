@@ -16,19 +16,12 @@ from dataclasses import dataclass
 import numpy as np
 
 import tiphys
-from evolution.starts import STREAMS
 from tiphys.rotations import euler_quat
 
 from . import airship
+from .agv_task import DriveToGoal
 from .policy import MLP
-
-CREATURE_KEY = 7  # in every creature draw's seed sequence: never one of the dog's draws
-
-
-def _rng(stream: str, seed: int, *more: int) -> np.random.Generator:
-    if stream not in STREAMS:
-        raise ValueError(f"unknown seed stream {stream!r}; streams: {', '.join(STREAMS)}")
-    return np.random.default_rng(np.random.SeedSequence([CREATURE_KEY, STREAMS[stream], int(seed), *map(int, more)]))
+from .streams import rng as _rng
 
 
 @dataclass(frozen=True)
@@ -44,6 +37,10 @@ class Starts:
     def __len__(self) -> int:
         return len(self.yaw)
 
+    def goal3(self, i: int) -> np.ndarray:
+        """Start i's goal as a point in the world (m), for recordings."""
+        return self.goal[i]
+
     def row(self, i: int) -> dict:
         return {"yaw_deg": round(float(np.rad2deg(self.yaw[i])), 2), "start_height": round(float(self.z0[i]), 3),
                 "goal": [round(float(x), 3) for x in self.goal[i]]}
@@ -53,6 +50,7 @@ class Starts:
 class FlyToGoal:
     name: str = "airship-to-goal"
     creature: str = "airship"
+    env: str = "air"
     summary: str = "fly to a goal at another height and bearing, and hold there against gusts"
     duration_s: float = 30.0
     start_height: tuple = (1.5, 3.0)
@@ -66,6 +64,9 @@ class FlyToGoal:
 
     def policy(self) -> MLP:
         return MLP(airship.N_INPUTS, self.hidden, airship.N_OUTPUTS)
+
+    def episodes(self) -> Episodes:
+        return Episodes(self)
 
     def draw(self, n: int, seed: int = 0, stream: str = "test", generation: int | None = None) -> Starts:
         rng = _rng(stream, seed, *(() if generation is None else (generation,)))
@@ -81,8 +82,12 @@ class FlyToGoal:
     def success(self, m: dict) -> bool:
         return bool(not m["diverged"] and m["hold_distance"] <= self.tolerance)
 
+    def describe(self, m: dict) -> str:
+        """One episode's outcome in a few words."""
+        return f"final_distance={m['final_distance']:.2f} m, last {self.hold_s:g} s within {m['hold_distance']:.2f} m"
 
-TASKS = {t.name: t for t in [FlyToGoal()]}
+
+TASKS = {t.name: t for t in [FlyToGoal(), DriveToGoal()]}
 
 
 def get_task(name: str):

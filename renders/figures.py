@@ -111,6 +111,36 @@ def fig_flight(recs, out_dir, name="flight"):
         return _save(fig, out_dir, name)
 
 
+def fig_drive(recs, walls, out_dir, name="drive"):
+    """A ground vehicle's paths in its room: the top view with the walls' footprints ``walls`` (k, 4:
+    x_min, y_min, x_max, y_max), start dot and goal star, and the speed over time against each
+    episode's limit (dotted, where its ``rec["start"]`` gives a ``speed_limit``), one colour per episode."""
+    from matplotlib.patches import Rectangle
+
+    with plt.rc_context(STYLE):
+        fig, (ax, av) = plt.subplots(1, 2, figsize=(8, 3.6))
+        for x0, y0, x1, y1 in walls:
+            ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color="0.6", lw=0))
+        for k, rec in enumerate(recs):
+            c = f"C{k % 10}"
+            p, g, t = rec["body_pos"][:, 1], rec["light_pos"][-1], rec["t"]
+            ax.plot(p[:, 0], p[:, 1], color=c, lw=1.2)
+            ax.plot(p[0, 0], p[0, 1], "o", color=c, ms=3)
+            ax.plot(g[0], g[1], "*", color=c, ms=10)
+            speed = np.linalg.norm(np.diff(p[:, :2], axis=0), axis=1) / np.diff(t)
+            av.plot(t[1:], speed, color=c, lw=1.0)
+            if "speed_limit" in rec.get("start", {}):
+                av.axhline(rec["start"]["speed_limit"], color=c, ls=":", lw=1)
+        ax.set_aspect("equal")
+        ax.autoscale_view()
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        av.set_xlabel("time (s)")
+        av.set_ylabel("speed (m/s)")
+        fig.tight_layout()
+        return _save(fig, out_dir, name)
+
+
 def light_on_the_right(recs):
     """The recording whose light starts farthest to the dog's right (figures 18 and 20)."""
     return min(recs, key=lambda r: r["sensors"][0, IN_LIGHT + 2])  # sin(bearing) < 0: to the right

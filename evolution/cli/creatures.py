@@ -69,9 +69,11 @@ def evaluate(a) -> int:
     print(f"{a.what}: success {100 * r['success_rate']:.0f}% ({r['successes']}/{r['starts']}; 95% CI "
           f"{100 * lo:.0f}-{100 * hi:.0f}%) on starts drawn from {r['task']}'s distribution (seed {a.seed}, "
           f"{r['stream']} stream)")
+    from creatures.tasks import get_task
+
+    task = get_task(r["task"])
     for i, o in enumerate(r["outcomes"]):
-        print(f"  {i}: success={o['success']} goal={o['start']['goal']} final_distance={o['final_distance']:.2f} m "
-              f"last 5 s within {o['hold_distance']:.2f} m")
+        print(f"  {i}: success={o['success']} goal={o['start']['goal']} {task.describe(o)}")
     return 0
 
 
@@ -101,7 +103,13 @@ def figures(a) -> int:
     os.makedirs(a.out, exist_ok=True)
     log = log_path(a.what)
     written = F.fig_fitness(log, a.out) if log else []
-    written += F.fig_flight(recordings(a.what, 6), a.out)
+    recs = recordings(a.what, 6)
+    if recs[0]["task"] == "agv-to-goal":
+        from creatures.agv import walls
+
+        written += F.fig_drive(recs, walls(), a.out)
+    else:
+        written += F.fig_flight(recs, a.out)
     for p in written[::2]:
         print(f"wrote {p} (and .pdf)")
     return 0

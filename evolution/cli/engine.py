@@ -118,7 +118,7 @@ def cmd_tasks(a) -> int:
     for t in TASKS.values():
         print(f"{t.name:<18} {t.env:<5} {t.fitness}  {t.duration_s:>4.0f} s  {t.summary}")
     for t in CREATURE_TASKS.values():
-        print(f"{t.name:<18} {'air':<5} ({t.creature}) {t.duration_s:>4.0f} s  {t.summary}")
+        print(f"{t.name:<18} {t.env:<5} ({t.creature}) {t.duration_s:>4.0f} s  {t.summary}")
     return 0
 
 
