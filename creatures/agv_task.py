@@ -3,8 +3,10 @@ the walls and the pillar, with any heading; a goal is placed as freely, 1.5-3.5 
 behind the pillar); each start draws a speed limit of 0.25-0.5 m/s, which the controller reads.
 Success: within 0.3 m of the goal at some time in the 20 s, without ever touching a wall (the chassis'
 footprint 1 cm from one counts) and never faster than 1.1 x the limit. Fitness (lower is better):
-the mean distance to the goal over the episode, plus 5 x the fraction of the time touching a wall,
-plus 5 x the mean overspeed (above the limit, over the limit).
+the mean distance to the goal over the episode plus twice the closest it came, plus 10 x the
+fraction of the time touching a wall, plus 10 x the top speed's excess over the limit (over the
+limit): the success is judged on the closest approach and the top speed, and a first fitness of
+mean distance and mean excess speed evolved a vehicle that sped past the goal.
 """
 
 from __future__ import annotations
@@ -152,9 +154,11 @@ class AGVEpisodes:
         return out
 
     def fitness(self, genomes: np.ndarray, starts: AGVStarts) -> np.ndarray:
-        """(G,) the mean over the starts of mean distance + 5 x touching + 5 x overspeed; NaN if a world diverged."""
+        """(G,) the mean over the starts of mean distance + 2 x closest + 10 x touching + 10 x the top
+        speed's excess over the limit; NaN if a world diverged."""
         m = self.run(genomes, starts)
-        f = (m["mean_distance"] + 5.0 * m["touched"] + 5.0 * m["overspeed"]).reshape(len(genomes), len(starts))
+        f = (m["mean_distance"] + 2.0 * m["closest"] + 10.0 * m["touched"]
+             + 10.0 * np.maximum(m["top_speed_ratio"] - 1.0, 0.0)).reshape(len(genomes), len(starts))
         f[m["diverged"].reshape(f.shape)] = np.nan
         return f.mean(axis=1)
 
