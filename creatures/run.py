@@ -39,7 +39,7 @@ class Recipe:
     bound: float = 4.0  # genes in [-bound, bound]
 
 
-RECIPES = {"airship-to-goal": Recipe(), "agv-to-goal": Recipe(generations=60)}
+RECIPES = {"airship-to-goal": Recipe(), "agv-to-goal": Recipe(generations=150)}
 
 
 def _load_json(path):
