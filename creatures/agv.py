@@ -3,9 +3,11 @@ a velocity servo) and a ball caster (a sphere on a ball joint, free to roll), in
 a pillar in the middle (static walls, geoms of the world). Seven range sensors at the front of the
 chassis look from 90 degrees left to 90 degrees right.
 
-The controller reads, in the chassis frame: the goal (clipped to 3 m, over 3), the forward and
-sideways speed, the yaw rate, the speed limit of the start (over MAX_SPEED) and the seven ranges
-(over RANGE); it sets the two wheels' speeds in [-1, 1] (times WHEEL_SPEED rad/s).
+The controller reads, in the chassis frame: the direction to the goal (a unit vector) and its
+distance (clipped to 3 m, over 3), the forward and sideways speed over the start's speed limit,
+the yaw rate, the limit itself (over MAX_SPEED) and the seven ranges (over RANGE); it sets the two
+wheels' rim speeds in [-1, 1] times the limit (``wheel_speeds``): it chooses how fast to go, and
+the limit governs the scale, as a robot's speed governor does.
 
 Touching a wall is judged geometrically: the chassis' footprint (the wheels and the caster lie
 inside it) against the walls' footprints, with a margin (``touching``). The walls are taller than
@@ -37,7 +39,7 @@ RAY_Z = 0.075  # the rays' height over the axle: above the wheels, on the chassi
 MAX_SPEED = 0.6  # m/s: the largest speed limit a start draws
 TIMESTEP = 0.01  # turning rates within 4% of those at 1 ms
 CONTROL_DT = 0.05
-N_INPUTS, N_OUTPUTS = 6 + len(RAY_ANGLES), 2
+N_INPUTS, N_OUTPUTS = 7 + len(RAY_ANGLES), 2
 
 
 def walls() -> np.ndarray:
@@ -115,6 +117,12 @@ def observe(sim: tiphys.Simulator, goal: np.ndarray, limit: np.ndarray) -> np.nd
     v = sim.body_velocity()[:, 1]
     to_goal = np.einsum("nji,nj->ni", R[:, :2, :2], goal - p[:, :2])
     dist = np.linalg.norm(to_goal, axis=1, keepdims=True)
-    to_goal = to_goal * np.minimum(1.0, 3.0 / np.maximum(dist, 1e-9)) / 3.0
-    vel = np.einsum("nji,nj->ni", R, v[:, 3:])[:, :2] / MAX_SPEED
-    return np.concatenate([to_goal, vel, v[:, 2:3], (limit / MAX_SPEED)[:, None], sim.ranges() / RANGE], axis=1)
+    vel = np.einsum("nji,nj->ni", R, v[:, 3:])[:, :2] / limit[:, None]
+    return np.concatenate([to_goal / np.maximum(dist, 1e-9), np.minimum(dist, 3.0) / 3.0, vel, v[:, 2:3],
+                           (limit / MAX_SPEED)[:, None], sim.ranges() / RANGE], axis=1)
+
+
+def wheel_speeds(out: np.ndarray, limit: np.ndarray) -> np.ndarray:
+    """(n, 2) wheel speeds (rad/s) from the controller's outputs (n, 2) in [-1, 1]: rim speeds of
+    ``out`` times the worlds' speed limits (n,), m/s."""
+    return np.clip(out * (limit / WHEEL_R)[:, None], -WHEEL_SPEED, WHEEL_SPEED)

@@ -1,6 +1,7 @@
 """``agv-to-goal``: the AGV (creatures.agv) starts anywhere in its room, at least 0.45 m clear of
 the walls and the pillar, with any heading; a goal is placed as freely, 1.5-3.5 m away (often
-behind the pillar); each start draws a speed limit of 0.25-0.5 m/s, which the controller reads.
+behind the pillar); each start draws a speed limit of 0.25-0.5 m/s, which the controller reads and
+which scales its wheels' speeds (creatures.agv).
 Success: within 0.3 m of the goal at some time in the 20 s, without ever touching a wall (the chassis'
 footprint 1 cm from one counts) and never faster than 1.1 x the limit. Fitness (lower is better):
 the mean distance to the goal over the episode plus twice the closest it came, plus 10 x the
@@ -133,7 +134,7 @@ class AGVEpisodes:
         touched, over, top = np.zeros(n), np.zeros(n), np.zeros(n)
         path, quat = [], []
         for _ in range(steps):
-            sim.set_ctrl(agv.WHEEL_SPEED * self.policy(params, agv.observe(sim, goal, limit)))
+            sim.set_ctrl(agv.wheel_speeds(self.policy(params, agv.observe(sim, goal, limit)), limit))
             sim.step(sub)
             p, R = sim.body_pos()[:, 1], sim.body_xmat()[:, 1]
             d = np.linalg.norm(p[:, :2] - goal, axis=1)

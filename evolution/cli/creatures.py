@@ -9,6 +9,15 @@ import os
 import numpy as np
 
 
+def _init(a) -> None:
+    """Taichi on the asked backend, its banner kept off stdout (--json output stays JSON)."""
+    import tiphys
+    from evolution.quiet import stdout_to_stderr
+
+    with stdout_to_stderr():
+        tiphys.init(a.arch or "cpu")
+
+
 def is_creature_task(name: str) -> bool:
     from creatures.tasks import TASKS
 
@@ -29,10 +38,9 @@ def is_creature_run(what: str) -> bool:
 def evolve(a) -> int:
     from tqdm import tqdm
 
-    import tiphys
     from creatures.run import RECIPES, Recipe, evolve
 
-    tiphys.init(a.arch or "cpu")
+    _init(a)
     recipe = RECIPES.get(a.task, Recipe())
     options = {k: getattr(a, k) for k in ("population", "generations") if getattr(a, k) is not None}
     if options:
@@ -55,10 +63,9 @@ def evolve(a) -> int:
 
 
 def evaluate(a) -> int:
-    import tiphys
     from creatures.run import measure
 
-    tiphys.init(a.arch or "cpu")
+    _init(a)
     if a.starts is None:
         raise ValueError("eval: a creature is measured on drawn starts: give --starts N")
     r = measure(a.what, a.starts, seed=a.seed)
@@ -78,11 +85,10 @@ def evaluate(a) -> int:
 
 
 def replay(a) -> int:
-    import tiphys
     from creatures.run import recordings
     from renders.video import write_video
 
-    tiphys.init(a.arch or "cpu")
+    _init(a)
     if not a.video:
         raise ValueError("replay: a creature's replay writes a video: give --video FILE.webm")
     recs = recordings(a.what, 4 if a.grid else 1)
@@ -95,11 +101,10 @@ def replay(a) -> int:
 
 
 def figures(a) -> int:
-    import tiphys
     from creatures.run import log_path, recordings
     from renders import figures as F
 
-    tiphys.init(a.arch or "cpu")
+    _init(a)
     os.makedirs(a.out, exist_ok=True)
     log = log_path(a.what)
     written = F.fig_fitness(log, a.out) if log else []

@@ -87,3 +87,19 @@ def test_starts_are_clear_of_the_walls_deterministic_and_apart_by_stream():
     xy = {st: task.draw(16, 0, st).xy for st in ("train", "validation", "test")}
     assert not np.isclose(xy["test"][:, None], xy["train"][None]).all(-1).any()
     assert not np.isclose(xy["test"][:, None], xy["validation"][None]).all(-1).any()
+
+
+def test_inputs_give_the_goal_direction_and_outputs_scale_with_the_limit():
+    """At (1, -1.5) facing +y, a goal at (1, 0.5) is straight ahead, 2 m away: direction (1, 0),
+    distance 2/3; the speed inputs are in units of the limit; full outputs drive the rims at the
+    limit (wheel speed limit / r), and with both wheels so it drives at the limit within 1%."""
+    sim = _sim(np.array([[1.0, -1.5]]), [90.0])
+    limit = np.array([0.3])
+    x = V.observe(sim, np.array([[1.0, 0.5]]), limit)[0]
+    assert x.shape == (V.N_INPUTS,) and x[:3] == pytest.approx([1.0, 0.0, 2.0 / 3.0], abs=1e-6)
+    w = V.wheel_speeds(np.array([[1.0, 1.0]]), limit)
+    assert w == pytest.approx(np.array([[0.3 / V.WHEEL_R] * 2]))
+    sim.set_ctrl(w)
+    sim.step(300)
+    x = V.observe(sim, np.array([[1.0, 0.5]]), limit)[0]
+    assert x[3] == pytest.approx(1.0, rel=0.01) and abs(x[4]) < 0.01
