@@ -9,6 +9,7 @@ import pytest
 import tiphys
 from creatures import airship as A
 from creatures.run import Recipe, evolve, measure
+from creatures.shipped import names as shipped_names
 from creatures.tasks import Episodes, get_task
 from tiphys.rotations import euler_quat
 
@@ -114,15 +115,17 @@ def test_a_killed_run_resumes_bit_for_bit(tmp_path):
         evolve("airship-to-goal", str(a), seed=3, recipe=tiny)
 
 
-def test_the_shipped_airship_clears_its_measured_rate_on_other_starts():
-    """The shipped airship-to-goal on 16 other held-out starts (seed 1; its rate was measured on 64
+@pytest.mark.parametrize("name", shipped_names())
+def test_each_shipped_creature_clears_its_measured_rate_on_other_starts(name):
+    """A shipped creature behaviour on 16 other held-out starts (seed 1; its rate was measured on 64
     of seed 0) succeeds at least as often as a behaviour at its measured rate should: the 0.1%
-    quantile of Binomial(16, p), p the lower end of the measured rate's Wilson interval, at most
-    15 of 16; its measured rate is at least 90% on 64 starts."""
+    quantile of Binomial(16, p), p the lower end of the measured rate's Wilson interval; the
+    airship's measured rate is at least 90% on 64 starts."""
     from creatures.shipped import manifest
     from evolution.starts import least_successes
 
-    rec = manifest()["airship-to-goal"]["measured"]["nominal"]
-    assert rec["starts"] == 64 and rec["seed"] == 0 and rec["stream"] == "test" and rec["success_rate"] >= 0.9
-    r = measure("airship-to-goal", 16, seed=1)
+    rec = manifest()[name]["measured"]["nominal"]
+    assert rec["starts"] == 64 and rec["seed"] == 0 and rec["stream"] == "test"
+    assert name != "airship-to-goal" or rec["success_rate"] >= 0.9
+    r = measure(name, 16, seed=1)
     assert r["successes"] >= least_successes(rec["success_rate"], rec["starts"], 16)
