@@ -40,7 +40,7 @@ class Renderer:
         if not 1 <= n_dogs <= MAX_DOGS:
             raise ValueError(f"Renderer: n_dogs must be 1 to {MAX_DOGS}, not {n_dogs}")
         self.model, self.width, self.height, self.fov, self.n_dogs = model, width, height, fov, n_dogs
-        tri, tri_body, _, _, tri_geom = surface_triangles(model, resolution, return_geom=True)
+        tri, tri_body, _, _, tri_geom = surface_triangles(model, resolution, return_geom=True, static=True)
         self.tri = tri.reshape(-1, 3, 3)
         self.tri_body = tri_body
         self.colors = np.tile(np.asarray(model.geom_rgba)[tri_geom, :3].astype(np.float32), (n_dogs, 1))

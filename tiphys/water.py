@@ -111,8 +111,9 @@ def air(top: float = 100.0, density: float = 1.204, cd: float = 1.0, cf: float =
     return Water(level=top, density=density, cd=cd, cf=cf, current=tuple(wind), air=False, resolution=resolution)
 
 
-def surface_triangles(model, resolution: int = 1, return_geom: bool = False):
-    """Every non-world geom's closed surface, in its body's frame, grouped by body.
+def surface_triangles(model, resolution: int = 1, return_geom: bool = False, static: bool = False):
+    """Every non-world geom's closed surface, in its body's frame, grouped by body (with ``static``
+    also the world body's geoms but planes, as body 0's: walls to draw, which the fluid never sees).
 
     Returns (tri (ntri, 9) vertex coordinates, tri_body (ntri,), body_tri (nbody, 2) first
     triangle and count, body_volume (nbody,) enclosed volume of the triangles), and with
@@ -122,7 +123,7 @@ def surface_triangles(model, resolution: int = 1, return_geom: bool = False):
     for g in range(model.ngeom):
         b = model.geom_body[g]
         t = model.geom_type[g]
-        if b == 0 or t == GEOM_PLANE:
+        if (b == 0 and not static) or t == GEOM_PLANE:
             continue
         if t == GEOM_MESH:
             mesh = model.geom_mesh[g]
