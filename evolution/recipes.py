@@ -26,8 +26,11 @@ RECIPES = {
     # continues a walk from watched staged runs on three named headings (behaviours/starts/) on drawn
     # starts: headings over the circle, friction, mass, servo strength and pushes
     # a dog down for 1 s stays down: its world is paused (pause_down_s, 1.36x on this population)
-    "walk": {**DRAWN, **CMA, **COARSE, "init": "starts/walk-staged", "population": 64, "generations": 20,
-             "sigma0": 0.05, "pause_down_s": 1.0},
+    # the OpenAI-style ES (antithetic pairs, centred ranks, Adam; sigma fixed at sigma0): at equal
+    # budgets it reached 59, 57 and 64 of 64 held-out starts over seeds 0-2 where separable CMA-ES
+    # reached 54, 54 and 48 (docs/evolution.md)
+    "walk": {**DRAWN, "optimizer": "openai-es", **COARSE, "init": "starts/walk-staged", "population": 64,
+             "generations": 20, "sigma0": 0.05, "pause_down_s": 1.0},
     # continues a walk-to-light from watched staged runs (behaviours/starts/) on drawn starts: lights
     # 1-3 m away at any bearing
     "walk-to-light": {**DRAWN, **CMA, **COARSE, "init": "starts/walk-to-light-staged", "population": 64,
