@@ -16,10 +16,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-import tiphys
 from tiphys.rotations import euler_quat
 
 from . import agv
+from .episodes import EpisodeRunner
 from .policy import MLP
 from .streams import rng
 
@@ -97,19 +97,11 @@ class DriveToGoal:
                 f"{m['top_speed_ratio']:.2f} x the limit")
 
 
-class AGVEpisodes:
-    """The AGV task's episodes for batches of genomes on drawn starts (one Simulator per batch size)."""
+class AGVEpisodes(EpisodeRunner):
+    """The AGV task's episodes for batches of genomes on drawn starts (creatures.episodes)."""
 
     def __init__(self, task: DriveToGoal):
-        self.task = task
-        self.model = agv.build()
-        self.sim = None
-        self.policy = task.policy()
-
-    def _simulator(self, n: int) -> tiphys.Simulator:
-        if self.sim is None or self.sim.n_worlds != n:
-            self.sim = tiphys.Simulator(self.model, n)
-        return self.sim
+        super().__init__(task, agv.build())
 
     def run(self, genomes: np.ndarray, starts: AGVStarts, trace: bool = False) -> dict:
         """Every genome (G, D) on every start (S): metrics per world (G * S, genome-major): mean,
@@ -154,20 +146,7 @@ class AGVEpisodes:
             out["t"] = agv.CONTROL_DT * np.arange(1, steps + 1)
         return out
 
-    def fitness(self, genomes: np.ndarray, starts: AGVStarts) -> np.ndarray:
-        """(G,) the mean over the starts of mean distance + 2 x closest + 10 x touching + 10 x the top
-        speed's excess over the limit; NaN if a world diverged."""
-        m = self.run(genomes, starts)
-        f = (m["mean_distance"] + 2.0 * m["closest"] + 10.0 * m["touched"]
-             + 10.0 * np.maximum(m["top_speed_ratio"] - 1.0, 0.0)).reshape(len(genomes), len(starts))
-        f[m["diverged"].reshape(f.shape)] = np.nan
-        return f.mean(axis=1)
-
-    def outcomes(self, genome: np.ndarray, starts: AGVStarts) -> list:
-        """One genome on every start: each start's metrics and success."""
-        m = self.run(np.asarray(genome, float)[None], starts)
-        rows = []
-        for i in range(len(starts)):
-            r = {k: (bool(v[i]) if k == "diverged" else float(v[i])) for k, v in m.items()}
-            rows.append({"start": starts.row(i), **r, "success": self.task.success(r)})
-        return rows
+    def score(self, m: dict) -> np.ndarray:
+        """Per world: mean distance + 2 x closest + 10 x touching + 10 x the top speed's excess over the limit."""
+        return (m["mean_distance"] + 2.0 * m["closest"] + 10.0 * m["touched"]
+                + 10.0 * np.maximum(m["top_speed_ratio"] - 1.0, 0.0))

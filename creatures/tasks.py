@@ -15,11 +15,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-import tiphys
 from tiphys.rotations import euler_quat
 
 from . import airship
 from .agv_task import DriveToGoal
+from .episodes import EpisodeRunner
 from .policy import MLP
 from .streams import rng as _rng
 
@@ -96,20 +96,11 @@ def get_task(name: str):
     return TASKS[name]
 
 
-class Episodes:
-    """Runs a task's episodes for batches of genomes on drawn starts: one Simulator per batch size,
-    kept and refilled while the batch size stays the same (every generation of a run)."""
+class Episodes(EpisodeRunner):
+    """The airship task's episodes for batches of genomes on drawn starts (creatures.episodes)."""
 
     def __init__(self, task):
-        self.task = task
-        self.model = airship.build()
-        self.sim = None
-        self.policy = task.policy()
-
-    def _simulator(self, n: int) -> tiphys.Simulator:
-        if self.sim is None or self.sim.n_worlds != n:
-            self.sim = tiphys.Simulator(self.model, n, water=airship.medium())
-        return self.sim
+        super().__init__(task, airship.build(), airship.medium())
 
     def run(self, genomes: np.ndarray, starts: Starts, trace: bool = False) -> dict:
         """Every genome (G, D) on every start (S): metrics per world (G * S, genome-major): mean and
@@ -157,18 +148,6 @@ class Episodes:
             out["t"] = airship.CONTROL_DT * np.arange(1, steps + 1)
         return out
 
-    def fitness(self, genomes: np.ndarray, starts: Starts) -> np.ndarray:
-        """(G,) the mean over the starts of mean distance + 2 x the hold phase's; NaN if a world diverged."""
-        m = self.run(genomes, starts)
-        f = (m["mean_distance"] + 2.0 * m["hold_mean"]).reshape(len(genomes), len(starts))
-        f[m["diverged"].reshape(f.shape)] = np.nan
-        return f.mean(axis=1)
-
-    def outcomes(self, genome: np.ndarray, starts: Starts) -> list:
-        """One genome on every start: each start's metrics and success."""
-        m = self.run(np.asarray(genome, float)[None], starts)
-        rows = []
-        for i in range(len(starts)):
-            r = {k: (bool(v[i]) if k == "diverged" else float(v[i])) for k, v in m.items()}
-            rows.append({"start": starts.row(i), **r, "success": self.task.success(r)})
-        return rows
+    def score(self, m: dict) -> np.ndarray:
+        """Per world: the mean distance plus twice the hold phase's."""
+        return m["mean_distance"] + 2.0 * m["hold_mean"]

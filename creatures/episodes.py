@@ -1,0 +1,45 @@
+"""What every creature task's episode runner shares: a model built once, one Simulator per batch
+size (kept and refilled while the batch size stays the same, every generation of a run), the
+fitness per genome with diverged worlds as NaN, and one genome's outcomes on every start. A task's
+runner adds ``run(genomes, starts, trace=False)`` (metrics per world, genome-major) and
+``score(metrics)`` (per world, lower is better)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import tiphys
+
+
+class EpisodeRunner:
+    def __init__(self, task, model: tiphys.Model, medium=None):
+        self.task, self.model, self.medium = task, model, medium
+        self.sim = None
+        self.policy = task.policy()
+
+    def _simulator(self, n: int) -> tiphys.Simulator:
+        if self.sim is None or self.sim.n_worlds != n:
+            self.sim = tiphys.Simulator(self.model, n, water=self.medium)
+        return self.sim
+
+    def run(self, genomes: np.ndarray, starts, trace: bool = False) -> dict:
+        raise NotImplementedError
+
+    def score(self, m: dict) -> np.ndarray:
+        raise NotImplementedError
+
+    def fitness(self, genomes: np.ndarray, starts) -> np.ndarray:
+        """(G,) the mean over the starts of the task's score; NaN if a world diverged."""
+        m = self.run(genomes, starts)
+        f = np.asarray(self.score(m), float).reshape(len(genomes), len(starts))
+        f[m["diverged"].reshape(f.shape)] = np.nan
+        return f.mean(axis=1)
+
+    def outcomes(self, genome: np.ndarray, starts) -> list:
+        """One genome on every start: each start's metrics and success."""
+        m = self.run(np.asarray(genome, float)[None], starts)
+        rows = []
+        for i in range(len(starts)):
+            r = {k: (bool(v[i]) if k == "diverged" else float(v[i])) for k, v in m.items()}
+            rows.append({"start": starts.row(i), **r, "success": self.task.success(r)})
+        return rows
