@@ -42,12 +42,16 @@ CONTROL_DT = 0.05
 N_INPUTS, N_OUTPUTS = 7 + len(RAY_ANGLES), 2
 
 
-def walls() -> np.ndarray:
-    """(n_walls, 4): every wall's footprint as (x_min, y_min, x_max, y_max), m: the room's four
-    and the pillar."""
+def _walls() -> np.ndarray:
     r, t = ROOM, WALL_T
     return np.array([[-r - 2 * t, -r - 2 * t, r + 2 * t, -r], [-r - 2 * t, r, r + 2 * t, r + 2 * t],
                      [-r - 2 * t, -r, -r, r], [r, -r, r + 2 * t, r], [-PILLAR, -PILLAR, PILLAR, PILLAR]])
+
+
+# (n_walls, 4): every wall's footprint as (x_min, y_min, x_max, y_max), m: the room's four and the pillar
+WALLS = _walls()
+# (n_walls, 4, 2): their corners, for the separating-axis test
+WALL_CORNERS = np.stack([WALLS[:, [0, 1]], WALLS[:, [2, 1]], WALLS[:, [2, 3]], WALLS[:, [0, 3]]], axis=1)
 
 
 def build() -> tiphys.Model:
@@ -56,7 +60,7 @@ def build() -> tiphys.Model:
     # collision classes: the ground (1) touches everything; the walls (2) the chassis only; the wheels
     # and the caster nothing but the ground (they lie inside the chassis' footprint)
     b.add_ground(friction=0.9)
-    for k, (x0, y0, x1, y1) in enumerate(walls()):
+    for k, (x0, y0, x1, y1) in enumerate(WALLS):
         b.add_geom(0, "box", size=((x1 - x0) / 2, (y1 - y0) / 2, WALL_H), pos=((x0 + x1) / 2, (y0 + y1) / 2, WALL_H),
                    contype=2, conaffinity=2, name=f"wall{k}", rgba=(0.55, 0.5, 0.45, 1.0))
     chassis = b.add_body(pos=(0, 0, RIDE), name="chassis")
@@ -94,8 +98,7 @@ def touching(pos: np.ndarray, R: np.ndarray, margin: float = 0.01) -> np.ndarray
     """(n,) bool: the chassis' footprint, grown by ``margin``, overlaps a wall's: separating axes in
     the plane, the walls' x and y and the chassis' two axes."""
     corners = footprint(pos, R, margin)  # (n, 4, 2)
-    W = walls()  # (m, 4)
-    wc = np.stack([W[:, [0, 1]], W[:, [2, 1]], W[:, [2, 3]], W[:, [0, 3]]], axis=1)  # (m, 4, 2)
+    W, wc = WALLS, WALL_CORNERS
     hit = np.ones((len(pos), len(W)), bool)
     for ax in (0, 1):  # the walls' axes
         lo, hi = corners[..., ax].min(1)[:, None], corners[..., ax].max(1)[:, None]

@@ -46,7 +46,7 @@ class AGVStarts:
 
 def clearance(xy: np.ndarray) -> np.ndarray:
     """(n,) the distance (m) from points (n, 2) to the nearest wall's footprint (0 inside one)."""
-    W = agv.walls()
+    W = agv.WALLS
     dx = np.maximum(np.maximum(W[None, :, 0] - xy[:, None, 0], xy[:, None, 0] - W[None, :, 2]), 0.0)
     dy = np.maximum(np.maximum(W[None, :, 1] - xy[:, None, 1], xy[:, None, 1] - W[None, :, 3]), 0.0)
     return np.hypot(dx, dy).min(axis=1)
@@ -90,6 +90,12 @@ class DriveToGoal:
     def success(self, m: dict) -> bool:
         return bool(not m["diverged"] and m["closest"] <= self.tolerance and m["touched"] == 0
                     and m["top_speed_ratio"] <= self.overspeed)
+
+    def figure(self, recs: list, out_dir: str) -> list:
+        """Its paths in the room and its speed against each start's limit (renders.figures.fig_drive)."""
+        from renders.figures import fig_drive
+
+        return fig_drive(recs, agv.WALLS, out_dir)
 
     def describe(self, m: dict) -> str:
         """One episode's outcome in a few words."""

@@ -82,6 +82,12 @@ class FlyToGoal:
     def success(self, m: dict) -> bool:
         return bool(not m["diverged"] and m["hold_distance"] <= self.tolerance)
 
+    def figure(self, recs: list, out_dir: str) -> list:
+        """Its flights: the top view and the height over time (renders.figures.fig_flight)."""
+        from renders.figures import fig_flight
+
+        return fig_flight(recs, out_dir)
+
     def describe(self, m: dict) -> str:
         """One episode's outcome in a few words."""
         return f"final_distance={m['final_distance']:.2f} m, last {self.hold_s:g} s within {m['hold_distance']:.2f} m"

@@ -102,6 +102,7 @@ def replay(a) -> int:
 
 def figures(a) -> int:
     from creatures.run import log_path, recordings
+    from creatures.tasks import get_task
     from renders import figures as F
 
     _init(a)
@@ -109,12 +110,7 @@ def figures(a) -> int:
     log = log_path(a.what)
     written = F.fig_fitness(log, a.out) if log else []
     recs = recordings(a.what, 6)
-    if recs[0]["task"] == "agv-to-goal":
-        from creatures.agv import walls
-
-        written += F.fig_drive(recs, walls(), a.out)
-    else:
-        written += F.fig_flight(recs, a.out)
+    written += get_task(recs[0]["task"]).figure(recs, a.out)
     for p in written[::2]:
         print(f"wrote {p} (and .pdf)")
     return 0
