@@ -47,6 +47,10 @@ class EvolveConfig:
     f1_stood_ramp: bool = False
     # ... and only while the torso turns slower than this (rad/s; 0 = any): standing still, not rocking through
     f1_calm_spin: float = 0.0
+    # ... and only while the dog stands by stricter thresholds than eqs. 8-9 (tilt sum, torso height in m;
+    # 0 = the equations' 1.8 and 0.14): a dog that leans at eq. 9's margin earns no bonus
+    f1_bonus_tilt: float = 0.0
+    f1_bonus_height: float = 0.0
     # F3 shaping: added per step with the head under water (0 = the report's F3); unset = the task's
     f3_head_penalty: float | None = None
     # training starts: 0 = the task's named training conditions; N = N starts drawn afresh every
@@ -61,6 +65,9 @@ class EvolveConfig:
     # successful (then the fittest there) is best.npz
     validation_starts: int = 0
     candidates: int = 8
+    # the postures training starts are drawn from, each equally likely (repeat one to weigh it); empty =
+    # the task's own. Validation and held-out starts always keep the task's: a curriculum, not a new task
+    train_postures: tuple = ()
     # evaluation: a world fallen this long (s) is decided and no longer simulated, its fitness
     # accumulating at the pose it lies in (0 = off; land tasks that start standing only)
     pause_down_s: float = 0.0
@@ -82,6 +89,12 @@ class EvolveConfig:
             raise ConfigError("train_starts and validation_starts must be >= 0 and candidates >= 1")
         if self.optimizer not in OPTIMIZERS:
             raise ConfigError(f"optimizer must be one of {', '.join(OPTIMIZERS)}, not {self.optimizer!r}")
+        from dog.postures import POSTURES
+
+        bad = [p for p in self.train_postures if p not in POSTURES]
+        if bad:
+            raise ConfigError(f"train_postures: unknown posture(s) {', '.join(map(repr, bad))}; known: "
+                              f"{', '.join(POSTURES)}")
         if self.arch is not None and self.arch not in ARCHS:
             raise ConfigError(f"arch must be one of {', '.join(ARCHS)}, not {self.arch!r}")
 
@@ -95,7 +108,8 @@ class EvolveConfig:
             elif isinstance(v, str):
                 lines.append(f'{k} = "{v}"')
             elif isinstance(v, (tuple, list)):
-                lines.append(f"{k} = [{', '.join(str(x) for x in v)}]")
+                items = (f'"{x}"' if isinstance(x, str) else str(x) for x in v)
+                lines.append(f"{k} = [{', '.join(items)}]")
             else:
                 lines.append(f"{k} = {v}")
         return "\n".join(lines) + "\n"
@@ -123,6 +137,10 @@ def load_config(path: str | None, **overrides) -> EvolveConfig:
     data = {**recipe(data.get("task", EvolveConfig.task)), **data}  # the task's recipe under what was given
     if "hidden" in data:
         data["hidden"] = tuple(int(h) for h in data["hidden"])
+    if "train_postures" in data:
+        if isinstance(data["train_postures"], str) or not all(isinstance(p, str) for p in data["train_postures"]):
+            raise ConfigError(f"{path or 'config'}: train_postures must be a list of posture names")
+        data["train_postures"] = tuple(data["train_postures"])
     try:
         cfg = replace(EvolveConfig(), **data)
     except (TypeError, ConfigError) as e:

@@ -27,7 +27,11 @@ the episode and sat down again before the end, as measured runs found, gains les
 up later and stays up, which is what the success criterion asks. With ``f1_calm_spin`` (rad/s,
 default 0 = off) the bonus counts only while the torso also turns slower than that: the shipped
 stand-up met eqs. 8-9 while rolling through upright at a median 2.6-3.0 rad/s, a state no other
-behaviour could take over from (docs/results.md).
+behaviour could take over from (docs/results.md). With ``f1_bonus_tilt`` and ``f1_bonus_height`` (m;
+default 0 = eqs. 8-9's own 1.8 and 0.14) the bonus asks for stricter thresholds than the equations:
+the stand-up evolved with the equations' own stood leaning about 35 degrees at 0.15 m, where the
+stand stands at 0.21 m within 11 degrees of level, and its gait's rocking took the tilt sum across
+1.8 about half of the time.
 
 Shaping option for F3 (on by default for the water tasks): eq. 12 rewards distance and a level
 torso but nothing keeps the head out of the water, and at the report's density (970 kg/m^3) the

@@ -26,7 +26,8 @@ def func_torso_spin(w, qvel: ti.template()):
 @ti.kernel
 def kernel_accumulate(kind: int, fall_after_stand: int, t: float, level: float, head: int, ha: float, hb: float,
                       hc: float, tilt_weight: float, head_penalty: float, stood_bonus: float, ramp_T: float,
-                      calm_spin: float, pause_down_s: float, dt: float, dmap: nd, sens: nd, qvel: nd, xpos: nd,
+                      calm_spin: float, bonus_tilt: float, bonus_height_mm: float, pause_down_s: float, dt: float,
+                      dmap: nd, sens: nd, qvel: nd, xpos: nd,
                       xmat: nd, lightpos: nd, acc: nd, failed: nd):
     """Add this control period's terms (from the sensors read at its start) to every world's row.
 
@@ -39,10 +40,11 @@ def kernel_accumulate(kind: int, fall_after_stand: int, t: float, level: float, 
     water (0: the report's F3 exactly); ``stood_bonus`` is subtracted from -F1 or F2 per step while
     eqs. 8 and 9 hold (0: the report's F1 and F2 exactly), times 2 t / ramp_T when ramp_T > 0, and
     with ``calm_spin`` > 0 only while the torso's angular speed (the free joint's, qvel[w, 3:6]) is
-    below it; see fitness.py. With ``pause_down_s`` > 0 a world fallen (a counted fall) for that
-    long without a break is paused (``failed`` = WORLD_PAUSED): the physics skips it from then on and
-    its terms go on accumulating at the pose it lies in (A_DOWN_S: the current fall's length, s;
-    ``dt`` the control period)."""
+    below it, and only while the torso is above ``bonus_height_mm`` and the tilt sum above ``bonus_tilt``
+    (eqs. 8-9's own thresholds, or stricter ones); see fitness.py. With ``pause_down_s`` > 0 a world
+    fallen (a counted fall) for that long without a break is paused (``failed`` = WORLD_PAUSED): the
+    physics skips it from then on and its terms go on accumulating at the pose it lies in (A_DOWN_S:
+    the current fall's length, s; ``dt`` the control period)."""
     for w in range(acc.shape[0]):
         b = dmap[DM_BODY]
         h = sens[w, IN_HEIGHT] * 0.3
@@ -70,6 +72,8 @@ def kernel_accumulate(kind: int, fall_after_stand: int, t: float, level: float, 
         calm = 1.0
         if calm_spin > 0:
             calm = 1.0 if func_torso_spin(w, qvel) < calm_spin else 0.0
+        if not (1000.0 * h > bonus_height_mm and sx + sz > bonus_tilt):
+            calm = 0.0
         if kind != KIND_F3:
             term -= stood_bonus * stood * calm * (2.0 * t / ramp_T if ramp_T > 0 else 1.0)
         acc[w, A_FIT] = acc[w, A_FIT] + term

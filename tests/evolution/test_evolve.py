@@ -291,7 +291,8 @@ def test_a_nan_or_misfit_genome_is_named_in_one_line(tmp_path, capsys):
 
 def test_config_toml_round_trips(tmp_path):
     """A configuration written by to_toml (booleans, tuples, unset fields) loads back equal."""
-    cfg = EvolveConfig(task="walk", hidden=(8, 4), f1_stood_ramp=True, cma_diagonal=False, train_starts=16)
+    cfg = EvolveConfig(task="walk", hidden=(8, 4), f1_stood_ramp=True, cma_diagonal=False, train_starts=16,
+                       train_postures=("stand", "lean-right"))
     path = tmp_path / "c.toml"
     path.write_text(cfg.to_toml())
     assert load_config(str(path)) == replace(cfg, f1_tilt_weight=get_task("walk").f1_tilt_weight,
@@ -307,3 +308,24 @@ def test_an_evolution_can_step_at_another_timestep():
     assert ev.worlds.model.timestep == 0.004 and ev.worlds.physics_per_control == 5
     with pytest.raises(ConfigError, match="timestep"):
         EvolveConfig(timestep=0.05)
+
+
+def test_train_postures_draw_the_training_starts_only(tmp_path):
+    """``train_postures`` draws every generation's training starts from those postures (and their
+    redraws too), while the validation starts keep the task's own; an unknown posture is a one-line
+    ConfigError that names it, and so is a bare string."""
+    from evolution.evaluate import build_evaluator, run_task
+    from evolution.starts import draw
+
+    cfg = EvolveConfig(task="stand-up", train_starts=12, train_postures=("stand", "lean-right"), hidden=(4,))
+    ev = build_evaluator(cfg, 1)
+    assert {c.posture for c in ev.conds} == {"stand", "lean-right"}
+    redrawn = draw(ev.task, 12, cfg.seed, "train", generation=3)
+    assert {c.posture for c in redrawn} <= {"stand", "lean-right"}
+    assert {c.posture for c in draw(run_task(cfg), 12, cfg.seed, "validation")} == {"lie-right"}
+    with pytest.raises(ConfigError, match="'sitting'"):
+        EvolveConfig(train_postures=("stand", "sitting"))
+    p = tmp_path / "c.toml"
+    p.write_text('task = "stand-up"\ntrain_postures = "stand"\n')
+    with pytest.raises(ConfigError, match="list of posture names"):
+        load_config(str(p))

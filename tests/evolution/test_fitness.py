@@ -140,3 +140,29 @@ def test_f1_calm_spin_counts_only_the_steps_stood_still():
     out = Evaluator(task, 1, spec).outcomes(g)
     assert out[0]["time_to_stand_s"] == 0.0 and out[0]["stood_fraction"] == pytest.approx(stood[0] / 50)
     assert stood[1] == 0 and out[1]["stood_fraction"] is None
+
+
+def test_f1_bonus_thresholds_count_only_the_steps_stood_by_them():
+    """With ``f1_bonus_tilt`` T and ``f1_bonus_height`` H, F1's stood bonus counts only the control
+    periods in which the tilt sum exceeded T and the torso H (from the sensors the period's terms are
+    computed from): the difference to the report's F1 is the bonus times exactly those periods; at
+    eqs. 8-9's own thresholds (1.8, 0.14 m) it is the default bonus, bit for bit."""
+    from dog.controller import IN_HEIGHT, IN_TILT
+    from evolution.tasks import Condition
+
+    task, spec, g = _neutral("stand-up", (Condition("stand", jitter_deg=3.0, seed=1),
+                                          Condition("lean-right", 90.0, jitter_deg=3.0)))
+
+    def counts(ev):
+        s = ev.worlds.device_arrays()["sens"].to_numpy()
+        h, tilt = 0.3 * s[:, IN_HEIGHT], s[:, IN_TILT] + s[:, IN_TILT + 1]
+        return np.stack([_stood(ev), (h > 0.14) & (tilt > 1.8), (h > 0.222) & (tilt > 1.998)])
+
+    plain, (stood, eqs, strict) = _run(task, spec, g, counts)
+    assert np.array_equal(stood, eqs)  # the sensors read here are the ones the kernel used
+    assert 0 < strict[0] < stood[0]  # the neutral stance meets the stricter thresholds some of the time
+    shaped, _ = _run(task, spec, g, f1_stood_bonus=50.0, f1_bonus_tilt=1.998, f1_bonus_height=0.222)
+    assert shaped - plain == pytest.approx(-50.0 * strict, rel=1e-5)
+    default, _ = _run(task, spec, g, f1_stood_bonus=50.0)
+    assert np.array_equal(_run(task, spec, g, f1_stood_bonus=50.0, f1_bonus_tilt=1.8, f1_bonus_height=0.14)[0],
+                          default)
