@@ -49,6 +49,10 @@ RECIPES = {
     **{task: {**DRAWN, **CMA, **COARSE, "init": f"starts/{task}-staged", "population": 64, "generations": 20,
               "sigma0": 0.05} for task in ("swim", "swim-left", "swim-right", "swim-to-light", "swim-follow-light")},
 }
+# swim-to-light trains and selects on 15 s episodes, where F3 already rewards closing on the light,
+# and is judged on the task's 40 s: a third of the cost (its seed 0, evolved so, reaches the light
+# within 40 s on 31 of 32 validation starts, and 32 of 64 within 15 s)
+RECIPES["swim-to-light"]["episode_s"] = 15.0
 
 
 def recipe(task: str) -> dict:

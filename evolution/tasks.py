@@ -149,7 +149,9 @@ TASKS = {t.name: t for t in [
          evaluate=_lights([(0.5, -3.0)], 45.0, 100) + _lights([(0.0, -3.0)], 200.0, 101),
          criteria={"min_heading_change": -45.0, "min_afloat": 0.9}, gait="trot", f3_head_penalty=HEAD_PENALTY,
          starts=replace(WATER_STARTS, lights=Lights("placed", (2.5, 3.5), (-120.0, -60.0)))),
-    Task("swim-to-light", "swim to a light (F3, alpha 30, beta 15, gamma 15)", "water", "F3", 15.0,
+    # 40 s: the dog swims at 0.12-0.22 m/s and turns at about 4.5 deg/s, so a light 3 m behind it is
+    # 30-60 s away (the water composition gives the same sequence 40 s)
+    Task("swim-to-light", "swim to a light (F3, alpha 30, beta 15, gamma 15)", "water", "F3", 40.0,
          train=_lights([(1.5, 0.0), (1.0, 1.0), (1.0, -1.0), (0.0, 1.5), (0.0, -1.5)]),
          evaluate=_lights([(1.4, 0.5), (0.4, 1.4), (0.4, -1.4)], seed=100),
          criteria={"max_final_distance": 0.5, "min_afloat": 0.9}, gait="trot", f3_head_penalty=HEAD_PENALTY,

@@ -31,6 +31,8 @@ def evolve_arbiter(comp, out: str, population: int = 16, generations: int = 10, 
 
     if not comp.train:
         raise CompositionError(f"composition {comp.name}: evolving an arbiter needs [[train]] conditions")
+    if len(comp.behaviours) < 2:
+        raise CompositionError(f"composition {comp.name}: one behaviour, nothing for an arbiter to choose")
     comp = replace(comp, arbiter="")
     spec = ArbiterSpec(len(comp.behaviours))
     opt = make_optimizer("rcga", spec.genome_length, seed=seed, bounds=(-3.0, 3.0), pop_size=population,

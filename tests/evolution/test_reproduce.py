@@ -31,8 +31,7 @@ def test_reproduce_quick_writes_the_report_videos_and_figures(tmp_path):
                           capture_output=True, text=True, timeout=900)
     assert half.returncode == 0, half.stderr[-2000:]
     assert not (out / "report.md").exists() and not list((out / "videos").iterdir())
-    assert sorted(p.name for p in (out / "runs").iterdir() if "stage" not in p.name) == sorted(
-        water + ["compose-water-swim-to-light"])
+    assert sorted(p.name for p in (out / "runs").iterdir() if "stage" not in p.name) == sorted(water)
     r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=900)
     assert r.returncode == 0, r.stderr[-2000:]
     assert r.stderr.count("already done") == len(water)  # the water half was done by the --part run
