@@ -20,6 +20,17 @@ POSTURES = {
     # half-way up from lie-right (rolled 45 degrees onto its right side, legs as standing): a
     # curriculum start for stand-up (evolution/tasks.py)
     "lean-right": ({}, tuple(axis_angle_quat((1, 0, 0), np.pi / 4))),
+    # what the shipped stand-up stands in: crouched, the spine twisted (torso joints at 34-44 degrees)
+    # and the torso leaning 24 degrees to the right and 19 nose-up: the medians over its last 2 s on 32
+    # drawn starts (docs/results.md). Its rocking gait holds it there; still targets let it roll over.
+    # The start of the balance task (evolution/tasks.py)
+    "crouch": ({"torso_x": 43, "torso_y": 44, "torso_z": -34, "neck_x": -4, "neck_y": -49, "neck_z": -30,
+                "lf_root_x": 29, "lf_root_z": 53, "lf_upper_z": 22, "lf_lower_z": -3,
+                "rf_root_x": 30, "rf_root_z": -56, "rf_upper_z": 6, "rf_lower_z": -3,
+                "lh_root_x": -30, "lh_root_z": -53, "lh_upper_z": -21, "lh_lower_z": 6,
+                "rh_root_x": -22, "rh_root_z": 53, "rh_upper_z": -5, "rh_lower_z": 2},
+               tuple(quat_mul(axis_angle_quat((1, 0, 0), np.deg2rad(24.2)),
+                              axis_angle_quat((0, 1, 0), np.deg2rad(19.2))))),
     # "fuse": lying down on its belly, fore legs folded under, hind legs tucked
     "prone": ({**{f"{l}_root_z": 55 for l in ("lf", "rf")}, **{f"{l}_upper_z": -30 for l in ("lf", "rf")},
                **{f"{l}_lower_z": -110 for l in ("lf", "rf")},

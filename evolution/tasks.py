@@ -119,6 +119,13 @@ TASKS = {t.name: t for t in [
          evaluate=_placed(((60, 1.2, 1.6), (180, -2.0, 0.5), (300, 0.5, -2.5)), 160, "stand"),
          criteria={"stood_at_end": True, "must_stand": True, "min_stood_fraction": 0.9, "no_fall": True},
          f1_tilt_weight=F1_TILT_WEIGHT, starts=StartDistribution(("stand",), JITTER, PLACED, Physics(push=60.0))),
+    # the land sequence's middle: stand-up leaves the dog crouched, twisted and leaning at eq. 9's
+    # margin (dog/postures.py); balance straightens it and keeps it standing
+    Task("balance", "from the stand-up's crouch to standing straight, and keeping balance (F1)", "land", "F1", 8.0,
+         train=_placed(((0, 2.0, 0.0), (120, 0.0, 2.0), (240, -1.5, -1.5)), 70, "crouch"),
+         evaluate=_placed(((60, 1.2, 1.6), (180, -2.0, 0.5), (300, 0.5, -2.5)), 170, "crouch"),
+         criteria={"stood_at_end": True, "must_stand": True, "min_stood_fraction": 0.9, "no_fall": True},
+         f1_tilt_weight=F1_TILT_WEIGHT, starts=StartDistribution(("crouch",), 3.0, PLACED, Physics())),
     Task("walk", "four-legged walking forward (F2 with a far light ahead)", "land", "F2", 8.0,
          train=_headings((0, 120, 240), 0),
          evaluate=_headings((60, 180, 300), 100),
