@@ -61,6 +61,11 @@ def medium() -> tiphys.Water:
     return tiphys.air(top=50.0, density=AIR)
 
 
+def controls(u: np.ndarray) -> np.ndarray:
+    """Network outputs (n, 3) in [-1, 1] are the rotors' speeds (their ctrl) as they are."""
+    return np.asarray(u, float)
+
+
 def observe(sim: tiphys.Simulator, goal: np.ndarray) -> np.ndarray:
     """(n_worlds, N_INPUTS): the controller's inputs for the worlds' goals (n_worlds, 3)."""
     p = sim.body_pos()[:, 1]

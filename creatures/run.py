@@ -39,7 +39,8 @@ class Recipe:
     bound: float = 4.0  # genes in [-bound, bound]
 
 
-RECIPES = {"airship-to-goal": Recipe(), "agv-to-goal": Recipe(generations=150)}
+RECIPES = {"airship-to-goal": Recipe(), "agv-to-goal": Recipe(generations=150),
+           "helicopter-to-light": Recipe(generations=150)}
 
 
 def _load_json(path):

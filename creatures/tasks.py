@@ -7,6 +7,11 @@ away horizontally at any bearing and at 1-4 m height; a horizontal gust of up to
 uniform direction blows and changes every 3 s. Success: within 0.5 m of the goal for the whole of
 the last 5 s of the 30 s episode (flown there and held there against the gusts). Fitness (lower
 is better): the mean distance to the goal over the episode plus twice its mean over the last 5 s.
+
+``helicopter-to-light``: the same task for the four-rotor helicopter, as the report's helicopter
+flies to a light: it starts resting on the ground with any heading; the light is 1.5-4 m away at any
+bearing and 1-3 m up; gusts of up to 0.5 m/s change every 3 s. Success: within 0.3 m of the light
+for the whole of the last 3 s of the 15 s episode. The same fitness.
 """
 
 from __future__ import annotations
@@ -17,7 +22,7 @@ import numpy as np
 
 from tiphys.rotations import euler_quat
 
-from . import airship
+from . import airship, helicopter
 from .agv_task import DriveToGoal
 from .episodes import EpisodeRunner
 from .policy import MLP
@@ -63,7 +68,8 @@ class FlyToGoal:
     hidden: int = 8
 
     def policy(self) -> MLP:
-        return MLP(airship.N_INPUTS, self.hidden, airship.N_OUTPUTS)
+        craft = CRAFTS[self.creature]
+        return MLP(craft.N_INPUTS, self.hidden, craft.N_OUTPUTS)
 
     def episodes(self) -> Episodes:
         return Episodes(self)
@@ -93,7 +99,13 @@ class FlyToGoal:
         return f"final_distance={m['final_distance']:.2f} m, last {self.hold_s:g} s within {m['hold_distance']:.2f} m"
 
 
-TASKS = {t.name: t for t in [FlyToGoal(), DriveToGoal()]}
+# the flying creatures' modules: build(), medium(), observe(sim, goal), controls(u), CONTROL_DT
+CRAFTS = {"airship": airship, "helicopter": helicopter}
+HELICOPTER = FlyToGoal(name="helicopter-to-light", creature="helicopter",
+                       summary="take off and fly to a light at another height and bearing, and hold there",
+                       duration_s=15.0, start_height=(helicopter.start_height(),) * 2, distance=(1.5, 4.0),
+                       goal_height=(1.0, 3.0), gust=0.5, hold_s=3.0, tolerance=0.3, hidden=10)
+TASKS = {t.name: t for t in [FlyToGoal(), HELICOPTER, DriveToGoal()]}
 
 
 def get_task(name: str):
@@ -103,10 +115,12 @@ def get_task(name: str):
 
 
 class Episodes(EpisodeRunner):
-    """The airship task's episodes for batches of genomes on drawn starts (creatures.episodes)."""
+    """A flying task's episodes (the airship's, the helicopter's) for batches of genomes on drawn
+    starts (creatures.episodes)."""
 
     def __init__(self, task):
-        super().__init__(task, airship.build(), airship.medium())
+        self.craft = CRAFTS[task.creature]
+        super().__init__(task, self.craft.build(), self.craft.medium())
 
     def run(self, genomes: np.ndarray, starts: Starts, trace: bool = False) -> dict:
         """Every genome (G, D) on every start (S): metrics per world (G * S, genome-major): mean and
@@ -126,17 +140,17 @@ class Episodes(EpisodeRunner):
         sim.set_qpos(q)
         sim.forward()
         goal = starts.goal[idx]
-        sub = int(round(airship.CONTROL_DT / self.model.timestep))
-        steps = int(round(t.duration_s / airship.CONTROL_DT))
-        hold = int(round(t.hold_s / airship.CONTROL_DT))
-        per_gust = int(round(t.gust_s / airship.CONTROL_DT))
+        sub = int(round(self.craft.CONTROL_DT / self.model.timestep))
+        steps = int(round(t.duration_s / self.craft.CONTROL_DT))
+        hold = int(round(t.hold_s / self.craft.CONTROL_DT))
+        per_gust = int(round(t.gust_s / self.craft.CONTROL_DT))
         dsum = np.zeros(n)
         hsum, hmax = np.zeros(n), np.zeros(n)
         path, quat = [], []
         for k in range(steps):
             if k % per_gust == 0:
                 sim.set_fluid_params(current=starts.gusts[idx, k // per_gust])
-            sim.set_ctrl(self.policy(params, airship.observe(sim, goal)))
+            sim.set_ctrl(self.craft.controls(self.policy(params, self.craft.observe(sim, goal))))
             sim.step(sub)
             p = sim.body_pos()[:, 1]
             d = np.linalg.norm(p - goal, axis=1)
@@ -151,7 +165,7 @@ class Episodes(EpisodeRunner):
                "diverged": sim.failed().astype(bool)}
         if trace:
             out["body_pos"], out["body_quat"] = np.array(path), np.array(quat)
-            out["t"] = airship.CONTROL_DT * np.arange(1, steps + 1)
+            out["t"] = self.craft.CONTROL_DT * np.arange(1, steps + 1)
         return out
 
     def score(self, m: dict) -> np.ndarray:
