@@ -57,6 +57,7 @@ class FlyToGoal:
     creature: str = "airship"
     env: str = "air"
     summary: str = "fly to a goal at another height and bearing, and hold there against gusts"
+    target: str = "goal"  # what the overlay of its videos calls the goal
     duration_s: float = 30.0
     start_height: tuple = (1.5, 3.0)
     distance: tuple = (2.0, 5.0)
@@ -103,8 +104,8 @@ class FlyToGoal:
 CRAFTS = {"airship": airship, "helicopter": helicopter}
 HELICOPTER = FlyToGoal(name="helicopter-to-light", creature="helicopter",
                        summary="take off and fly to a light at another height and bearing, and hold there",
-                       duration_s=15.0, start_height=(helicopter.start_height(),) * 2, distance=(1.5, 4.0),
-                       goal_height=(1.0, 3.0), gust=0.5, hold_s=3.0, tolerance=0.3, hidden=10)
+                       target="light", duration_s=15.0, start_height=(helicopter.start_height(),) * 2,
+                       distance=(1.5, 4.0), goal_height=(1.0, 3.0), gust=0.5, hold_s=3.0, tolerance=0.3, hidden=10)
 TASKS = {t.name: t for t in [FlyToGoal(), HELICOPTER, DriveToGoal()]}
 
 

@@ -214,3 +214,23 @@ def test_a_failed_video_or_figure_write_leaves_the_old_file_whole(tmp_path, shor
         F.fig_tilt(short_recording, str(tmp_path))
     assert {p: open(p, "rb").read() for p in before} == before
     assert not [f for f in os.listdir(tmp_path) if ".tmp" in f]
+
+
+def test_the_overlay_names_the_recordings_target_and_measures_to_it():
+    """The overlay's distance line names the recording's target ("light" unless it says otherwise)
+    and measures to it horizontally, or in 3-D for a recording marked ``target_3d`` (flying)."""
+    from renders import video
+
+    class Capture:
+        def frame(self, xpos, xmat, eye, target, water_level, light, trail, text):
+            self.text = text
+
+    body = np.zeros((1, 2, 3))
+    body[0, 1] = (0.0, 0.0, 1.0)
+    rec = {"t": np.zeros(1), "body_pos": body, "body_quat": np.tile([1.0, 0, 0, 0], (1, 2, 1)),
+           "light_pos": np.array([[3.0, 4.0, 1.0 + 12.0]])}
+    cap = Capture()
+    video._draw(cap, [rec], 0, "follow", None, "t")
+    assert cap.text[-1] == "distance to light 5.00 m"
+    video._draw(cap, [{**rec, "target_name": "goal", "target_3d": True}], 0, "follow", None, "t")
+    assert cap.text[-1] == "distance to goal 13.00 m"
