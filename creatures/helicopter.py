@@ -17,6 +17,8 @@ import numpy as np
 
 import tiphys
 
+from .frames import body_state, to_body
+
 BODY = (0.08, 0.08, 0.03)  # half sizes, m
 ARM = 0.2  # m: the rotors' distance from the centre
 ARM_SIZE = (0.1, 0.01, 0.01)  # half sizes of each arm, m
@@ -77,13 +79,8 @@ def controls(u: np.ndarray) -> np.ndarray:
 
 def observe(sim: tiphys.Simulator, goal: np.ndarray) -> np.ndarray:
     """(n_worlds, N_INPUTS): the controller's inputs for the worlds' goals (n_worlds, 3)."""
-    p = sim.body_pos()[:, 1]
-    R = sim.body_xmat()[:, 1]
-    v = sim.body_velocity()[:, 1]
-    to_goal = np.einsum("nji,nj->ni", R, goal - p)  # R^T (goal - p)
-    dist = np.linalg.norm(to_goal, axis=1, keepdims=True)
-    to_goal = to_goal * np.minimum(1.0, 3.0 / np.maximum(dist, 1e-9)) / 3.0
-    vel = np.einsum("nji,nj->ni", R, v[:, 3:]) / 2.0
-    spin = np.einsum("nji,nj->ni", R, v[:, :3]) / 5.0
+    to_goal, R, v = body_state(sim, goal)
+    vel = to_body(R, v[:, 3:]) / 2.0
+    spin = to_body(R, v[:, :3]) / 5.0
     up = R[:, 2, :]  # the world's z in the body frame
     return np.concatenate([to_goal, vel, spin, up], axis=1)
