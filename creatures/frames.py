@@ -15,7 +15,7 @@ def body_state(sim: tiphys.Simulator, goal: np.ndarray, clip: float = 3.0) -> tu
     p = sim.body_pos()[:, 1]
     R = sim.body_xmat()[:, 1]
     v = sim.body_velocity()[:, 1]
-    to_goal = np.einsum("nji,nj->ni", R, goal - p)  # R^T (goal - p)
+    to_goal = to_body(R, goal - p)
     dist = np.linalg.norm(to_goal, axis=1, keepdims=True)
     to_goal = to_goal * np.minimum(1.0, clip / np.maximum(dist, 1e-9)) / clip
     return to_goal, R, v

@@ -83,6 +83,9 @@ class EvolveConfig:
             raise ConfigError("bound and sigma0 must be positive")
         if not 0 < self.timestep <= 0.01:
             raise ConfigError(f"timestep must be in (0, 0.01] s, not {self.timestep}")
+        if not (0 <= self.f1_bonus_tilt <= 2 and self.f1_bonus_height >= 0):
+            raise ConfigError(f"f1_bonus_tilt must be in [0, 2] and f1_bonus_height >= 0 (0: eqs. 8-9's own), "
+                              f"not {self.f1_bonus_tilt} and {self.f1_bonus_height}")
         if self.pause_down_s < 0:
             raise ConfigError(f"pause_down_s must be 0 (off) or positive, got {self.pause_down_s}")
         if self.train_starts < 0 or self.validation_starts < 0 or self.candidates < 1:

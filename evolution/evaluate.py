@@ -237,7 +237,7 @@ def build_evaluator(cfg: EvolveConfig, n_individuals: int, conditions="train"):
     task = run_task(cfg)
     drawn = isinstance(conditions, str) and conditions == "train" and cfg.train_starts > 0
     if drawn and cfg.train_postures:  # the training draw's postures only (run.py's validation keeps the task's)
-        task = replace(task, starts=replace(task.starts, postures=tuple(cfg.train_postures)))
+        task = replace(task, starts=replace(task.starts, postures=cfg.train_postures))
     if drawn:
         conditions = draw(task, cfg.train_starts, cfg.seed, "train", generation=0)
     ev = Evaluator(task, n_individuals, ControllerSpec(hidden=cfg.hidden), conditions=conditions,

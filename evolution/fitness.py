@@ -29,7 +29,7 @@ default 0 = off) the bonus counts only while the torso also turns slower than th
 stand-up met eqs. 8-9 while rolling through upright at a median 2.6-3.0 rad/s, a state no other
 behaviour could take over from (docs/results.md). With ``f1_bonus_tilt`` and ``f1_bonus_height`` (m;
 default 0 = eqs. 8-9's own 1.8 and 0.14) the bonus asks for stricter thresholds than the equations:
-the stand-up evolved with the equations' own stood leaning about 35 degrees at 0.15 m, where the
+the stand-up evolved with the equations' own stood leaning about 33 degrees at 0.15 m, where the
 stand stands at 0.21 m within 11 degrees of level, and its gait's rocking took the tilt sum across
 1.8 about half of the time.
 

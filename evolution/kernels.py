@@ -69,13 +69,14 @@ def kernel_accumulate(kind: int, fall_after_stand: int, t: float, level: float, 
             if top <= level:
                 term += head_penalty
         stood = 1.0 if (1000.0 * h > F.STOOD_HEIGHT_MM and sx + sz > F.STOOD_TILT) else 0.0
-        calm = 1.0
-        if calm_spin > 0:
-            calm = 1.0 if func_torso_spin(w, qvel) < calm_spin else 0.0
-        if not (1000.0 * h > bonus_height_mm and sx + sz > bonus_tilt):
-            calm = 0.0
+        earns = stood  # the bonus: stood, and for F1 also calm and stood by its own thresholds
+        if kind == KIND_F1:
+            if calm_spin > 0 and not func_torso_spin(w, qvel) < calm_spin:
+                earns = 0.0
+            if not (1000.0 * h > bonus_height_mm and sx + sz > bonus_tilt):
+                earns = 0.0
         if kind != KIND_F3:
-            term -= stood_bonus * stood * calm * (2.0 * t / ramp_T if ramp_T > 0 else 1.0)
+            term -= stood_bonus * earns * (2.0 * t / ramp_T if ramp_T > 0 else 1.0)
         acc[w, A_FIT] = acc[w, A_FIT] + term
         acc[w, A_STEPS] = acc[w, A_STEPS] + 1.0
         acc[w, A_STOOD] = stood

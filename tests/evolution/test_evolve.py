@@ -329,3 +329,11 @@ def test_train_postures_draw_the_training_starts_only(tmp_path):
     p.write_text('task = "stand-up"\ntrain_postures = "stand"\n')
     with pytest.raises(ConfigError, match="list of posture names"):
         load_config(str(p))
+
+
+def test_f1_bonus_thresholds_out_of_range_are_a_config_error():
+    """A stood-bonus tilt threshold outside [0, 2] (the tilt sum's range) or a negative height is a
+    one-line ConfigError naming the option."""
+    for bad in ({"f1_bonus_tilt": 2.5}, {"f1_bonus_tilt": -0.1}, {"f1_bonus_height": -0.2}):
+        with pytest.raises(ConfigError, match="f1_bonus_tilt must be in"):
+            EvolveConfig(**bad)
