@@ -59,6 +59,7 @@ class DriveToGoal:
     env: str = "room"
     summary: str = "drive to a goal across a room with a pillar, never touching a wall, under a speed limit"
     target: str = "goal"  # what the overlay of its videos calls the goal
+    camera: str = "wide"  # the replay's default camera
     duration_s: float = 20.0
     clear: float = 0.45  # m: starts and goals this far from every wall
     distance: tuple = (1.5, 3.5)

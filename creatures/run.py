@@ -40,7 +40,7 @@ class Recipe:
 
 
 RECIPES = {"airship-to-goal": Recipe(), "agv-to-goal": Recipe(generations=150),
-           "helicopter-to-light": Recipe(generations=150)}
+           "helicopter-to-light": Recipe(generations=150), "amoebas-to-goal": Recipe(generations=150)}
 
 
 def _load_json(path):

@@ -24,6 +24,7 @@ from tiphys.rotations import euler_quat
 
 from . import airship, helicopter
 from .agv_task import DriveToGoal
+from .amoeba_task import SwarmToGoal
 from .episodes import EpisodeRunner
 from .policy import MLP
 from .streams import rng as _rng
@@ -58,6 +59,7 @@ class FlyToGoal:
     env: str = "air"
     summary: str = "fly to a goal at another height and bearing, and hold there against gusts"
     target: str = "goal"  # what the overlay of its videos calls the goal
+    camera: str = "wide"  # the replay's default camera
     duration_s: float = 30.0
     start_height: tuple = (1.5, 3.0)
     distance: tuple = (2.0, 5.0)
@@ -106,7 +108,7 @@ HELICOPTER = FlyToGoal(name="helicopter-to-light", creature="helicopter",
                        summary="take off and fly to a light at another height and bearing, and hold there",
                        target="light", duration_s=15.0, start_height=(helicopter.start_height(),) * 2,
                        distance=(1.5, 4.0), goal_height=(1.0, 3.0), gust=0.5, hold_s=3.0, tolerance=0.3, hidden=10)
-TASKS = {t.name: t for t in [FlyToGoal(), HELICOPTER, DriveToGoal()]}
+TASKS = {t.name: t for t in [FlyToGoal(), HELICOPTER, DriveToGoal(), SwarmToGoal()]}
 
 
 def get_task(name: str):

@@ -141,6 +141,34 @@ def fig_drive(recs, walls, out_dir, name="drive"):
         return _save(fig, out_dir, name)
 
 
+def fig_swarm(recs, walls, out_dir, name="swarm"):
+    """A swarm's paths: the top view with the walls' footprints ``walls`` (k, 4: x_min, y_min, x_max,
+    y_max), every body's path after the world's (one colour per episode, start dots, the goal a
+    star), and the farthest body's distance to the goal over time, one line per episode."""
+    from matplotlib.patches import Rectangle
+
+    with plt.rc_context(STYLE):
+        fig, (ax, ad) = plt.subplots(1, 2, figsize=(8, 3.6))
+        for x0, y0, x1, y1 in walls:
+            ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color="0.6", lw=0))
+        for k, rec in enumerate(recs):
+            c = f"C{k % 10}"
+            p, g = rec["body_pos"][:, 1:, :2], rec["light_pos"][-1]
+            for j in range(p.shape[1]):
+                ax.plot(p[:, j, 0], p[:, j, 1], color=c, lw=0.7, alpha=0.8)
+                ax.plot(p[0, j, 0], p[0, j, 1], "o", color=c, ms=2)
+            ax.plot(g[0], g[1], "*", color=c, ms=10)
+            ad.plot(rec["t"], np.linalg.norm(p - g[:2], axis=-1).max(axis=1), color=c, lw=1.0)
+        ax.set_aspect("equal")
+        ax.autoscale_view()
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        ad.set_xlabel("time (s)")
+        ad.set_ylabel("farthest from the goal (m)")
+        fig.tight_layout()
+        return _save(fig, out_dir, name)
+
+
 def light_on_the_right(recs):
     """The recording whose light starts farthest to the dog's right (figures 18 and 20)."""
     return min(recs, key=lambda r: r["sensors"][0, IN_LIGHT + 2])  # sin(bearing) < 0: to the right

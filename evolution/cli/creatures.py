@@ -86,15 +86,17 @@ def evaluate(a) -> int:
 
 def replay(a) -> int:
     from creatures.run import recordings
+    from creatures.tasks import get_task
     from renders.video import write_video
 
     _init(a)
     if not a.video:
         raise ValueError("replay: a creature's replay writes a video: give --video FILE.webm")
     recs = recordings(a.what, 4 if a.grid else 1)
+    task = get_task(recs[0]["task"])
     labels = [f"goal ({r['light_pos'][0][0]:.1f}, {r['light_pos'][0][1]:.1f}, {r['light_pos'][0][2]:.1f}) m"
               for r in recs]
-    path = write_video(recs, a.video, camera=a.camera or "wide", title=f"{recs[0]['task']} (held-out starts)",
+    path = write_video(recs, a.video, camera=a.camera or task.camera, title=f"{task.name} (held-out starts)",
                        labels=labels)
     print(f"wrote {path}")
     return 0
