@@ -8,7 +8,7 @@ import numpy as np
 
 from dog.controller import ControllerSpec
 
-from .tasks import get_task
+from .tasks import get_task, with_servo_strength
 
 SHIPPED = os.path.join(os.path.dirname(__file__), "behaviours")
 
@@ -46,6 +46,8 @@ def load_behaviour(what: str):
         with np.load(path) as z:
             spec = ControllerSpec(hidden=tuple(int(h) for h in z["hidden"]))
             task, genome = get_task(str(z["task"])), np.asarray(z["genome"], float)
+            if "motor_strength" in z.files:  # the body of an actuator study's run (EvolveConfig.motor_strength)
+                task = with_servo_strength(task, float(z["motor_strength"]))
     except (KeyError, OSError, ValueError) as e:
         raise ValueError(f"{path}: not a behaviour file ({e})") from None
     if genome.shape != (spec.genome_length,):

@@ -71,6 +71,9 @@ class EvolveConfig:
     # evaluation: a world fallen this long (s) is decided and no longer simulated, its fitness
     # accumulating at the pose it lies in (0 = off; land tasks that start standing only)
     pause_down_s: float = 0.0
+    # an actuator study: the dog's servos (every gain and torque limit) this many times its own, in
+    # training, selection and the run's measurements (best.npz records it); 1 = the dog's own body
+    motor_strength: float = 1.0
 
     def __post_init__(self):
         for f in fields(self):
@@ -86,6 +89,8 @@ class EvolveConfig:
         if not (0 <= self.f1_bonus_tilt <= 2 and self.f1_bonus_height >= 0):
             raise ConfigError(f"f1_bonus_tilt must be in [0, 2] and f1_bonus_height >= 0 (0: eqs. 8-9's own), "
                               f"not {self.f1_bonus_tilt} and {self.f1_bonus_height}")
+        if not 0 < self.motor_strength <= 4:
+            raise ConfigError(f"motor_strength must be in (0, 4] (1: the dog's own servos), not {self.motor_strength}")
         if self.pause_down_s < 0:
             raise ConfigError(f"pause_down_s must be 0 (off) or positive, got {self.pause_down_s}")
         if self.train_starts < 0 or self.validation_starts < 0 or self.candidates < 1:

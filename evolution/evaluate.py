@@ -37,7 +37,7 @@ from .kernels import (
     kernel_accumulate,
 )
 from .starts import draw, sensor_noise
-from .tasks import Task, get_task, world_light
+from .tasks import Task, get_task, with_servo_strength, world_light
 
 KINDS = {"F1": KIND_F1, "F2": KIND_F2, "F3": KIND_F3}
 
@@ -227,8 +227,9 @@ def pad_batch(G: np.ndarray, n: int) -> np.ndarray:
 
 
 def run_task(cfg: EvolveConfig) -> Task:
-    """The task an evolution with ``cfg`` runs (its episode length overridden by ``episode_s``)."""
-    task = get_task(cfg.task)
+    """The task an evolution with ``cfg`` runs (its episode length overridden by ``episode_s``, its
+    dog's servos scaled by ``motor_strength``)."""
+    task = with_servo_strength(get_task(cfg.task), cfg.motor_strength)
     return task if cfg.episode_s is None else replace(task, duration_s=float(cfg.episode_s))
 
 

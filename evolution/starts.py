@@ -134,6 +134,9 @@ class StartDistribution:
     lights: Lights = field(default_factory=Lights)
     physics: Physics = field(default_factory=Physics)
     water: bool = False  # density varies only in water; friction only on land
+    # the body's servo strength (every servo's gain and torque limit) as a factor on the dog's own: an
+    # actuator study's body (EvolveConfig.motor_strength); each start's drawn motor factor is times it
+    servo_strength: float = 1.0
 
     def describe(self) -> dict:
         return {"postures": list(self.postures), "jitter_deg": self.jitter_deg,
@@ -202,7 +205,8 @@ def draw(task, n: int, seed: int = 0, stream: str = "test", generation: int | No
         out.append(Condition(posture, yaw, tuple(float(x) for x in row), dist.jitter_deg, seed,
                              friction=friction,
                              mass_scale=float(ph.mass[0] + u[1] * (ph.mass[1] - ph.mass[0])),
-                             motor_strength=float(ph.motor[0] + u[2] * (ph.motor[1] - ph.motor[0])),
+                             motor_strength=dist.servo_strength
+                             * float(ph.motor[0] + u[2] * (ph.motor[1] - ph.motor[0])),
                              water_density=density, push=push, sensor_noise=noise))
     return tuple(out)
 

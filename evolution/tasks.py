@@ -179,6 +179,19 @@ def get_task(name: str) -> Task:
     return TASKS[name]
 
 
+def with_servo_strength(task: Task, factor: float) -> Task:
+    """``task`` for a dog whose servos (gains and torque limits) are ``factor`` times its own: every
+    drawn and named start's motor factor times it (EvolveConfig.motor_strength; 1 gives ``task``)."""
+    if factor == 1.0:
+        return task
+
+    def scale(conds):
+        return tuple(replace(c, motor_strength=c.motor_strength * factor) for c in conds)
+
+    return replace(task, train=scale(task.train), evaluate=scale(task.evaluate),
+                   starts=replace(task.starts, servo_strength=task.starts.servo_strength * factor))
+
+
 def world_light(row, yaw_deg: float) -> np.ndarray:
     """A light row given in the dog's start frame, rotated into the world by the start heading."""
     r = np.array(row, float)

@@ -337,3 +337,33 @@ def test_f1_bonus_thresholds_out_of_range_are_a_config_error():
     for bad in ({"f1_bonus_tilt": 2.5}, {"f1_bonus_tilt": -0.1}, {"f1_bonus_height": -0.2}):
         with pytest.raises(ConfigError, match="f1_bonus_tilt must be in"):
             EvolveConfig(**bad)
+
+
+def test_motor_strength_scales_the_servos_in_training_selection_and_measurement(tmp_path):
+    """``motor_strength`` 1.5 makes every training, validation and named start's servo factor 1.5
+    times the same start's for the dog's own body, and the run's best.npz loads with it (a behaviour
+    file without it loads with the dog's own servos); outside (0, 4] it is a one-line ConfigError."""
+    from evolution.behaviours import load_behaviour
+    from evolution.evaluate import build_evaluator, run_task
+    from evolution.run import save_best
+    from evolution.starts import draw
+
+    base, strong = EvolveConfig(task="stand-up", train_starts=6), EvolveConfig(task="stand-up", train_starts=6,
+                                                                                 motor_strength=1.5)
+
+    def factors(conds):
+        return np.array([c.motor_strength for c in conds])
+
+    np.testing.assert_allclose(factors(build_evaluator(strong, 1).conds), 1.5 * factors(build_evaluator(base, 1).conds))
+    for cfg_draw in (lambda c: draw(run_task(c), 8, 0, "validation"), lambda c: run_task(c).evaluate):
+        np.testing.assert_allclose(factors(cfg_draw(strong)), 1.5 * factors(cfg_draw(base)))
+    from dog.controller import ControllerSpec
+
+    genome = np.zeros(ControllerSpec(hidden=strong.hidden).genome_length)
+    save_best(str(tmp_path / "best.npz"), strong, genome, 0.0)
+    assert load_behaviour(str(tmp_path / "best.npz"))[0].starts.servo_strength == 1.5
+    assert "motor_strength" not in np.load(os.path.join(ROOT, "evolution", "behaviours", "stand.npz")).files
+    assert load_behaviour("stand")[0].starts.servo_strength == 1.0
+    for bad in (0.0, 5.0):
+        with pytest.raises(ConfigError, match="motor_strength must be in"):
+            EvolveConfig(motor_strength=bad)
