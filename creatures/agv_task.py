@@ -115,13 +115,9 @@ class AGVEpisodes(EpisodeRunner):
         """Every genome (G, D) on every start (S): metrics per world (G * S, genome-major): mean,
         closest and final distance to the goal, the fraction of control periods touching a wall
         (``touched``), the mean and largest speed over the limit, whether it diverged; with
-        ``trace`` also the body poses at every control period (as creatures.tasks.Episodes)."""
-        G, S = len(genomes), len(starts)
-        n = G * S
-        sim = self._simulator(n)
-        params = self.policy.unpack(np.repeat(np.asarray(genomes, float), S, axis=0))
-        idx = np.tile(np.arange(S), G)
-        sim.reset()
+        ``trace`` also the body poses at every control period (EpisodeRunner.traced)."""
+        sim, params, idx = self.batch(genomes, starts)
+        n = len(idx)
         q = sim.qpos()
         q[:, 0:2] = starts.xy[idx]
         q[:, 3:7] = np.array([euler_quat([0.0, 0.0, y]) for y in starts.yaw[idx]])
@@ -149,10 +145,7 @@ class AGVEpisodes(EpisodeRunner):
                 quat.append(sim.body_quat())
         out = {"mean_distance": dsum / steps, "closest": closest, "final_distance": d, "touched": touched / steps,
                "overspeed": over / steps, "top_speed_ratio": top, "diverged": sim.failed().astype(bool)}
-        if trace:
-            out["body_pos"], out["body_quat"] = np.array(path), np.array(quat)
-            out["t"] = agv.CONTROL_DT * np.arange(1, steps + 1)
-        return out
+        return self.traced(out, path, quat, agv.CONTROL_DT) if trace else out
 
     def score(self, m: dict) -> np.ndarray:
         """Per world: mean distance + 2 x closest + 10 x touching + 10 x the top speed's excess over the limit."""

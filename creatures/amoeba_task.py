@@ -103,14 +103,10 @@ class SwarmEpisodes(EpisodeRunner):
         """Every genome (G, D) on every start (S), one swarm per world: metrics per world (G * S,
         genome-major): the cells' mean distance to the goal, the farthest cell's mean and largest
         distance over the hold phase, its final distance, whether the world diverged; with ``trace``
-        also the body poses at every control period (as creatures.tasks.Episodes)."""
+        also the body poses at every control period (EpisodeRunner.traced)."""
         t, n_cells = self.task, amoeba.N_CELLS
-        G, S = len(genomes), len(starts)
-        n = G * S
-        sim = self._simulator(n)
-        params = self.policy.unpack(np.repeat(np.asarray(genomes, float), S * n_cells, axis=0))
-        idx = np.tile(np.arange(S), G)
-        sim.reset()
+        sim, params, idx = self.batch(genomes, starts, per_world=n_cells)
+        n = len(idx)
         q = np.concatenate([starts.xy[idx], starts.yaw[idx][..., None]], axis=-1).reshape(n, -1)
         sim.set_qpos(q)
         goal = starts.goal[idx]
@@ -133,10 +129,7 @@ class SwarmEpisodes(EpisodeRunner):
                 quat.append(sim.body_quat())
         out = {"mean_distance": dsum / steps, "hold_mean": hsum / hold, "hold_distance": hmax, "final_distance": far,
                "diverged": sim.failed().astype(bool)}
-        if trace:
-            out["body_pos"], out["body_quat"] = np.array(path), np.array(quat)
-            out["t"] = amoeba.CONTROL_DT * np.arange(1, steps + 1)
-        return out
+        return self.traced(out, path, quat, amoeba.CONTROL_DT) if trace else out
 
     def score(self, m: dict) -> np.ndarray:
         """Per world: the cells' mean distance plus twice the farthest one's over the hold phase."""

@@ -22,6 +22,24 @@ class EpisodeRunner:
             self.sim = tiphys.Simulator(self.model, n, water=self.medium)
         return self.sim
 
+    def batch(self, genomes: np.ndarray, starts, per_world: int = 1) -> tuple:
+        """(sim, params, idx) for every genome (G, D) on every start (S): the Simulator of G * S
+        worlds (genome-major), reset; the network parameters of each world's genome, repeated for
+        its ``per_world`` controllers (one row per controller, world-major); each world's start."""
+        G, S = len(genomes), len(starts)
+        sim = self._simulator(G * S)
+        params = self.policy.unpack(np.repeat(np.asarray(genomes, float), S * per_world, axis=0))
+        sim.reset()
+        return sim, params, np.tile(np.arange(S), G)
+
+    @staticmethod
+    def traced(out: dict, path: list, quat: list, control_dt: float) -> dict:
+        """``out`` with the poses recorded at every control period: "body_pos" (steps, n_worlds,
+        nbody, 3), "body_quat" (steps, n_worlds, nbody, 4) and "t" (steps,)."""
+        out["body_pos"], out["body_quat"] = np.array(path), np.array(quat)
+        out["t"] = control_dt * np.arange(1, len(path) + 1)
+        return out
+
     def run(self, genomes: np.ndarray, starts, trace: bool = False) -> dict:
         raise NotImplementedError
 

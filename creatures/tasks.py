@@ -128,15 +128,10 @@ class Episodes(EpisodeRunner):
     def run(self, genomes: np.ndarray, starts: Starts, trace: bool = False) -> dict:
         """Every genome (G, D) on every start (S): metrics per world (G * S, genome-major): mean and
         hold-phase mean distance, the hold-phase largest distance, the final distance, whether it
-        diverged; with ``trace`` also the body poses at every control period: "body_pos" (steps,
-        G * S, nbody, 3), "body_quat" (steps, G * S, nbody, 4) and "t" (steps,)."""
+        diverged; with ``trace`` also the body poses at every control period (EpisodeRunner.traced)."""
         t = self.task
-        G, S = len(genomes), len(starts)
-        n = G * S
-        sim = self._simulator(n)
-        params = self.policy.unpack(np.repeat(np.asarray(genomes, float), S, axis=0))
-        idx = np.tile(np.arange(S), G)
-        sim.reset()
+        sim, params, idx = self.batch(genomes, starts)
+        n = len(idx)
         q = sim.qpos()
         q[:, 2] = starts.z0[idx]
         q[:, 3:7] = np.array([euler_quat([0.0, 0.0, y]) for y in starts.yaw[idx]])
@@ -166,10 +161,7 @@ class Episodes(EpisodeRunner):
                 quat.append(sim.body_quat())
         out = {"mean_distance": dsum / steps, "hold_mean": hsum / hold, "hold_distance": hmax, "final_distance": d,
                "diverged": sim.failed().astype(bool)}
-        if trace:
-            out["body_pos"], out["body_quat"] = np.array(path), np.array(quat)
-            out["t"] = self.craft.CONTROL_DT * np.arange(1, steps + 1)
-        return out
+        return self.traced(out, path, quat, self.craft.CONTROL_DT) if trace else out
 
     def score(self, m: dict) -> np.ndarray:
         """Per world: the mean distance plus twice the hold phase's."""

@@ -111,30 +111,40 @@ def fig_flight(recs, out_dir, name="flight"):
         return _save(fig, out_dir, name)
 
 
+def _top_view(ax, recs, walls, bodies=slice(1, 2)):
+    """The top view of ground creatures: the walls' footprints ``walls`` (k, 4: x_min, y_min, x_max,
+    y_max), then per episode (one colour each) the paths of its ``bodies`` with their start dots, and
+    the goal as a star."""
+    from matplotlib.patches import Rectangle
+
+    for x0, y0, x1, y1 in walls:
+        ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color="0.6", lw=0))
+    for k, rec in enumerate(recs):
+        c, p, g = f"C{k % 10}", rec["body_pos"][:, bodies, :2], rec["light_pos"][-1]
+        thin = p.shape[1] > 1
+        for j in range(p.shape[1]):
+            ax.plot(p[:, j, 0], p[:, j, 1], color=c, lw=0.7 if thin else 1.2)
+            ax.plot(p[0, j, 0], p[0, j, 1], "o", color=c, ms=2 if thin else 3)
+        ax.plot(g[0], g[1], "*", color=c, ms=10)
+    ax.set_aspect("equal")
+    ax.autoscale_view()
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+
+
 def fig_drive(recs, walls, out_dir, name="drive"):
     """A ground vehicle's paths in its room: the top view with the walls' footprints ``walls`` (k, 4:
     x_min, y_min, x_max, y_max), start dot and goal star, and the speed over time against each
     episode's limit (dotted, where its ``rec["start"]`` gives a ``speed_limit``), one colour per episode."""
-    from matplotlib.patches import Rectangle
-
     with plt.rc_context(STYLE):
         fig, (ax, av) = plt.subplots(1, 2, figsize=(8, 3.6))
-        for x0, y0, x1, y1 in walls:
-            ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color="0.6", lw=0))
+        _top_view(ax, recs, walls)
         for k, rec in enumerate(recs):
-            c = f"C{k % 10}"
-            p, g, t = rec["body_pos"][:, 1], rec["light_pos"][-1], rec["t"]
-            ax.plot(p[:, 0], p[:, 1], color=c, lw=1.2)
-            ax.plot(p[0, 0], p[0, 1], "o", color=c, ms=3)
-            ax.plot(g[0], g[1], "*", color=c, ms=10)
+            p, t = rec["body_pos"][:, 1], rec["t"]
             speed = np.linalg.norm(np.diff(p[:, :2], axis=0), axis=1) / np.diff(t)
-            av.plot(t[1:], speed, color=c, lw=1.0)
+            av.plot(t[1:], speed, color=f"C{k % 10}", lw=1.0)
             if "speed_limit" in rec.get("start", {}):
-                av.axhline(rec["start"]["speed_limit"], color=c, ls=":", lw=1)
-        ax.set_aspect("equal")
-        ax.autoscale_view()
-        ax.set_xlabel("x (m)")
-        ax.set_ylabel("y (m)")
+                av.axhline(rec["start"]["speed_limit"], color=f"C{k % 10}", ls=":", lw=1)
         av.set_xlabel("time (s)")
         av.set_ylabel("speed (m/s)")
         fig.tight_layout()
@@ -145,24 +155,12 @@ def fig_swarm(recs, walls, out_dir, name="swarm"):
     """A swarm's paths: the top view with the walls' footprints ``walls`` (k, 4: x_min, y_min, x_max,
     y_max), every body's path after the world's (one colour per episode, start dots, the goal a
     star), and the farthest body's distance to the goal over time, one line per episode."""
-    from matplotlib.patches import Rectangle
-
     with plt.rc_context(STYLE):
         fig, (ax, ad) = plt.subplots(1, 2, figsize=(8, 3.6))
-        for x0, y0, x1, y1 in walls:
-            ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color="0.6", lw=0))
+        _top_view(ax, recs, walls, bodies=slice(1, None))
         for k, rec in enumerate(recs):
-            c = f"C{k % 10}"
             p, g = rec["body_pos"][:, 1:, :2], rec["light_pos"][-1]
-            for j in range(p.shape[1]):
-                ax.plot(p[:, j, 0], p[:, j, 1], color=c, lw=0.7, alpha=0.8)
-                ax.plot(p[0, j, 0], p[0, j, 1], "o", color=c, ms=2)
-            ax.plot(g[0], g[1], "*", color=c, ms=10)
-            ad.plot(rec["t"], np.linalg.norm(p - g[:2], axis=-1).max(axis=1), color=c, lw=1.0)
-        ax.set_aspect("equal")
-        ax.autoscale_view()
-        ax.set_xlabel("x (m)")
-        ax.set_ylabel("y (m)")
+            ad.plot(rec["t"], np.linalg.norm(p - g[:2], axis=-1).max(axis=1), color=f"C{k % 10}", lw=1.0)
         ad.set_xlabel("time (s)")
         ad.set_ylabel("farthest from the goal (m)")
         fig.tight_layout()
