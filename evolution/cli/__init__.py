@@ -102,7 +102,7 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--rerun", metavar="FILE.rrd", help="a Rerun recording: every body's pose and shape, the light, "
                                                         "CPG, sensors and fitness over time (rerun FILE.rrd)")
     rp.add_argument("--camera", default=None, choices=["follow", "fixed", "top", "wide"],
-                    help="default: follow (wide for the airship)")
+                    help="default: follow; a creature its own (wide; top for the swarm)")
     rp.add_argument("--light", help="X,Y: one light at this place (m, x forward, y left of the start)")
     rp.add_argument("--grid", action="store_true", help="every evaluation condition, one tile each, in one video")
     rp.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
