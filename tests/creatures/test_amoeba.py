@@ -92,9 +92,10 @@ def test_sensors_read_the_goal_the_others_and_the_ranges_in_the_cells_frame():
 
 
 def test_starts_keep_the_fence_between_the_swarm_and_its_goal():
-    """500 drawn starts: every cell within the patch of its start's centre and none touching
-    another, all behind the fence's line, the goal beyond it, the segment from the patch's centre
-    to the goal crossing the fence; the same seed and stream give the same starts."""
+    """500 drawn starts: every cell within the patch's diameter of the swarm's mean position and
+    none touching another, all behind the fence, the goal beyond it, the line from the swarm's mean
+    to the goal crossing the fence's line within the fence; the same seed and stream give the same
+    starts."""
     task = get_task("amoebas-to-goal")
     s = task.draw(500, 0, "train", generation=2)
     centre = s.xy.mean(axis=1, keepdims=True)
