@@ -74,9 +74,10 @@ def cell_state(sim: tiphys.Simulator) -> tuple:
     return q[..., :2], q[..., 2], qd[..., :2], qd[..., 2]
 
 
-def observe(sim: tiphys.Simulator, goal: np.ndarray) -> np.ndarray:
-    """(n_worlds * N_CELLS, N_INPUTS): every cell's inputs, world-major, for the worlds' goals (n_worlds, 2)."""
-    xy, yaw, v, spin = cell_state(sim)
+def observe(sim: tiphys.Simulator, goal: np.ndarray, state: tuple | None = None) -> np.ndarray:
+    """(n_worlds * N_CELLS, N_INPUTS): every cell's inputs, world-major, for the worlds' goals
+    (n_worlds, 2); ``state``: cell_state(sim) where the caller has it already."""
+    xy, yaw, v, spin = cell_state(sim) if state is None else state
     c, s = np.cos(yaw), np.sin(yaw)
 
     def own(d):  # world vectors (n, N_CELLS, 2) in each cell's frame

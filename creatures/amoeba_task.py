@@ -115,10 +115,12 @@ class SwarmEpisodes(EpisodeRunner):
         hold = int(round(t.hold_s / amoeba.CONTROL_DT))
         dsum, hsum, hmax = np.zeros(n), np.zeros(n), np.zeros(n)
         path, quat = [], []
+        state = amoeba.cell_state(sim)
         for k in range(steps):
-            sim.set_ctrl(amoeba.controls(self.policy(params, amoeba.observe(sim, goal))))
+            sim.set_ctrl(amoeba.controls(self.policy(params, amoeba.observe(sim, goal, state))))
             sim.step(sub)
-            d = np.linalg.norm(amoeba.cell_state(sim)[0] - goal[:, None, :], axis=-1)  # (n, n_cells)
+            state = amoeba.cell_state(sim)  # read once a period: for the distances and the next inputs
+            d = np.linalg.norm(state[0] - goal[:, None, :], axis=-1)  # (n, n_cells)
             dsum += d.mean(axis=1)
             far = d.max(axis=1)
             if k >= steps - hold:
