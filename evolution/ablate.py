@@ -142,7 +142,7 @@ def batch_key(cell):
 
 
 def worlds_options(task: Task, batch: dict) -> dict:
-    cpg = CPGParams(gait=batch.get("gait", task.gait), feedback=float(batch.get("feedback", 0.0)),
+    cpg = CPGParams(gait=batch.get("gait", task.gait), feedback=float(batch.get("feedback", task.cpg_feedback)),
                     lift=float(batch.get("lift", CPGParams().lift)),
                     oscillator=batch.get("oscillator", "hopf"))
     opts = {"cpg": cpg}

@@ -8,7 +8,7 @@ import numpy as np
 
 from dog.controller import ControllerSpec
 
-from .tasks import get_task, with_servo_strength
+from .tasks import get_task, with_cpg_feedback, with_servo_strength
 
 SHIPPED = os.path.join(os.path.dirname(__file__), "behaviours")
 
@@ -48,6 +48,8 @@ def load_behaviour(what: str):
             task, genome = get_task(str(z["task"])), np.asarray(z["genome"], float)
             if "motor_strength" in z.files:  # the body of an actuator study's run (EvolveConfig.motor_strength)
                 task = with_servo_strength(task, float(z["motor_strength"]))
+            if "cpg_feedback" in z.files:  # evolved with the CPG's load feedback (EvolveConfig.cpg_feedback)
+                task = with_cpg_feedback(task, float(z["cpg_feedback"]))
     except (KeyError, OSError, ValueError) as e:
         raise ValueError(f"{path}: not a behaviour file ({e})") from None
     if genome.shape != (spec.genome_length,):

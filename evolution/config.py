@@ -74,6 +74,9 @@ class EvolveConfig:
     # an actuator study: the dog's servos (every gain and torque limit) this many times its own, in
     # training, selection and the run's measurements (best.npz records it); 1 = the dog's own body
     motor_strength: float = 1.0
+    # the CPG's load feedback (dog/cpg.py: a loaded leg is held in stance), 0 (off: the report's CPG)
+    # to 1; the behaviour is replayed with it (best.npz records it)
+    cpg_feedback: float = 0.0
 
     def __post_init__(self):
         for f in fields(self):
@@ -91,6 +94,8 @@ class EvolveConfig:
                               f"not {self.f1_bonus_tilt} and {self.f1_bonus_height}")
         if not 0 < self.motor_strength <= 4:
             raise ConfigError(f"motor_strength must be in (0, 4] (1: the dog's own servos), not {self.motor_strength}")
+        if not 0 <= self.cpg_feedback <= 1:
+            raise ConfigError(f"cpg_feedback must be in [0, 1] (0: off), not {self.cpg_feedback}")
         if self.pause_down_s < 0:
             raise ConfigError(f"pause_down_s must be 0 (off) or positive, got {self.pause_down_s}")
         if self.train_starts < 0 or self.validation_starts < 0 or self.candidates < 1:

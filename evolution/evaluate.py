@@ -13,6 +13,7 @@ import numpy as np
 
 import tiphys
 from dog.controller import ControllerSpec
+from dog.cpg import CPGParams
 from dog.worlds import DogWorlds
 from tiphys.runtime import hostmem
 from tiphys.runtime.launch import BoundKernel
@@ -37,7 +38,7 @@ from .kernels import (
     kernel_accumulate,
 )
 from .starts import draw, sensor_noise
-from .tasks import Task, get_task, with_servo_strength, world_light
+from .tasks import Task, get_task, with_cpg_feedback, with_servo_strength, world_light
 
 KINDS = {"F1": KIND_F1, "F2": KIND_F2, "F3": KIND_F3}
 
@@ -75,8 +76,8 @@ class Evaluator:
         self.max_individuals = int(max_individuals)
         W = self.max_individuals * self.n_cond
         self.water = tiphys.Water() if task.env == "water" else None
-        self.worlds = DogWorlds(W, spec, water=self.water, control_dt=task.control_dt, gait=task.gait,
-                                **(worlds_options or {}))
+        opts = {"cpg": CPGParams(gait=task.gait, feedback=task.cpg_feedback), **(worlds_options or {})}
+        self.worlds = DogWorlds(W, spec, water=self.water, control_dt=task.control_dt, gait=task.gait, **opts)
         self.spec = self.worlds.spec
         self.n_control = int(round(task.duration_s / task.control_dt))
         self._np = self.worlds.np_dtype
@@ -228,8 +229,8 @@ def pad_batch(G: np.ndarray, n: int) -> np.ndarray:
 
 def run_task(cfg: EvolveConfig) -> Task:
     """The task an evolution with ``cfg`` runs (its episode length overridden by ``episode_s``, its
-    dog's servos scaled by ``motor_strength``)."""
-    task = with_servo_strength(get_task(cfg.task), cfg.motor_strength)
+    dog's servos scaled by ``motor_strength``, its CPG's load feedback ``cpg_feedback``)."""
+    task = with_cpg_feedback(with_servo_strength(get_task(cfg.task), cfg.motor_strength), cfg.cpg_feedback)
     return task if cfg.episode_s is None else replace(task, duration_s=float(cfg.episode_s))
 
 

@@ -62,7 +62,7 @@ def start_genome(cfg: EvolveConfig, dim: int) -> np.ndarray:
 def save_best(path, cfg: EvolveConfig, genome, value):
     atomic_savez(path, genome=np.asarray(genome), value=value, task=cfg.task, hidden=np.asarray(cfg.hidden),
                  gait=get_task(cfg.task).gait, control_dt=get_task(cfg.task).control_dt,
-                 motor_strength=cfg.motor_strength)
+                 motor_strength=cfg.motor_strength, cpg_feedback=cfg.cpg_feedback)
 
 
 _LOCKS: dict = {}  # run directory -> its open lock file, held until finish_run (or the process ends)

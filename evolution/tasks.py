@@ -38,6 +38,7 @@ class Task:
     evaluate: tuple
     control_dt: float = 0.02
     gait: str = "walk"  # land tasks walk; water tasks paddle in a trot (see the registry)
+    cpg_feedback: float = 0.0  # the CPG's load feedback (dog/cpg.py), 0 = off: the report's CPG
     criteria: dict = field(default_factory=dict)
     f1_tilt_weight: float = 1.0  # the default of the documented F1 shaping option (fitness.py)
     f3_head_penalty: float = 0.0  # the default of the documented F3 shaping option (fitness.py)
@@ -190,6 +191,11 @@ def with_servo_strength(task: Task, factor: float) -> Task:
 
     return replace(task, train=scale(task.train), evaluate=scale(task.evaluate),
                    starts=replace(task.starts, servo_strength=task.starts.servo_strength * factor))
+
+
+def with_cpg_feedback(task: Task, feedback: float) -> Task:
+    """``task`` with the CPG's load feedback at ``feedback`` (0 to 1; EvolveConfig.cpg_feedback)."""
+    return task if feedback == task.cpg_feedback else replace(task, cpg_feedback=float(feedback))
 
 
 def world_light(row, yaw_deg: float) -> np.ndarray:

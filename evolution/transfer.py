@@ -173,7 +173,8 @@ def run_mujoco(task, spec, genome, conds, physics: dict | None = None) -> list:
         d.ctrl[:] = key["ctrl"]
         mujoco.mj_forward(mm, d)
         q0 = d.qpos.copy()
-        ctl = NumpyController(spec, genome, dm, task.gait, task.control_dt)
+        ctl = NumpyController(spec, genome, dm, task.gait, task.control_dt,
+                              CPGParams(gait=task.gait, feedback=task.cpg_feedback))
         noise = sensor_noise(c, n_control, C.N_IN)
         light_row = world_light(c.light, c.yaw_deg)
         acc = np.zeros(A_N)

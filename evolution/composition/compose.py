@@ -6,6 +6,8 @@ batched with the kernels of ``evolution.composition.kernels``.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import taichi as ti
 
@@ -64,9 +66,13 @@ class Composer:
         gaits = {task.gait for task, _, _ in loaded}
         if len(gaits) != 1:  # one CPG coupling per batch: the CPG state carries over between behaviours
             raise CompositionError(f"composition {comp.name}: its behaviours use different gaits {sorted(gaits)}")
+        feedback = {task.cpg_feedback for task, _, _ in loaded}
+        if len(feedback) != 1:  # likewise one CPG load feedback per batch
+            raise CompositionError(f"composition {comp.name}: its behaviours use different CPG load feedback "
+                                   f"{sorted(feedback)}")
         self.spec = loaded[0][1]
         self.names = [b[0] for b in comp.behaviours]
-        self.task = comp.task(gaits.pop())
+        self.task = replace(comp.task(gaits.pop()), cpg_feedback=feedback.pop())
         self.conditions = tuple(conditions) if conditions is not None else comp.conditions
         self.candidates = int(candidates)
         if evolving and evolving != "arbiter" and evolving not in self.names:

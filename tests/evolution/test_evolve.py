@@ -367,3 +367,26 @@ def test_motor_strength_scales_the_servos_in_training_selection_and_measurement(
     for bad in (0.0, 5.0):
         with pytest.raises(ConfigError, match="motor_strength must be in"):
             EvolveConfig(motor_strength=bad)
+
+
+def test_cpg_feedback_reaches_the_worlds_and_the_behaviour_file(tmp_path):
+    """``cpg_feedback`` 1 sets the training worlds' CPG load feedback to 1 and changes the walk of the
+    same genome (its fitness differs from the feedback-free run's); best.npz records it and loads with
+    it (a behaviour file without it loads with the report's CPG, no feedback); outside [0, 1] it is a
+    one-line ConfigError."""
+    from dog.controller import ControllerSpec, neutral_genome
+    from evolution.behaviours import load_behaviour
+    from evolution.evaluate import build_evaluator
+    from evolution.run import save_best
+
+    off, on = (EvolveConfig(task="walk", train_starts=2, episode_s=1.0, cpg_feedback=fb) for fb in (0.0, 1.0))
+    genome = neutral_genome(ControllerSpec(hidden=on.hidden))[None]
+    ev_off, ev_on = build_evaluator(off, 1), build_evaluator(on, 1)
+    assert (ev_off.worlds.cpg_params.feedback, ev_on.worlds.cpg_params.feedback) == (0.0, 1.0)
+    assert ev_off.evaluate(genome)[0] != ev_on.evaluate(genome)[0]
+    save_best(str(tmp_path / "best.npz"), on, genome[0], 0.0)
+    assert load_behaviour(str(tmp_path / "best.npz"))[0].cpg_feedback == 1.0
+    assert load_behaviour("walk")[0].cpg_feedback == 0.0
+    for bad in (-0.1, 1.5):
+        with pytest.raises(ConfigError, match="cpg_feedback must be in"):
+            EvolveConfig(cpg_feedback=bad)
