@@ -44,15 +44,57 @@ MU_RANGE = (0.0, 0.36)  # swing amplitude up to 0.6 rad
 OMEGA_RANGE = (np.pi, 6 * np.pi)  # half-periods from 1 s down to 1/6 s
 
 
+# What the report's network reads and sets (docs/report.md, section 4): the light, the tilt and the
+# leg joint angles in; one amplitude for every leg, the two frequencies and the torso and neck
+# angles out. The extended interface (the default) adds the torso height, the water sensor, the feet
+# and the oscillators' phases as inputs, and per-leg amplitudes, abductions and stride offsets as
+# outputs.
+REPORT_INPUTS = tuple(range(IN_LIGHT, IN_LIGHT + N_LIGHT)) + tuple(range(IN_TILT, IN_TILT + N_TILT)) \
+    + tuple(range(IN_JOINTS, IN_JOINTS + 16))
+INTERFACES = ("extended", "report")
+
+
 @dataclass(frozen=True)
 class ControllerSpec:
-    """Sizes of the feed-forward network (tanh in every layer)."""
+    """Sizes of the feed-forward network (tanh in every layer) and its interface: "extended" (every
+    sensor in, every control out) or "report" (REPORT_INPUTS in; one amplitude for the four legs,
+    the frequencies, torso and neck out; the abductions held at the neutral splay, no stride offsets)."""
 
     hidden: tuple = (16,)
+    interface: str = "extended"
+
+    def __post_init__(self):
+        if self.interface not in INTERFACES:
+            raise ValueError(f"unknown controller interface {self.interface!r}; choose {', '.join(INTERFACES)}")
+
+    @property
+    def inputs(self) -> tuple:
+        """The sensor indices (IN_*) the network reads, in order."""
+        return tuple(range(N_IN)) if self.interface == "extended" else REPORT_INPUTS
+
+    @property
+    def n_outputs(self) -> int:
+        return N_OUT if self.interface == "extended" else OUT_ABD - OUT_MU - 3
+
+    @property
+    def output_map(self) -> tuple:
+        """Per control output (OUT_*), the network output that sets it, or -1 where it is held at
+        ``fixed_outputs``'s raw value."""
+        if self.interface == "extended":
+            return tuple(range(N_OUT))
+        return (0, 0, 0, 0) + tuple(range(1, OUT_ABD - 3)) + (-1,) * (N_OUT - OUT_ABD)
+
+    @property
+    def fixed_outputs(self) -> tuple:
+        """Raw (tanh) values of the outputs the network does not set: the neutral splay, no offset."""
+        f = np.zeros(N_OUT)
+        if self.interface == "report":
+            f[OUT_ABD:OUT_ABD + 4] = NEUTRAL_ABD_RAW * np.array([1.0, -1.0, 1.0, -1.0])
+        return tuple(float(x) for x in f)
 
     @property
     def layers(self) -> tuple:
-        return (N_IN, *self.hidden, N_OUT)
+        return (len(self.inputs), *self.hidden, self.n_outputs)
 
     @property
     def genome_length(self) -> int:
@@ -74,6 +116,13 @@ class ControllerSpec:
             k += b
         return out
 
+    def io_table(self) -> np.ndarray:
+        """The kernel's view of the interface (dog.kernels.func_ann): the input sensor indices
+        (N_IN, padded with -1), the output map (N_OUT) and the fixed raw outputs (N_OUT)."""
+        ins = np.full(N_IN, -1.0)
+        ins[:len(self.inputs)] = self.inputs
+        return np.concatenate([ins, self.output_map, self.fixed_outputs])
+
 
 # the neutral prior (evolution's starting mean, see neutral_genome): small steps, legs splayed outwards
 NEUTRAL_MU_RAW = -0.8  # mu = 0.018: a 0.13 rad swing
@@ -89,18 +138,27 @@ def neutral_genome(spec: ControllerSpec) -> np.ndarray:
     not spent learning not to cross its legs; everything else (walking, turning, standing up) is
     left to evolution."""
     g = np.zeros(spec.genome_length)  # with zero weights every hidden unit is tanh(0) = 0
-    bias = g[-N_OUT:]  # the output layer's biases come last
+    bias = g[-spec.n_outputs:]  # the output layer's biases come last
+    if spec.interface == "report":  # one amplitude; the splay is held (fixed_outputs)
+        bias[0] = np.arctanh(NEUTRAL_MU_RAW)
+        return g
     bias[OUT_MU:OUT_MU + 4] = np.arctanh(NEUTRAL_MU_RAW)
     bias[OUT_ABD:OUT_ABD + 4] = np.arctanh(NEUTRAL_ABD_RAW) * np.array([1.0, -1.0, 1.0, -1.0])
     return g
 
 
 def ann_forward(spec: ControllerSpec, genome, inputs):
-    """Plain numpy forward pass: genome (..., G), inputs (..., N_IN) -> raw outputs in (-1, 1)."""
-    h = np.asarray(inputs, float)
+    """Plain numpy forward pass: genome (..., G), sensors (..., N_IN) -> raw outputs (..., N_OUT) in
+    (-1, 1), through the spec's interface."""
+    h = np.asarray(inputs, float)[..., list(spec.inputs)]
     for W, b in spec.unpack(genome):
         h = np.tanh(np.einsum("...oi,...i->...o", W, h) + b)
-    return h
+    if spec.interface == "extended":
+        return h
+    src = np.asarray(spec.output_map)
+    raw = np.broadcast_to(np.asarray(spec.fixed_outputs), (*h.shape[:-1], N_OUT)).copy()
+    raw[..., src >= 0] = h[..., src[src >= 0]]
+    return raw
 
 
 def map_outputs(raw):

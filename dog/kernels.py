@@ -18,6 +18,7 @@ from .controller import (
     IN_TILT,
     IN_WATER,
     MU_RANGE,
+    N_IN,
     N_OUT,
     OMEGA_RANGE,
     OUT_ABD,
@@ -113,13 +114,15 @@ def func_sensors(w, t, dmap: ti.template(), qpos: ti.template(), xpos: ti.templa
 
 
 @ti.func
-def func_ann(w, layers: ti.template(), genome: ti.template(), sens: ti.template(), noise: ti.template(),
-             act: ti.template(), raw: ti.template()):
+def func_ann(w, layers: ti.template(), io: ti.template(), genome: ti.template(), sens: ti.template(),
+             noise: ti.template(), act: ti.template(), raw: ti.template()):
     """Feed-forward tanh network on the sensors plus ``noise`` (the network's inputs only: what the
     fitness and the outcomes read stays exact); act (W, 2, width) holds the activations of two
-    layers at a time."""
+    layers at a time. ``io`` is the interface (ControllerSpec.io_table): the sensors read, and per
+    output the network output that sets it or, where -1, its fixed raw value."""
     for i in range(layers[0]):
-        act[w, 0, i] = sens[w, i] + noise[w, i]
+        j = ti.cast(io[i], ti.i32)
+        act[w, 0, i] = sens[w, j] + noise[w, j]
     k = 0
     src = 0
     for layer in range(layers.shape[0] - 1):
@@ -136,7 +139,10 @@ def func_ann(w, layers: ti.template(), genome: ti.template(), sens: ti.template(
         k += n_out
         src = dst
     for o in range(N_OUT):
-        raw[w, o] = act[w, src, o]
+        j = ti.cast(io[N_IN + o], ti.i32)
+        raw[w, o] = io[N_IN + N_OUT + o]
+        if j >= 0:
+            raw[w, o] = act[w, src, j]
 
 
 @ti.func
@@ -189,7 +195,8 @@ def func_cpg_step(w, dt, substeps, mu, wst, wsw, feet, cpg_f: ti.template(), cpg
 
 
 @ti.kernel
-def kernel_control(t: float, dt: float, substeps: int, use_ann: int, spread: int, dmap: nd, layers: nd, cpg_f: nd,
+def kernel_control(t: float, dt: float, substeps: int, use_ann: int, spread: int, dmap: nd, layers: nd, io: nd,
+                   cpg_f: nd,
                    genome: nd, act: nd, raw: nd, sens: nd, noise: nd, cpg: nd, light_f: nd, lightpos: nd, qpos: nd,
                    xpos: nd, xmat: nd, subvol: nd, con_i: nd, ncon: nd, ctrl: nd):
     """One control period of every world: sensors -> ANN -> CPG -> servo targets (ctrl). The world
@@ -201,7 +208,7 @@ def kernel_control(t: float, dt: float, substeps: int, use_ann: int, spread: int
         w = tw // spread
         func_sensors(w, t, dmap, qpos, xpos, xmat, subvol, con_i, ncon, light_f, cpg, sens, lightpos)
         if use_ann != 0:
-            func_ann(w, layers, genome, sens, noise, act, raw)
+            func_ann(w, layers, io, genome, sens, noise, act, raw)
         mu = ti.Vector([0.0, 0.0, 0.0, 0.0])
         for i in ti.static(range(4)):
             mu[i] = MU_RANGE[0] + (MU_RANGE[1] - MU_RANGE[0]) * 0.5 * (raw[w, OUT_MU + i] + 1.0)

@@ -93,10 +93,12 @@ class DogWorlds:
         self._a = {"genome": nd((W, G)), "act": nd((W, 2, max(self.spec.layers))), "raw": nd((W, C.N_OUT)),
                    "sens": nd((W, C.N_IN)), "noise": nd((W, C.N_IN)), "cpg": nd((W, 8)), "light_f": nd((W, LIGHT_N)),
                    "lightpos": nd((W, 3)), "dmap": nd((DM_N,), ti.i32), "layers": nd((len(self.spec.layers),), ti.i32),
+                   "io": nd((C.N_IN + 2 * C.N_OUT,)),
                    "cpg_f": nd((CF_N,))}
         hostmem.fill(self._a["noise"], 0)
         hostmem.from_numpy(self._a["dmap"], dog_index_map(self.model))
         hostmem.from_numpy(self._a["layers"], np.array(self.spec.layers, np.int32))
+        hostmem.from_numpy(self._a["io"], self.spec.io_table().astype(self._np))
         hostmem.from_numpy(self._a["cpg_f"], self._cpg_constants().astype(self._np))
         self.use_ann = True
         self.time = 0.0
@@ -191,7 +193,7 @@ class DogWorlds:
             a, d = self._a, self.sim.device_arrays()
             self._control_launch = BoundKernel(kernel_control, (
                 self.time, self.control_dt, self.cpg_params.substeps, int(self.use_ann),
-                tiphys.runtime.backend.world_spread(self.n_worlds), a["dmap"], a["layers"],
+                tiphys.runtime.backend.world_spread(self.n_worlds), a["dmap"], a["layers"], a["io"],
                 a["cpg_f"], a["genome"], a["act"], a["raw"], a["sens"], a["noise"], a["cpg"], a["light_f"],
                 a["lightpos"],
                 d["qpos"], d["xpos"], d["xmat"], d["subvol"], d["con_i"], d["ncon"], d["ctrl"]))

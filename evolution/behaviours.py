@@ -44,7 +44,8 @@ def load_behaviour(what: str):
     path = behaviour_path(what)
     try:
         with np.load(path) as z:
-            spec = ControllerSpec(hidden=tuple(int(h) for h in z["hidden"]))
+            spec = ControllerSpec(hidden=tuple(int(h) for h in z["hidden"]),  # files without it: the extended one
+                                  interface=str(z["interface"]) if "interface" in z.files else "extended")
             task, genome = get_task(str(z["task"])), np.asarray(z["genome"], float)
             if "motor_strength" in z.files:  # the body of an actuator study's run (EvolveConfig.motor_strength)
                 task = with_servo_strength(task, float(z["motor_strength"]))

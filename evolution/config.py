@@ -33,6 +33,10 @@ class EvolveConfig:
     mutation_sigma: float = 0.1  # Gaussian mutation's deviation, as a fraction of the gene range
     cma_diagonal: bool = False  # optimizer = "cma": separable CMA-ES (diagonal covariance), for long genomes
     hidden: tuple = (16,)
+    # the network's interface (dog.controller.INTERFACES): "extended" (every sensor in, per-leg
+    # amplitudes, abductions and stride offsets out) or "report" (the report's: light, tilt and leg
+    # joint angles in, one amplitude out)
+    interface: str = "extended"
     bound: float = 3.0  # genes in [-bound, bound]
     sigma0: float = 0.15  # initial spread around the starting genome (0.3: most of the first population falls)
     # starting genome: "neutral" (dog.controller.neutral_genome), "zero", or a behaviour to start from
@@ -96,13 +100,17 @@ class EvolveConfig:
             raise ConfigError(f"motor_strength must be in (0, 4] (1: the dog's own servos), not {self.motor_strength}")
         if not 0 <= self.cpg_feedback <= 1:
             raise ConfigError(f"cpg_feedback must be in [0, 1] (0: off), not {self.cpg_feedback}")
+        from dog.controller import INTERFACES
+        from dog.postures import POSTURES
+
+        if self.interface not in INTERFACES:
+            raise ConfigError(f"interface must be one of {', '.join(INTERFACES)}, not {self.interface!r}")
         if self.pause_down_s < 0:
             raise ConfigError(f"pause_down_s must be 0 (off) or positive, got {self.pause_down_s}")
         if self.train_starts < 0 or self.validation_starts < 0 or self.candidates < 1:
             raise ConfigError("train_starts and validation_starts must be >= 0 and candidates >= 1")
         if self.optimizer not in OPTIMIZERS:
             raise ConfigError(f"optimizer must be one of {', '.join(OPTIMIZERS)}, not {self.optimizer!r}")
-        from dog.postures import POSTURES
 
         bad = [p for p in self.train_postures if p not in POSTURES]
         if bad:
@@ -110,6 +118,13 @@ class EvolveConfig:
                               f"{', '.join(POSTURES)}")
         if self.arch is not None and self.arch not in ARCHS:
             raise ConfigError(f"arch must be one of {', '.join(ARCHS)}, not {self.arch!r}")
+
+    @property
+    def controller(self):
+        """The run's dog.controller.ControllerSpec (hidden layers and interface)."""
+        from dog.controller import ControllerSpec
+
+        return ControllerSpec(hidden=tuple(self.hidden), interface=self.interface)
 
     def to_toml(self) -> str:
         lines = []

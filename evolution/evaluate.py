@@ -12,7 +12,7 @@ from dataclasses import replace
 import numpy as np
 
 import tiphys
-from dog.controller import ControllerSpec
+from dog.controller import N_IN, ControllerSpec
 from dog.cpg import CPGParams
 from dog.worlds import DogWorlds
 from tiphys.runtime import hostmem
@@ -118,7 +118,7 @@ class Evaluator:
                                                      self.physics["water_density"], self.water.density)
         self._pushes = _pushes(conds, self.task.control_dt, self.n_control, self.worlds.model.nbody,
                                self.worlds.model.body("torso_front"))
-        n_in = self.spec.layers[0]
+        n_in = N_IN  # every sensor's noise, whichever the network reads
         self._noise = np.stack([sensor_noise(c, self.n_control, n_in) for c in conds]).astype(self._np) \
             if any(c.sensor_noise > 0 for c in conds) else None
 
@@ -157,7 +157,7 @@ class Evaluator:
         self.start_q = self.worlds.sim.qpos()
         self.apply_physics()
         if self._noise is None and self._noisy:
-            self.worlds.set_sensor_noise(np.zeros((self.worlds.n_worlds, self.spec.layers[0])))
+            self.worlds.set_sensor_noise(np.zeros((self.worlds.n_worlds, N_IN)))
         self._noisy = self._noise is not None
         a = np.zeros((len(pad) * self.n_cond, A_N))
         a[:, A_STOOD_T] = -1.0
@@ -242,7 +242,7 @@ def build_evaluator(cfg: EvolveConfig, n_individuals: int, conditions="train"):
         task = replace(task, starts=replace(task.starts, postures=cfg.train_postures))
     if drawn:
         conditions = draw(task, cfg.train_starts, cfg.seed, "train", generation=0)
-    ev = Evaluator(task, n_individuals, ControllerSpec(hidden=cfg.hidden), conditions=conditions,
+    ev = Evaluator(task, n_individuals, cfg.controller, conditions=conditions,
                    f1_tilt_weight=cfg.f1_tilt_weight, f3_head_penalty=cfg.f3_head_penalty,
                    f1_stood_bonus=cfg.f1_stood_bonus, f1_stood_ramp=cfg.f1_stood_ramp,
                    f1_calm_spin=cfg.f1_calm_spin, pause_down_s=cfg.pause_down_s,

@@ -17,7 +17,7 @@ import time
 import numpy as np
 
 import tiphys
-from dog.controller import ControllerSpec, neutral_genome
+from dog.controller import neutral_genome
 from evolution.optim import make_optimizer
 from evolution.optim.base import previous_checkpoint
 
@@ -48,21 +48,21 @@ def make_optimizer_for(cfg: EvolveConfig, dim: int):
 def start_genome(cfg: EvolveConfig, dim: int) -> np.ndarray:
     """The centre of the first population (config ``init``)."""
     if cfg.init == "neutral":
-        return neutral_genome(ControllerSpec(hidden=cfg.hidden))
+        return neutral_genome(cfg.controller)
     if cfg.init == "zero":
         return np.zeros(dim)
     from .behaviours import load_behaviour
 
     _, spec, genome = load_behaviour(cfg.init)
-    if spec.hidden != tuple(cfg.hidden):
-        raise ValueError(f"init {cfg.init}: its controller has hidden layers {spec.hidden}, this run {cfg.hidden}")
+    if spec != cfg.controller:
+        raise ValueError(f"init {cfg.init}: its controller is {spec}, this run's {cfg.controller}")
     return genome
 
 
 def save_best(path, cfg: EvolveConfig, genome, value):
     atomic_savez(path, genome=np.asarray(genome), value=value, task=cfg.task, hidden=np.asarray(cfg.hidden),
                  gait=get_task(cfg.task).gait, control_dt=get_task(cfg.task).control_dt,
-                 motor_strength=cfg.motor_strength, cpg_feedback=cfg.cpg_feedback)
+                 motor_strength=cfg.motor_strength, cpg_feedback=cfg.cpg_feedback, interface=cfg.interface)
 
 
 _LOCKS: dict = {}  # run directory -> its open lock file, held until finish_run (or the process ends)
@@ -144,7 +144,7 @@ def evolve(cfg: EvolveConfig, out: str, resume: bool = False, progress=None, ray
     a dict of evolution.distributed.RayEvaluator options (address, workers, threads, chunk)
     evaluates each generation on Ray workers, with the same results."""
     cfg = on_backend(cfg)
-    spec = ControllerSpec(hidden=cfg.hidden)
+    spec = cfg.controller
     opt = make_optimizer_for(cfg, spec.genome_length)
     ck, log_path, elapsed0 = open_run(opt, out, resume)
     config_path = os.path.join(out, "config.toml")

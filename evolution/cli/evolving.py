@@ -174,7 +174,7 @@ def cmd_ablate(a) -> int:
     n_cells = len(A.cells(grid))
     if a.evolve:
         cfg = EvolveConfig(task=task.name, population=a.population, generations=a.generations,
-                           hidden=spec.hidden)
+                           hidden=spec.hidden, interface=spec.interface)
         groups = len({A.batch_key(c) for c in A.cells(grid)})
         bar = tqdm(total=a.generations * groups, desc=f"ablate {task.name} (evolve)", unit="gen", file=sys.stderr)
 

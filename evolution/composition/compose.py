@@ -56,9 +56,10 @@ class Composer:
                  worlds_options: dict | None = None):
         self.comp = comp
         loaded = [load_behaviour(src) for _, src in comp.behaviours]
-        specs = {s.hidden for _, s, _ in loaded}
+        specs = {s for _, s, _ in loaded}
         if len(specs) != 1:
-            raise CompositionError(f"composition {comp.name}: its behaviours' controllers differ in size {specs}")
+            raise CompositionError(f"composition {comp.name}: its behaviours' controllers differ "
+                                   f"{sorted(map(str, specs))}")
         for (name, _), (task, _, _) in zip(comp.behaviours, loaded):
             if task.env != comp.env:
                 raise CompositionError(f"composition {comp.name}: behaviour {name} was evolved for {task.env}, "

@@ -34,7 +34,7 @@ from .compose import Composer, CompositionError
 def save_behaviour(path, task, spec, genome, value=np.nan) -> None:
     """A behaviour file (evolution.behaviours.load_behaviour reads it), written atomically."""
     atomic_savez(path, genome=np.asarray(genome, float), value=value, task=task.name, hidden=np.asarray(spec.hidden),
-                 gait=task.gait, control_dt=task.control_dt, cpg_feedback=task.cpg_feedback)
+                 gait=task.gait, control_dt=task.control_dt, cpg_feedback=task.cpg_feedback, interface=spec.interface)
 
 
 def evolve_candidates(opt, composer, out: str, generations: int, resume: bool, save, progress=None,

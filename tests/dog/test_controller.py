@@ -31,6 +31,35 @@ def test_device_ann_matches_numpy(worlds):
     np.testing.assert_allclose(worlds.raw_outputs(), ann_forward(worlds.spec, G, worlds.sensors()), atol=1e-5)
 
 
+def test_report_interface_reads_its_sensors_and_ties_its_outputs():
+    """The report's interface: 25 inputs (light, tilt, leg joint angles) and 9 outputs, 569 genes for
+    16 hidden units; on the device its raw outputs equal the numpy pass, every leg shares output 0's
+    amplitude, the abductions hold the neutral splay and the stride offsets 0, and the sensors it
+    does not read (feet, height, CPG phases) change nothing."""
+    from dog.controller import IN_CPG, NEUTRAL_ABD_RAW, OUT_ABD, OUT_MU, OUT_OFFSET
+
+    spec = ControllerSpec(interface="report")
+    assert spec.layers == (25, 16, 9) and spec.genome_length == 25 * 16 + 16 + 16 * 9 + 9
+    rng = np.random.default_rng(2)
+    G = rng.normal(0, 0.5, (3, spec.genome_length))
+    w = DogWorlds(3, spec)
+    w.set_genomes(G)
+    w.reset("stand")
+    w.run(3)
+    raw = w.raw_outputs()
+    np.testing.assert_allclose(raw, ann_forward(spec, G, w.sensors()), atol=1e-5)
+    np.testing.assert_allclose(raw[:, OUT_MU:OUT_MU + 4], raw[:, [OUT_MU]] * np.ones(4), atol=0)
+    np.testing.assert_allclose(raw[:, OUT_ABD:OUT_ABD + 4], NEUTRAL_ABD_RAW * np.array([[1, -1, 1, -1]] * 3), atol=1e-6)
+    np.testing.assert_allclose(raw[:, OUT_OFFSET:OUT_OFFSET + 4], 0.0, atol=0)
+    s = w.sensors()
+    t = s.copy()
+    t[:, IN_FEET:IN_CPG + 4] += 0.7
+    t[:, IN_HEIGHT] -= 0.3
+    np.testing.assert_allclose(ann_forward(spec, G, t), ann_forward(spec, G, s), atol=0)
+    with pytest.raises(ValueError, match="unknown controller interface"):
+        ControllerSpec(interface="mujoco")
+
+
 @pytest.mark.parametrize("gait", ["trot", "gallop"])
 def test_device_cpg_matches_numpy_rk4(gait):
     """With fixed outputs (so fixed mu and frequencies), the device CPG follows the numpy RK4 CPG, for

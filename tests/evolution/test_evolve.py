@@ -390,3 +390,19 @@ def test_cpg_feedback_reaches_the_worlds_and_the_behaviour_file(tmp_path):
     for bad in (-0.1, 1.5):
         with pytest.raises(ConfigError, match="cpg_feedback must be in"):
             EvolveConfig(cpg_feedback=bad)
+
+
+def test_report_interface_runs_end_to_end_and_loads_with_its_controller(tmp_path):
+    """``interface = "report"`` evolves the report's smaller network (569 genes for 16 hidden units)
+    from its own neutral genome, its best.npz loads with that interface, and an unknown interface is
+    a one-line ConfigError."""
+    from evolution.behaviours import load_behaviour
+    from evolution.run import evolve
+
+    cfg = EvolveConfig(task="stand", population=4, generations=1, episode_s=0.2, interface="report")
+    evolve(cfg, str(tmp_path / "run"))
+    task, spec, genome = load_behaviour(str(tmp_path / "run"))
+    assert spec.interface == "report" and genome.shape == (569,)
+    assert load_behaviour("stand")[1].interface == "extended"
+    with pytest.raises(ConfigError, match="interface must be one of"):
+        EvolveConfig(interface="mujoco")
