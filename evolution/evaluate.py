@@ -22,6 +22,7 @@ from .config import EvolveConfig
 from .fitness import STOOD_HEIGHT_MM, STOOD_TILT
 from .kernels import (
     A_AFLOAT,
+    A_DOWN_S,
     A_FELL,
     A_FIT,
     A_LAST_D,
@@ -191,8 +192,16 @@ class Evaluator:
             self._accumulate(*scalars)
             if on_step is not None:
                 on_step(self)
-        self.steps_done += self.n_control * self.worlds.physics_per_control * self.worlds.n_worlds
-        return hostmem.to_numpy(self.acc).astype(float)[: n * self.n_cond]
+        acc = hostmem.to_numpy(self.acc).astype(float)
+        self.steps_done += self.worlds.physics_per_control * self.live_periods(acc)
+        return acc[: n * self.n_cond]
+
+    def live_periods(self, acc) -> int:
+        """Control periods simulated in the last run, over every world: a paused world's periods
+        after its pause are not (it paused once down for ``pausing()`` s, its down time counting on)."""
+        paused = self.worlds.sim.paused()
+        after = np.rint((acc[paused, A_DOWN_S] - self.pausing()) / self.task.control_dt)
+        return int(self.n_control * len(acc) - np.clip(after, 0, self.n_control).sum())
 
     def pausing(self) -> float:
         """The fall length (s) after which a world is paused in this evaluation: ``pause_down_s`` on

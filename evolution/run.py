@@ -4,7 +4,8 @@ DIR/config.toml     the resolved configuration
 DIR/log.jsonl       one JSON object per generation (generation, best, mean, evaluations, elapsed_s)
 DIR/checkpoint.npz  the optimiser's whole state after the last finished generation (atomic)
 DIR/best.npz        the best genome and what is needed to rebuild its controller
-DIR/summary.json    at the end: success on the evaluation conditions, wall time, dog-steps/s
+DIR/summary.json    at the end: success on the evaluation conditions, wall time, dog-steps/s (simulated
+                    ones: a paused world's are not)
 """
 
 from __future__ import annotations

@@ -18,7 +18,9 @@ def test_pausing_fallen_worlds_changes_only_theirs_and_little():
     without pausing worlds fallen for 1 s: some worlds are paused and some not; the rows of those
     never paused are identical; every paused world fell in the full simulation too, and its F2 is
     within 1% of the full one (measured: at most 0.3%; a dog down for 1 s stays down and pays the
-    fall penalty to the end either way); a task that starts lying never pauses (its dog may yet get up)."""
+    fall penalty to the end either way); the steps counted as simulated leave out the paused worlds'
+    periods after their pause, each having been simulated for at least the 1 s it lay down; a task that
+    starts lying never pauses (its dog may yet get up)."""
     task, spec, g = load_behaviour("walk")
     task = replace(task, duration_s=4.0)
     G = g + 0.3 * np.random.default_rng(3).standard_normal((6, len(g)))
@@ -32,6 +34,10 @@ def test_pausing_fallen_worlds_changes_only_theirs_and_little():
     assert np.all(a_full[p, A_FELL] > 0)
     rel = np.abs(a_paused[p, A_FIT] - a_full[p, A_FIT]) / np.abs(a_full[p, A_FIT])
     assert rel.max() < 0.01, rel
+    ppc, n_control, W = full.worlds.physics_per_control, full.n_control, full.worlds.n_worlds
+    assert full.steps_done == ppc * n_control * W
+    least = ppc * (n_control * (W - p.sum()) + p.sum() * round(1.0 / task.control_dt))
+    assert least < paused.steps_done < full.steps_done
     up = get_task("stand-up")
     assert Evaluator(up, 1, spec, conditions=draw(up, 2, 0, "train", 0), pause_down_s=0.5).pausing() == 0.0
     assert paused.pausing() == 1.0
