@@ -99,6 +99,10 @@ class SwarmEpisodes(EpisodeRunner):
     def __init__(self, task: SwarmToGoal):
         super().__init__(task, amoeba.build())
 
+    def measured_bodies(self) -> tuple:
+        """Every cell: the overlay gives the farthest one's distance, as the success does."""
+        return tuple(self.model.body(f"cell{k}") for k in range(amoeba.N_CELLS))
+
     def run(self, genomes: np.ndarray, starts: SwarmStarts, trace: bool = False) -> dict:
         """Every genome (G, D) on every start (S), one swarm per world: metrics per world (G * S,
         genome-major): the cells' mean distance to the goal, the farthest cell's mean and largest

@@ -40,6 +40,11 @@ class EpisodeRunner:
         out["t"] = control_dt * np.arange(1, len(path) + 1)
         return out
 
+    def measured_bodies(self) -> tuple:
+        """The bodies whose distance to the goal a video's overlay gives (the farthest of them): the
+        creature's root body."""
+        return (1,)
+
     def run(self, genomes: np.ndarray, starts, trace: bool = False) -> dict:
         raise NotImplementedError
 

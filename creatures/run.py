@@ -163,6 +163,7 @@ def recordings(what: str, n_starts: int = 4, seed: int = 0, stream: str = "test"
         recs.append({"t": m["t"], "body_pos": m["body_pos"][:, i], "body_quat": m["body_quat"][:, i],
                      "light_pos": np.broadcast_to(starts.goal3(i), (len(m["t"]), 3)).copy(), "model": ep.model,
                      "water_level": None, "task": task.name, "start": starts.row(i), "target_name": task.target,
+                     "measured_bodies": ep.measured_bodies(),
                      "target_3d": task.env == "air",
                      "success": task.success({**r, "diverged": bool(m["diverged"][i])}), **r})
     return recs

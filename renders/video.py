@@ -229,8 +229,10 @@ def _draw(renderer, recs, i, camera, lines, title):
         lines = [title, f"t = {r0['t'][i]:5.2f} s"]
         if "light_pos" in r0:  # a recording may name its target (a goal) and measure to it in 3-D (flying)
             k = 3 if r0.get("target_3d") else 2
-            d = np.linalg.norm(r0["light_pos"][i, :k] - roots[0, i, :k])
-            lines.append(f"distance to {r0.get('target_name', 'light')} {d:4.2f} m")
+            bodies = list(r0.get("measured_bodies", (1,)))  # the farthest of them (a swarm's cells)
+            d = np.linalg.norm(r0["light_pos"][i, None, :k] - r0["body_pos"][i, bodies, :k], axis=-1).max()
+            far = "farthest " if len(bodies) > 1 else ""
+            lines.append(f"{far}distance to {r0.get('target_name', 'light')} {d:4.2f} m")
     light = r0["light_pos"][i] if "light_pos" in r0 else None
     trail = roots[0, : i + 1] if len(recs) == 1 else None
     return renderer.frame(xpos, xmat, eye, target, r0.get("water_level"), light, trail, lines)

@@ -218,7 +218,8 @@ def test_a_failed_video_or_figure_write_leaves_the_old_file_whole(tmp_path, shor
 
 def test_the_overlay_names_the_recordings_target_and_measures_to_it():
     """The overlay's distance line names the recording's target ("light" unless it says otherwise)
-    and measures to it horizontally, or in 3-D for a recording marked ``target_3d`` (flying)."""
+    and measures to it horizontally, or in 3-D for a recording marked ``target_3d`` (flying); with
+    several ``measured_bodies`` (a swarm's cells) it gives the farthest one's."""
     from renders import video
 
     class Capture:
@@ -234,3 +235,8 @@ def test_the_overlay_names_the_recordings_target_and_measures_to_it():
     assert cap.text[-1] == "distance to light 5.00 m"
     video._draw(cap, [{**rec, "target_name": "goal", "target_3d": True}], 0, "follow", None, "t")
     assert cap.text[-1] == "distance to goal 13.00 m"
+    swarm = np.zeros((1, 3, 3))
+    swarm[0, 2] = (-3.0, -4.0, 0.0)  # 10 m from the light horizontally, body 1 at 5 m
+    video._draw(cap, [{**rec, "body_pos": swarm, "body_quat": np.tile([1.0, 0, 0, 0], (1, 3, 1)),
+                       "target_name": "goal", "measured_bodies": (1, 2)}], 0, "follow", None, "t")
+    assert cap.text[-1] == "farthest distance to goal 10.00 m"
