@@ -107,7 +107,8 @@ CRAFTS = {"airship": airship, "helicopter": helicopter}
 HELICOPTER = FlyToGoal(name="helicopter-to-light", creature="helicopter",
                        summary="take off and fly to a light at another height and bearing, and hold there",
                        target="light", duration_s=15.0, start_height=(helicopter.start_height(),) * 2,
-                       distance=(1.5, 4.0), goal_height=(1.0, 3.0), gust=0.5, hold_s=3.0, tolerance=0.3, hidden=10)
+                       distance=(1.5, 4.0), goal_height=(1.0, 3.0), gust=0.5, hold_s=3.0, tolerance=0.3, hidden=10,
+                       camera="close")
 TASKS = {t.name: t for t in [FlyToGoal(), HELICOPTER, DriveToGoal(), SwarmToGoal()]}
 
 

@@ -29,12 +29,13 @@ def perspective(fov_y_deg: float, aspect: float, near: float = 0.05, far: float 
     return P
 
 
-MODES = ("follow", "fixed", "top", "wide")
+MODES = ("follow", "fixed", "top", "wide", "close")
 
 
 def camera_eye_target(mode: str, subject, start) -> tuple:
     """Eye and target for a camera mode: ``follow`` trails the subject from the side and behind,
-    ``fixed`` looks at it from a point near the start, ``top`` looks straight down on it."""
+    ``fixed`` looks at it from a point near the start, ``top`` looks straight down on it; ``wide`` and
+    ``close`` are the follow view from four times and half as far."""
     p = np.asarray(subject, float)
     if mode == "follow":
         return p + np.array([-0.9, -1.3, 0.7]), p
@@ -43,6 +44,8 @@ def camera_eye_target(mode: str, subject, start) -> tuple:
         return s + np.array([-1.5, -2.2, 1.2]), p
     if mode == "top":
         return p + np.array([0.0, -0.01, 3.0]), p
+    if mode == "close":  # for creatures of decimetres (the helicopter): the follow view from half as far
+        return p + np.array([-0.45, -0.65, 0.35]), p
     if mode == "wide":  # for creatures of metres (the airship): the follow view from four times as far
         return p + np.array([-3.6, -5.2, 2.0]), p
     raise ValueError(f"unknown camera {mode!r}; choose one of {', '.join(MODES)}")

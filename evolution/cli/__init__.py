@@ -12,6 +12,8 @@ import sys
 
 import numpy as np
 
+from renders.camera import MODES
+
 from .engine import cmd_backends, cmd_compile, cmd_cpg, cmd_demo, cmd_export_mjcf, cmd_tasks
 from .evolving import cmd_ablate, cmd_arbiter, cmd_evolve, cmd_reproduce, cmd_tune
 from .looking import cmd_compose, cmd_eval, cmd_figures, cmd_replay, cmd_show
@@ -101,8 +103,8 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--record", help="FILE.npz: the documented recording (renders/recording.py)")
     rp.add_argument("--rerun", metavar="FILE.rrd", help="a Rerun recording: every body's pose and shape, the light, "
                                                         "CPG, sensors and fitness over time (rerun FILE.rrd)")
-    rp.add_argument("--camera", default=None, choices=["follow", "fixed", "top", "wide"],
-                    help="default: follow; a creature its own (wide; top for the swarm)")
+    rp.add_argument("--camera", default=None, choices=list(MODES),
+                    help="default: follow; a creature its own (wide; close for the helicopter, top for the swarm)")
     rp.add_argument("--light", help="X,Y: one light at this place (m, x forward, y left of the start)")
     rp.add_argument("--grid", action="store_true", help="every evaluation condition, one tile each, in one video")
     rp.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
