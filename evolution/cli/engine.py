@@ -111,14 +111,16 @@ def cmd_cpg(a) -> int:
 
 
 def cmd_tasks(a) -> int:
-    """List the tasks: the dog's, then the other creatures'."""
+    """List the tasks, each with its creature: the dog's, then the other creatures'."""
     from creatures.tasks import TASKS as CREATURE_TASKS
     from evolution.tasks import TASKS
 
-    for t in TASKS.values():
-        print(f"{t.name:<18} {t.env:<5} {t.fitness}  {t.duration_s:>4.0f} s  {t.summary}")
-    for t in CREATURE_TASKS.values():
-        print(f"{t.name:<18} {t.env:<5} ({t.creature}) {t.duration_s:>4.0f} s  {t.summary}")
+    rows = [(t.name, "dog", t.env, t.fitness, t.duration_s, t.summary) for t in TASKS.values()]
+    rows += [(t.name, t.creature, t.env, "", t.duration_s, t.summary) for t in CREATURE_TASKS.values()]
+    width = max(len(r[0]) for r in rows)
+    print(f"{'task':<{width}}  {'creature':<10} {'world':<5} {'F':<3} {'episode':>7}  summary")
+    for name, creature, env, fitness, duration, summary in rows:
+        print(f"{name:<{width}}  {creature:<10} {env:<5} {fitness:<3} {duration:>5.0f} s  {summary}")
     return 0
 
 
