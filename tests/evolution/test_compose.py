@@ -215,3 +215,19 @@ def test_bad_composition_files_are_one_line_errors(tmp_path, bad, message):
     with pytest.raises(CompositionError, match=message) as e:
         load_composition(str(p))
     assert str(p) in str(e.value) and "\n" not in str(e.value)
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"interface": "report"}, "controllers differ"),
+    ({"cpg_feedback": 0.5}, "different CPG load feedback"),
+])
+def test_behaviours_that_cannot_share_a_batch_are_refused(tmp_path, change, message):
+    """The behaviours of one composition run in one batch of worlds with one controller layout and
+    one CPG: a behaviour with another interface or another load feedback is a one-line error."""
+    comp = _comp(tmp_path, 0.3)
+    spec = ControllerSpec(hidden=SPEC.hidden, interface=change.get("interface", "extended"))
+    np.savez(tmp_path / "bold.npz", genome=neutral_genome(spec), task="walk-to-light", hidden=np.asarray(spec.hidden),
+             **{k: np.asarray(v) for k, v in change.items()})
+    with pytest.raises(CompositionError, match=message) as e:
+        Composer(comp)
+    assert "\n" not in str(e.value)
