@@ -55,8 +55,11 @@ def start_genome(cfg: EvolveConfig, dim: int) -> np.ndarray:
     from .behaviours import load_behaviour
 
     _, spec, genome = load_behaviour(cfg.init)
-    if spec != cfg.controller:
-        raise ValueError(f"init {cfg.init}: its controller is {spec}, this run's {cfg.controller}")
+    if spec.hidden != tuple(cfg.hidden):
+        raise ValueError(f"init {cfg.init}: its controller has hidden layers {spec.hidden}, this run {cfg.hidden}")
+    if spec.interface != cfg.interface:
+        raise ValueError(f"init {cfg.init}: its controller's interface is {spec.interface!r}, this run's "
+                         f"{cfg.interface!r}")
     return genome
 
 

@@ -166,7 +166,7 @@ def test_eval_repeats_redraw_the_start_jitter(tmp_path, capsys):
 
 def test_a_run_can_start_from_another_behaviour(tmp_path):
     """init = a run directory centres the first population on that run's best genome; a controller
-    of another size is a one-line error naming both."""
+    of another size or interface is a one-line error naming both."""
     from evolution.run import start_genome
 
     evolve(EvolveConfig(**{**TINY, "generations": 1}), str(tmp_path / "r"))
@@ -175,6 +175,8 @@ def test_a_run_can_start_from_another_behaviour(tmp_path):
     assert np.array_equal(start_genome(cfg, len(best)), best)
     with pytest.raises(ValueError, match=r"hidden layers \(4,\), this run \(8,\)"):
         start_genome(EvolveConfig(**{**TINY, "hidden": (8,), "init": str(tmp_path / "r")}), 0)
+    with pytest.raises(ValueError, match="interface is 'extended', this run's 'report'"):
+        start_genome(EvolveConfig(**{**TINY, "interface": "report", "init": str(tmp_path / "r")}), 0)
     with pytest.raises(ValueError, match="neither a run directory"):
         start_genome(EvolveConfig(**{**TINY, "init": str(tmp_path / "nothing")}), 0)
 
