@@ -139,11 +139,12 @@ def neutral_genome(spec: ControllerSpec) -> np.ndarray:
     left to evolution."""
     g = np.zeros(spec.genome_length)  # with zero weights every hidden unit is tanh(0) = 0
     bias = g[-spec.n_outputs:]  # the output layer's biases come last
-    if spec.interface == "report":  # one amplitude; the splay is held (fixed_outputs)
-        bias[0] = np.arctanh(NEUTRAL_MU_RAW)
-        return g
-    bias[OUT_MU:OUT_MU + 4] = np.arctanh(NEUTRAL_MU_RAW)
-    bias[OUT_ABD:OUT_ABD + 4] = np.arctanh(NEUTRAL_ABD_RAW) * np.array([1.0, -1.0, 1.0, -1.0])
+    want = np.zeros(N_OUT)  # per control output; those the network does not set are held (fixed_outputs)
+    want[OUT_MU:OUT_MU + 4] = np.arctanh(NEUTRAL_MU_RAW)
+    want[OUT_ABD:OUT_ABD + 4] = np.arctanh(NEUTRAL_ABD_RAW) * np.array([1.0, -1.0, 1.0, -1.0])
+    for o, src in enumerate(spec.output_map):
+        if src >= 0:
+            bias[src] = want[o]
     return g
 
 
@@ -153,8 +154,6 @@ def ann_forward(spec: ControllerSpec, genome, inputs):
     h = np.asarray(inputs, float)[..., list(spec.inputs)]
     for W, b in spec.unpack(genome):
         h = np.tanh(np.einsum("...oi,...i->...o", W, h) + b)
-    if spec.interface == "extended":
-        return h
     src = np.asarray(spec.output_map)
     raw = np.broadcast_to(np.asarray(spec.fixed_outputs), (*h.shape[:-1], N_OUT)).copy()
     raw[..., src >= 0] = h[..., src[src >= 0]]
