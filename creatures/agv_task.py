@@ -19,7 +19,7 @@ import numpy as np
 from tiphys.rotations import euler_quat
 
 from . import agv
-from .episodes import EpisodeRunner
+from .episodes import CreatureTask, EpisodeRunner
 from .policy import MLP
 from .streams import rng
 
@@ -53,7 +53,7 @@ def clearance(xy: np.ndarray) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class DriveToGoal:
+class DriveToGoal(CreatureTask):
     name: str = "agv-to-goal"
     creature: str = "agv"
     env: str = "room"

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import amoeba
-from .episodes import EpisodeRunner
+from .episodes import CreatureTask, EpisodeRunner
 from .policy import MLP
 from .streams import rng
 
@@ -41,7 +41,7 @@ class SwarmStarts:
 
 
 @dataclass(frozen=True)
-class SwarmToGoal:
+class SwarmToGoal(CreatureTask):
     name: str = "amoebas-to-goal"
     creature: str = "amoeba"
     env: str = "field"

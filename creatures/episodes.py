@@ -11,6 +11,25 @@ import numpy as np
 import tiphys
 
 
+class CreatureTask:
+    """What a creature task's protocol gives by default (creatures.tasks): evolution starts from
+    zero weights, and a run's file holds the network's size besides its genome and task."""
+
+    def initial_genome(self) -> np.ndarray:
+        return np.zeros(self.policy().genome_length)
+
+    def file_fields(self) -> dict:
+        return {"hidden": self.hidden}
+
+    def from_file(self, path: str) -> tuple:
+        """(task, genome) of a run's best.npz, checked against this task's network."""
+        with np.load(path) as d:
+            if int(d["hidden"]) != self.hidden:
+                raise ValueError(f"{path}: a network of {int(d['hidden'])} hidden units; {self.name} uses "
+                                 f"{self.hidden}")
+            return self, np.asarray(d["genome"], float)
+
+
 class EpisodeRunner:
     def __init__(self, task, model: tiphys.Model, medium=None):
         self.task, self.model, self.medium = task, model, medium

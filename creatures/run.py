@@ -67,7 +67,7 @@ def evolve(task_name: str, out: str, seed: int = 0, recipe: Recipe | None = None
     episodes = task.episodes()
     dim = task.policy().genome_length
     opt = make_optimizer("cma", dim, seed=seed, bounds=(-recipe.bound, recipe.bound), pop_size=recipe.population,
-                         x0=np.zeros(dim), sigma0=recipe.sigma0, diagonal=True)
+                         x0=task.initial_genome(), sigma0=recipe.sigma0, diagonal=True)
     start, cands, wall, best = 0, [], 0.0, np.inf
     if resume and os.path.exists(ck_path):
         ck = np.load(ck_path)
@@ -102,7 +102,7 @@ def evolve(task_name: str, out: str, seed: int = 0, recipe: Recipe | None = None
         scores.append((sum(r["success"] for r in rows), -float(np.mean([r["mean_distance"] for r in rows])), label))
     k = max(range(len(cands)), key=lambda j: scores[j][:2])
     wall += time.perf_counter() - t0
-    atomic_savez(os.path.join(out, "best.npz"), genome=cands[k][1], task=task_name, hidden=task.hidden)
+    atomic_savez(os.path.join(out, "best.npz"), genome=cands[k][1], task=task_name, **task.file_fields())
     summary = {"task": task_name, "creature": task.creature, "chosen": cands[k][0],
                "validation_successes": scores[k][0], "validation_starts": len(val), "wall_s": round(wall, 1),
                "generations": recipe.generations, "population": recipe.population}
@@ -114,14 +114,20 @@ def load(what: str):
     """(task, genome) of a run directory, its best.npz, or a shipped behaviour's name."""
     from .shipped import path as shipped
 
-    path = os.path.join(what, "best.npz") if os.path.isdir(what) else (shipped(what) or what)
+    path = os.path.join(what, "best.npz") if os.path.isdir(what) else (shipped(what) or dog_shipped(what) or what)
     if not os.path.exists(path):
         raise ValueError(f"{path}: no such run (expected a run directory with best.npz)")
-    d = np.load(path)
-    task = get_task(str(d["task"]))
-    if int(d["hidden"]) != task.hidden:
-        raise ValueError(f"{path}: a network of {int(d['hidden'])} hidden units; {task.name} uses {task.hidden}")
-    return task, np.asarray(d["genome"], float)
+    with np.load(path) as d:
+        task = get_task(str(d["task"]))
+    return task.from_file(path)
+
+
+def dog_shipped(name: str) -> str | None:
+    """The file of the dog's shipped behaviour ``name`` (evolution/behaviours/), or None."""
+    from evolution.behaviours import SHIPPED
+
+    p = os.path.join(SHIPPED, f"{name}.npz")
+    return p if os.path.exists(p) else None
 
 
 def log_path(what: str) -> str | None:
@@ -161,9 +167,10 @@ def recordings(what: str, n_starts: int = 4, seed: int = 0, stream: str = "test"
     for i in range(n_starts):
         r = {k: float(m[k][i]) for k in scalars}
         recs.append({"t": m["t"], "body_pos": m["body_pos"][:, i], "body_quat": m["body_quat"][:, i],
-                     "light_pos": np.broadcast_to(starts.goal3(i), (len(m["t"]), 3)).copy(), "model": ep.model,
-                     "water_level": None, "task": task.name, "start": starts.row(i), "target_name": task.target,
-                     "measured_bodies": ep.measured_bodies(),
+                     "light_pos": m["light_pos"][:, i] if "light_pos" in m else  # a moving light's path, else the goal
+                     np.broadcast_to(starts.goal3(i), (len(m["t"]), 3)).copy(), "model": ep.model,
+                     "water_level": m.get("water_level"), "task": task.name, "start": starts.row(i),
+                     "target_name": task.target, "measured_bodies": ep.measured_bodies(),
                      "target_3d": task.env == "air",
                      "success": task.success({**r, "diverged": bool(m["diverged"][i])}), **r})
     return recs

@@ -25,7 +25,7 @@ from tiphys.rotations import euler_quat
 from . import airship, helicopter
 from .agv_task import DriveToGoal
 from .amoeba_task import SwarmToGoal
-from .episodes import EpisodeRunner
+from .episodes import CreatureTask, EpisodeRunner
 from .policy import MLP
 from .streams import rng as _rng
 
@@ -53,7 +53,7 @@ class Starts:
 
 
 @dataclass(frozen=True)
-class FlyToGoal:
+class FlyToGoal(CreatureTask):
     name: str = "airship-to-goal"
     creature: str = "airship"
     env: str = "air"
@@ -113,9 +113,18 @@ TASKS = {t.name: t for t in [FlyToGoal(), HELICOPTER, DriveToGoal(), SwarmToGoal
 
 
 def get_task(name: str):
-    if name not in TASKS:
-        raise ValueError(f"unknown creature task {name!r}; the creature tasks are: {', '.join(TASKS)}")
-    return TASKS[name]
+    """A creature task by name: the airship's, the helicopter's, the AGV's, the swarm's (TASKS) or
+    one of the dog's (evolution.tasks, through creatures.dog)."""
+    if name in TASKS:
+        return TASKS[name]
+    from evolution.tasks import TASKS as DOG_TASKS
+
+    from .dog import DogTask
+
+    if name not in DOG_TASKS:
+        raise ValueError(f"unknown creature task {name!r}; the creature tasks are: {', '.join(TASKS)}, and the "
+                         f"dog's: {', '.join(DOG_TASKS)}")
+    return DogTask(DOG_TASKS[name])
 
 
 class Episodes(EpisodeRunner):
