@@ -171,9 +171,9 @@ class DogWorlds:
 
     def device_arrays(self) -> dict:
         """The controller's arrays as Taichi ndarrays, for kernels of other packages that run
-        between control periods (fitness, composition): genome (W, G), sens (W, N_IN), lightpos
-        (W, 3), light_f (W, LIGHT_N), dmap (DM_N,)."""
-        return {k: self._a[k] for k in ("genome", "sens", "lightpos", "light_f", "dmap")}
+        between control periods (fitness, composition): genome (W, G), sens (W, N_IN), raw (W, N_OUT:
+        the network's last outputs), lightpos (W, 3), light_f (W, LIGHT_N), dmap (DM_N,)."""
+        return {k: self._a[k] for k in ("genome", "sens", "raw", "lightpos", "light_f", "dmap")}
 
     @property
     def np_dtype(self):

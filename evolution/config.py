@@ -55,6 +55,10 @@ class EvolveConfig:
     # 0 = the equations' 1.8 and 0.14): a dog that leans at eq. 9's margin earns no bonus
     f1_bonus_tilt: float = 0.0
     f1_bonus_height: float = 0.0
+    # ... and times 1 - f1_bonus_posture x the network's target outputs' mean square distance from the
+    # neutral posture's (0 there, 1 at their farthest limits; 0 = off): standing in the outputs' corners
+    # earns less than standing in the neutral posture
+    f1_bonus_posture: float = 0.0
     # F3 shaping: added per step with the head under water (0 = the report's F3); unset = the task's
     f3_head_penalty: float | None = None
     # training starts: 0 = the task's named training conditions; N = N starts drawn afresh every
@@ -96,6 +100,8 @@ class EvolveConfig:
         if not (0 <= self.f1_bonus_tilt <= 2 and self.f1_bonus_height >= 0):
             raise ConfigError(f"f1_bonus_tilt must be in [0, 2] and f1_bonus_height >= 0 (0: eqs. 8-9's own), "
                               f"not {self.f1_bonus_tilt} and {self.f1_bonus_height}")
+        if not 0 <= self.f1_bonus_posture <= 1:
+            raise ConfigError(f"f1_bonus_posture must be in [0, 1] (0: off), not {self.f1_bonus_posture}")
         if not 0 < self.motor_strength <= 4:
             raise ConfigError(f"motor_strength must be in (0, 4] (1: the dog's own servos), not {self.motor_strength}")
         if not 0 <= self.cpg_feedback <= 1:

@@ -49,7 +49,8 @@ class Evaluator:
                  conditions="train", f1_tilt_weight: float | None = None, worlds_options: dict | None = None,
                  f3_head_penalty: float | None = None, f1_stood_bonus: float = 0.0,
                  f1_stood_ramp: bool = False, f2_stood_bonus: float = 0.0, f1_calm_spin: float = 0.0,
-                 pause_down_s: float = 0.0, f1_bonus_tilt: float = 0.0, f1_bonus_height: float = 0.0):
+                 pause_down_s: float = 0.0, f1_bonus_tilt: float = 0.0, f1_bonus_height: float = 0.0,
+                 f1_bonus_posture: float = 0.0):
         """``conditions``: "train", "evaluate", or a tuple of tasks.Condition; ``f1_tilt_weight``: the
         documented F1 shaping option (1 = the report's F1; None = the task's default);
         ``f3_head_penalty``: the documented F3 shaping option (0 = the report's F3; None = the task's
@@ -58,7 +59,8 @@ class Evaluator:
         subtracted from F2 per step stood (0 = the report's F2; a composition's ``stood_bonus``);
         ``f1_calm_spin`` (rad/s, 0 = off): F1's bonus counts only while the torso turns slower;
         ``f1_bonus_tilt``, ``f1_bonus_height`` (m): F1's bonus asks for these stricter thresholds than
-        eqs. 8-9 (0: the equations' own);
+        eqs. 8-9 (0: the equations' own); ``f1_bonus_posture`` (0-1, 0 = off): the bonus times 1 - it x
+        the mean square distance of the network's target outputs from the neutral posture's;
         ``worlds_options``: passed to DogWorlds (``cpg``, ``timestep``, ``sim_options``), for ablations;
         ``pause_down_s`` (s, 0 = off): on land, with every start standing, a world that has been
         fallen that long is decided and paused (no longer simulated; kernels.kernel_accumulate)."""
@@ -70,6 +72,7 @@ class Evaluator:
         self.f1_calm_spin = float(f1_calm_spin)
         self.f1_bonus_tilt = float(f1_bonus_tilt) or STOOD_TILT
         self.f1_bonus_height_mm = 1000.0 * float(f1_bonus_height) or STOOD_HEIGHT_MM
+        self.f1_bonus_posture = float(f1_bonus_posture)
         self.pause_down_s = float(pause_down_s)
         self.task = task
         conds = {"train": task.train, "evaluate": task.evaluate}.get(conditions, conditions)
@@ -173,10 +176,10 @@ class Evaluator:
         scalars = [kind, self.fall_after_stand, 0.0, level, self.head, *self.head_axes, self.f1_tilt_weight,
                    self.f3_head_penalty, bonus, self.task.duration_s if self.f1_stood_ramp and kind == KIND_F1 else 0.0,
                    self.f1_calm_spin if kind == KIND_F1 else 0.0, self.f1_bonus_tilt, self.f1_bonus_height_mm,
-                   self.pausing(), self.task.control_dt]
+                   self.f1_bonus_posture, self.pausing(), self.task.control_dt]
         if self._accumulate is None:  # the arrays are fixed from construction on: bind them once
             self._accumulate = BoundKernel(kernel_accumulate, (
-                *scalars, wa["dmap"], wa["sens"], d["qvel"], d["xpos"], d["xmat"], wa["lightpos"], self.acc,
+                *scalars, wa["dmap"], wa["sens"], wa["raw"], d["qvel"], d["xpos"], d["xmat"], wa["lightpos"], self.acc,
                 d["failed"]))
         for _ in range(self.n_control):
             scalars[2] = self.worlds.time  # the time at the start of the period, when the sensors were read
@@ -256,6 +259,7 @@ def build_evaluator(cfg: EvolveConfig, n_individuals: int, conditions="train"):
                    f1_stood_bonus=cfg.f1_stood_bonus, f1_stood_ramp=cfg.f1_stood_ramp,
                    f1_calm_spin=cfg.f1_calm_spin, pause_down_s=cfg.pause_down_s,
                    f1_bonus_tilt=cfg.f1_bonus_tilt, f1_bonus_height=cfg.f1_bonus_height,
+                   f1_bonus_posture=cfg.f1_bonus_posture,
                    worlds_options=None if cfg.timestep == 0.002 else {"timestep": cfg.timestep})
     if drawn:
         ev.redraw_seed = cfg.seed

@@ -31,7 +31,10 @@ behaviour could take over from (docs/results.md). With ``f1_bonus_tilt`` and ``f
 default 0 = eqs. 8-9's own 1.8 and 0.14) the bonus asks for stricter thresholds than the equations:
 the stand-up evolved with the equations' own stood leaning about 33 degrees at 0.15 m, where the
 stand stands at 0.21 m within 11 degrees of level, and its gait's rocking took the tilt sum across
-1.8 about half of the time.
+1.8 about half of the time. With ``f1_bonus_posture`` p (0-1, default 0 = off) each stood step's
+bonus is times 1 - p m, m the mean square distance of the network's target outputs from the neutral
+posture's (kernels.NEUTRAL_RAW; each over its farthest, so m is in [0, 1]): the stand-up evolved
+without it stands in the corners of its outputs, 12 of the 14 at or near their limits.
 
 Shaping option for F3 (on by default for the water tasks): eq. 12 rewards distance and a level
 torso but nothing keeps the head out of the water, and at the report's density (970 kg/m^3) the

@@ -2,7 +2,7 @@
 
 import taichi as ti
 
-from dog.controller import IN_HEIGHT, IN_LIGHT, IN_TILT
+from dog.controller import IN_HEIGHT, IN_LIGHT, IN_TILT, N_OUT, NEUTRAL_ABD_RAW, OUT_ABD, OUT_TORSO
 from dog.kernels import DM_BODY
 from tiphys.layout import WORLD_LIVE, WORLD_PAUSED
 
@@ -13,6 +13,9 @@ from . import fitness as F
  A_DOWN_S) = range(12)
 A_N = 12
 KIND_F1, KIND_F2, KIND_F3 = 1, 2, 3
+# the network's raw outputs at the neutral posture (dog.controller): targets 0 but the abductions' splay
+NEUTRAL_RAW = tuple(NEUTRAL_ABD_RAW * (1.0 if (k - OUT_ABD) % 2 == 0 else -1.0) if OUT_ABD <= k < OUT_ABD + 4 else 0.0
+                    for k in range(N_OUT))
 
 nd = ti.types.ndarray()
 
@@ -26,8 +29,8 @@ def func_torso_spin(w, qvel: ti.template()):
 @ti.kernel
 def kernel_accumulate(kind: int, fall_after_stand: int, t: float, level: float, head: int, ha: float, hb: float,
                       hc: float, tilt_weight: float, head_penalty: float, stood_bonus: float, ramp_T: float,
-                      calm_spin: float, bonus_tilt: float, bonus_height_mm: float, pause_down_s: float, dt: float,
-                      dmap: nd, sens: nd, qvel: nd, xpos: nd,
+                      calm_spin: float, bonus_tilt: float, bonus_height_mm: float, bonus_posture: float,
+                      pause_down_s: float, dt: float, dmap: nd, sens: nd, raw: nd, qvel: nd, xpos: nd,
                       xmat: nd, lightpos: nd, acc: nd, failed: nd):
     """Add this control period's terms (from the sensors read at its start) to every world's row.
 
@@ -41,7 +44,10 @@ def kernel_accumulate(kind: int, fall_after_stand: int, t: float, level: float, 
     eqs. 8 and 9 hold (0: the report's F1 and F2 exactly), times 2 t / ramp_T when ramp_T > 0, and
     with ``calm_spin`` > 0 only while the torso's angular speed (the free joint's, qvel[w, 3:6]) is
     below it, and only while the torso is above ``bonus_height_mm`` and the tilt sum above ``bonus_tilt``
-    (eqs. 8-9's own thresholds, or stricter ones); see fitness.py. With ``pause_down_s`` > 0 a world
+    (eqs. 8-9's own thresholds, or stricter ones), and with ``bonus_posture`` > 0 times 1 - bonus_posture
+    * the mean square of the network's target outputs (``raw``'s torso, neck, abduction and stride
+    columns, each as its distance from the neutral posture's over the farthest it can be: 0 at the
+    neutral posture, 1 at the limits farthest from it); see fitness.py. With ``pause_down_s`` > 0 a world
     fallen (a counted fall) for that long without a break is paused (``failed`` = WORLD_PAUSED): the
     physics skips it from then on and its terms go on accumulating at the pose it lies in (A_DOWN_S:
     the current fall's length, s; ``dt`` the control period)."""
@@ -75,6 +81,12 @@ def kernel_accumulate(kind: int, fall_after_stand: int, t: float, level: float, 
                 earns = 0.0
             if not (1000.0 * h > bonus_height_mm and sx + sz > bonus_tilt):
                 earns = 0.0
+            if bonus_posture > 0:
+                ms = 0.0
+                for k in ti.static(range(OUT_TORSO, N_OUT)):
+                    e = (raw[w, k] - NEUTRAL_RAW[k]) / (1.0 + abs(NEUTRAL_RAW[k]))
+                    ms += e * e
+                earns *= 1.0 - bonus_posture * ms / (N_OUT - OUT_TORSO)
         if kind != KIND_F3:
             term -= stood_bonus * earns * (2.0 * t / ramp_T if ramp_T > 0 else 1.0)
         acc[w, A_FIT] = acc[w, A_FIT] + term

@@ -166,3 +166,30 @@ def test_f1_bonus_thresholds_count_only_the_steps_stood_by_them():
     default, _ = _run(task, spec, g, f1_stood_bonus=50.0)
     assert np.array_equal(_run(task, spec, g, f1_stood_bonus=50.0, f1_bonus_tilt=1.8, f1_bonus_height=0.14)[0],
                           default)
+
+
+def test_f1_bonus_posture_weighs_each_stood_step_by_the_outputs_distance_from_the_neutral_posture():
+    """With ``f1_bonus_posture`` p, each stood period's bonus is times 1 - p * m, m the mean square of
+    the network's 14 target outputs' distances from the neutral posture's raw outputs (each over its
+    farthest): the difference to the report's F1 is exactly that sum; the neutral genome (m = 0)
+    earns the whole bonus."""
+    from dog.controller import N_OUT, NEUTRAL_ABD_RAW, OUT_ABD, OUT_TORSO
+
+    task, spec, g = _neutral("stand-up")
+    plain, stood = _run(task, spec, g, _stood)
+    assert np.all(stood > 25)
+    neutral, _ = _run(task, spec, g, f1_stood_bonus=50.0, f1_bonus_posture=1.0)
+    assert neutral - plain == pytest.approx(-50.0 * stood, rel=1e-5)  # float32 reals
+    bent = g + 0.6 * np.random.default_rng(3).standard_normal(g.shape)
+    ref = np.zeros(N_OUT)
+    ref[OUT_ABD:OUT_ABD + 4] = NEUTRAL_ABD_RAW * np.array([1.0, -1.0, 1.0, -1.0])
+
+    def weighed(ev):
+        raw = ev.worlds.raw_outputs()[:, OUT_TORSO:]
+        m = np.mean(((raw - ref[OUT_TORSO:]) / (1.0 + np.abs(ref[OUT_TORSO:]))) ** 2, axis=1)
+        return np.stack([_stood(ev), _stood(ev) * (1.0 - 0.5 * m)])
+
+    plain, (stood, earned) = _run(task, spec, bent, weighed)
+    assert np.all(stood > 0) and np.all(earned < stood - 1.0)  # bent outputs earn visibly less
+    shaped, _ = _run(task, spec, bent, f1_stood_bonus=50.0, f1_bonus_posture=0.5)
+    assert shaped - plain == pytest.approx(-50.0 * earned, rel=1e-5)
