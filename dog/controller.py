@@ -89,7 +89,7 @@ class ControllerSpec:
         """Raw (tanh) values of the outputs the network does not set: the neutral splay, no offset."""
         f = np.zeros(N_OUT)
         if self.interface == "report":
-            f[OUT_ABD:OUT_ABD + 4] = NEUTRAL_ABD_RAW * np.array([1.0, -1.0, 1.0, -1.0])
+            f[OUT_ABD:OUT_ABD + 4] = NEUTRAL_RAW[OUT_ABD:OUT_ABD + 4]
         return tuple(float(x) for x in f)
 
     @property
@@ -127,6 +127,11 @@ class ControllerSpec:
 # the neutral prior (evolution's starting mean, see neutral_genome): small steps, legs splayed outwards
 NEUTRAL_MU_RAW = -0.8  # mu = 0.018: a 0.13 rad swing
 NEUTRAL_ABD_RAW = 0.7  # 21 degrees of abduction, outwards (root_x > 0 spreads a left leg, < 0 a right one)
+# every control output's raw value at the neutral genome: those two, every other target 0, the
+# frequencies mid-range
+NEUTRAL_RAW = tuple(NEUTRAL_MU_RAW if OUT_MU <= k < OUT_MU + 4 else
+                    NEUTRAL_ABD_RAW * (1.0 if (k - OUT_ABD) % 2 == 0 else -1.0) if OUT_ABD <= k < OUT_ABD + 4 else 0.0
+                    for k in range(N_OUT))
 
 
 def neutral_genome(spec: ControllerSpec) -> np.ndarray:
@@ -139,9 +144,7 @@ def neutral_genome(spec: ControllerSpec) -> np.ndarray:
     left to evolution."""
     g = np.zeros(spec.genome_length)  # with zero weights every hidden unit is tanh(0) = 0
     bias = g[-spec.n_outputs:]  # the output layer's biases come last
-    want = np.zeros(N_OUT)  # per control output; those the network does not set are held (fixed_outputs)
-    want[OUT_MU:OUT_MU + 4] = np.arctanh(NEUTRAL_MU_RAW)
-    want[OUT_ABD:OUT_ABD + 4] = np.arctanh(NEUTRAL_ABD_RAW) * np.array([1.0, -1.0, 1.0, -1.0])
+    want = np.arctanh(NEUTRAL_RAW)  # per control output; those the network does not set are held (fixed_outputs)
     for o, src in enumerate(spec.output_map):
         if src >= 0:
             bias[src] = want[o]

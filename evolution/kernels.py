@@ -2,7 +2,7 @@
 
 import taichi as ti
 
-from dog.controller import IN_HEIGHT, IN_LIGHT, IN_TILT, N_OUT, NEUTRAL_ABD_RAW, OUT_ABD, OUT_TORSO
+from dog.controller import IN_HEIGHT, IN_LIGHT, IN_TILT, N_OUT, NEUTRAL_RAW, OUT_TORSO
 from dog.kernels import DM_BODY
 from tiphys.layout import WORLD_LIVE, WORLD_PAUSED
 
@@ -13,9 +13,6 @@ from . import fitness as F
  A_DOWN_S) = range(12)
 A_N = 12
 KIND_F1, KIND_F2, KIND_F3 = 1, 2, 3
-# the network's raw outputs at the neutral posture (dog.controller): targets 0 but the abductions' splay
-NEUTRAL_RAW = tuple(NEUTRAL_ABD_RAW * (1.0 if (k - OUT_ABD) % 2 == 0 else -1.0) if OUT_ABD <= k < OUT_ABD + 4 else 0.0
-                    for k in range(N_OUT))
 
 nd = ti.types.ndarray()
 
