@@ -42,6 +42,9 @@ class EvolveConfig:
     # starting genome: "neutral" (dog.controller.neutral_genome), "zero", or a behaviour to start from
     # (a run directory, a best.npz, or a shipped name) with the same hidden layers
     init: str = "neutral"
+    # the starting genome's output layer (its weights and biases) times this (1 = as it is): below 1 a
+    # saturated network's outputs come off their limits, where small steps change them again
+    init_output_scale: float = 1.0
     episode_s: float | None = None  # episode length override (s); unset = the task's (for smoke runs)
     # F1 shaping: weight of the tilt terms (1 = the report's F1), see fitness.py; unset = the task's default
     f1_tilt_weight: float | None = None
@@ -100,6 +103,9 @@ class EvolveConfig:
         if not (0 <= self.f1_bonus_tilt <= 2 and self.f1_bonus_height >= 0):
             raise ConfigError(f"f1_bonus_tilt must be in [0, 2] and f1_bonus_height >= 0 (0: eqs. 8-9's own), "
                               f"not {self.f1_bonus_tilt} and {self.f1_bonus_height}")
+        if not 0 < self.init_output_scale <= 2:
+            raise ConfigError(f"init_output_scale must be in (0, 2] (1: the genome as it is), "
+                              f"not {self.init_output_scale}")
         if not 0 <= self.f1_bonus_posture <= 1:
             raise ConfigError(f"f1_bonus_posture must be in [0, 1] (0: off), not {self.f1_bonus_posture}")
         if not 0 < self.motor_strength <= 4:

@@ -47,7 +47,17 @@ def make_optimizer_for(cfg: EvolveConfig, dim: int):
 
 
 def start_genome(cfg: EvolveConfig, dim: int) -> np.ndarray:
-    """The centre of the first population (config ``init``)."""
+    """The centre of the first population (config ``init``), its output layer times
+    ``init_output_scale``."""
+    g = _init_genome(cfg, dim)
+    if cfg.init_output_scale != 1.0:
+        a, b = cfg.controller.layers[-2:]
+        g = g.copy()
+        g[-(a * b + b):] *= cfg.init_output_scale  # the last layer's weights, then its biases
+    return g
+
+
+def _init_genome(cfg: EvolveConfig, dim: int) -> np.ndarray:
     if cfg.init == "neutral":
         return neutral_genome(cfg.controller)
     if cfg.init == "zero":

@@ -181,6 +181,25 @@ def test_a_run_can_start_from_another_behaviour(tmp_path):
         start_genome(EvolveConfig(**{**TINY, "init": str(tmp_path / "nothing")}), 0)
 
 
+def test_init_output_scale_scales_the_output_layer_only(tmp_path):
+    """init_output_scale s multiplies the starting genome's last layer (weights and biases) by s and
+    leaves the layers before it as they are; the network's output pre-activations scale by s; a
+    scale outside (0, 2] is a one-line configuration error."""
+    from dog.controller import ControllerSpec
+    from evolution.config import ConfigError
+    from evolution.run import start_genome
+
+    evolve(EvolveConfig(**{**TINY, "generations": 1}), str(tmp_path / "r"))
+    best = np.load(tmp_path / "r" / "best.npz")["genome"]
+    half = start_genome(EvolveConfig(**{**TINY, "init": str(tmp_path / "r"), "init_output_scale": 0.5}), len(best))
+    (W1, b1), (W2, b2) = ControllerSpec(hidden=TINY["hidden"]).unpack(best)
+    (V1, c1), (V2, c2) = ControllerSpec(hidden=TINY["hidden"]).unpack(half)
+    assert np.array_equal(V1, W1) and np.array_equal(c1, b1)
+    assert np.array_equal(V2, 0.5 * W2) and np.array_equal(c2, 0.5 * b2)
+    with pytest.raises(ConfigError, match="init_output_scale must be in"):
+        EvolveConfig(**{**TINY, "init_output_scale": 0.0})
+
+
 def test_eval_and_compose_on_drawn_starts_give_a_rate_with_its_interval(capsys):
     """`dogevo eval NAME --starts 4 --json` and `dogevo compose NAME --starts 2 --json` print one JSON
     object: the success rate of the drawn starts (equal to the share of their outcomes that
