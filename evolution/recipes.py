@@ -35,10 +35,15 @@ RECIPES = {
     # 1-3 m away at any bearing
     "walk-to-light": {**DRAWN, **CMA, **COARSE, "init": "starts/walk-to-light-staged", "population": 64,
                       "generations": 20, "sigma0": 0.05, "pause_down_s": 1.0},
-    # continues a stand-up from watched staged runs on the named starts (behaviours/starts/) on drawn
-    # starts, with the F1 shaping it was evolved with
-    "stand-up": {**DRAWN, **CMA, **COARSE, "init": "starts/stand-up-staged", "population": 64, "generations": 30,
-                 "sigma0": 0.05, "f1_stood_bonus": 300.0, "f1_stood_ramp": True},
+    # continues the stand-up that the staged one (behaviours/starts/, from watched staged runs) became
+    # under 64 x 30 more on drawn starts (starts/stand-up-continued), on drawn starts, with the F1
+    # shaping it was evolved with. That stand-up stands with 12 of its 14 target outputs at their
+    # limits, where small steps change nothing: its output layer is halved first, and the stood bonus
+    # is weighed by the distance from the neutral posture. Over seeds 0-2 this took the validation
+    # starts from 24, 24, 14 of 32 to 29, 31, 29 (docs/results.md)
+    "stand-up": {**DRAWN, **CMA, **COARSE, "init": "starts/stand-up-continued", "init_output_scale": 0.5,
+                 "population": 64, "generations": 30, "sigma0": 0.05, "f1_stood_bonus": 300.0, "f1_stood_ramp": True,
+                 "f1_bonus_posture": 1.0},
     # continues a follow-light from watched staged runs (behaviours/starts/) on drawn starts: lights
     # 0.5-1.5 m away within 60 degrees of ahead, moving at 0.05-0.12 m/s
     "follow-light": {**DRAWN, **CMA, **COARSE, "init": "starts/follow-light-staged", "population": 64,
