@@ -162,7 +162,10 @@ def test_sigint_stops_evolve_cleanly_and_says_how_to_resume(tmp_path):
     conf.write_text('hidden = [4]\nepisode_s = 0.5\ninit = "neutral"\ntrain_starts = 0\nvalidation_starts = 0\n')
     cmd = [sys.executable, "-m", "evolution.cli", "evolve", "walk", "--population", "6", "--generations", "200",
            "--config", str(conf), "--out", str(d)]
-    p = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # SIGINT at its default in the child, as at a terminal: a shell that starts the tests in the
+    # background (``&`` without job control) hands its children SIGINT ignored
+    p = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     t0 = time.time()
     while not (d / "checkpoint.npz").exists() and time.time() - t0 < 300:
         time.sleep(0.2)
