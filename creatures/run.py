@@ -111,7 +111,8 @@ def evolve(task_name: str, out: str, seed: int = 0, recipe: Recipe | None = None
 
 
 def load(what: str):
-    """(task, genome) of a run directory, its best.npz, or a shipped behaviour's name."""
+    """(task, genome) of a run directory, its best.npz, or a shipped behaviour's name (a creature's or
+    the dog's)."""
     from .shipped import path as shipped
 
     path = os.path.join(what, "best.npz") if os.path.isdir(what) else (shipped(what) or dog_shipped(what) or what)
