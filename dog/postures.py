@@ -20,7 +20,8 @@ POSTURES = {
     # half-way up from lie-right (rolled 45 degrees onto its right side, legs as standing): a
     # curriculum start for stand-up (evolution/tasks.py)
     "lean-right": ({}, tuple(axis_angle_quat((1, 0, 0), np.pi / 4))),
-    # what the shipped stand-up stands in: crouched, the spine twisted (torso joints at 34-44 degrees)
+    # what the stand-up the recipe continues (behaviours/starts/stand-up-continued) stands in: crouched,
+    # the spine twisted (torso joints at 34-44 degrees)
     # and the torso leaning 24 degrees to the right and 19 nose-up: the medians over its last 2 s on 32
     # drawn starts (docs/results.md). Its rocking gait holds it there; still targets let it roll over.
     # The start of the balance task (evolution/tasks.py)
