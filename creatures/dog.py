@@ -20,7 +20,7 @@ import numpy as np
 from dog import light
 from dog.controller import ControllerSpec, neutral_genome
 from evolution import tasks as dog_tasks
-from evolution.evaluate import Evaluator, outcome
+from evolution.evaluate import Evaluator
 from evolution.measure import describe_start
 from evolution.replay import collect_worlds
 from evolution.starts import draw
@@ -151,16 +151,20 @@ class DogEpisodes(EpisodeRunner):
         ev = self._evaluator(len(G), starts)
         n = len(G) * len(starts)
         frames, keep = collect_worlds(ev, n) if trace else (None, None)
-        acc = ev.run(G, on_step=keep)
-        q, failed = ev.worlds.sim.qpos(), ev.worlds.sim.failed()
-        rows = [outcome(self.task.task, acc[w], ev.start_q[w], q[w], failed[w]) for w in range(n)]
+        rows = ev.outcomes(G, on_step=keep)
         out = {k: np.array([np.nan if r[k] is None else float(r[k]) for r in rows]) for k in METRICS}
-        out["diverged"] = failed[:n].astype(bool)
+        out["diverged"] = np.array([r["diverged"] for r in rows])
         if trace:
             recs = frames()
             out.update({k: np.stack([r[k] for r in recs], axis=1) for k in ("body_pos", "body_quat", "light_pos")})
             out["t"], out["water_level"] = recs[0]["t"], recs[0]["water_level"]
         return out
+
+    def fitness(self, genomes: np.ndarray, starts: DogStarts) -> np.ndarray:
+        """(G,) the Evaluator's own: the mean over the starts, NaN where a world diverged (no
+        outcome metrics are computed)."""
+        G = np.asarray(genomes, float)
+        return self._evaluator(len(G), starts).evaluate(G)
 
     def score(self, m: dict) -> np.ndarray:
         """Per world: the task's fitness in minimisation form (evolution.fitness)."""

@@ -113,22 +113,17 @@ def evolve(task_name: str, out: str, seed: int = 0, recipe: Recipe | None = None
 def load(what: str):
     """(task, genome) of a run directory, its best.npz, or a shipped behaviour's name (a creature's or
     the dog's)."""
+    from evolution.behaviours import behaviour_path, shipped_names
+
     from .shipped import path as shipped
 
-    path = os.path.join(what, "best.npz") if os.path.isdir(what) else (shipped(what) or dog_shipped(what) or what)
+    dog = behaviour_path(what) if what in shipped_names() else None
+    path = os.path.join(what, "best.npz") if os.path.isdir(what) else (shipped(what) or dog or what)
     if not os.path.exists(path):
         raise ValueError(f"{path}: no such run (expected a run directory with best.npz)")
     with np.load(path) as d:
         task = get_task(str(d["task"]))
     return task.from_file(path)
-
-
-def dog_shipped(name: str) -> str | None:
-    """The file of the dog's shipped behaviour ``name`` (evolution/behaviours/), or None."""
-    from evolution.behaviours import SHIPPED
-
-    p = os.path.join(SHIPPED, f"{name}.npz")
-    return p if os.path.exists(p) else None
 
 
 def log_path(what: str) -> str | None:

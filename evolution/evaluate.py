@@ -225,10 +225,11 @@ class Evaluator:
         fit = np.where(failed, np.nan, acc[:, A_FIT]).reshape(n, self.n_cond)
         return fit.mean(axis=1)
 
-    def outcomes(self, genomes) -> list:
-        """Run once and return the outcome metrics of every (genome, condition) episode."""
+    def outcomes(self, genomes, on_step=None) -> list:
+        """Run once and return the outcome metrics of every (genome, condition) episode
+        (``on_step`` as in run)."""
         n = len(genomes)
-        acc = self.run(genomes)
+        acc = self.run(genomes, on_step=on_step)
         q = self.worlds.sim.qpos()
         failed = self.worlds.sim.failed()
         return [outcome(self.task, acc[w], self.start_q[w], q[w], failed[w]) for w in range(n * self.n_cond)]
