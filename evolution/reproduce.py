@@ -175,7 +175,7 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str | None = N
     from .behaviours import load_behaviour
     from .composition.compose import Composer, load_composition
     from .composition.tune import tune_recipe
-    from .measure import measure_behaviour
+    from .measure import measure_behaviour, measure_composition
     from .replay import collect_worlds, record_worlds
     from .run import evolve
 
@@ -270,8 +270,10 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str | None = N
         res = composer.run(on_step=keep)
         video = write_video(frames(), os.path.join(videos, f"compose-{name}.webm"), title=f"composition {name}",
                             labels=[" > ".join(b for b, _ in o["behaviours"]) for o in res], **size)
+        drawn = measure_composition(comp, n_drawn, seed=seed)
         comps.append({"name": name, "success_rate": sum(o["success"] for o in res) / len(res),
-                      "conditions": res, "video": os.path.relpath(video, out)})
+                      "conditions": res, "video": os.path.relpath(video, out),
+                      "drawn": {k: drawn[k] for k in ("success_rate", "success_ci", "successes", "starts")}})
     wall = time.perf_counter() - t0
     if part is not None:
         log(f"{part}: every evolution and tuning done; run reproduce without --part for the videos, "
@@ -318,8 +320,9 @@ def _index(out, rows, comps, quick, seed) -> str:
                          "command": f"dogevo eval {os.path.join('runs', r['task'])} --starts {r['drawn']['starts']}"})
     for c in comps:
         sections.append({"heading": f"composition {c['name']}", "videos": [c["video"]],
-                         "text": f"success on its named conditions: {100 * c['success_rate']:.0f}%",
-                         "command": f"dogevo compose {c['name']} --starts 64"})
+                         "text": f"success on its named conditions: {100 * c['success_rate']:.0f}%; on "
+                                 f"{c['drawn']['starts']} drawn held-out starts: {_drawn(c['drawn'])}",
+                         "command": f"dogevo compose {c['name']} --starts {c['drawn']['starts']}"})
     return write_index(out, "The report, reproduced" + (" (quick: toy sizes, not results)" if quick else ""),
                        sections)
 
@@ -339,11 +342,12 @@ def _report(rows, comps, quick, seed, wall, compute, stages=()) -> str:
         lines.append(f"| {r['task']} | {r['population']} | {r['generations']} | {r['stages']} | {r['init']} | "
                      f"{r['wall_s'] / 60:.1f} min | {100 * r['success_rate']:.0f}% | {_drawn(r['drawn'])} | "
                      f"{r['dog_steps_per_s']:,} | [{os.path.basename(r['video'])}]({r['video']}) |")
-    lines += ["", "## Compositions", "", "| composition | success | behaviours used per condition | video |",
-              "|---|---|---|---|"]
+    lines += ["", "## Compositions", "",
+              "| composition | success | drawn starts (95% CI) | behaviours used per condition | video |",
+              "|---|---|---|---|---|"]
     for c in comps:
         seqs = "; ".join(" > ".join(b for b, _ in o["behaviours"]) for o in c["conditions"])
-        lines.append(f"| {c['name']} | {100 * c['success_rate']:.0f}% | {seqs} | "
+        lines.append(f"| {c['name']} | {100 * c['success_rate']:.0f}% | {_drawn(c['drawn'])} | {seqs} | "
                      f"[{os.path.basename(c['video'])}]({c['video']}) |")
     lines += ["", "## Every stage", "",
               "Each experiment's stages run in order, each from the one before's best; a composition's "

@@ -15,7 +15,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 def test_reproduce_quick_writes_the_report_videos_and_figures(tmp_path):
     """A quick run with --part water evolves and tunes the water half only and renders nothing; the
     full quick run then finds those done, evolves the rest, runs both compositions, and writes
-    report.md with one row per behaviour, a decodable video per behaviour and composition and the
+    report.md with one row per behaviour, a decodable video per behaviour and composition, each
+    composition's success on drawn starts with its interval, and the
     figures it links, its progress bar ending at 100% of the planned work exactly; a second run finds
     every behaviour done, does not evolve again, starts its bar at 100%, and reports the same
     evolution and tuning wall time (the runs' own, summed over stages and resumes); --status then
@@ -44,6 +45,10 @@ def test_reproduce_quick_writes_the_report_videos_and_figures(tmp_path):
         assert ok and frame.shape == (180, 320, 3)
     for name in ("land", "land-to-light", "water"):
         assert f"| {name} |" in report and (out / "videos" / f"compose-{name}.webm").stat().st_size > 1000
+    for c in json.loads((out / "report.json").read_text())["compositions"]:  # each also on drawn starts
+        lo, hi = c["drawn"]["success_ci"]
+        assert c["drawn"]["starts"] == 4 and lo <= c["drawn"]["success_rate"] <= hi
+        assert f"| {c['drawn']['successes']}/4 (" in report
     page = (out / "index.html").read_text()
     assert all(f'src="videos/{e.task}.webm"' in page for e in EXPERIMENTS)
     from tests.renders.test_html import CHROMIUM, page_check
