@@ -76,6 +76,11 @@ class EvolveConfig:
     # successful (then the fittest there) is best.npz
     validation_starts: int = 0
     candidates: int = 8
+    # stopping early: every ``stop_every`` generations the candidates so far are selected on the
+    # validation starts (as at the end), and the run stops once the one chosen succeeds on at least
+    # ``stop_success`` of them (0 = off: the whole budget); never on the starts results are reported on
+    stop_success: float = 0.0
+    stop_every: int = 5
     # the postures training starts are drawn from, each equally likely (repeat one to weigh it); empty =
     # the task's own. Validation and held-out starts always keep the task's: a curriculum, not a new task
     train_postures: tuple = ()
@@ -121,6 +126,11 @@ class EvolveConfig:
             raise ConfigError(f"pause_down_s must be 0 (off) or positive, got {self.pause_down_s}")
         if self.train_starts < 0 or self.validation_starts < 0 or self.candidates < 1:
             raise ConfigError("train_starts and validation_starts must be >= 0 and candidates >= 1")
+        if not 0 <= self.stop_success <= 1 or self.stop_every < 1:
+            raise ConfigError(f"stop_success must be in [0, 1] (0: off) and stop_every >= 1, not "
+                              f"{self.stop_success} and {self.stop_every}")
+        if self.stop_success and not self.validation_starts:
+            raise ConfigError("stop_success needs validation_starts: the early stop selects on validation starts")
         if self.optimizer not in OPTIMIZERS:
             raise ConfigError(f"optimizer must be one of {', '.join(OPTIMIZERS)}, not {self.optimizer!r}")
 

@@ -154,6 +154,8 @@ def status(out: str, quick: bool = False, seed: int = 0, part=None) -> dict:
             with open(path, encoding="utf-8") as f:
                 summary = json.load(f)
             row["success_rate"], row["wall_s"] = summary.get("success_rate"), summary.get("wall_s")
+            if summary.get("stopped_early"):  # its recipe's stop_success met on validation starts
+                row["stopped_at"] = summary["generations"]
         rows.append(row)
         done, total = done + g * work, total + gens * work
     return {"stages": rows, "work_done": done, "work_total": total, "fraction": done / total if total else 1.0,
@@ -210,14 +212,15 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str | None = N
         log(f"[{k + 1}/{len(EXPERIMENTS)}] {e.task}: {'already done' if done else 'evolving'} "
             f"(population {cfg.population}, {sum(c.generations for c in cfgs)} generations in {len(cfgs)} "
             f"stage(s), from {e.init})")
-        wall = 0.0
+        wall, gens_run = 0.0, 0
         for c, d in zip(cfgs, dirs):
             if os.path.exists(os.path.join(d, "summary.json")):
                 with open(os.path.join(d, "summary.json"), encoding="utf-8") as f:
                     s = json.load(f)
             else:
                 s = evolve(c, d, resume=os.path.exists(os.path.join(d, "checkpoint.npz")), progress=ticker(*cost[d]))
-            wall += s["wall_s"]
+                count[0] += (c.generations - s["generations"]) * cost[d][1]  # an early stop's skipped work
+            wall, gens_run = wall + s["wall_s"], gens_run + s["generations"]
         if part is not None:
             continue  # evolution only: videos, figures and the report come from a run without part
         task, spec, genome = load_behaviour(run_dir)
@@ -233,7 +236,7 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str | None = N
         written += F.fig_cpg(F.light_on_the_right(recs), fig_dir) + F.fig_gait(recs[0], fig_dir)
         if e.task == "stand-up":
             written += F.fig_tilt(recs[0], fig_dir)
-        rows.append({"task": e.task, "population": cfg.population, "generations": sum(c.generations for c in cfgs),
+        rows.append({"task": e.task, "population": cfg.population, "generations": gens_run,
                      "stages": len(cfgs), "init": e.init, "wall_s": wall, "success_rate": s["success_rate"],
                      "dog_steps_per_s": s["dog_steps_per_s"], "video": os.path.relpath(video, out),
                      "drawn": {k: drawn[k] for k in ("success_rate", "success_ci", "successes", "starts")},
@@ -356,7 +359,9 @@ def _report(rows, comps, quick, seed, wall, compute, stages=()) -> str:
               "| stage | generations | wall time | success |", "|---|---|---|---|"]
     for st in stages:
         wall_s, rate = st.get("wall_s"), st.get("success_rate")
-        lines.append(f"| {st['stage']} | {st['done']} / {st['generations']} | "
+        done = f"{st['stopped_at']} / {st['generations']} (stopped early)" if "stopped_at" in st else \
+            f"{st['done']} / {st['generations']}"
+        lines.append(f"| {st['stage']} | {done} | "
                      f"{'' if wall_s is None else f'{wall_s / 60:.1f} min'} | "
                      f"{'' if rate is None else f'{100 * rate:.0f}%'} |")
     lines += ["", "## Figures", ""]

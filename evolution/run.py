@@ -173,7 +173,12 @@ def evolve(cfg: EvolveConfig, out: str, resume: bool = False, progress=None, ray
         evaluator = RayEvaluator(cfg, batch, **ray)
     cand = Candidates(os.path.join(out, "candidates.npz"), cfg.candidates, opt.generation)
     t0 = time.perf_counter()
+    chosen = None  # (genome, validation report) once an early stop's check passes
     while opt.generation < cfg.generations:
+        if early_check_due(cfg, opt.generation):  # before ask: a resume at this generation checks again
+            chosen = check_early_stop(cfg, cand, opt, out)
+            if chosen is not None:
+                break
         X = opt.ask()
         f = evaluator.evaluate(X, generation=opt.generation)
         m = opt.tell(X, f)
@@ -189,8 +194,10 @@ def evolve(cfg: EvolveConfig, out: str, resume: bool = False, progress=None, ray
     summary = {"task": cfg.task, "arch": tiphys.runtime.backend.current_arch(), "generations": opt.generation,
                "evaluations": opt.evaluations, "best_fitness": opt.best[1]}
     best = opt.best[0]
+    if chosen is not None:
+        summary["stopped_early"] = True
     if cfg.validation_starts:
-        best, summary["validation"] = select_on_validation(cfg, cand, opt.best)
+        best, summary["validation"] = chosen or select_on_validation(cfg, cand, opt.best)
         save_best(os.path.join(out, "best.npz"), cfg, best, summary["validation"]["fitness"])
     final = build_evaluator(cfg, 1, conditions="evaluate")
     outcomes = final.outcomes(best[None])
@@ -200,6 +207,23 @@ def evolve(cfg: EvolveConfig, out: str, resume: bool = False, progress=None, ray
                    wall_s=round(wall, 2),
                    dog_steps_per_s=round(evaluator.steps_done / max(time.perf_counter() - t0, 1e-9)))
     return finish_run(out, summary)
+
+
+def early_check_due(cfg: EvolveConfig, generation: int) -> bool:
+    """Whether an early stop's check runs before ``generation`` (every ``stop_every`` generations
+    done, and not before the last: the end's selection is the same)."""
+    return bool(cfg.stop_success) and 0 < generation < cfg.generations and generation % cfg.stop_every == 0
+
+
+def check_early_stop(cfg: EvolveConfig, cand, opt, out: str):
+    """Select on validation now; (genome, report) if the chosen one meets ``cfg.stop_success``, else
+    None. Each check is a line of ``out``/checks.jsonl (a resume's repeat of a check repeats its line)."""
+    best, report = select_on_validation(cfg, cand, opt.best)
+    line = {"generation": opt.generation, "chosen": report["chosen"], "success_rate": report["success_rate"],
+            "stop": report["success_rate"] >= cfg.stop_success}
+    with open(os.path.join(out, "checks.jsonl"), "a", encoding="utf-8") as f:
+        f.write(json.dumps(line) + "\n")
+    return (best, report) if line["stop"] else None
 
 
 class Candidates:

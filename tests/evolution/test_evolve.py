@@ -271,6 +271,34 @@ def test_validation_also_weighs_the_cma_mean_and_resumes_exactly(tmp_path):
     assert all(np.array_equal(za[k], zb[k], equal_nan=k == "fitness") for k in za.files)
 
 
+def test_early_stop_checks_on_validation_and_stops_once_met(tmp_path):
+    """With stop_success, every stop_every generations the candidates are selected on the validation
+    starts: checks that are not met change nothing of the run (the log equals a run without them, a
+    run stopped and resumed repeats the same checks), and a met check ends the run there with the
+    chosen genome as best.npz, the summary saying so; stop_success without validation starts is a
+    one-line error."""
+    base = EvolveConfig(**{**TINY, "train_starts": 2, "validation_starts": 2, "candidates": 2, "generations": 4})
+    checked = replace(base, stop_success=1.0, stop_every=1)  # the tiny stand-up never stands: never met
+    evolve(base, str(tmp_path / "plain"))
+    s = evolve(checked, str(tmp_path / "a"))
+    assert s["generations"] == 4 and "stopped_early" not in s
+    assert _log(tmp_path / "a" / "log.jsonl") == _log(tmp_path / "plain" / "log.jsonl")
+    checks = [json.loads(x) for x in (tmp_path / "a" / "checks.jsonl").read_text().splitlines()]
+    assert [c["generation"] for c in checks] == [1, 2, 3] and not any(c["stop"] for c in checks)
+    evolve(replace(checked, generations=2), str(tmp_path / "b"))
+    evolve(checked, str(tmp_path / "b"), resume=True)
+    assert (tmp_path / "b" / "checks.jsonl").read_text() == (tmp_path / "a" / "checks.jsonl").read_text()
+    # the shipped stand succeeds on one of these two validation starts in a 0.5 s episode: met at once
+    stand = EvolveConfig(task="stand", population=6, generations=4, init="stand", episode_s=0.5, train_starts=2,
+                         validation_starts=2, candidates=2, stop_success=0.5, stop_every=1, sigma0=0.01)
+    s = evolve(stand, str(tmp_path / "stand"))
+    assert s["stopped_early"] and s["generations"] == 1 and s["validation"]["success_rate"] >= 0.5
+    assert float(np.load(tmp_path / "stand" / "best.npz")["value"]) == s["validation"]["fitness"]
+    assert len(_log(tmp_path / "stand" / "log.jsonl")) == 1
+    with pytest.raises(ConfigError, match="stop_success needs validation_starts"):
+        EvolveConfig(**{**TINY, "stop_success": 0.9})
+
+
 def test_resume_continues_the_run_as_configured(tmp_path, capsys):
     """`--resume` without repeating the options continues the run as its config.toml says (here
     population 6, hidden 4), `--generations` extends it, config.toml is never rewritten, and an
