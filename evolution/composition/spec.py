@@ -14,6 +14,8 @@ A composition is described in TOML::
     stood_bonus = 0.0            # land: per step stood (eqs. 8, 9), off F2 or onto F1; 0 = the report's fitness
     fitness = "F2"               # land: "F2" (the default, to a light) or "F1" (standing); water is F3
     calm_spin = 0.0              # F1: the stood bonus counts only while the torso turns slower (rad/s; 0 = off)
+    bonus_tilt = 0.0             # F1: ... and only while the tilt sum and torso height exceed these stricter
+    bonus_height = 0.0           #     thresholds than eqs. 8-9's 1.8 and 0.14 m (0 = the equations' own)
 
     [behaviours]                 # name -> a shipped behaviour, a run directory or a best.npz
     stand-up = "stand-up"
@@ -65,7 +67,7 @@ SHIPPED = os.path.join(os.path.dirname(os.path.dirname(__file__)), "compositions
 _CLAUSE = re.compile(r"^\s*([a-z_]+)\s*([<>])\s*(-?\d+(?:\.\d*)?(?:[eE]-?\d+)?)\s*$")
 _KEYS = {"name", "env", "posture", "duration_s", "default", "dwell_s", "blend_s", "criteria", "behaviours", "rule",
          "condition", "summary", "train", "arbiter", "tuned", "stood_bonus", "starts",
-         "fitness", "calm_spin"}
+         "fitness", "calm_spin", "bonus_tilt", "bonus_height"}
 _STARTS_KEYS = {"light": str, "light_distance": list, "light_bearing": list, "light_speed": list, "jitter_deg": float}
 _CONDITION_KEYS = {"yaw_deg", "light", "light_velocity", "jitter_deg", "seed"}
 _TUNE_KEYS = {"from": str, "optimizer": str, "population": int, "generations": int, "seed": int, "sigma0": float,
@@ -134,6 +136,8 @@ class Composition:
     jitter_deg: float = 3.0  # drawn starts' joint jitter
     fitness: str = "F2"  # on land, "F2" or "F1" (a sequence that ends standing); water is always F3
     calm_spin: float = 0.0  # F1: the stood bonus counts only while the torso turns slower (rad/s; 0 = off)
+    bonus_tilt: float = 0.0  # F1: the stood bonus asks for a tilt sum above this (0: eq. 9's 1.8)
+    bonus_height: float = 0.0  # F1: ... and a torso above this (m; 0: eq. 8's 0.14)
 
     def task(self, gait: str = "walk") -> Task:
         """The task this composition is evaluated as (on land F2, or F1 with the stand tasks' tilt
@@ -267,6 +271,12 @@ def load_composition(what: str) -> Composition:
     if not isinstance(calm_spin, (int, float)) or isinstance(calm_spin, bool) or calm_spin < 0 \
             or calm_spin and fitness != "F1":
         raise CompositionError(f"{path}: calm_spin = {calm_spin!r}: a number >= 0 (rad/s), with fitness = \"F1\"")
+    margins = {k: d.get(k, 0.0) for k in ("bonus_tilt", "bonus_height")}
+    for k, v in margins.items():
+        if not isinstance(v, (int, float)) or isinstance(v, bool) or not 0 <= v <= (2.0 if k == "bonus_tilt" else 0.5) \
+                or v and fitness != "F1":
+            raise CompositionError(f"{path}: {k} = {v!r}: the F1 bonus's threshold, {'0-2' if k == 'bonus_tilt' else '0-0.5 m'}"
+                                   f" (0: eqs. 8-9's own), with fitness = \"F1\"")
     conds, train = conditions("condition"), conditions("train")
     if not conds:
         raise CompositionError(f"{path}: no [[condition]]")
@@ -309,7 +319,7 @@ def load_composition(what: str) -> Composition:
                        default, tuple(behaviours), tuple(rules), conds, dict(criteria),
                        float(d.get("dwell_s", 0.5)), float(d.get("blend_s", 0.3)), str(d.get("summary", "")),
                        train, str(arbiter), tuple(tuned), float(stood_bonus), lights, jitter, fitness,
-                       float(calm_spin))
+                       float(calm_spin), float(margins["bonus_tilt"]), float(margins["bonus_height"]))
 
 
 def _starts_table(path, t) -> tuple:

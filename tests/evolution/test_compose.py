@@ -148,6 +148,9 @@ def test_a_land_composition_may_be_scored_by_f1(tmp_path):
     assert np.isfinite(want) and got == pytest.approx(want, rel=1e-6)
     f2 = Composer(replace(f1, fitness="F2", calm_spin=0.0), candidates=1, evolving="bold")
     assert abs(f2.fitness(np.load(calm)["genome"][None])[0] - got) > 100.0
+    strict = _comp(tmp_path, 0.0, 'fitness = "F1"\nstood_bonus = 300.0\nbonus_tilt = 1.9\nbonus_height = 0.17')
+    ev = Composer(strict).ev
+    assert (ev.f1_bonus_tilt, ev.f1_bonus_height_mm) == pytest.approx((1.9, 170.0))
 
 
 def test_spin_is_the_torso_angular_speed(tmp_path):
@@ -193,6 +196,8 @@ def test_a_condition_light_may_move_on_a_line(tmp_path):
     ("stood_bonus = -1.0", "stood_bonus must be a number >= 0"),
     ("fitness = \"F3\"", "fitness = 'F3': on land"),
     ("calm_spin = 1.0", "calm_spin = 1.0: a number >= 0 \\(rad/s\\), with fitness"),
+    ("bonus_tilt = 1.9", "bonus_tilt = 1.9: the F1 bonus's threshold, 0-2 .*with fitness"),
+    ("fitness = \"F1\"\nbonus_height = 0.7", "bonus_height = 0.7: the F1 bonus's threshold, 0-0.5 m"),
     ("[tuned.bold]\nfrom = \"bold.npz\"\noptimizer = \"pso\"", "optimizer = 'pso'"),
     ("[[condition]]\nlight = [1.0, 0.0]\nspeed = 2", "condition 1: unknown key"),
     ("[[condition]]\nlight_velocity = [0.1]", "condition 1: light_velocity must be"),
