@@ -135,7 +135,8 @@ def plan(out: str, quick: bool = False, seed: int = 0, arch: str | None = None, 
         for r in comp.tuned:
             r = _tuning(r, quick, seed)
             dirs = _tuning_dirs(r, os.path.join(runs, f"compose-{name}-{r.behaviour}"))
-            work = r.population * len(comp.train) * (2 * QUICK["episode_s"] if quick else comp.duration_s)
+            episode = 2 * QUICK["episode_s"] if quick else comp.duration_s
+            work = r.population * (r.train_starts or len(comp.train)) * episode
             rows += [(f"{name}: tune {r.behaviour} {k + 1}/{len(dirs)}", d, st.generations, work)
                      for k, (st, d) in enumerate(zip(r.stages(), dirs))]
     return rows

@@ -275,8 +275,9 @@ def load_composition(what: str) -> Composition:
     for k, v in margins.items():
         if not isinstance(v, (int, float)) or isinstance(v, bool) or not 0 <= v <= (2.0 if k == "bonus_tilt" else 0.5) \
                 or v and fitness != "F1":
-            raise CompositionError(f"{path}: {k} = {v!r}: the F1 bonus's threshold, {'0-2' if k == 'bonus_tilt' else '0-0.5 m'}"
-                                   f" (0: eqs. 8-9's own), with fitness = \"F1\"")
+            span = "0-2" if k == "bonus_tilt" else "0-0.5 m"
+            raise CompositionError(f"{path}: {k} = {v!r}: the F1 bonus's threshold, {span} (0: eqs. 8-9's own), "
+                                   f"with fitness = \"F1\"")
     conds, train = conditions("condition"), conditions("train")
     if not conds:
         raise CompositionError(f"{path}: no [[condition]]")
