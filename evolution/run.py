@@ -216,11 +216,18 @@ def early_check_due(cfg: EvolveConfig, generation: int) -> bool:
 
 
 def check_early_stop(cfg: EvolveConfig, cand, opt, out: str):
-    """Select on validation now; (genome, report) if the chosen one meets ``cfg.stop_success``, else
-    None. Each check is a line of ``out``/checks.jsonl (a resume's repeat of a check repeats its line)."""
+    """Select on validation now; (genome, report) if the chosen one meets ``cfg.stop_success`` on
+    the selection's starts and again on as many other validation starts, drawn for this check
+    (``confirmed``: the best of several candidates on one draw overstates its rate, a draw it was
+    not chosen on does not), else None. Each check is a line of ``out``/checks.jsonl (a resume's
+    repeat of a check repeats its line)."""
     best, report = select_on_validation(cfg, cand, opt.best)
-    line = {"generation": opt.generation, "chosen": report["chosen"], "success_rate": report["success_rate"],
-            "stop": report["success_rate"] >= cfg.stop_success}
+    line = {"generation": opt.generation, "chosen": report["chosen"], "success_rate": report["success_rate"]}
+    if report["success_rate"] >= cfg.stop_success:
+        conds = draw(run_task(cfg), cfg.validation_starts, cfg.seed, "validation", opt.generation)
+        ok = [o["success"] for o in build_evaluator(cfg, 1, conditions=conds).outcomes(best[None])]
+        line["confirmed"] = report["confirmed"] = float(np.mean(ok))
+    line["stop"] = line.get("confirmed", -1.0) >= cfg.stop_success
     with open(os.path.join(out, "checks.jsonl"), "a", encoding="utf-8") as f:
         f.write(json.dumps(line) + "\n")
     return (best, report) if line["stop"] else None

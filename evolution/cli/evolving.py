@@ -47,7 +47,7 @@ def cmd_evolve(a) -> int:
         v = summary["validation"]
         print(f"{cfg.task}: stopped after {summary['generations']} of {cfg.generations} generations: "
               f"{v['chosen']} succeeds on {100 * v['success_rate']:.0f}% of {v['starts']} validation starts "
-              f"(stop_success {cfg.stop_success:g})")
+              f"and {100 * v['confirmed']:.0f}% of {v['starts']} others (stop_success {cfg.stop_success:g})")
     print(f"{cfg.task}: best {summary['best_fitness']:.4g}, success on the evaluation conditions "
           f"{100 * summary['success_rate']:.0f}%, {summary['wall_s']:.0f} s; results in {a.out}")
     return 0

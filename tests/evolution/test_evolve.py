@@ -274,8 +274,9 @@ def test_validation_also_weighs_the_cma_mean_and_resumes_exactly(tmp_path):
 def test_early_stop_checks_on_validation_and_stops_once_met(tmp_path):
     """With stop_success, every stop_every generations the candidates are selected on the validation
     starts: checks that are not met change nothing of the run (the log equals a run without them, a
-    run stopped and resumed repeats the same checks), and a met check ends the run there with the
-    chosen genome as best.npz, the summary saying so; stop_success without validation starts is a
+    run stopped and resumed repeats the same checks), and a check met on the selection's starts and
+    confirmed on as many others ends the run there with the chosen genome as best.npz, the summary
+    saying so; stop_success without validation starts is a
     one-line error."""
     base = EvolveConfig(**{**TINY, "train_starts": 2, "validation_starts": 2, "candidates": 2, "generations": 4})
     checked = replace(base, stop_success=1.0, stop_every=1)  # the tiny stand-up never stands: never met
@@ -293,6 +294,7 @@ def test_early_stop_checks_on_validation_and_stops_once_met(tmp_path):
                          validation_starts=2, candidates=2, stop_success=0.5, stop_every=1, sigma0=0.01)
     s = evolve(stand, str(tmp_path / "stand"))
     assert s["stopped_early"] and s["generations"] == 1 and s["validation"]["success_rate"] >= 0.5
+    assert s["validation"]["confirmed"] >= 0.5 and "confirmed" not in checks[0]
     assert float(np.load(tmp_path / "stand" / "best.npz")["value"]) == s["validation"]["fitness"]
     assert len(_log(tmp_path / "stand" / "log.jsonl")) == 1
     with pytest.raises(ConfigError, match="stop_success needs validation_starts"):
