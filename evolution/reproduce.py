@@ -78,7 +78,9 @@ def _tuning(r, quick: bool, seed: int):
     """A composition's tuning recipe as reproduce runs it: seeds offset by ``seed``; toy sizes if quick."""
     r = replace(r, seed=seed + r.seed, then=tuple(replace(st, seed=seed + st.seed) for st in r.then))
     if quick:
-        r = replace(r, population=4, generations=1, then=tuple(replace(st, generations=1) for st in r.then))
+        r = replace(r, population=4, generations=1, then=tuple(replace(st, generations=1) for st in r.then),
+                    train_starts=min(r.train_starts, QUICK["train_starts"]),
+                    validation_starts=min(r.validation_starts, QUICK["validation_starts"]))
     return r
 
 
@@ -111,7 +113,7 @@ def _in_part(task: str, part) -> bool:
 def _compositions(part) -> list:
     from .composition.compose import load_composition
 
-    # land-to-light first: land runs the balance tuned inside it
+    # in this order: a composition may name a behaviour file tuned inside one before it (tuned_files)
     return [n for n in ("land-to-light", "land", "water") if part is None or load_composition(n).env == part]
 
 
