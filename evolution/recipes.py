@@ -10,7 +10,8 @@ Tasks without a recipe run EvolveConfig's defaults on their named training condi
 from __future__ import annotations
 
 # every 5 generations the candidates are selected on the validation starts, and a run whose choice
-# succeeds on 31 of the 32 (0.95) stops there: the budget is spent where success is not yet reached
+# succeeds on 31 of the 32 (0.95), and on 31 of 32 others drawn for the check, stops there: the
+# budget is spent where success is not yet reached (docs/results.md: follow-light and swim stop at 5)
 DRAWN = {"train_starts": 16, "validation_starts": 32, "candidates": 8, "stop_success": 0.95, "stop_every": 5}
 # separable CMA-ES: every individual of a generation is ranked on the same draw of starts, and its
 # mean (a candidate for selection on validation) averages the noise of the draws; at equal budgets
