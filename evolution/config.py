@@ -184,7 +184,10 @@ def load_config(path: str | None, **overrides) -> EvolveConfig:
     data.update({k: v for k, v in overrides.items() if v is not None})
     from .recipes import recipe
 
-    data = {**recipe(data.get("task", EvolveConfig.task)), **data}  # the task's recipe under what was given
+    rec = recipe(data.get("task", EvolveConfig.task))
+    if not data.get("validation_starts", rec.get("validation_starts", 0)) and "stop_success" not in data:
+        rec.pop("stop_success", None)  # the recipe's early stop selects on validation starts: off with them
+    data = {**rec, **data}  # the task's recipe under what was given
     if "hidden" in data:
         data["hidden"] = tuple(int(h) for h in data["hidden"])
     if "train_postures" in data:
