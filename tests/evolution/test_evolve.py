@@ -301,6 +301,14 @@ def test_early_stop_checks_on_validation_and_stops_once_met(tmp_path):
         EvolveConfig(**{**TINY, "stop_success": 0.9})
 
 
+def test_the_recipes_early_stop_goes_with_its_validation_starts():
+    """A task's recipe stops early on validation starts; a configuration that turns them off turns
+    the stop off with them, and one that asks for both keeps both."""
+    assert load_config(None, task="stand").stop_success == 0.95
+    assert load_config(None, task="stand", validation_starts=0).stop_success == 0.0
+    assert load_config(None, task="stand", validation_starts=8, stop_success=0.5).stop_success == 0.5
+
+
 def test_resume_continues_the_run_as_configured(tmp_path, capsys):
     """`--resume` without repeating the options continues the run as its config.toml says (here
     population 6, hidden 4), `--generations` extends it, config.toml is never rewritten, and an
