@@ -78,7 +78,8 @@ class EvolveConfig:
     candidates: int = 8
     # stopping early: every ``stop_every`` generations the candidates so far are selected on the
     # validation starts (as at the end), and the run stops once the one chosen succeeds on at least
-    # ``stop_success`` of them (0 = off: the whole budget); never on the starts results are reported on
+    # ``stop_success`` of them and of as many others drawn for the check (0 = off: the whole budget);
+    # never on the starts results are reported on
     stop_success: float = 0.0
     stop_every: int = 5
     # the postures training starts are drawn from, each equally likely (repeat one to weigh it); empty =

@@ -227,7 +227,7 @@ def check_early_stop(cfg: EvolveConfig, cand, opt, out: str):
         conds = draw(run_task(cfg), cfg.validation_starts, cfg.seed, "validation", opt.generation)
         ok = [o["success"] for o in build_evaluator(cfg, 1, conditions=conds).outcomes(best[None])]
         line["confirmed"] = report["confirmed"] = float(np.mean(ok))
-    line["stop"] = line.get("confirmed", -1.0) >= cfg.stop_success
+    line["stop"] = "confirmed" in line and line["confirmed"] >= cfg.stop_success
     with open(os.path.join(out, "checks.jsonl"), "a", encoding="utf-8") as f:
         f.write(json.dumps(line) + "\n")
     return (best, report) if line["stop"] else None

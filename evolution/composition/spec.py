@@ -272,10 +272,8 @@ def load_composition(what: str) -> Composition:
             or calm_spin and fitness != "F1":
         raise CompositionError(f"{path}: calm_spin = {calm_spin!r}: a number >= 0 (rad/s), with fitness = \"F1\"")
     margins = {k: d.get(k, 0.0) for k in ("bonus_tilt", "bonus_height")}
-    for k, v in margins.items():
-        if not isinstance(v, (int, float)) or isinstance(v, bool) or not 0 <= v <= (2.0 if k == "bonus_tilt" else 0.5) \
-                or v and fitness != "F1":
-            span = "0-2" if k == "bonus_tilt" else "0-0.5 m"
+    for (k, v), (top, span) in zip(margins.items(), ((2.0, "0-2"), (0.5, "0-0.5 m"))):
+        if not isinstance(v, (int, float)) or isinstance(v, bool) or not 0 <= v <= top or v and fitness != "F1":
             raise CompositionError(f"{path}: {k} = {v!r}: the F1 bonus's threshold, {span} (0: eqs. 8-9's own), "
                                    f"with fitness = \"F1\"")
     conds, train = conditions("condition"), conditions("train")

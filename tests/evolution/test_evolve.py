@@ -276,8 +276,7 @@ def test_early_stop_checks_on_validation_and_stops_once_met(tmp_path):
     starts: checks that are not met change nothing of the run (the log equals a run without them, a
     run stopped and resumed repeats the same checks), and a check met on the selection's starts and
     confirmed on as many others ends the run there with the chosen genome as best.npz, the summary
-    saying so; stop_success without validation starts is a
-    one-line error."""
+    saying so; stop_success without validation starts is a one-line error."""
     base = EvolveConfig(**{**TINY, "train_starts": 2, "validation_starts": 2, "candidates": 2, "generations": 4})
     checked = replace(base, stop_success=1.0, stop_every=1)  # the tiny stand-up never stands: never met
     evolve(base, str(tmp_path / "plain"))
