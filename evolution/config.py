@@ -82,6 +82,11 @@ class EvolveConfig:
     # never on the starts results are reported on
     stop_success: float = 0.0
     stop_every: int = 5
+    # racing (evolution/racing.py): every genome runs the first ``race_starts`` of a generation's
+    # ``train_starts`` (0 = off: all of them), and only the best ``race_keep`` share of the generation
+    # by that mean runs the rest; the others are ranked behind them on what they ran
+    race_starts: int = 0
+    race_keep: float = 0.5
     # the postures training starts are drawn from, each equally likely (repeat one to weigh it); empty =
     # the task's own. Validation and held-out starts always keep the task's: a curriculum, not a new task
     train_postures: tuple = ()
@@ -132,6 +137,11 @@ class EvolveConfig:
                               f"{self.stop_success} and {self.stop_every}")
         if self.stop_success and not self.validation_starts:
             raise ConfigError("stop_success needs validation_starts: the early stop selects on validation starts")
+        if self.race_starts and not 0 < self.race_starts < self.train_starts:
+            raise ConfigError(f"race_starts must be 0 (off) or between 1 and train_starts - 1 "
+                              f"({self.train_starts - 1}), not {self.race_starts}")
+        if not 0 < self.race_keep < 1:
+            raise ConfigError(f"race_keep must be in (0, 1) (the share that runs every start), not {self.race_keep}")
         if self.optimizer not in OPTIMIZERS:
             raise ConfigError(f"optimizer must be one of {', '.join(OPTIMIZERS)}, not {self.optimizer!r}")
 

@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 from .arch import on_backend
-from .config import EvolveConfig
+from .config import ConfigError, EvolveConfig
 from .evaluate import build_evaluator
 
 
@@ -70,6 +70,8 @@ class RayEvaluator:
 
     def __init__(self, cfg: EvolveConfig, batch: int, address: str | None = None, workers: int | None = None,
                  threads: int = 1, chunk: int | None = None, max_retries: int = 3, gpus: float = 0.0):
+        if cfg.race_starts:
+            raise ConfigError("race_starts: racing ranks a whole generation at once, so it runs without --ray")
         cfg = on_backend(cfg)  # the actors start the driver's backend where the config names none
         ray = self.ray = _ray()
         if not ray.is_initialized():

@@ -248,20 +248,29 @@ def run_task(cfg: EvolveConfig) -> Task:
 
 
 def build_evaluator(cfg: EvolveConfig, n_individuals: int, conditions="train"):
-    """The Evaluator an evolution with ``cfg`` uses, for ``n_individuals`` genomes per batch."""
+    """The Evaluator an evolution with ``cfg`` uses, for ``n_individuals`` genomes per batch (on
+    drawn training starts with ``race_starts``, a racing.RacingEvaluator over two of them)."""
     task = run_task(cfg)
     drawn = isinstance(conditions, str) and conditions == "train" and cfg.train_starts > 0
     if drawn and cfg.train_postures:  # the training draw's postures only (run.py's validation keeps the task's)
         task = replace(task, starts=replace(task.starts, postures=cfg.train_postures))
+
+    def make(n, conds):
+        return Evaluator(task, n, cfg.controller, conditions=conds,
+                         f1_tilt_weight=cfg.f1_tilt_weight, f3_head_penalty=cfg.f3_head_penalty,
+                         f1_stood_bonus=cfg.f1_stood_bonus, f1_stood_ramp=cfg.f1_stood_ramp,
+                         f1_calm_spin=cfg.f1_calm_spin, pause_down_s=cfg.pause_down_s,
+                         f1_bonus_tilt=cfg.f1_bonus_tilt, f1_bonus_height=cfg.f1_bonus_height,
+                         f1_bonus_posture=cfg.f1_bonus_posture,
+                         worlds_options=None if cfg.timestep == 0.002 else {"timestep": cfg.timestep})
+
+    if drawn and cfg.race_starts:
+        from .racing import RacingEvaluator
+
+        return RacingEvaluator(task, cfg, n_individuals, make)
     if drawn:
         conditions = draw(task, cfg.train_starts, cfg.seed, "train", generation=0)
-    ev = Evaluator(task, n_individuals, cfg.controller, conditions=conditions,
-                   f1_tilt_weight=cfg.f1_tilt_weight, f3_head_penalty=cfg.f3_head_penalty,
-                   f1_stood_bonus=cfg.f1_stood_bonus, f1_stood_ramp=cfg.f1_stood_ramp,
-                   f1_calm_spin=cfg.f1_calm_spin, pause_down_s=cfg.pause_down_s,
-                   f1_bonus_tilt=cfg.f1_bonus_tilt, f1_bonus_height=cfg.f1_bonus_height,
-                   f1_bonus_posture=cfg.f1_bonus_posture,
-                   worlds_options=None if cfg.timestep == 0.002 else {"timestep": cfg.timestep})
+    ev = make(n_individuals, conditions)
     if drawn:
         ev.redraw_seed = cfg.seed
     return ev
