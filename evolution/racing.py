@@ -3,9 +3,8 @@
 With ``race_starts = k`` (EvolveConfig) a generation's ``train_starts = n`` drawn starts (the same
 draw as without racing) are run in two rounds: every genome runs the first k; the best
 ``race_keep`` share of them by that mean (ties by their place in the generation) run the other
-n - k. A
-survivor's fitness is its mean over all n starts, exactly what the plain evaluation gives it (a
-world never depends on the others); an eliminated genome's is its mean over the k, moved behind
+n - k. A survivor's fitness is its mean over all n starts, exactly what the plain evaluation gives
+it (a world never depends on the others); an eliminated genome's is its mean over the k, moved behind
 the worst survivor, so that every rank-based optimiser sees the survivors first, in the order of
 their full means, then the eliminated in the order of theirs. A diverged world still makes its
 genome's fitness NaN. The cost is k + race_keep (n - k) starts a genome instead of n.
@@ -21,7 +20,7 @@ from .starts import draw
 
 
 class RacingEvaluator:
-    """Drop-in for Evaluator.evaluate on drawn training starts (``evaluation.build_evaluator`` makes
+    """Drop-in for Evaluator.evaluate on drawn training starts (``evaluate.build_evaluator`` makes
     one when ``cfg.race_starts`` is set): ``first`` runs every genome on the first starts, ``rest``
     the survivors on the others; both are allocated once, at full size."""
 
@@ -39,7 +38,7 @@ class RacingEvaluator:
         return self.first.steps_done + self.rest.steps_done
 
     def evaluate(self, genomes, generation: int | None = None) -> np.ndarray:
-        """(n,) fitness per genome (minimisation form), survivors first in rank; see the module."""
+        """genomes (n, G) -> (n,) fitness (minimisation form), survivors first in rank; see the module."""
         X = np.asarray(genomes, float)
         conds = draw(self.task, self.n, self.seed, "train", 0 if generation is None else generation)
         self.first.set_conditions(conds[: self.k])
