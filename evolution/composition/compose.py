@@ -83,7 +83,8 @@ class Composer:
         self.ev = Evaluator(self.task, self.candidates, self.spec, conditions=self.conditions,
                             worlds_options=worlds_options,
                             **({"f1_stood_bonus": comp.stood_bonus, "f1_calm_spin": comp.calm_spin,
-                                  "f1_bonus_tilt": comp.bonus_tilt, "f1_bonus_height": comp.bonus_height}
+                                  "f1_bonus_tilt": comp.bonus_tilt, "f1_bonus_height": comp.bonus_height,
+                                  "f1_bonus_posture": comp.bonus_posture}
                                if self.task.fitness == "F1" else {"f2_stood_bonus": comp.stood_bonus}))
         W = self.ev.worlds.n_worlds
         real = self.ev.worlds.device_arrays()["genome"].dtype

@@ -16,6 +16,7 @@ A composition is described in TOML::
     calm_spin = 0.0              # F1: the stood bonus counts only while the torso turns slower (rad/s; 0 = off)
     bonus_tilt = 0.0             # F1: ... and only while the tilt sum and torso height exceed these stricter
     bonus_height = 0.0           #     thresholds than eqs. 8-9's 1.8 and 0.14 m (0 = the equations' own)
+    bonus_posture = 0.0          # F1: ... times 1 - this x the network's targets' distance from the neutral posture
 
     [behaviours]                 # name -> a shipped behaviour, a run directory or a best.npz
     stand-up = "stand-up"
@@ -67,7 +68,7 @@ SHIPPED = os.path.join(os.path.dirname(os.path.dirname(__file__)), "compositions
 _CLAUSE = re.compile(r"^\s*([a-z_]+)\s*([<>])\s*(-?\d+(?:\.\d*)?(?:[eE]-?\d+)?)\s*$")
 _KEYS = {"name", "env", "posture", "duration_s", "default", "dwell_s", "blend_s", "criteria", "behaviours", "rule",
          "condition", "summary", "train", "arbiter", "tuned", "stood_bonus", "starts",
-         "fitness", "calm_spin", "bonus_tilt", "bonus_height"}
+         "fitness", "calm_spin", "bonus_tilt", "bonus_height", "bonus_posture"}
 _STARTS_KEYS = {"light": str, "light_distance": list, "light_bearing": list, "light_speed": list, "jitter_deg": float}
 _CONDITION_KEYS = {"yaw_deg", "light", "light_velocity", "jitter_deg", "seed"}
 _TUNE_KEYS = {"from": str, "optimizer": str, "population": int, "generations": int, "seed": int, "sigma0": float,
@@ -138,6 +139,7 @@ class Composition:
     calm_spin: float = 0.0  # F1: the stood bonus counts only while the torso turns slower (rad/s; 0 = off)
     bonus_tilt: float = 0.0  # F1: the stood bonus asks for a tilt sum above this (0: eq. 9's 1.8)
     bonus_height: float = 0.0  # F1: ... and a torso above this (m; 0: eq. 8's 0.14)
+    bonus_posture: float = 0.0  # F1: the bonus times 1 - this x the targets' distance from neutral (0: off)
 
     def task(self, gait: str = "walk") -> Task:
         """The task this composition is evaluated as (on land F2, or F1 with the stand tasks' tilt
@@ -271,11 +273,12 @@ def load_composition(what: str) -> Composition:
     if not isinstance(calm_spin, (int, float)) or isinstance(calm_spin, bool) or calm_spin < 0 \
             or calm_spin and fitness != "F1":
         raise CompositionError(f"{path}: calm_spin = {calm_spin!r}: a number >= 0 (rad/s), with fitness = \"F1\"")
-    margins = {k: d.get(k, 0.0) for k in ("bonus_tilt", "bonus_height")}
-    for (k, v), (top, span) in zip(margins.items(), ((2.0, "0-2"), (0.5, "0-0.5 m"))):
+    margins = {k: d.get(k, 0.0) for k in ("bonus_tilt", "bonus_height", "bonus_posture")}
+    for (k, v), (top, what) in zip(margins.items(), ((2.0, "threshold, 0-2 (0: eq. 9's own)"),
+                                                     (0.5, "threshold, 0-0.5 m (0: eq. 8's own)"),
+                                                     (1.0, "posture weight, 0-1 (0: off)"))):
         if not isinstance(v, (int, float)) or isinstance(v, bool) or not 0 <= v <= top or v and fitness != "F1":
-            raise CompositionError(f"{path}: {k} = {v!r}: the F1 bonus's threshold, {span} (0: eqs. 8-9's own), "
-                                   f"with fitness = \"F1\"")
+            raise CompositionError(f"{path}: {k} = {v!r}: the F1 bonus's {what}, with fitness = \"F1\"")
     conds, train = conditions("condition"), conditions("train")
     if not conds:
         raise CompositionError(f"{path}: no [[condition]]")
@@ -318,7 +321,8 @@ def load_composition(what: str) -> Composition:
                        default, tuple(behaviours), tuple(rules), conds, dict(criteria),
                        float(d.get("dwell_s", 0.5)), float(d.get("blend_s", 0.3)), str(d.get("summary", "")),
                        train, str(arbiter), tuple(tuned), float(stood_bonus), lights, jitter, fitness,
-                       float(calm_spin), float(margins["bonus_tilt"]), float(margins["bonus_height"]))
+                       float(calm_spin), float(margins["bonus_tilt"]), float(margins["bonus_height"]),
+                       float(margins["bonus_posture"]))
 
 
 def _starts_table(path, t) -> tuple:

@@ -132,7 +132,8 @@ def test_a_land_composition_may_be_scored_by_f1(tmp_path):
     """``fitness = "F1"`` (a sequence that ends standing): one behaviour in both slots, unblended, the
     composition scores exactly what the Evaluator gives that behaviour alone on the same starts under
     F1 with the stand tasks' tilt weight, the file's stood bonus and calm spin; under F2 the same
-    run scores otherwise (distance to the light, not height)."""
+    run scores otherwise (distance to the light, not height); the file's bonus thresholds and
+    posture weight reach the evaluator."""
     from dataclasses import replace
 
     from evolution.evaluate import Evaluator
@@ -148,9 +149,10 @@ def test_a_land_composition_may_be_scored_by_f1(tmp_path):
     assert np.isfinite(want) and got == pytest.approx(want, rel=1e-6)
     f2 = Composer(replace(f1, fitness="F2", calm_spin=0.0), candidates=1, evolving="bold")
     assert abs(f2.fitness(np.load(calm)["genome"][None])[0] - got) > 100.0
-    strict = _comp(tmp_path, 0.0, 'fitness = "F1"\nstood_bonus = 300.0\nbonus_tilt = 1.9\nbonus_height = 0.17')
+    strict = _comp(tmp_path, 0.0, 'fitness = "F1"\nstood_bonus = 300.0\nbonus_tilt = 1.9\nbonus_height = 0.17\n'
+                                  'bonus_posture = 0.5')
     ev = Composer(strict).ev
-    assert (ev.f1_bonus_tilt, ev.f1_bonus_height_mm) == pytest.approx((1.9, 170.0))
+    assert (ev.f1_bonus_tilt, ev.f1_bonus_height_mm, ev.f1_bonus_posture) == pytest.approx((1.9, 170.0, 0.5))
 
 
 def test_spin_is_the_torso_angular_speed(tmp_path):
@@ -198,6 +200,8 @@ def test_a_condition_light_may_move_on_a_line(tmp_path):
     ("calm_spin = 1.0", "calm_spin = 1.0: a number >= 0 \\(rad/s\\), with fitness"),
     ("bonus_tilt = 1.9", "bonus_tilt = 1.9: the F1 bonus's threshold, 0-2 .*with fitness"),
     ("fitness = \"F1\"\nbonus_height = 0.7", "bonus_height = 0.7: the F1 bonus's threshold, 0-0.5 m"),
+    ("fitness = \"F1\"\nbonus_posture = 1.5", "bonus_posture = 1.5: the F1 bonus's posture weight, 0-1"),
+    ("bonus_posture = 0.5", "bonus_posture = 0.5: the F1 bonus's posture weight.*with fitness"),
     ("[tuned.bold]\nfrom = \"bold.npz\"\noptimizer = \"pso\"", "optimizer = 'pso'"),
     ("[[condition]]\nlight = [1.0, 0.0]\nspeed = 2", "condition 1: unknown key"),
     ("[[condition]]\nlight_velocity = [0.1]", "condition 1: light_velocity must be"),
