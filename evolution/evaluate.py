@@ -38,6 +38,7 @@ from .kernels import (
     KIND_F3,
     kernel_accumulate,
 )
+from .racing import RacingEvaluator
 from .starts import draw, sensor_noise
 from .tasks import Task, get_task, with_cpg_feedback, with_servo_strength, world_light
 
@@ -265,8 +266,6 @@ def build_evaluator(cfg: EvolveConfig, n_individuals: int, conditions="train"):
                          worlds_options=None if cfg.timestep == 0.002 else {"timestep": cfg.timestep})
 
     if drawn and cfg.race_starts:
-        from .racing import RacingEvaluator
-
         return RacingEvaluator(task, cfg, n_individuals, make)
     if drawn:
         conditions = draw(task, cfg.train_starts, cfg.seed, "train", generation=0)
