@@ -5,21 +5,30 @@ each from its own fixed starting genome), then the shipped compositions on the b
 evolved (tuning inside them as the compositions' [tuned] recipes say), measures every behaviour on
 64 held-out drawn starts, writes a video of every behaviour and composition on its evaluation
 conditions, the figures, and ``out/report.md``. Every run resumes where it stopped (``evolve
---resume``), so a killed ``reproduce`` picks up where it was. ``quick=True`` does the same at toy
+--resume``), so a killed ``reproduce`` picks up where it was, and every measurement is kept in
+``out/rows/`` with the digests of the genomes it measured, so that it is made once. The land and
+water halves share nothing until the report: ``part`` runs one of them, ``jobs=2`` both at once in
+two processes. ``quick=True`` does the same at toy
 sizes (population 4, one generation, a 4-unit network from neutral, episodes of 0.4 s, two drawn
 starts, small videos) in a few minutes.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
+import signal
+import subprocess
+import sys
 import time
 from dataclasses import dataclass, replace
 
 from .config import EvolveConfig
 from .files import atomic_write_text
 from .recipes import recipe
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 @dataclass(frozen=True)
@@ -165,29 +174,61 @@ def status(out: str, quick: bool = False, seed: int = 0, part=None) -> dict:
             "report": os.path.exists(os.path.join(out, "report.md"))}
 
 
+def _plain(x):
+    """JSON's view of x (numpy scalars as Python numbers), so that a row read back equals one just made."""
+    return json.loads(json.dumps(x, default=lambda v: v.item() if hasattr(v, "item") else str(v)))
+
+
+def _digest(path: str) -> str:
+    with open(path, "rb") as f:
+        return hashlib.sha256(f.read()).hexdigest()
+
+
+def _cached(path: str, key: dict, make) -> dict:
+    """The row in ``path`` if it was made with ``key`` (the seed, sizes and the genomes' digests),
+    else ``make()``, written there: a measurement is made once, by whichever process (a --part run
+    or the whole) gets there first, and a rerun after a new evolution makes it again."""
+    if os.path.exists(path):
+        with open(path, encoding="utf-8") as f:
+            kept = json.load(f)
+        if kept.get("key") == key:
+            return kept["row"]
+    row = _plain(make())
+    atomic_write_text(path, json.dumps({"key": key, "row": row}, indent=1))
+    return row
+
+
 def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str | None = None, log=print, progress=None,
-              part=None) -> dict:
+              part=None, jobs: int = 1, threads: int | None = None) -> dict:
     """``progress(done, total, label)``, if given, is called at the start and after every generation
     of every evolution and tuning, with generations counted over the whole run (resumes included).
-    ``part`` ("land" or "water") evolves and tunes only that half's behaviours and composition, and
-    renders and reports nothing: two processes or machines can share the work on the same DIR (its
-    run directories are disjoint), then a run without ``part`` finds them done and does the rest."""
+    ``part`` ("land" or "water") evolves, tunes, measures and renders only that half's behaviours
+    and composition, and writes no report: two processes or machines can share the work on the
+    same DIR (its run directories are disjoint), then a run without ``part`` finds them done and
+    writes the report. ``jobs=2`` does that itself: both halves at once, each in a process of its
+    own with ``threads`` CPU threads (default: half the cores; the results are the same at any
+    thread count), then the report here."""
     if part is not None and part not in PARTS:
         raise ValueError(f"reproduce: part must be one of {', '.join(PARTS)}, not {part!r}")
+    if jobs not in (1, len(PARTS)) or (jobs > 1 and part is not None):
+        raise ValueError(f"reproduce: jobs must be 1 or {len(PARTS)} (one process per half), and 1 with a part")
     from renders import figures as F
     from renders.video import write_video
 
-    from .behaviours import load_behaviour
+    from .behaviours import behaviour_path, load_behaviour
     from .composition.compose import Composer, load_composition
     from .composition.tune import tune_recipe
     from .measure import measure_behaviour, measure_composition
     from .replay import collect_worlds, record_worlds
+    from .reproduce_report import report_markdown, write_index_page
     from .run import evolve
 
     t0 = time.perf_counter()
-    runs, videos, figs = (os.path.join(out, d) for d in ("runs", "videos", "figures"))
-    for d in (runs, videos, figs):
+    runs, videos, figs, kept = (os.path.join(out, d) for d in ("runs", "videos", "figures", "rows"))
+    for d in (runs, videos, figs, kept):
         os.makedirs(d, exist_ok=True)
+    if jobs > 1:
+        run_parts(out, quick, seed, arch, threads, progress)
     # VP9 in WebM (browsers play it; index.html links it), at 640x360: VP9 encodes at 3-9 frames/s at 1280x720
     size = dict(width=320, height=180, fps=10.0) if quick else dict(width=640, height=360)
     n_drawn = 4 if quick else 64  # drawn held-out starts each behaviour is measured on
@@ -195,6 +236,7 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str | None = N
     total = sum(g * work for _, _, g, work in stages)
     count = [sum(_generations_done(d, g) * work for _, d, g, work in stages)]
     cost = {d: (lab, work) for lab, d, _, work in stages}
+    sizes = {"seed": seed, "quick": quick, "starts": n_drawn}
 
     def ticker(label, work):
         def tick(_m):
@@ -215,7 +257,7 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str | None = N
         log(f"[{k + 1}/{len(EXPERIMENTS)}] {e.task}: {'already done' if done else 'evolving'} "
             f"(population {cfg.population}, {sum(c.generations for c in cfgs)} generations in {len(cfgs)} "
             f"stage(s), from {e.init})")
-        wall, gens_run = 0.0, 0
+        summaries = []
         for c, d in zip(cfgs, dirs):
             if os.path.exists(os.path.join(d, "summary.json")):
                 with open(os.path.join(d, "summary.json"), encoding="utf-8") as f:
@@ -223,27 +265,34 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str | None = N
             else:
                 s = evolve(c, d, resume=os.path.exists(os.path.join(d, "checkpoint.npz")), progress=ticker(*cost[d]))
                 count[0] += (c.generations - s["generations"]) * cost[d][1]  # an early stop's skipped work
-            wall, gens_run = wall + s["wall_s"], gens_run + s["generations"]
-        if part is not None:
-            continue  # evolution only: videos, figures and the report come from a run without part
-        task, spec, genome = load_behaviour(run_dir)
-        if quick:
-            task = replace(task, duration_s=cfg.episode_s)
-        recs = record_worlds(task, spec, genome[None], task.evaluate)
-        drawn = measure_behaviour((task, spec, genome), n_drawn, seed=seed)
-        video = write_video(recs, os.path.join(videos, f"{e.task}.webm"), title=f"{e.task}: evaluation conditions",
-                            labels=[f"condition {i + 1}" for i in range(len(recs))], **size)
-        fig_dir = os.path.join(figs, e.task)
-        os.makedirs(fig_dir, exist_ok=True)
-        written = F.fig_fitness(os.path.join(run_dir, "log.jsonl"), fig_dir) + F.fig_trajectories(recs, fig_dir)
-        written += F.fig_cpg(F.light_on_the_right(recs), fig_dir) + F.fig_gait(recs[0], fig_dir)
-        if e.task == "stand-up":
-            written += F.fig_tilt(recs[0], fig_dir)
-        rows.append({"task": e.task, "population": cfg.population, "generations": gens_run,
-                     "stages": len(cfgs), "init": e.init, "wall_s": wall, "success_rate": s["success_rate"],
-                     "dog_steps_per_s": s["dog_steps_per_s"], "video": os.path.relpath(video, out),
-                     "drawn": {k: drawn[k] for k in ("success_rate", "success_ci", "successes", "starts")},
-                     "figures": [os.path.relpath(p, out) for p in written if p.endswith(".png")]})
+            summaries.append(s)
+
+        def measured(e=e, cfg=cfg, run_dir=run_dir, summaries=summaries):
+            s = summaries[-1]
+            task, spec, genome = load_behaviour(run_dir)
+            if quick:
+                task = replace(task, duration_s=cfg.episode_s)
+            recs = record_worlds(task, spec, genome[None], task.evaluate)
+            drawn = measure_behaviour((task, spec, genome), n_drawn, seed=seed)
+            video = write_video(recs, os.path.join(videos, f"{e.task}.webm"),
+                                title=f"{e.task}: evaluation conditions",
+                                labels=[f"condition {i + 1}" for i in range(len(recs))], **size)
+            fig_dir = os.path.join(figs, e.task)
+            os.makedirs(fig_dir, exist_ok=True)
+            written = F.fig_fitness(os.path.join(run_dir, "log.jsonl"), fig_dir) + F.fig_trajectories(recs, fig_dir)
+            written += F.fig_cpg(F.light_on_the_right(recs), fig_dir) + F.fig_gait(recs[0], fig_dir)
+            if e.task == "stand-up":
+                written += F.fig_tilt(recs[0], fig_dir)
+            return {"task": e.task, "population": cfg.population,
+                    "generations": sum(x["generations"] for x in summaries), "stages": len(summaries),
+                    "init": e.init, "wall_s": sum(x["wall_s"] for x in summaries),
+                    "success_rate": s["success_rate"], "dog_steps_per_s": s["dog_steps_per_s"],
+                    "video": os.path.relpath(video, out),
+                    "drawn": {k: drawn[k] for k in ("success_rate", "success_ci", "successes", "starts")},
+                    "figures": [os.path.relpath(p, out) for p in written if p.endswith(".png")]}
+
+        key = dict(sizes, genome=_digest(behaviour_path(run_dir)))
+        rows.append(_cached(os.path.join(kept, f"{e.task}.json"), key, measured))
     comps, tuning_s = [], 0.0
     tuned_files = {}  # a shipped file tuned inside an earlier composition -> the genome this run tuned
     for name in _compositions(part):
@@ -268,31 +317,83 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str | None = N
             comp = replace(comp, behaviours=tuple((b, os.path.join(d, "best.npz") if b == r.behaviour else src)
                                                   for b, src in comp.behaviours))
             tuned_files[shipped[r.behaviour]] = os.path.join(d, "best.npz")
-        if part is not None:
-            continue
         log(f"composition {name}: {' + '.join(b for b, _ in comp.behaviours)}")
-        composer = Composer(comp)
-        frames, keep = collect_worlds(composer.ev)
-        res = composer.run(on_step=keep)
-        video = write_video(frames(), os.path.join(videos, f"compose-{name}.webm"), title=f"composition {name}",
-                            labels=[" > ".join(b for b, _ in o["behaviours"]) for o in res], **size)
-        drawn = measure_composition(comp, n_drawn, seed=seed)
-        comps.append({"name": name, "success_rate": sum(o["success"] for o in res) / len(res),
-                      "conditions": res, "video": os.path.relpath(video, out),
-                      "drawn": {k: drawn[k] for k in ("success_rate", "success_ci", "successes", "starts")}})
+
+        def measured(name=name, comp=comp):
+            composer = Composer(comp)
+            frames, keep = collect_worlds(composer.ev)
+            res = composer.run(on_step=keep)
+            video = write_video(frames(), os.path.join(videos, f"compose-{name}.webm"), title=f"composition {name}",
+                                labels=[" > ".join(b for b, _ in o["behaviours"]) for o in res], **size)
+            drawn = measure_composition(comp, n_drawn, seed=seed)
+            return {"name": name, "success_rate": sum(o["success"] for o in res) / len(res),
+                    "conditions": res, "video": os.path.relpath(video, out),
+                    "drawn": {k: drawn[k] for k in ("success_rate", "success_ci", "successes", "starts")}}
+
+        key = dict(sizes, genomes={b: _digest(behaviour_path(src)) for b, src in comp.behaviours})
+        comps.append(_cached(os.path.join(kept, f"compose-{name}.json"), key, measured))
     wall = time.perf_counter() - t0
     if part is not None:
-        log(f"{part}: every evolution and tuning done; run reproduce without --part for the videos, "
-            "figures, compositions and report")
+        log(f"{part}: every evolution, tuning and measurement done; run reproduce without --part for the report")
         return {"part": part, "wall_s": round(wall, 1)}
     compute = sum(r["wall_s"] for r in rows) + tuning_s
-    report = _report(rows, comps, quick, seed, wall, compute, status(out, quick, seed)["stages"])
+    report = report_markdown(rows, comps, quick, seed, wall, compute, status(out, quick, seed)["stages"])
     atomic_write_text(os.path.join(out, "report.md"), report)
-    _index(out, rows, comps, quick, seed)
+    write_index_page(out, rows, comps, quick, seed)
     result = {"experiments": rows, "compositions": comps, "wall_s": round(wall, 1),
               "evolution_and_tuning_s": round(compute, 1)}
     atomic_write_text(os.path.join(out, "report.json"), json.dumps(result, indent=1, default=str))
     return result
+
+
+def _last_word(path: str) -> str:
+    """The last of the command line's own one-line messages in a log (its progress bar's redraws,
+    carriage returns, are not lines), else its last line."""
+    with open(path, encoding="utf-8", errors="replace") as f:
+        lines = [x.strip() for x in f.read().replace("\r", "\n").splitlines() if x.strip()]
+    said = [x[x.index("dogevo "):].split(": error: ", 1)[-1] for x in lines if "dogevo " in x]
+    return (said or lines or ["no output"])[-1]
+
+
+def run_parts(out: str, quick: bool = False, seed: int = 0, arch: str | None = None, threads: int | None = None,
+              progress=None, poll_s: float = 5.0) -> None:
+    """Both halves of the run (PARTS) at once, each ``dogevo reproduce --part NAME`` in a process of
+    its own with ``threads`` CPU threads (default: the cores shared out), its output in
+    ``out/part-NAME.log``; ``progress`` is called every ``poll_s`` from the run's files (status).
+    Returns once both are done. A half that fails stops the other (its files stay whole) and raises
+    RuntimeError naming it and its log's last line; Ctrl-C stops both the same way."""
+    threads = threads or max(1, (os.cpu_count() or 1) // len(PARTS))
+    cmd = [sys.executable, "-m", "evolution.cli", "reproduce", "--out", os.path.abspath(out), "--seed", str(seed),
+           "--threads", str(threads), "--arch", arch or "cpu"] + (["--quick"] if quick else [])
+    procs, logs = {}, {}
+    try:
+        for p in PARTS:
+            logs[p] = os.path.join(out, f"part-{p}.log")
+            with open(logs[p], "a", encoding="utf-8") as f:  # the child keeps its own descriptor
+                procs[p] = subprocess.Popen(cmd + ["--part", p], cwd=ROOT, stdout=f, stderr=subprocess.STDOUT)
+        while any(pr.poll() is None for pr in procs.values()):
+            failed = [p for p, pr in procs.items() if pr.poll() not in (None, 0)]
+            if failed:
+                p = failed[0]
+                raise RuntimeError(f"reproduce --part {p} failed (exit status {procs[p].returncode}): "
+                                   f"{_last_word(logs[p])} (its log: {logs[p]})")
+            if progress:
+                st = status(out, quick, seed)
+                progress(st["work_done"], st["work_total"], " and ".join(PARTS))
+            time.sleep(poll_s)
+        for p, pr in procs.items():
+            if pr.returncode != 0:
+                raise RuntimeError(f"reproduce --part {p} failed (exit status {pr.returncode}); its log: {logs[p]}")
+    finally:
+        for pr in procs.values():
+            if pr.poll() is None:  # as Ctrl-C would: it stops between whole files
+                pr.send_signal(signal.SIGINT)
+        for pr in procs.values():
+            try:
+                pr.wait(timeout=120)
+            except subprocess.TimeoutExpired:
+                pr.kill()
+                pr.wait()
 
 
 def _tuning_wall(d: str) -> float:
@@ -307,68 +408,3 @@ def _tuning_wall(d: str) -> float:
     return total
 
 
-def _drawn(d) -> str:
-    lo, hi = d["success_ci"]
-    return f"{d['successes']}/{d['starts']} ({100 * lo:.0f}-{100 * hi:.0f}%)"
-
-
-def _index(out, rows, comps, quick, seed) -> str:
-    """out/index.html: every behaviour's and composition's video, success and figures, offline."""
-    from renders.html import write_index
-
-    cmd = f"dogevo reproduce --out DIR{' --quick' if quick else ''}{f' --seed {seed}' if seed else ''}"
-    sections = [{"heading": "Behaviours", "command": cmd, "table": {
-        "columns": ["task", "generations", "wall time", "named conditions", "drawn held-out starts (95% CI)"],
-        "rows": [[r["task"], r["generations"], f"{r['wall_s'] / 60:.1f} min", f"{100 * r['success_rate']:.0f}%",
-                  _drawn(r["drawn"])] for r in rows]}}]
-    for r in rows:
-        sections.append({"heading": r["task"], "videos": [r["video"]], "images": r["figures"],
-                         "command": f"dogevo eval {os.path.join('runs', r['task'])} --starts {r['drawn']['starts']}"})
-    for c in comps:
-        sections.append({"heading": f"composition {c['name']}", "videos": [c["video"]],
-                         "text": f"success on its named conditions: {100 * c['success_rate']:.0f}%; on "
-                                 f"{c['drawn']['starts']} drawn held-out starts: {_drawn(c['drawn'])}",
-                         "command": f"dogevo compose {c['name']} --starts {c['drawn']['starts']}"})
-    return write_index(out, "The report, reproduced" + (" (quick: toy sizes, not results)" if quick else ""),
-                       sections)
-
-
-def _report(rows, comps, quick, seed, wall, compute, stages=()) -> str:
-    cmd = f"dogevo reproduce --out DIR{' --quick' if quick else ''}{f' --seed {seed}' if seed else ''}"
-    lines = ["# The report, reproduced", "",
-             f"Command: `{cmd}`{' (quick: toy sizes, not results)' if quick else ''}. The evolutions and "
-             f"tunings took {compute / 3600:.2f} h in all on this machine (each run's own wall time, summed "
-             f"over its stages; a run killed and resumed counts the time before the kill); this last "
-             f"invocation, which found the finished runs and did the rest, {wall / 60:.1f} min.", "",
-             "## Behaviours (evaluation conditions, never trained on)", "",
-             "| task | population | generations | stages | starts from | wall time | success | drawn starts (95% CI) "
-             "| dog-steps/s | video |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
-    for r in rows:
-        lines.append(f"| {r['task']} | {r['population']} | {r['generations']} | {r['stages']} | {r['init']} | "
-                     f"{r['wall_s'] / 60:.1f} min | {100 * r['success_rate']:.0f}% | {_drawn(r['drawn'])} | "
-                     f"{r['dog_steps_per_s']:,} | [{os.path.basename(r['video'])}]({r['video']}) |")
-    lines += ["", "## Compositions", "",
-              "| composition | success | drawn starts (95% CI) | behaviours used per condition | video |",
-              "|---|---|---|---|---|"]
-    for c in comps:
-        seqs = "; ".join(" > ".join(b for b, _ in o["behaviours"]) for o in c["conditions"])
-        lines.append(f"| {c['name']} | {100 * c['success_rate']:.0f}% | {_drawn(c['drawn'])} | {seqs} | "
-                     f"[{os.path.basename(c['video'])}]({c['video']}) |")
-    lines += ["", "## Every stage", "",
-              "Each experiment's stages run in order, each from the one before's best; a composition's "
-              "tuning evolves one behaviour inside the sequence. Success is each stage's best on the "
-              "evaluation conditions.", "",
-              "| stage | generations | wall time | success |", "|---|---|---|---|"]
-    for st in stages:
-        wall_s, rate = st.get("wall_s"), st.get("success_rate")
-        done = f"{st['stopped_at']} / {st['generations']} (stopped early)" if "stopped_at" in st else \
-            f"{st['done']} / {st['generations']}"
-        lines.append(f"| {st['stage']} | {done} | "
-                     f"{'' if wall_s is None else f'{wall_s / 60:.1f} min'} | "
-                     f"{'' if rate is None else f'{100 * rate:.0f}%'} |")
-    lines += ["", "## Figures", ""]
-    for r in rows:
-        for p in r["figures"]:
-            lines.append(f"![{r['task']}: {os.path.basename(p)[:-4]}]({p})")
-    return "\n".join(lines) + "\n"

@@ -121,8 +121,10 @@ def cmd_reproduce(a) -> int:
               f"simulated dog-seconds); report.md {'written' if st['report'] else 'not yet written'}")
         return 0
 
+    if a.jobs > 1 and a.part:
+        raise ValueError("--jobs 2 runs both halves itself: give it without --part")
     with stdout_to_stderr():
-        tiphys.init(a.arch, threads=a.threads)
+        tiphys.init(a.arch, threads=None if a.jobs > 1 else a.threads)
     t0 = time.perf_counter()
     bar = []  # one bar over every generation of the run, made at the first call
 
@@ -138,10 +140,13 @@ def cmd_reproduce(a) -> int:
         bar[0].set_postfix_str(label, refresh=False)
         bar[0].update(done - bar[0].n)
 
-    with stdout_to_stderr():
-        res = reproduce(a.out, quick=a.quick, seed=a.seed, arch=a.arch, log=log, progress=progress, part=a.part)
-    if bar:
-        bar[0].close()
+    try:
+        with stdout_to_stderr():
+            res = reproduce(a.out, quick=a.quick, seed=a.seed, arch=a.arch, log=log, progress=progress,
+                            part=a.part, jobs=a.jobs, threads=a.threads)
+    finally:  # an error's line comes after the bar, not inside it
+        if bar:
+            bar[0].close()
     if a.part:
         print(f"{a.part}: evolved and tuned in {a.out} ({res['wall_s'] / 60:.1f} min); "
               "run without --part for the report")
