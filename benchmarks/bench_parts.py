@@ -1,6 +1,6 @@
 """Two halves at once: a land and a water recipe run one after the other in one process each of all
 the cores (what ``dogevo reproduce`` does), against both at once in two processes of
-``cores / 2`` threads each (what ``dogevo reproduce --jobs 2`` does).
+``--threads-each`` threads each (``dogevo reproduce --part land`` and ``--part water`` side by side).
 
 Each run is the task's recipe (evolution/recipes.py) cut to ``--generations``, seed 0, in a fresh
 interpreter, with its kernels compiled beforehand for both thread counts (``dogevo compile``), so
@@ -8,7 +8,7 @@ that compilation is not timed. Prints JSON: the wall time of each way (the same 
 so the ratio is the measure), each run's own wall time, and whether both ways gave the same best
 fitness and genome (the physics is bit for bit the same at any thread count).
 
-    python -m benchmarks.bench_parts [--land stand] [--water swim] [--generations 4]
+    python -m benchmarks.bench_parts [--land stand] [--water swim] [--generations 4] [--threads-each T]
 """
 
 from __future__ import annotations
@@ -56,9 +56,10 @@ def main(argv=None) -> int:
     p.add_argument("--land", default="stand")
     p.add_argument("--water", default="swim")
     p.add_argument("--generations", type=int, default=4)
+    p.add_argument("--threads-each", type=int, help="threads of each process at once (default: half the cores)")
     a = p.parse_args(argv)
     cores = os.cpu_count() or 1
-    half = max(1, cores // 2)
+    half = a.threads_each or max(1, cores // 2)
     run_jobs([evaluation_job(m, threads=t) for m in ("land", "water") for t in sorted({cores, half})], parallel=1)
     tasks = (a.land, a.water)
     with tempfile.TemporaryDirectory() as tmp:

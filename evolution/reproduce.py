@@ -7,8 +7,7 @@ evolved (tuning inside them as the compositions' [tuned] recipes say), measures 
 conditions, the figures, and ``out/report.md``. Every run resumes where it stopped (``evolve
 --resume``), so a killed ``reproduce`` picks up where it was, and every measurement is kept in
 ``out/rows/`` with the digests of the genomes it measured, so that it is made once. The land and
-water halves share nothing until the report: ``part`` runs one of them, ``jobs=2`` both at once in
-two processes. ``quick=True`` does the same at toy
+water halves share nothing until the report: ``part`` runs one of them. ``quick=True`` does the same at toy
 sizes (population 4, one generation, a 4-unit network from neutral, episodes of 0.4 s, two drawn
 starts, small videos) in a few minutes.
 """
@@ -18,17 +17,12 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import signal
-import subprocess
-import sys
 import time
 from dataclasses import dataclass, replace
 
 from .config import EvolveConfig
 from .files import atomic_write_text
 from .recipes import recipe
-
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 @dataclass(frozen=True)
@@ -199,19 +193,16 @@ def _cached(path: str, key: dict, make) -> dict:
 
 
 def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str | None = None, log=print, progress=None,
-              part=None, jobs: int = 1, threads: int | None = None) -> dict:
+              part=None) -> dict:
     """``progress(done, total, label)``, if given, is called at the start and after every generation
     of every evolution and tuning, with generations counted over the whole run (resumes included).
     ``part`` ("land" or "water") evolves, tunes, measures and renders only that half's behaviours
     and composition, and writes no report: two processes or machines can share the work on the
     same DIR (its run directories are disjoint), then a run without ``part`` finds them done and
-    writes the report. ``jobs=2`` does that itself: both halves at once, each in a process of its
-    own with ``threads`` CPU threads (default: half the cores; the results are the same at any
-    thread count), then the report here."""
+    writes the report (on one 2-core machine two halves at once gain nothing measurable:
+    benchmarks/bench_parts)."""
     if part is not None and part not in PARTS:
         raise ValueError(f"reproduce: part must be one of {', '.join(PARTS)}, not {part!r}")
-    if jobs not in (1, len(PARTS)) or (jobs > 1 and part is not None):
-        raise ValueError(f"reproduce: jobs must be 1 or {len(PARTS)} (one process per half), and 1 with a part")
     from renders import figures as F
     from renders.video import write_video
 
@@ -227,8 +218,6 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str | None = N
     runs, videos, figs, kept = (os.path.join(out, d) for d in ("runs", "videos", "figures", "rows"))
     for d in (runs, videos, figs, kept):
         os.makedirs(d, exist_ok=True)
-    if jobs > 1:
-        run_parts(out, quick, seed, arch, threads, progress)
     # VP9 in WebM (browsers play it; index.html links it), at 640x360: VP9 encodes at 3-9 frames/s at 1280x720
     size = dict(width=320, height=180, fps=10.0) if quick else dict(width=640, height=360)
     n_drawn = 4 if quick else 64  # drawn held-out starts each behaviour is measured on
@@ -344,56 +333,6 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str | None = N
               "evolution_and_tuning_s": round(compute, 1)}
     atomic_write_text(os.path.join(out, "report.json"), json.dumps(result, indent=1, default=str))
     return result
-
-
-def _last_word(path: str) -> str:
-    """The last of the command line's own one-line messages in a log (its progress bar's redraws,
-    carriage returns, are not lines), else its last line."""
-    with open(path, encoding="utf-8", errors="replace") as f:
-        lines = [x.strip() for x in f.read().replace("\r", "\n").splitlines() if x.strip()]
-    said = [x[x.index("dogevo "):].split(": error: ", 1)[-1] for x in lines if "dogevo " in x]
-    return (said or lines or ["no output"])[-1]
-
-
-def run_parts(out: str, quick: bool = False, seed: int = 0, arch: str | None = None, threads: int | None = None,
-              progress=None, poll_s: float = 5.0) -> None:
-    """Both halves of the run (PARTS) at once, each ``dogevo reproduce --part NAME`` in a process of
-    its own with ``threads`` CPU threads (default: the cores shared out), its output in
-    ``out/part-NAME.log``; ``progress`` is called every ``poll_s`` from the run's files (status).
-    Returns once both are done. A half that fails stops the other (its files stay whole) and raises
-    RuntimeError naming it and its log's last line; Ctrl-C stops both the same way."""
-    threads = threads or max(1, (os.cpu_count() or 1) // len(PARTS))
-    cmd = [sys.executable, "-m", "evolution.cli", "reproduce", "--out", os.path.abspath(out), "--seed", str(seed),
-           "--threads", str(threads), "--arch", arch or "cpu"] + (["--quick"] if quick else [])
-    procs, logs = {}, {}
-    try:
-        for p in PARTS:
-            logs[p] = os.path.join(out, f"part-{p}.log")
-            with open(logs[p], "a", encoding="utf-8") as f:  # the child keeps its own descriptor
-                procs[p] = subprocess.Popen(cmd + ["--part", p], cwd=ROOT, stdout=f, stderr=subprocess.STDOUT)
-        while any(pr.poll() is None for pr in procs.values()):
-            failed = [p for p, pr in procs.items() if pr.poll() not in (None, 0)]
-            if failed:
-                p = failed[0]
-                raise RuntimeError(f"reproduce --part {p} failed (exit status {procs[p].returncode}): "
-                                   f"{_last_word(logs[p])} (its log: {logs[p]})")
-            if progress:
-                st = status(out, quick, seed)
-                progress(st["work_done"], st["work_total"], " and ".join(PARTS))
-            time.sleep(poll_s)
-        for p, pr in procs.items():
-            if pr.returncode != 0:
-                raise RuntimeError(f"reproduce --part {p} failed (exit status {pr.returncode}); its log: {logs[p]}")
-    finally:
-        for pr in procs.values():
-            if pr.poll() is None:  # as Ctrl-C would: it stops between whole files
-                pr.send_signal(signal.SIGINT)
-        for pr in procs.values():
-            try:
-                pr.wait(timeout=120)
-            except subprocess.TimeoutExpired:
-                pr.kill()
-                pr.wait()
 
 
 def _tuning_wall(d: str) -> float:

@@ -160,11 +160,7 @@ def build_parser() -> argparse.ArgumentParser:
     rr.add_argument("--part", choices=["land", "water"],
                     help="evolve, tune, measure and render only this half (to share the work between two processes "
                          "or machines on the same --out); then run without --part for the report")
-    rr.add_argument("--jobs", type=int, default=1, choices=[1, 2],
-                    help="2: the land and water halves at once, each in a process of its own with --threads "
-                         "(default: half the cores), then the report; the same results as 1")
-    rr.add_argument("--threads", type=int,
-                    help="CPU threads (default: all cores; with --jobs 2, of each half's process)")
+    rr.add_argument("--threads", type=int, help="CPU threads (default: all cores)")
     rr.add_argument("--status", action="store_true", help="print where the run in --out stands and exit")
     rr.add_argument("--json", action="store_true", help="with --status: as JSON")
     ab = sub.add_parser("ablate", help=cmd_ablate.__doc__)

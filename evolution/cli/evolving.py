@@ -121,10 +121,8 @@ def cmd_reproduce(a) -> int:
               f"simulated dog-seconds); report.md {'written' if st['report'] else 'not yet written'}")
         return 0
 
-    if a.jobs > 1 and a.part:
-        raise ValueError("--jobs 2 runs both halves itself: give it without --part")
     with stdout_to_stderr():
-        tiphys.init(a.arch, threads=None if a.jobs > 1 else a.threads)
+        tiphys.init(a.arch, threads=a.threads)
     t0 = time.perf_counter()
     bar = []  # one bar over every generation of the run, made at the first call
 
@@ -143,7 +141,7 @@ def cmd_reproduce(a) -> int:
     try:
         with stdout_to_stderr():
             res = reproduce(a.out, quick=a.quick, seed=a.seed, arch=a.arch, log=log, progress=progress,
-                            part=a.part, jobs=a.jobs, threads=a.threads)
+                            part=a.part)
     finally:  # an error's line comes after the bar, not inside it
         if bar:
             bar[0].close()

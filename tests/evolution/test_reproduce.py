@@ -14,9 +14,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 
 def test_reproduce_quick_writes_the_report_videos_and_figures(tmp_path):
     """A quick run with --part water evolves, tunes, measures and renders the water half only and
-    writes no report; a quick run with --jobs 2 then runs both halves in two processes (the water
-    half found done, the land half evolved and measured there), and this process, finding every
-    evolution and measurement made, writes report.md with one row per behaviour,
+    writes no report; the full quick run then finds those done and measured (it measures none of
+    them again), evolves the rest, and writes report.md with one row per behaviour,
     a decodable video per behaviour and composition, each composition's success on drawn starts
     with its interval, and the figures it links, its progress bar ending at 100% of the planned
     work exactly; a second run finds every behaviour done, does not evolve again, starts its bar at
@@ -38,12 +37,10 @@ def test_reproduce_quick_writes_the_report_videos_and_figures(tmp_path):
     assert sorted(p.name for p in (out / "videos").iterdir()) == sorted(f"{t}.webm" for t in water + ["compose-water"])
     kept = {p.name: p.stat().st_mtime_ns for p in (out / "rows").iterdir()}
     assert sorted(kept) == sorted(f"{t}.json" for t in water + ["compose-water"])
-    r = subprocess.run(cmd + ["--jobs", "2"] + threads, cwd=ROOT, capture_output=True, text=True, timeout=900)
+    r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=900)
     assert r.returncode == 0, r.stderr[-2000:]
-    parts = {p: (out / f"part-{p}.log").read_text() for p in ("land", "water")}
-    assert parts["water"].count("already done") == len(water) and "already done" not in parts["land"]
-    assert r.stderr.count("already done") == len(EXPERIMENTS)  # this process evolved nothing
-    assert all((out / "rows" / n).stat().st_mtime_ns == t for n, t in kept.items())  # nor measured again
+    assert r.stderr.count("already done") == len(water)  # the water half was done by the --part run
+    assert all((out / "rows" / n).stat().st_mtime_ns == t for n, t in kept.items())  # and measured there
     assert "reproduce: 100%" in r.stderr and "reproduce:   0%" not in r.stderr
     report = (out / "report.md").read_text()
     for e in EXPERIMENTS:
@@ -119,19 +116,3 @@ def test_reproduce_parts_split_the_plan():
     assert sorted(land + water) == sorted(whole)
     assert all("swim" in d or "water" in d for _, d, _, _ in water)
 
-
-def test_reproduce_jobs_stops_both_halves_when_one_fails(tmp_path):
-    """With --jobs 2, a half that fails (here the water half, on a run directory whose checkpoint is
-    not one) ends the command with a one-line error naming that half, its own error and its log,
-    a non-zero exit and no traceback; the other half is stopped and no report is written."""
-    out = tmp_path / "r"
-    (out / "runs" / "swim").mkdir(parents=True)
-    (out / "runs" / "swim" / "checkpoint.npz").write_bytes(b"not a checkpoint")
-    cmd = [sys.executable, "-m", "evolution.cli", "reproduce", "--quick", "--out", str(out), "--jobs", "2",
-           "--threads", str(os.cpu_count())]
-    r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
-    assert r.returncode == 2, r.stderr[-2000:]
-    last = r.stderr.strip().splitlines()[-1]
-    assert last.startswith("dogevo reproduce: error: reproduce --part water failed") and "checkpoint" in last
-    assert str(out / "part-water.log") in last and "Traceback" not in r.stderr
-    assert not (out / "report.md").exists()
