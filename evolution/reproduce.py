@@ -7,9 +7,9 @@ evolved (tuning inside them as the compositions' [tuned] recipes say), measures 
 conditions, the figures, and ``out/report.md``. Every run resumes where it stopped (``evolve
 --resume``), so a killed ``reproduce`` picks up where it was, and every measurement is kept in
 ``out/rows/`` with the digests of the genomes it measured, so that it is made once. The land and
-water halves share nothing until the report: ``part`` runs one of them. ``quick=True`` does the same at toy
-sizes (population 4, one generation, a 4-unit network from neutral, episodes of 0.4 s, two drawn
-starts, small videos) in a few minutes.
+water halves share nothing until the report: ``part`` runs one of them. ``quick=True`` does the
+same at toy sizes (population 4, one generation, a 4-unit network from neutral, episodes of 0.4 s,
+two drawn starts, small videos) in a few minutes.
 """
 
 from __future__ import annotations

@@ -146,7 +146,7 @@ def cmd_reproduce(a) -> int:
         if bar:
             bar[0].close()
     if a.part:
-        print(f"{a.part}: evolved and tuned in {a.out} ({res['wall_s'] / 60:.1f} min); "
+        print(f"{a.part}: evolved, tuned, measured and rendered in {a.out} ({res['wall_s'] / 60:.1f} min); "
               "run without --part for the report")
         return 0
     print(f"wrote {os.path.join(a.out, 'report.md')} ({len(res['experiments'])} behaviours, "
