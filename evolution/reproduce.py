@@ -6,7 +6,7 @@ evolved (tuning inside them as the compositions' [tuned] recipes say), measures 
 64 held-out drawn starts, writes a video of every behaviour and composition on its evaluation
 conditions, the figures, and ``out/report.md``. Every run resumes where it stopped (``evolve
 --resume``), so a killed ``reproduce`` picks up where it was, and every measurement is kept in
-``out/rows/`` with the digests of the genomes it measured, so that it is made once. The land and
+``out/rows/`` with the digests of what it measured, so that it is made once. The land and
 water halves share nothing until the report: ``part`` runs one of them. ``quick=True`` does the
 same at toy sizes (population 4, one generation, a 4-unit network from neutral, episodes of 0.4 s,
 two drawn starts, small videos) in a few minutes.
@@ -178,10 +178,17 @@ def _digest(path: str) -> str:
         return hashlib.sha256(f.read()).hexdigest()
 
 
+def _definition(x) -> str:
+    """SHA-256 of a task's or composition's definition (its frozen dataclass's repr: conditions,
+    rules, episode), so that a measurement is made again once what it measures is changed."""
+    return hashlib.sha256(repr(x).encode()).hexdigest()
+
+
 def _cached(path: str, key: dict, make) -> dict:
-    """The row in ``path`` if it was made with ``key`` (the seed, sizes and the genomes' digests),
-    else ``make()``, written there: a measurement is made once, by whichever process (a --part run
-    or the whole) gets there first, and a rerun after a new evolution makes it again."""
+    """The row in ``path`` if it was made with ``key`` (the seed, the sizes, the genomes' and the
+    definitions' digests), else ``make()``, written there: a measurement is made once, by whichever
+    process (a --part run or the whole) gets there first, and a rerun after a new evolution or a
+    changed task or composition makes it again."""
     if os.path.exists(path):
         with open(path, encoding="utf-8") as f:
             kept = json.load(f)
@@ -256,11 +263,12 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str | None = N
                 count[0] += (c.generations - s["generations"]) * cost[d][1]  # an early stop's skipped work
             summaries.append(s)
 
-        def measured(e=e, cfg=cfg, run_dir=run_dir, summaries=summaries):
+        task, spec, genome = load_behaviour(run_dir)
+        if quick:
+            task = replace(task, duration_s=cfg.episode_s)
+
+        def measured(e=e, cfg=cfg, run_dir=run_dir, summaries=summaries, task=task, spec=spec, genome=genome):
             s = summaries[-1]
-            task, spec, genome = load_behaviour(run_dir)
-            if quick:
-                task = replace(task, duration_s=cfg.episode_s)
             recs = record_worlds(task, spec, genome[None], task.evaluate)
             drawn = measure_behaviour((task, spec, genome), n_drawn, seed=seed)
             video = write_video(recs, os.path.join(videos, f"{e.task}.webm"),
@@ -280,7 +288,7 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str | None = N
                     "drawn": {k: drawn[k] for k in ("success_rate", "success_ci", "successes", "starts")},
                     "figures": [os.path.relpath(p, out) for p in written if p.endswith(".png")]}
 
-        key = dict(sizes, genome=_digest(behaviour_path(run_dir)))
+        key = dict(sizes, genome=_digest(behaviour_path(run_dir)), task=_definition(task))
         rows.append(_cached(os.path.join(kept, f"{e.task}.json"), key, measured))
     comps, tuning_s = [], 0.0
     tuned_files = {}  # a shipped file tuned inside an earlier composition -> the genome this run tuned
@@ -319,7 +327,8 @@ def reproduce(out: str, quick: bool = False, seed: int = 0, arch: str | None = N
                     "conditions": res, "video": os.path.relpath(video, out),
                     "drawn": {k: drawn[k] for k in ("success_rate", "success_ci", "successes", "starts")}}
 
-        key = dict(sizes, genomes={b: _digest(behaviour_path(src)) for b, src in comp.behaviours})
+        key = dict(sizes, genomes={b: _digest(behaviour_path(src)) for b, src in comp.behaviours},
+                   composition=_definition(comp))
         comps.append(_cached(os.path.join(kept, f"compose-{name}.json"), key, measured))
     wall = time.perf_counter() - t0
     if part is not None:
