@@ -46,6 +46,10 @@ class EvolveConfig:
     # saturated network's outputs come off their limits, where small steps change them again
     init_output_scale: float = 1.0
     episode_s: float | None = None  # episode length override (s); unset = the task's (for smoke runs)
+    # the episode length (s) of the selection on validation starts and of the early stop's checks;
+    # unset = the training one (``episode_s``, else the task's): a task judged on longer episodes
+    # than it trains on can select on the length it is judged on
+    select_episode_s: float | None = None
     # F1 shaping: weight of the tilt terms (1 = the report's F1), see fitness.py; unset = the task's default
     f1_tilt_weight: float | None = None
     # F1 shaping: added per step while the dog stands by eqs. 8-9 (0 = the report's F1), see fitness.py
@@ -114,6 +118,9 @@ class EvolveConfig:
         if not (0 <= self.f1_bonus_tilt <= 2 and self.f1_bonus_height >= 0):
             raise ConfigError(f"f1_bonus_tilt must be in [0, 2] and f1_bonus_height >= 0 (0: eqs. 8-9's own), "
                               f"not {self.f1_bonus_tilt} and {self.f1_bonus_height}")
+        if self.select_episode_s is not None and not self.select_episode_s > 0:
+            raise ConfigError(f"select_episode_s must be positive (unset: the training episode), "
+                              f"not {self.select_episode_s}")
         if not 0 < self.init_output_scale <= 2:
             raise ConfigError(f"init_output_scale must be in (0, 2] (1: the genome as it is), "
                               f"not {self.init_output_scale}")

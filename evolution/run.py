@@ -14,6 +14,7 @@ import fcntl
 import json
 import os
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -222,6 +223,7 @@ def check_early_stop(cfg: EvolveConfig, cand, opt, out: str):
     not chosen on does not), else None. Each check is a line of ``out``/checks.jsonl (a resume's
     repeat of a check repeats its line)."""
     best, report = select_on_validation(cfg, cand, opt.best)
+    cfg = selection_config(cfg)
     line = {"generation": opt.generation, "chosen": report["chosen"], "success_rate": report["success_rate"]}
     if report["success_rate"] >= cfg.stop_success:
         conds = draw(run_task(cfg), cfg.validation_starts, cfg.seed, "validation", opt.generation)
@@ -267,11 +269,17 @@ def _label(generation: int, kind: int) -> str:
     return f"{'centre after' if kind else 'generation'} {generation}"
 
 
+def selection_config(cfg: EvolveConfig) -> EvolveConfig:
+    """``cfg`` as selection on validation runs it: on ``select_episode_s`` episodes where set."""
+    return cfg if cfg.select_episode_s is None else replace(cfg, episode_s=cfg.select_episode_s)
+
+
 def select_on_validation(cfg: EvolveConfig, cand: Candidates, best_seen) -> tuple:
     """(genome, report): of the kept generation bests and the best seen, the one that succeeds on
     most of ``cfg.validation_starts`` starts of the validation stream (then the lowest mean fitness
     there); never the starts results are reported on."""
     genomes, labels = cand.with_best(best_seen)
+    cfg = selection_config(cfg)
     conds = draw(run_task(cfg), cfg.validation_starts, cfg.seed, "validation")
     ev = build_evaluator(cfg, len(genomes), conditions=conds)
     return choose(genomes, labels, ev.outcomes(np.array(genomes)), len(conds))

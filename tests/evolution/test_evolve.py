@@ -300,6 +300,31 @@ def test_early_stop_checks_on_validation_and_stops_once_met(tmp_path):
         EvolveConfig(**{**TINY, "stop_success": 0.9})
 
 
+def test_selection_runs_on_its_own_episode_length(tmp_path):
+    """With select_episode_s the candidates are judged on validation episodes of that length, not
+    the training one: the chosen genome's reported validation fitness is its mean over the
+    validation starts at that length (and differs from the training length's); zero or a negative
+    length is a config error."""
+    from evolution.evaluate import build_evaluator
+    from evolution.run import run_task
+    from evolution.starts import draw
+
+    cfg = EvolveConfig(**{**TINY, "train_starts": 2, "validation_starts": 2, "candidates": 1,
+                          "select_episode_s": 0.3})
+    s = evolve(cfg, str(tmp_path / "a"))
+    best = np.load(tmp_path / "a" / "best.npz")["genome"][None]
+
+    def mean_fitness(episode_s):
+        c = replace(cfg, episode_s=episode_s)
+        conds = draw(run_task(c), 2, cfg.seed, "validation")
+        return np.mean([o["fitness"] for o in build_evaluator(c, 1, conditions=conds).outcomes(best)])
+
+    assert s["validation"]["fitness"] == pytest.approx(mean_fitness(0.3), rel=1e-12)
+    assert s["validation"]["fitness"] != pytest.approx(mean_fitness(cfg.episode_s), rel=1e-3)
+    with pytest.raises(ConfigError, match="select_episode_s must be positive"):
+        EvolveConfig(**{**TINY, "select_episode_s": 0.0})
+
+
 def test_the_recipes_early_stop_goes_with_its_validation_starts():
     """A task's recipe stops early on validation starts; a configuration that turns them off turns
     the stop off with them, and one that asks for both keeps both."""
