@@ -138,6 +138,9 @@ def build_parser() -> argparse.ArgumentParser:
     tu.add_argument("--generations", type=int, help="default: the recipe's, else 20")
     tu.add_argument("--seed", type=int, help="default: the recipe's, else 0")
     tu.add_argument("--sigma0", type=float, help="initial spread around the start genome (recipe's, else 0.1)")
+    tu.add_argument("--stages", type=int, metavar="N",
+                    help="run only the recipe's first N stages (default: all; --generations, --seed and "
+                         "--sigma0 set the first)")
     tu.add_argument("--start", help="the behaviour to start from (default: the recipe's 'from', else the "
                                     "composition's own)")
     tu.add_argument("--train-starts", type=int, metavar="N",

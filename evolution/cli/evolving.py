@@ -77,7 +77,7 @@ def cmd_tune(a) -> int:
     """Tune one behaviour of a composition inside it: evolve its genome while the sequence runs."""
 
     import tiphys
-    from evolution.composition.compose import TuneRecipe, load_composition
+    from evolution.composition.compose import CompositionError, TuneRecipe, load_composition
     from evolution.composition.tune import check_tunable, tune_recipe
 
     comp = load_composition(a.what)
@@ -87,6 +87,11 @@ def cmd_tune(a) -> int:
     for k in ("optimizer", "population", "train_starts", "validation_starts"):
         if getattr(a, k) is not None:
             recipe = replace(recipe, **{k: getattr(a, k)})
+    if a.stages is not None:
+        try:
+            recipe = recipe.first_stages(a.stages)
+        except CompositionError as e:
+            raise CompositionError(f"composition {comp.name}: {e}") from None
     first = {k: getattr(a, k) for k in ("generations", "seed", "sigma0")}
     stages = recipe.stages()
     total = (first["generations"] or stages[0].generations) + sum(st.generations for st in stages[1:])

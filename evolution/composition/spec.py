@@ -52,7 +52,7 @@ from __future__ import annotations
 
 import os
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import tomllib
 
@@ -113,6 +113,13 @@ class TuneRecipe:
 
     def stages(self) -> tuple:
         return (TuneStage(self.generations, self.seed, self.sigma0, self.stood_bonus),) + tuple(self.then)
+
+    def first_stages(self, n: int) -> TuneRecipe:
+        """This recipe cut to its first ``n`` stages (a CompositionError unless it has that many)."""
+        if not 1 <= n <= len(self.stages()):
+            raise CompositionError(f"[tuned.{self.behaviour}] has {len(self.stages())} stage(s): --stages must be "
+                                   f"1 to {len(self.stages())}, not {n}")
+        return replace(self, then=tuple(self.then)[: n - 1])
 
 
 @dataclass(frozen=True)

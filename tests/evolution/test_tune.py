@@ -79,6 +79,10 @@ def test_a_staged_recipe_runs_each_stage_from_the_one_before(tmp_path):
     before = (out / "best.npz").read_bytes()
     tune_recipe(comp, r, str(out), resume=True)
     assert (out / "best.npz").read_bytes() == before
+    one = r.first_stages(1)  # dogevo tune --stages 1: the first stage alone
+    assert one.stages() == r.stages()[:1] and r.first_stages(2) == r
+    with pytest.raises(CompositionError, match=r"\[tuned\.bold\] has 2 stage\(s\): --stages must be 1 to 2, not 3"):
+        r.first_stages(3)
     with pytest.raises(CompositionError, match=r"then\[0\] speed = 2"):
         _comp(tmp_path, 0.2, '[tuned.bold]\nfrom = "walk"\nthen = [ { speed = 2 } ]\n')
 
