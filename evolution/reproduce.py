@@ -77,13 +77,18 @@ def experiment_configs(e: Experiment, runs_dir: str, quick: bool, seed: int = 0,
     return cfgs
 
 
+STARTS = ("train_starts", "validation_starts")
+
+
 def _tuning(r, quick: bool, seed: int):
     """A composition's tuning recipe as reproduce runs it: seeds offset by ``seed``; toy sizes if quick."""
     r = replace(r, seed=seed + r.seed, then=tuple(replace(st, seed=seed + st.seed) for st in r.then))
     if quick:
-        r = replace(r, population=4, generations=1, then=tuple(replace(st, generations=1) for st in r.then),
-                    train_starts=min(r.train_starts, QUICK["train_starts"]),
-                    validation_starts=min(r.validation_starts, QUICK["validation_starts"]))
+        def small(x):  # a recipe's or a stage's starts, at most the toy run's (a stage's None: the recipe's)
+            return replace(x, **{k: min(getattr(x, k), QUICK[k]) for k in STARTS if getattr(x, k) is not None})
+
+        r = small(replace(r, population=4, generations=1,
+                          then=tuple(small(replace(st, generations=1)) for st in r.then)))
     return r
 
 
@@ -141,8 +146,8 @@ def plan(out: str, quick: bool = False, seed: int = 0, arch: str | None = None, 
             r = _tuning(r, quick, seed)
             dirs = _tuning_dirs(r, os.path.join(runs, f"compose-{name}-{r.behaviour}"))
             episode = 2 * QUICK["episode_s"] if quick else comp.duration_s
-            work = r.population * (r.train_starts or len(comp.train)) * episode
-            rows += [(f"{name}: tune {r.behaviour} {k + 1}/{len(dirs)}", d, st.generations, work)
+            rows += [(f"{name}: tune {r.behaviour} {k + 1}/{len(dirs)}", d, st.generations,
+                      r.population * (r.stage_options(st)["train_starts"] or len(comp.train)) * episode)
                      for k, (st, d) in enumerate(zip(r.stages(), dirs))]
     return rows
 

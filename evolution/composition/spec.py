@@ -73,7 +73,8 @@ _STARTS_KEYS = {"light": str, "light_distance": list, "light_bearing": list, "li
 _CONDITION_KEYS = {"yaw_deg", "light", "light_velocity", "jitter_deg", "seed"}
 _TUNE_KEYS = {"from": str, "optimizer": str, "population": int, "generations": int, "seed": int, "sigma0": float,
               "stood_bonus": float, "then": list, "train_starts": int, "validation_starts": int, "candidates": int}
-_STAGE_KEYS = {"generations": int, "seed": int, "sigma0": float, "stood_bonus": float}
+_STAGE_KEYS = {"generations": int, "seed": int, "sigma0": float, "stood_bonus": float, "optimizer": str,
+               "train_starts": int, "validation_starts": int}
 
 
 @dataclass(frozen=True)
@@ -91,6 +92,10 @@ class TuneStage:
     seed: int = 0
     sigma0: float = 0.1
     stood_bonus: float | None = None  # the composition's F2 shaping for this stage (None: the file's)
+    # this stage's optimiser and starts (None: the recipe's): a recipe can end on drawn starts
+    optimizer: str | None = None
+    train_starts: int | None = None
+    validation_starts: int | None = None
 
 
 @dataclass(frozen=True)
@@ -113,6 +118,11 @@ class TuneRecipe:
 
     def stages(self) -> tuple:
         return (TuneStage(self.generations, self.seed, self.sigma0, self.stood_bonus),) + tuple(self.then)
+
+    def stage_options(self, st: TuneStage) -> dict:
+        """Stage ``st``'s optimizer, train_starts and validation_starts: its own, else this recipe's."""
+        return {k: getattr(self, k) if getattr(st, k) is None else getattr(st, k)
+                for k in ("optimizer", "train_starts", "validation_starts")}
 
     def first_stages(self, n: int) -> TuneRecipe:
         """This recipe cut to its first ``n`` stages (a CompositionError unless it has that many)."""
@@ -320,8 +330,10 @@ def load_composition(what: str) -> Composition:
                 raise CompositionError(f"{path}: [tuned.{name}] then[{k}] must be a table of stage keys")
             then.append(TuneStage(**checked(st, _STAGE_KEYS, f"[tuned.{name}] then[{k}]")))
         opts.pop("from")
-        if opts.get("optimizer", "rcga") not in ("rcga", "cma"):
-            raise CompositionError(f"{path}: [tuned.{name}] optimizer = {opts['optimizer']!r}: \"rcga\" or \"cma\"")
+        for where, o in [(f"[tuned.{name}]", opts.get("optimizer"))] + [
+                (f"[tuned.{name}] then[{k}]", st.optimizer) for k, st in enumerate(then)]:
+            if o is not None and o not in ("rcga", "cma"):
+                raise CompositionError(f"{path}: {where} optimizer = {o!r}: \"rcga\" or \"cma\"")
         tuned.append(TuneRecipe(name, _near(base, r["from"]), then=tuple(then), **opts))
     lights, jitter = _starts_table(path, d.get("starts", {}))
     return Composition(str(d.get("name", os.path.basename(path)[:-5])), env, posture, float(need("duration_s", float)),

@@ -136,7 +136,8 @@ def tune_recipe(comp, recipe, out: str, resume: bool = False, progress=None, sta
     """Tune ``recipe.behaviour`` of ``comp`` by its recipe (compose.TuneRecipe): one stage in
     ``out``; several in ``out/stage-K``, each from the previous stage's best and with its own
     ``stood_bonus``, the last one's best.npz and summary.json then copied to ``out``. ``first``
-    overrides the first stage's generations, seed or sigma0 (and ``start`` its start); with
+    overrides the first stage's generations, seed or sigma0 (and ``start`` its start); a stage's own
+    optimizer, train_starts or validation_starts override the recipe's for it; with
     ``resume``, finished stages are kept and an interrupted one continues from its checkpoint.
     ``progress`` gets every generation's log line, generations counted over all stages."""
     stages = recipe.stages()
@@ -154,9 +155,8 @@ def tune_recipe(comp, recipe, out: str, resume: bool = False, progress=None, sta
 
             summary = evolve_behaviour(c, recipe.behaviour, d, recipe.population, st.generations, st.seed, st.sigma0,
                                        resume=resume and os.path.exists(os.path.join(d, "checkpoint.npz")),
-                                       progress=moved, start=src, train_starts=recipe.train_starts,
-                                       validation_starts=recipe.validation_starts, candidates=recipe.candidates,
-                                       optimizer=recipe.optimizer)
+                                       progress=moved, start=src, candidates=recipe.candidates,
+                                       **recipe.stage_options(st))
         src, done_gens = os.path.join(d, "best.npz"), done_gens + st.generations
     if len(stages) > 1:
         tmp = os.path.join(out, f"best.npz.tmp{os.getpid()}")

@@ -58,13 +58,15 @@ def test_tuning_resumes_exactly_and_writes_a_behaviour_file(tmp_path):
 
 def test_a_staged_recipe_runs_each_stage_from_the_one_before(tmp_path):
     """A recipe with ``then`` stages: stage 1 from the recipe's start, stage 2 from stage 1's best
-    (with its own stood_bonus), the last stage's best copied to the run directory; the same run
-    with --resume after it finished changes nothing."""
+    (with its own stood_bonus, and on drawn starts of its own where stage 1 trains on the [[train]]
+    conditions), the last stage's best copied to the run directory; the same run with --resume
+    after it finished changes nothing; a stage's unknown optimiser is a one-line error."""
     from evolution.composition.compose import load_composition
     from evolution.composition.tune import tune_recipe
 
     _comp(tmp_path, 0.3, TRAIN + '\n[tuned.bold]\nfrom = "bold.npz"\npopulation = 4\ngenerations = 1\nseed = 2\n'
-          'then = [ { generations = 1, seed = 3, sigma0 = 0.05, stood_bonus = 50.0 } ]\n')
+          'then = [ { generations = 1, seed = 3, sigma0 = 0.05, stood_bonus = 50.0, train_starts = 2, '
+          'validation_starts = 2 } ]\n')
     comp = load_composition(str(tmp_path / "c0.3.toml"))
     (r,) = comp.tuned
     assert [(st.generations, st.seed, st.sigma0, st.stood_bonus) for st in r.stages()] == [(1, 2, 0.1, None),
@@ -74,6 +76,9 @@ def test_a_staged_recipe_runs_each_stage_from_the_one_before(tmp_path):
     s1 = json.loads((out / "stage-1" / "summary.json").read_text())
     s2 = json.loads((out / "stage-2" / "summary.json").read_text())
     assert s1["started_from"] == str(tmp_path / "bold.npz") and s2["started_from"] == str(out / "stage-1" / "best.npz")
+    assert s1["train_starts"] == 0 and "validation" not in s1
+    assert s2["train_starts"] == 2 and s2["validation"]["starts"] == 2
+    assert r.stage_options(r.stages()[1]) == {"optimizer": "rcga", "train_starts": 2, "validation_starts": 2}
     assert np.array_equal(load_behaviour(str(out))[2], load_behaviour(str(out / "stage-2"))[2])
     assert s["stages"] == 2 and s["generations_all_stages"] == 2 and s["best_fitness"] == s2["best_fitness"]
     before = (out / "best.npz").read_bytes()
@@ -83,6 +88,8 @@ def test_a_staged_recipe_runs_each_stage_from_the_one_before(tmp_path):
     assert one.stages() == r.stages()[:1] and r.first_stages(2) == r
     with pytest.raises(CompositionError, match=r"\[tuned\.bold\] has 2 stage\(s\): --stages must be 1 to 2, not 3"):
         r.first_stages(3)
+    with pytest.raises(CompositionError, match=r"then\[0\] optimizer = 'pso': \"rcga\" or \"cma\""):
+        _comp(tmp_path, 0.2, '[tuned.bold]\nfrom = "walk"\nthen = [ { optimizer = "pso" } ]\n')
     with pytest.raises(CompositionError, match=r"then\[0\] speed = 2"):
         _comp(tmp_path, 0.2, '[tuned.bold]\nfrom = "walk"\nthen = [ { speed = 2 } ]\n')
 
