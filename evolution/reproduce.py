@@ -77,7 +77,7 @@ def experiment_configs(e: Experiment, runs_dir: str, quick: bool, seed: int = 0,
     return cfgs
 
 
-STARTS = ("train_starts", "validation_starts")
+_STARTS = ("train_starts", "validation_starts")  # the toy run caps these, a recipe's and each stage's
 
 
 def _tuning(r, quick: bool, seed: int):
@@ -85,7 +85,7 @@ def _tuning(r, quick: bool, seed: int):
     r = replace(r, seed=seed + r.seed, then=tuple(replace(st, seed=seed + st.seed) for st in r.then))
     if quick:
         def small(x):  # a recipe's or a stage's starts, at most the toy run's (a stage's None: the recipe's)
-            return replace(x, **{k: min(getattr(x, k), QUICK[k]) for k in STARTS if getattr(x, k) is not None})
+            return replace(x, **{k: min(getattr(x, k), QUICK[k]) for k in _STARTS if getattr(x, k) is not None})
 
         r = small(replace(r, population=4, generations=1,
                           then=tuple(small(replace(st, generations=1)) for st in r.then)))

@@ -305,8 +305,7 @@ def test_selection_runs_on_its_own_episode_length(tmp_path):
     the training one: the chosen genome's reported validation fitness is its mean over the
     validation starts at that length (and differs from the training length's); zero or a negative
     length is a config error."""
-    from evolution.evaluate import build_evaluator
-    from evolution.run import run_task
+    from evolution.evaluate import build_evaluator, run_task
     from evolution.starts import draw
 
     cfg = EvolveConfig(**{**TINY, "train_starts": 2, "validation_starts": 2, "candidates": 1,
