@@ -183,7 +183,12 @@ class Composer:
             raise CompositionError(f"composition {self.comp.name}: nothing is being evolved")
         acc = self.ev.run(np.zeros((n, self.spec.genome_length)), hooks=self)
         failed = self.ev.worlds.sim.failed()[: n * len(self.conditions)]
-        return np.where(failed, np.nan, acc[:, A_FIT]).reshape(n, -1).mean(axis=1)
+        fit = acc[:, A_FIT]
+        if self.comp.success_bonus:  # off each start that meets the criteria: rank by successes, then the fitness
+            q = self.ev.worlds.sim.qpos()
+            ok = [outcome(self.task, acc[w], self.ev.start_q[w], q[w], failed[w])["success"] for w in range(len(fit))]
+            fit = fit - self.comp.success_bonus * np.asarray(ok, float)
+        return np.where(failed, np.nan, fit).reshape(n, -1).mean(axis=1)
 
     def set_conditions(self, conditions) -> None:
         """Refill the starts (as many as the composer was built for): a fresh draw per generation."""

@@ -17,6 +17,7 @@ A composition is described in TOML::
     bonus_tilt = 0.0             # F1: ... and only while the tilt sum and torso height exceed these stricter
     bonus_height = 0.0           #     thresholds than eqs. 8-9's 1.8 and 0.14 m (0 = the equations' own)
     bonus_posture = 0.0          # F1: ... times 1 - this x the network's targets' distance from the neutral posture
+    success_bonus = 0.0          # tuning: taken off a start's fitness where it meets the criteria (0 = off)
 
     [behaviours]                 # name -> a shipped behaviour, a run directory or a best.npz
     stand-up = "stand-up"
@@ -68,13 +69,14 @@ SHIPPED = os.path.join(os.path.dirname(os.path.dirname(__file__)), "compositions
 _CLAUSE = re.compile(r"^\s*([a-z_]+)\s*([<>])\s*(-?\d+(?:\.\d*)?(?:[eE]-?\d+)?)\s*$")
 _KEYS = {"name", "env", "posture", "duration_s", "default", "dwell_s", "blend_s", "criteria", "behaviours", "rule",
          "condition", "summary", "train", "arbiter", "tuned", "stood_bonus", "starts",
-         "fitness", "calm_spin", "bonus_tilt", "bonus_height", "bonus_posture"}
+         "fitness", "calm_spin", "bonus_tilt", "bonus_height", "bonus_posture", "success_bonus"}
 _STARTS_KEYS = {"light": str, "light_distance": list, "light_bearing": list, "light_speed": list, "jitter_deg": float}
 _CONDITION_KEYS = {"yaw_deg", "light", "light_velocity", "jitter_deg", "seed"}
 _TUNE_KEYS = {"from": str, "optimizer": str, "population": int, "generations": int, "seed": int, "sigma0": float,
-              "stood_bonus": float, "then": list, "train_starts": int, "validation_starts": int, "candidates": int}
-_STAGE_KEYS = {"generations": int, "seed": int, "sigma0": float, "stood_bonus": float, "optimizer": str,
-               "train_starts": int, "validation_starts": int}
+              "stood_bonus": float, "success_bonus": float, "then": list, "train_starts": int,
+              "validation_starts": int, "candidates": int}
+_STAGE_KEYS = {"generations": int, "seed": int, "sigma0": float, "stood_bonus": float, "success_bonus": float,
+               "optimizer": str, "train_starts": int, "validation_starts": int}
 
 
 @dataclass(frozen=True)
@@ -92,6 +94,7 @@ class TuneStage:
     seed: int = 0
     sigma0: float = 0.1
     stood_bonus: float | None = None  # the composition's F2 shaping for this stage (None: the file's)
+    success_bonus: float | None = None  # ... and its success bonus (None: the file's)
     # this stage's optimiser and starts (None: the recipe's): a recipe can end on drawn starts
     optimizer: str | None = None
     train_starts: int | None = None
@@ -111,13 +114,15 @@ class TuneRecipe:
     seed: int = 0
     sigma0: float = 0.1
     stood_bonus: float | None = None
+    success_bonus: float | None = None
     then: tuple = ()  # TuneStage, ...
     train_starts: int = 0  # > 0: that many starts drawn afresh per generation instead of the [[train]] ones
     validation_starts: int = 0  # > 0: best.npz chosen on that many validation starts (of the last candidates)
     candidates: int = 8
 
     def stages(self) -> tuple:
-        return (TuneStage(self.generations, self.seed, self.sigma0, self.stood_bonus),) + tuple(self.then)
+        return (TuneStage(self.generations, self.seed, self.sigma0, self.stood_bonus, self.success_bonus),) \
+            + tuple(self.then)
 
     def stage_options(self, st: TuneStage) -> dict:
         """Stage ``st``'s optimizer, train_starts and validation_starts: its own, else this recipe's."""
@@ -157,6 +162,7 @@ class Composition:
     bonus_tilt: float = 0.0  # F1: the stood bonus asks for a tilt sum above this (0: eq. 9's 1.8)
     bonus_height: float = 0.0  # F1: ... and a torso above this (m; 0: eq. 8's 0.14)
     bonus_posture: float = 0.0  # F1: the bonus times 1 - this x the targets' distance from neutral (0: off)
+    success_bonus: float = 0.0  # tuning: per start that meets the criteria, off its fitness (0: off)
 
     def task(self, gait: str = "walk") -> Task:
         """The task this composition is evaluated as (on land F2, or F1 with the stand tasks' tilt
@@ -296,6 +302,9 @@ def load_composition(what: str) -> Composition:
                                                      (1.0, "posture weight, 0-1 (0: off)"))):
         if not isinstance(v, (int, float)) or isinstance(v, bool) or not 0 <= v <= top or v and fitness != "F1":
             raise CompositionError(f"{path}: {k} = {v!r}: the F1 bonus's {what}, with fitness = \"F1\"")
+    success_bonus = d.get("success_bonus", 0.0)
+    if not isinstance(success_bonus, (int, float)) or isinstance(success_bonus, bool) or success_bonus < 0:
+        raise CompositionError(f"{path}: success_bonus must be a number >= 0, not {success_bonus!r}")
     conds, train = conditions("condition"), conditions("train")
     if not conds:
         raise CompositionError(f"{path}: no [[condition]]")
@@ -313,7 +322,7 @@ def load_composition(what: str) -> Composition:
             kind = keys.get(k)
             if kind is None or not isinstance(v, (int, float) if kind is float else kind) or isinstance(v, bool):
                 raise CompositionError(f"{path}: {where} {k} = {v!r}: known keys {', '.join(keys)} (from a "
-                                       f"string, sigma0 and stood_bonus numbers, then a list of stages, the "
+                                       f"string, sigma0 and the bonuses numbers, then a list of stages, the "
                                        f"others integers)")
         return {k: float(v) if keys[k] is float else v for k, v in table.items()}
 
@@ -341,7 +350,7 @@ def load_composition(what: str) -> Composition:
                        float(d.get("dwell_s", 0.5)), float(d.get("blend_s", 0.3)), str(d.get("summary", "")),
                        train, str(arbiter), tuple(tuned), float(stood_bonus), lights, jitter, fitness,
                        float(calm_spin), float(margins["bonus_tilt"]), float(margins["bonus_height"]),
-                       float(margins["bonus_posture"]))
+                       float(margins["bonus_posture"]), float(success_bonus))
 
 
 def _starts_table(path, t) -> tuple:

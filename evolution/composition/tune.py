@@ -135,7 +135,7 @@ def tune_recipe(comp, recipe, out: str, resume: bool = False, progress=None, sta
                 **first) -> dict:
     """Tune ``recipe.behaviour`` of ``comp`` by its recipe (compose.TuneRecipe): one stage in
     ``out``; several in ``out/stage-K``, each from the previous stage's best and with its own
-    ``stood_bonus``, the last one's best.npz and summary.json then copied to ``out``. ``first``
+    ``stood_bonus`` and ``success_bonus``, the last one's best.npz and summary.json then copied to ``out``. ``first``
     overrides the first stage's generations, seed or sigma0 (and ``start`` its start); a stage's own
     optimizer, train_starts or validation_starts override the recipe's for it; with
     ``resume``, finished stages are kept and an interrupted one continues from its checkpoint.
@@ -145,7 +145,7 @@ def tune_recipe(comp, recipe, out: str, resume: bool = False, progress=None, sta
     src, done_gens, summary = start or recipe.start or None, 0, None
     for k, st in enumerate(stages):
         d = out if len(stages) == 1 else os.path.join(out, f"stage-{k + 1}")
-        c = comp if st.stood_bonus is None else replace(comp, stood_bonus=st.stood_bonus)
+        c = replace(comp, **{k: getattr(st, k) for k in ("stood_bonus", "success_bonus") if getattr(st, k) is not None})
         if resume and os.path.exists(os.path.join(d, "summary.json")):
             with open(os.path.join(d, "summary.json")) as f:
                 summary = json.load(f)

@@ -155,6 +155,26 @@ def test_a_land_composition_may_be_scored_by_f1(tmp_path):
     assert (ev.f1_bonus_tilt, ev.f1_bonus_height_mm, ev.f1_bonus_posture) == pytest.approx((1.9, 170.0, 0.5))
 
 
+def test_success_bonus_is_taken_off_each_start_that_succeeds(tmp_path):
+    """``success_bonus`` B: a tuning's fitness (minimised) is the plain one minus B times the share
+    of its starts that meet the criteria, so that candidates rank by successes first; a stage's own
+    value is read from the file's [tuned] recipe."""
+    from dataclasses import replace
+
+    comp = _comp(tmp_path, 0.3)
+    g = np.load(tmp_path / "bold.npz")["genome"][None]
+    plain = Composer(comp, candidates=1, evolving="bold")
+    ok = np.mean([o["success"] for o in plain.run(candidates=g)])
+    f0 = plain.fitness(g)[0]
+    f1 = Composer(replace(comp, success_bonus=1000.0), candidates=1, evolving="bold").fitness(g)[0]
+    assert 0.0 < ok and f1 == pytest.approx(f0 - 1000.0 * ok, rel=1e-6)
+    p = tmp_path / "c0.3.toml"
+    p.write_text(p.read_text() + '\n[tuned.bold]\nfrom = "bold.npz"\nsuccess_bonus = 50.0\n'
+                 'then = [{ generations = 2, success_bonus = 80.0 }]\n')
+    stages = load_composition(str(p)).tuned[0].stages()
+    assert [st.success_bonus for st in stages] == [50.0, 80.0]
+
+
 def test_spin_is_the_torso_angular_speed(tmp_path):
     """A rule on ``spin`` takes over at the first control period whose start has the torso turning
     faster than the threshold (|qvel[3:6]| of the free joint, rad/s), not before."""
@@ -196,6 +216,7 @@ def test_a_condition_light_may_move_on_a_line(tmp_path):
     ("[[rule]]\nuse = \"bold\"\nuntil = [\"time > 1\"]", "rule 2: unknown key"),
     ("criteria = { no_fal = true }", "criteria \\['no_fal'\\]: known criteria"),
     ("stood_bonus = -1.0", "stood_bonus must be a number >= 0"),
+    ("success_bonus = -1.0", "success_bonus must be a number >= 0"),
     ("fitness = \"F3\"", "fitness = 'F3': on land"),
     ("calm_spin = 1.0", "calm_spin = 1.0: a number >= 0 \\(rad/s\\), with fitness"),
     ("bonus_tilt = 1.9", "bonus_tilt = 1.9: the F1 bonus's threshold, 0-2 .*with fitness"),
