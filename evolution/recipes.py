@@ -61,9 +61,12 @@ RECIPES = {
 # and is judged on the task's 40 s: a third of the cost (its seed 0, evolved so, reaches the light
 # within 40 s on 31 of 32 validation starts, and 32 of 64 within 15 s)
 RECIPES["swim-to-light"]["episode_s"] = 15.0
-# swim-follow-light at half the population: over seeds 0-2 it reached 59, 58 and 58 of 64 held-out
-# starts (175/192) where 64 a generation reached 56, 54 and 58 (168/192), for half the work
-RECIPES["swim-follow-light"]["population"] = 32
+# three water tasks at half the population, over seeds 0-2 on 64 held-out starts, for half the work:
+# swim-follow-light 59, 58 and 58 (175/192) where 64 a generation reached 56, 54 and 58 (168/192);
+# swim-right 64, 64 and 64 (192/192) against 59, 62 and 56 (177/192); swim-left 59, 58 and 52
+# (169/192) against 59, 56 and 57 (172/192). Swim-to-light at 32 fell (seed 0: 49 against 59)
+for _task in ("swim-left", "swim-right", "swim-follow-light"):
+    RECIPES[_task]["population"] = 32
 
 
 def recipe(task: str) -> dict:
