@@ -67,6 +67,7 @@ RECIPES["swim-to-light"]["episode_s"] = 15.0
 # (169/192) against 59, 56 and 57 (172/192). Swim-to-light at 32 fell (seed 0: 49 against 59)
 for _task in ("swim-left", "swim-right", "swim-follow-light"):
     RECIPES[_task]["population"] = 32
+del _task
 
 
 def recipe(task: str) -> dict:

@@ -322,8 +322,8 @@ def load_composition(what: str) -> Composition:
             kind = keys.get(k)
             if kind is None or not isinstance(v, (int, float) if kind is float else kind) or isinstance(v, bool):
                 raise CompositionError(f"{path}: {where} {k} = {v!r}: known keys {', '.join(keys)} (from a "
-                                       f"string, sigma0 and the bonuses numbers, then a list of stages, the "
-                                       f"others integers)")
+                                       f"string, sigma0 and the two bonuses numbers, then a list of stages, "
+                                       f"the others integers)")
         return {k: float(v) if keys[k] is float else v for k, v in table.items()}
 
     tuned = []

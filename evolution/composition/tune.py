@@ -135,17 +135,18 @@ def tune_recipe(comp, recipe, out: str, resume: bool = False, progress=None, sta
                 **first) -> dict:
     """Tune ``recipe.behaviour`` of ``comp`` by its recipe (compose.TuneRecipe): one stage in
     ``out``; several in ``out/stage-K``, each from the previous stage's best and with its own
-    ``stood_bonus`` and ``success_bonus``, the last one's best.npz and summary.json then copied to ``out``. ``first``
-    overrides the first stage's generations, seed or sigma0 (and ``start`` its start); a stage's own
-    optimizer, train_starts or validation_starts override the recipe's for it; with
-    ``resume``, finished stages are kept and an interrupted one continues from its checkpoint.
+    ``stood_bonus`` and ``success_bonus``, the last one's best.npz and summary.json then copied to
+    ``out``. ``first`` overrides the first stage's generations, seed or sigma0 (and ``start`` its
+    start); a stage's own optimizer, train_starts or validation_starts override the recipe's for it;
+    with ``resume``, finished stages are kept and an interrupted one continues from its checkpoint.
     ``progress`` gets every generation's log line, generations counted over all stages."""
     stages = recipe.stages()
     stages = (replace(stages[0], **{k: v for k, v in first.items() if v is not None}),) + stages[1:]
     src, done_gens, summary = start or recipe.start or None, 0, None
     for k, st in enumerate(stages):
         d = out if len(stages) == 1 else os.path.join(out, f"stage-{k + 1}")
-        c = replace(comp, **{k: getattr(st, k) for k in ("stood_bonus", "success_bonus") if getattr(st, k) is not None})
+        own = {f: getattr(st, f) for f in ("stood_bonus", "success_bonus") if getattr(st, f) is not None}
+        c = replace(comp, **own)  # the stage's own shaping, else the file's
         if resume and os.path.exists(os.path.join(d, "summary.json")):
             with open(os.path.join(d, "summary.json")) as f:
                 summary = json.load(f)
