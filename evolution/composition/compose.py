@@ -185,10 +185,15 @@ class Composer:
         failed = self.ev.worlds.sim.failed()[: n * len(self.conditions)]
         fit = acc[:, A_FIT]
         if self.comp.success_bonus:  # off each start that meets the criteria: rank by successes, then the fitness
-            q = self.ev.worlds.sim.qpos()
-            ok = [outcome(self.task, acc[w], self.ev.start_q[w], q[w], failed[w])["success"] for w in range(len(fit))]
+            ok = [m["success"] for m in self._outcomes(acc, failed)]
             fit = fit - self.comp.success_bonus * np.asarray(ok, float)
         return np.where(failed, np.nan, fit).reshape(n, -1).mean(axis=1)
+
+    def _outcomes(self, acc, failed) -> list:
+        """The outcome metrics (evaluate.outcome) of the first len(acc) worlds, just run."""
+        ev = self.ev
+        q = ev.worlds.sim.qpos()
+        return [outcome(self.task, acc[w], ev.start_q[w], q[w], failed[w]) for w in range(len(acc))]
 
     def set_conditions(self, conditions) -> None:
         """Refill the starts (as many as the composer was built for): a fresh draw per generation."""
@@ -206,16 +211,14 @@ class Composer:
             n = len(candidates)
             (self.set_arbiters if self.evolving == "arbiter" else self.set_variants)(candidates)
         acc = ev.run(np.zeros((n, self.spec.genome_length)), on_step=on_step, hooks=self)
-        q, failed = ev.worlds.sim.qpos(), ev.worlds.sim.failed()
+        W = n * len(self.conditions)
         hist = np.array(self.history)  # (T, W)
-        out = []
-        for w in range(n * len(self.conditions)):
-            m = outcome(self.task, acc[w], ev.start_q[w], q[w], failed[w])
+        out = self._outcomes(acc[:W], ev.worlds.sim.failed())
+        for w, m in enumerate(out):
             seq, last = [], None
             for k, b in enumerate(hist[:, w]):
                 if b != last:
                     seq.append([self.names[b], round(k * self.task.control_dt, 2)])
                     last = b
             m["behaviours"] = seq
-            out.append(m)
         return out
