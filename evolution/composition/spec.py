@@ -343,6 +343,11 @@ def load_composition(what: str) -> Composition:
                 (f"[tuned.{name}] then[{k}]", st.optimizer) for k, st in enumerate(then)]:
             if o is not None and o not in ("rcga", "cma"):
                 raise CompositionError(f"{path}: {where} optimizer = {o!r}: \"rcga\" or \"cma\"")
+        for where, table in [(f"[tuned.{name}]", opts)] + [(f"[tuned.{name}] then[{k}]", vars(st))
+                                                          for k, st in enumerate(then)]:
+            for b in ("stood_bonus", "success_bonus"):
+                if (table.get(b) or 0.0) < 0:
+                    raise CompositionError(f"{path}: {where} {b} = {table[b]!r}: a number >= 0")
         tuned.append(TuneRecipe(name, _near(base, r["from"]), then=tuple(then), **opts))
     lights, jitter = _starts_table(path, d.get("starts", {}))
     return Composition(str(d.get("name", os.path.basename(path)[:-5])), env, posture, float(need("duration_s", float)),

@@ -60,7 +60,8 @@ def test_a_staged_recipe_runs_each_stage_from_the_one_before(tmp_path):
     """A recipe with ``then`` stages: stage 1 from the recipe's start, stage 2 from stage 1's best
     (with its own stood_bonus, and on drawn starts of its own where stage 1 trains on the [[train]]
     conditions), the last stage's best copied to the run directory; the same run with --resume
-    after it finished changes nothing; a stage's unknown optimiser is a one-line error."""
+    after it finished changes nothing; a stage's unknown optimiser or negative bonus is a one-line
+    error."""
     from evolution.composition.compose import load_composition
     from evolution.composition.tune import tune_recipe
 
@@ -90,6 +91,8 @@ def test_a_staged_recipe_runs_each_stage_from_the_one_before(tmp_path):
         r.first_stages(3)
     with pytest.raises(CompositionError, match=r"then\[0\] optimizer = 'pso': \"rcga\" or \"cma\""):
         _comp(tmp_path, 0.2, '[tuned.bold]\nfrom = "walk"\nthen = [ { optimizer = "pso" } ]\n')
+    with pytest.raises(CompositionError, match=r"then\[0\] success_bonus = -1.0: a number >= 0"):
+        _comp(tmp_path, 0.2, '[tuned.bold]\nfrom = "walk"\nthen = [ { success_bonus = -1.0 } ]\n')
     with pytest.raises(CompositionError, match=r"then\[0\] speed = 2"):
         _comp(tmp_path, 0.2, '[tuned.bold]\nfrom = "walk"\nthen = [ { speed = 2 } ]\n')
 
